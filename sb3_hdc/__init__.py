@@ -1,0 +1,33 @@
+"""sb3-hdc: brain-inspired Hyperdimensional Computing (ReactHD) for Stable-Baselines3."""
+
+import envs as _envs  # registers the package's gymnasium environments
+from sb3_hdc.buffers import HDCReplayBuffer, HDCReplayBufferSamples, PrioritizedHDCReplayBuffer
+from sb3_hdc.encoders import (
+    CircularEncoder,
+    DiscreteEncoder,
+    HDEncoder,
+    LevelEncoder,
+    RFFEncoder,
+    TemporalWindow,
+    make_encoder,
+)
+from sb3_hdc.hdcq import HDCQ, HDCPolicy, StreamingActor
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "HDCQ",
+    "CircularEncoder",
+    "DiscreteEncoder",
+    "HDCPolicy",
+    "HDCReplayBuffer",
+    "HDCReplayBufferSamples",
+    "HDEncoder",
+    "LevelEncoder",
+    "PrioritizedHDCReplayBuffer",
+    "RFFEncoder",
+    "StreamingActor",
+    "TemporalWindow",
+    "make_encoder",
+]
+del _envs

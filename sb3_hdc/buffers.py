@@ -1,0 +1,480 @@
+"""
+Replay buffers that store hypervector encodings instead of raw observations (paper IV-C).
+
+:class:`HDCReplayBuffer` keeps every *frame* hypervector (one LiDAR scan's ``H``) once,
+bit-packed, in a ring shared by all transitions; a transition holds only the serial numbers of
+the ``L`` frames of its observation and of its next observation. Consecutive transitions of an
+episode share ``L - 1`` frames, so a transition costs about one packed frame (``D / 8`` bytes)
+instead of two raw ``L x F`` float stacks, and ``sample`` rebuilds ``E_t`` and ``E_(t+1)`` from
+the packed frames without re-encoding any scan.
+
+:class:`PrioritizedHDCReplayBuffer` adds the paper's prioritized replay by *surprise*
+``|q_true - q_pred|``, computed when a transition is stored, with a vectorized sum-tree.
+"""
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
+from stable_baselines3.common.vec_env import VecNormalize
+
+from sb3_hdc.encoders import HDEncoder
+from sb3_hdc.hypervectors import bundle_packed, pack_bipolar, unpack_bipolar
+from sb3_hdc.sum_tree import SumTree
+
+
+class HDCReplayBufferSamples(NamedTuple):
+    """
+    A mini-batch of encoded transitions. The field names of SB3's ``ReplayBufferSamples`` are
+    kept; ``observations`` and ``next_observations`` hold the encodings ``E_t`` and ``E_(t+1)``.
+    """
+
+    observations: th.Tensor
+    actions: th.Tensor
+    next_observations: th.Tensor
+    dones: th.Tensor
+    rewards: th.Tensor
+    discounts: th.Tensor | None = None
+    weights: th.Tensor | None = None  # importance-sampling weights (prioritized buffer)
+    indices: np.ndarray | None = None  # flat indices, for update_priorities
+
+
+class _EnvCache(NamedTuple):
+    """The last next-observation stored for one env, its frame serials and frame hypervectors."""
+
+    next_frames_raw: np.ndarray
+    next_serials: np.ndarray
+    next_frame_hvs: th.Tensor
+
+
+class HDCReplayBuffer(ReplayBuffer):
+    """
+    Uniform replay buffer of hypervector encodings (see the module docstring).
+
+    The buffer is created before the policy (SB3's ``_setup_model`` order); HDCQ then calls
+    :meth:`attach` with the policy's encoder. The encoder is not pickled with the buffer: after
+    ``load_replay_buffer`` HDCQ attaches it again and checks it is the one the frames were
+    encoded with.
+
+    :param buffer_size: max number of transitions (per env, as in SB3)
+    :param observation_space: observation space
+    :param action_space: action space (Discrete)
+    :param device: PyTorch device of the sampled tensors
+    :param n_envs: number of parallel environments
+    :param optimize_memory_usage: not supported (frames are already shared); must be False
+    :param handle_timeout_termination: treat ``TimeLimit.truncated`` as non-terminal (bootstrap), as SB3 does
+    """
+
+    observations: None  # type: ignore[assignment]
+    next_observations: None  # type: ignore[assignment]
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+    ) -> None:
+        if optimize_memory_usage:
+            raise ValueError(
+                f"{type(self).__name__} already shares frames between consecutive transitions; use optimize_memory_usage=False"
+            )
+        if not isinstance(action_space, spaces.Discrete):
+            raise ValueError(f"{type(self).__name__} supports Discrete action spaces only, got {action_space}")
+        # Not ReplayBuffer.__init__: it would allocate raw observation arrays.
+        BaseBuffer.__init__(self, buffer_size, observation_space, action_space, device, n_envs=n_envs)
+        self.buffer_size = max(buffer_size // n_envs, 1)
+        self.optimize_memory_usage = False
+        self.handle_timeout_termination = handle_timeout_termination
+        self.observations = None
+        self.next_observations = None
+        self.actions = np.zeros((self.buffer_size, self.n_envs, self.action_dim), dtype=np.int64)
+        self.rewards = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.dones = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.timeouts = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)
+        self.encoder: HDEncoder | None = None
+        self.encoder_fingerprint: str | None = None
+        # Frame ring: frame with serial s lives in row s % len(frames).
+        self.frames = np.zeros((0, 0), dtype=np.uint8)
+        self.frames_written = 0
+        self.obs_serials = np.zeros((0, 0, 0), dtype=np.int64)
+        self.next_serials = np.zeros((0, 0, 0), dtype=np.int64)
+        self._env_cache: list[_EnvCache | None] = [None] * self.n_envs
+
+    # --- encoder -------------------------------------------------------------------------------
+
+    def attach(self, encoder: HDEncoder) -> None:
+        """
+        Give the buffer the encoder its frames are (or were) encoded with.
+
+        :param encoder: the policy's encoder
+        :raises ValueError: if the buffer already holds frames of a different encoder
+        """
+        fingerprint = encoder_fingerprint(encoder)
+        if self.encoder_fingerprint is not None and self.size() > 0 and fingerprint != self.encoder_fingerprint:
+            raise ValueError(
+                "This replay buffer holds frames encoded by a different encoder (other bases, dimension or "
+                "history) than the model's; its encodings would be meaningless. Load it into the model that "
+                "filled it, or start a new buffer."
+            )
+        self.encoder = encoder
+        self.encoder_fingerprint = fingerprint
+        if self.frames.shape[1] != encoder.dim // 8:
+            history = encoder.history
+            capacity = self.buffer_size * self.n_envs + 2 * history * self.n_envs + 8
+            self.frames = np.zeros((capacity, encoder.dim // 8), dtype=np.uint8)
+            self.obs_serials = np.zeros((self.buffer_size, self.n_envs, history), dtype=np.int64)
+            self.next_serials = np.zeros((self.buffer_size, self.n_envs, history), dtype=np.int64)
+            self.frames_written = 0
+            self.reset()
+
+    def _require_encoder(self) -> HDEncoder:
+        if self.encoder is None:
+            raise RuntimeError(f"{type(self).__name__} has no encoder: call attach(policy.encoder) first")
+        return self.encoder
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["encoder"] = None  # the model re-attaches its encoder after loading
+        state["_env_cache"] = [None] * self.n_envs
+        return state
+
+    # --- storing -------------------------------------------------------------------------------
+
+    def _frames_of(self, obs: np.ndarray) -> np.ndarray:
+        """``(n_envs, L, *frame_shape)`` frames of a batch of observations, newest first."""
+        encoder = self._require_encoder()
+        return encoder.frames(th.as_tensor(obs)).numpy()
+
+    def _reserve_frames(self, n_new: int) -> np.ndarray:
+        """Serials for ``n_new`` frames, growing the ring rather than overwriting live frames."""
+        capacity = len(self.frames)
+        # A stored transition's frames were written at most L-1 steps before it, so the oldest
+        # L+1 transitions kept after this add, and the per-env caches, bound the oldest live serial.
+        span = self._require_encoder().history + 1
+        if self.full:
+            oldest = (np.arange(span) + self.pos + 1) % self.buffer_size
+        else:
+            oldest = np.arange(min(self.pos, span))
+        live = [self.obs_serials[oldest].reshape(-1)] + [c.next_serials for c in self._env_cache if c is not None]
+        live_serials = np.concatenate(live)
+        oldest_live = int(live_serials.min()) if live_serials.size else self.frames_written
+        needed = self.frames_written + n_new - oldest_live
+        if needed > capacity:
+            new_capacity = max(needed, int(capacity * 1.25) + 1)
+            grown = np.zeros((new_capacity, self.frames.shape[1]), dtype=np.uint8)
+            live = np.arange(oldest_live, self.frames_written)
+            grown[live % new_capacity] = self.frames[live % capacity]
+            self.frames = grown
+        serials = np.arange(self.frames_written, self.frames_written + n_new)
+        self.frames_written += n_new
+        return serials
+
+    def _frame_serials(self, obs_frames: np.ndarray, next_frames: np.ndarray) -> tuple[list, list, list]:
+        """
+        Work out which frames are new. A frame already stored for this env (the previous
+        next-observation, or a row shifted down the scan history) keeps its serial; a row equal
+        to the row before it (history padding at reset) shares that row's serial.
+        """
+        history = self._require_encoder().history
+        to_encode: list[np.ndarray] = []
+        # per env: list of L entries, each ("old", serial, hv) or ("new", index into to_encode)
+        obs_slots, next_slots = [], []
+
+        def fresh(rows: np.ndarray) -> list:
+            slots: list = []
+            for row_index, row in enumerate(rows):
+                if row_index > 0 and np.array_equal(row, rows[row_index - 1]):
+                    slots.append(slots[-1])
+                else:
+                    to_encode.append(row)
+                    slots.append(("new", len(to_encode) - 1))
+            return slots
+
+        for env in range(self.n_envs):
+            cache = self._env_cache[env]
+            if cache is not None and np.array_equal(obs_frames[env], cache.next_frames_raw):
+                slots = [("old", cache.next_serials[i], cache.next_frame_hvs[i]) for i in range(history)]
+            else:
+                slots = fresh(obs_frames[env])
+            obs_slots.append(slots)
+            if history > 1 and np.array_equal(next_frames[env, 1:], obs_frames[env, :-1]):
+                next_slots.append(fresh(next_frames[env, :1]) + slots[:-1])
+            else:
+                next_slots.append(fresh(next_frames[env]))
+        return obs_slots, next_slots, to_encode
+
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        encoder = self._require_encoder()
+        expected = (self.n_envs, *self.obs_shape)
+        for name, value in (("obs", obs), ("next_obs", next_obs)):
+            if np.size(value) != np.prod(expected):
+                raise ValueError(f"{name} has shape {np.shape(value)}, expected {expected} (n_envs, *obs_shape)")
+        # Discrete observations arrive as (n_envs,), as in SB3's ReplayBuffer.add
+        obs_frames = self._frames_of(np.asarray(obs).reshape(expected))
+        next_frames = self._frames_of(np.asarray(next_obs).reshape(expected))
+        obs_slots, next_slots, to_encode = self._frame_serials(obs_frames, next_frames)
+
+        device = next(iter(encoder.buffers())).device
+        if to_encode:
+            new_hvs = encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
+            new_serials = self._reserve_frames(len(to_encode))
+            self.frames[new_serials % len(self.frames)] = pack_bipolar(new_hvs)
+
+        def resolve(slots: list) -> tuple[np.ndarray, th.Tensor]:
+            serials = np.array([s[1] if s[0] == "old" else new_serials[s[1]] for s in slots], dtype=np.int64)
+            hvs = th.stack([s[2] if s[0] == "old" else new_hvs[s[1]] for s in slots])
+            return serials, hvs
+
+        obs_hvs, next_hvs = [], []
+        for env in range(self.n_envs):
+            obs_serials, obs_hv = resolve(obs_slots[env])
+            next_serials, next_hv = resolve(next_slots[env])
+            self.obs_serials[self.pos, env] = obs_serials
+            self.next_serials[self.pos, env] = next_serials
+            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_serials, next_hv)
+            obs_hvs.append(obs_hv)
+            next_hvs.append(next_hv)
+
+        self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
+        self.rewards[self.pos] = np.asarray(reward)
+        self.dones[self.pos] = np.asarray(done)
+        if self.handle_timeout_termination:
+            self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
+        self._on_add(self.pos, encoder.bundle(th.stack(obs_hvs)), encoder.bundle(th.stack(next_hvs)))
+        self.pos += 1
+        if self.pos == self.buffer_size:
+            self.full = True
+            self.pos = 0
+
+    def _on_add(self, pos: int, encodings: th.Tensor, next_encodings: th.Tensor) -> None:
+        """Hook run after transition ``pos`` is stored, with its encodings (used by the prioritized buffer)."""
+
+    def reset(self) -> None:
+        super().reset()
+        self._env_cache = [None] * self.n_envs
+
+    # --- sampling ------------------------------------------------------------------------------
+
+    def encodings(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[th.Tensor, th.Tensor]:
+        """
+        Rebuild ``E_t`` and ``E_(t+1)`` of stored transitions from their packed frames.
+
+        When the next observation is the observation shifted by one new scan (the usual case), the
+        streaming identity ``E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))`` costs far less than
+        bundling all ``L`` frames again.
+
+        :return: two float tensors ``(B, D)`` on the buffer's device
+        """
+        encoder = self._require_encoder()
+        capacity = len(self.frames)
+        obs_serials = self.obs_serials[batch_inds, env_indices]
+        next_serials = self.next_serials[batch_inds, env_indices]
+        sums = bundle_packed(self.frames[obs_serials % capacity])
+        shifted = np.all(next_serials[:, 1:] == obs_serials[:, :-1], axis=1)
+        if encoder.history > 1 and shifted.all():
+            newest = th.from_numpy(unpack_bipolar(self.frames[next_serials[:, 0] % capacity]))
+            oldest = th.from_numpy(unpack_bipolar(self.frames[obs_serials[:, -1] % capacity]))
+            next_sums = encoder.slide(sums, newest, oldest)
+        else:
+            next_sums = bundle_packed(self.frames[next_serials % capacity])
+        encodings, next_encodings = sums.mul_(encoder.scale), next_sums.mul_(encoder.scale)
+        return encodings.to(self.device), next_encodings.to(self.device)
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> HDCReplayBufferSamples:  # type: ignore[override]
+        if env is not None and getattr(env, "norm_obs", False):
+            raise ValueError(
+                "HDC replay buffers store encodings of raw observations and cannot apply VecNormalize's "
+                "observation normalization; use VecNormalize(norm_obs=False) or none"
+            )
+        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+        return self._samples(batch_inds, env_indices)
+
+    def _samples(
+        self, batch_inds: np.ndarray, env_indices: np.ndarray, weights: th.Tensor | None = None
+    ) -> HDCReplayBufferSamples:
+        encodings, next_encodings = self.encodings(batch_inds, env_indices)
+        dones = self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])
+        return HDCReplayBufferSamples(
+            observations=encodings,
+            actions=self.to_torch(self.actions[batch_inds, env_indices]),
+            next_observations=next_encodings,
+            dones=self.to_torch(dones.reshape(-1, 1)),
+            rewards=self.to_torch(self.rewards[batch_inds, env_indices].reshape(-1, 1)),
+            weights=weights,
+            indices=batch_inds * self.n_envs + env_indices,
+        )
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> HDCReplayBufferSamples:  # type: ignore[override]
+        """
+        Uniformly sample a batch of encoded transitions.
+
+        :param batch_size: number of transitions
+        :param env: a ``VecNormalize`` wrapper or None (observation normalization is not supported)
+        """
+        return BaseBuffer.sample(self, batch_size, env)  # type: ignore[return-value]
+
+    def nbytes(self) -> int:
+        """Bytes held by the stored data (frames, serials, actions, rewards, flags, priorities)."""
+        return sum(value.nbytes for value in self.__dict__.values() if isinstance(value, np.ndarray)) + sum(
+            value.nodes.nbytes for value in self.__dict__.values() if isinstance(value, SumTree)
+        )
+
+
+class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
+    """
+    The paper's prioritized replay by *surprise* (IV-C, last paragraph), on top of
+    :class:`HDCReplayBuffer`.
+
+    - When a transition is stored, its surprise ``|q_true - q_pred|`` under the current action
+      hypervectors is computed (HDCQ attaches the function) and sets its priority
+      ``p = (surprise + epsilon) ** alpha``.
+    - ``sample`` draws transitions with probability ``P(i) = p_i / sum_k p_k`` from a vectorized
+      sum-tree and returns importance-sampling weights ``w_i = (N * P(i)) ** -beta / max_batch(w)``;
+      HDCQ multiplies its learning rate by ``w`` (the paper multiplies the weights with ``beta``).
+    - After each train step HDCQ calls :meth:`update_priorities` with the new surprises.
+    - ``beta`` is annealed linearly from ``importance_exponent`` to ``importance_exponent_final`` as
+      training progresses (:meth:`anneal`).
+
+    :param buffer_size: max number of transitions (per env, as in SB3)
+    :param observation_space: observation space
+    :param action_space: action space (Discrete)
+    :param device: PyTorch device of the sampled tensors
+    :param n_envs: number of parallel environments
+    :param optimize_memory_usage: not supported; must be False
+    :param handle_timeout_termination: treat ``TimeLimit.truncated`` as non-terminal (bootstrap)
+    :param alpha: priority exponent (0 gives uniform sampling)
+    :param importance_exponent: initial importance-sampling exponent ``beta``
+    :param importance_exponent_final: ``beta`` at the end of training
+    :param epsilon: added to the surprise so that no transition has zero probability
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        alpha: float = 0.6,
+        importance_exponent: float = 0.4,
+        importance_exponent_final: float = 1.0,
+        epsilon: float = 1e-2,
+    ) -> None:
+        super().__init__(
+            buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage, handle_timeout_termination
+        )
+        if alpha < 0 or epsilon <= 0:
+            raise ValueError(f"Need alpha >= 0 and epsilon > 0, got alpha={alpha}, epsilon={epsilon}")
+        self.alpha = alpha
+        self.importance_exponent_initial = importance_exponent
+        self.importance_exponent_final = importance_exponent_final
+        self.importance_exponent = importance_exponent
+        self.epsilon = epsilon
+        self.tree = SumTree(self.buffer_size * self.n_envs)
+        self.surprise_fn: Any = None
+
+    def attach(self, encoder: HDEncoder, surprise_fn: Any = None) -> None:  # type: ignore[override]
+        """
+        :param encoder: the policy's encoder
+        :param surprise_fn: ``f(encodings, actions, rewards, dones, next_encodings) -> |q_true - q_pred|``
+            (tensors; ``dones`` already exclude timeouts). Without it, new transitions get the
+            largest priority seen so far.
+        """
+        super().attach(encoder)
+        self.surprise_fn = surprise_fn
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        state["surprise_fn"] = None
+        return state
+
+    def priority(self, surprise: np.ndarray | th.Tensor) -> np.ndarray:
+        """``(surprise + epsilon) ** alpha``."""
+        if isinstance(surprise, th.Tensor):
+            surprise = surprise.detach().cpu().numpy()
+        return (np.abs(np.asarray(surprise, dtype=np.float64)) + self.epsilon) ** self.alpha
+
+    def _on_add(self, pos: int, encodings: th.Tensor, next_encodings: th.Tensor) -> None:
+        flat = pos * self.n_envs + np.arange(self.n_envs)
+        if self.surprise_fn is None:
+            live = self.tree[np.arange(self.size() * self.n_envs)] if self.size() else np.ones(1)
+            priorities = np.full(self.n_envs, max(float(live.max()), self.priority(np.zeros(1))[0]))
+        else:
+            dones = self.dones[pos] * (1 - self.timeouts[pos])
+            device = encodings.device
+            surprise = self.surprise_fn(
+                encodings,
+                th.as_tensor(self.actions[pos], device=device),
+                th.as_tensor(self.rewards[pos].reshape(-1, 1), device=device),
+                th.as_tensor(dones.reshape(-1, 1), device=device),
+                next_encodings,
+            )
+            priorities = self.priority(surprise.reshape(-1))
+        self.tree.update(flat, priorities)
+
+    def anneal(self, progress_remaining: float) -> None:
+        """Set ``beta`` for the training progress (``progress_remaining`` goes from 1 to 0)."""
+        progress = min(max(1.0 - progress_remaining, 0.0), 1.0)
+        self.importance_exponent = self.importance_exponent_initial + progress * (
+            self.importance_exponent_final - self.importance_exponent_initial
+        )
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> HDCReplayBufferSamples:  # type: ignore[override]
+        """
+        Sample a batch proportionally to priority, with importance-sampling weights.
+
+        :param batch_size: number of transitions
+        :param env: a ``VecNormalize`` wrapper or None (observation normalization is not supported)
+        """
+        if env is not None and getattr(env, "norm_obs", False):
+            return self._get_samples(np.zeros(1, dtype=np.int64), env)  # raises the clear error
+        if self.size() == 0:
+            raise ValueError("Cannot sample from an empty replay buffer")
+        flat = self.tree.sample(batch_size)
+        probabilities = self.tree[flat] / self.tree.total
+        n_stored = self.size() * self.n_envs
+        weights = (n_stored * probabilities) ** -self.importance_exponent
+        weights /= weights.max()
+        batch_inds, env_indices = np.divmod(flat, self.n_envs)
+        return self._samples(batch_inds, env_indices, self.to_torch(weights.reshape(-1, 1).astype(np.float32)))
+
+    def update_priorities(self, indices: np.ndarray, surprise: np.ndarray | th.Tensor) -> None:
+        """
+        Set the priorities of sampled transitions from their new surprise ``|q_true - q_pred|``.
+
+        :param indices: the ``indices`` field of the sampled batch
+        :param surprise: new surprise per sampled transition
+        """
+        self.tree.update(np.asarray(indices), self.priority(np.asarray(surprise).reshape(-1)))
+
+    def reset(self) -> None:
+        super().reset()
+        if hasattr(self, "tree"):
+            self.tree = SumTree(self.buffer_size * self.n_envs)
+
+
+def encoder_fingerprint(encoder: HDEncoder) -> str:
+    """A short digest of an encoder's class, shape parameters and random bases."""
+    import hashlib
+
+    digest = hashlib.sha1(f"{type(encoder).__name__}:{encoder.dim}:{encoder.history}".encode())
+    for name, tensor in sorted(encoder.state_dict().items()):
+        digest.update(name.encode())
+        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    return digest.hexdigest()

@@ -1,0 +1,526 @@
+"""
+Hypervector encoders: observation -> encoded hypervector ``E``.
+
+Every encoder splits an observation into ``history`` *frames* (newest first), maps each frame to
+a bipolar hypervector ``H`` (:meth:`HDEncoder.encode_frames`) and bundles the frames with
+permutation (paper IV-A, last paragraph)::
+
+    E_t = H^t + rho^1(H^(t-1)) + ... + rho^(L-1)(H^(t-L+1)),     rho = cyclic shift by one
+
+``E`` is returned scaled by ``1 / sqrt(L * D)`` so that ``<E, E>`` is about 1 whatever ``D`` and
+``L``: the learning rates of HDCQ and HDCImitation then do not depend on the dimension.
+
+Encoders:
+
+- :class:`CircularEncoder`: the paper's circular encoding of LiDAR scans (IV-A).
+- :class:`RFFEncoder`: random Fourier features for any flat ``Box`` observation.
+- :class:`DiscreteEncoder`: one random hypervector per value of a ``Discrete`` observation.
+- :class:`LevelEncoder`: the encoding of the older HDC robot work the paper compares against
+  (random value hypervector per quantised level, bound to a random position hypervector,
+  bundled over features).
+
+The frame hypervectors are what the HDC replay buffers store (bit-packed);
+:func:`sb3_hdc.hypervectors.bundle_packed` rebuilds ``E`` from them. :class:`TemporalWindow`
+updates ``E`` incrementally when one new scan arrives (the robot's inference path).
+"""
+
+import math
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from torch import nn
+
+from sb3_hdc.hypervectors import bipolarize, check_packable, permute, random_bipolar
+
+
+def _check_finite(x: th.Tensor, what: str) -> None:
+    if x.is_floating_point() and not bool(th.isfinite(x).all()):
+        bad = (~th.isfinite(x)).nonzero()[0].tolist()
+        raise ValueError(
+            f"{what} contains NaN or inf (first at index {bad}). HDC encoders need finite values: "
+            "replace LiDAR no-returns by the maximum range before encoding."
+        )
+
+
+class HDEncoder(nn.Module):
+    """
+    Base class of the hypervector encoders.
+
+    :param dim: hypervector dimension ``D`` (a multiple of 8, so frames can be stored bit-packed)
+    :param history: number of frames ``L`` bundled into one encoding
+    :param frame_shape: shape of one frame (one row of the observation)
+    """
+
+    def __init__(self, dim: int, history: int, frame_shape: tuple[int, ...]) -> None:
+        super().__init__()
+        check_packable(dim)
+        if history < 1:
+            raise ValueError(f"history (L) must be >= 1, got {history}")
+        self.dim = int(dim)
+        self.history = int(history)
+        self.frame_shape = tuple(frame_shape)
+
+    @property
+    def scale(self) -> float:
+        """Factor applied to the bundled encoding so that ``<E, E>`` is about 1."""
+        return 1.0 / math.sqrt(self.history * self.dim)
+
+    def frames(self, obs: th.Tensor) -> th.Tensor:
+        """
+        Split a batch of observations into frames, newest first.
+
+        :param obs: batch of observations ``(B, *obs_shape)``
+        :return: ``(B, L, *frame_shape)``
+        """
+        return obs.reshape(obs.shape[0], 1, *self.frame_shape)
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        """
+        Encode frames into bipolar hypervectors ``H``.
+
+        :param frames: ``(N, *frame_shape)``
+        :return: float32 tensor of +1/-1, ``(N, D)``
+        """
+        raise NotImplementedError
+
+    @staticmethod
+    def temporal_sum(frame_hvs: th.Tensor) -> th.Tensor:
+        """
+        Temporal bundling with permutation, unscaled: ``sum_l rho^l(H_l)`` (integer-valued).
+
+        :param frame_hvs: ``(B, L, D)`` frame hypervectors, newest first
+        :return: ``(B, D)``
+        """
+        total = frame_hvs[:, 0].clone()
+        for lag in range(1, frame_hvs.shape[1]):
+            total += permute(frame_hvs[:, lag], lag)
+        return total
+
+    def bundle(self, frame_hvs: th.Tensor) -> th.Tensor:
+        """
+        The encoding ``E``: :meth:`temporal_sum` scaled by :attr:`scale`.
+
+        :param frame_hvs: ``(B, L, D)`` frame hypervectors, newest first
+        :return: ``(B, D)`` encodings
+        """
+        return self.temporal_sum(frame_hvs) * self.scale
+
+    def slide(self, temporal_sum: th.Tensor, newest: th.Tensor, oldest: th.Tensor) -> th.Tensor:
+        """
+        Streaming update of a bundle when a new frame arrives and the oldest leaves the window::
+
+            E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))
+
+        It works on unscaled (integer-valued) sums, so that a long stream accumulates no rounding.
+
+        :param temporal_sum: unscaled ``E_t`` (:meth:`temporal_sum`), ``(B, D)``
+        :param newest: frame hypervectors ``H_(t+1)``, ``(B, D)``
+        :param oldest: frame hypervectors ``H_(t-L+1)`` (the oldest frame of ``E_t``), ``(B, D)``
+        :return: unscaled ``E_(t+1)``
+        """
+        return newest + permute(temporal_sum, 1) - permute(oldest, self.history)
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """
+        Encode a batch of observations.
+
+        :param obs: ``(B, *obs_shape)``
+        :return: ``(B, D)`` encodings ``E``
+        """
+        frames = self.frames(obs)
+        batch = frames.shape[0]
+        frame_hvs = self.encode_frames(frames.reshape(batch * self.history, *self.frame_shape))
+        return self.bundle(frame_hvs.reshape(batch, self.history, self.dim))
+
+    def stream(self) -> "TemporalWindow":
+        """A :class:`TemporalWindow` for encoding one new frame at a time."""
+        return TemporalWindow(self)
+
+    def extra_repr(self) -> str:
+        return f"dim={self.dim}, history={self.history}, frame_shape={self.frame_shape}"
+
+
+def _input_scale(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Per-feature scale 1/half-range for bounded features, 1 for unbounded ones."""
+    half_range = (high.astype(np.float64) - low.astype(np.float64)) / 2.0
+    finite = np.isfinite(half_range) & (half_range > 0)
+    return np.where(finite, 1.0 / np.where(finite, half_range, 1.0), 1.0).astype(np.float32)
+
+
+class CircularEncoder(HDEncoder):
+    """
+    The paper's circular encoding of LiDAR scans (section IV-A).
+
+    A scan of ``F`` beams ``f`` (beam 0 ahead, counter-clockwise) is scaled to ``x = f / max_range``
+    and projected on base hypervectors ``B_i``; then ``H = sign(cos(bandwidth * sum_i x_i B_i + b))``.
+
+    Base hypervectors come from ``C = ceil(F / kappa)`` Gaussian *pivots* ``P_j``
+    (random Fourier features): beam ``i = j * kappa + lambda`` takes its first
+    ``floor((1 - lambda / kappa) * D)`` components from pivot ``j`` and the rest from pivot ``j + 1``;
+    the last segment interpolates to pivot 0, so beams ``0`` and ``F - 1`` are similar (the scan is
+    circular). Beams ``kappa`` apart share nothing but their pivot.
+
+    Choices the paper leaves open: the phase offset ``b ~ U[0, 2 pi)`` per component (without it
+    ``cos`` is even and nearly always positive), the input scaling by ``max_range`` and
+    ``bandwidth``, and the tie-break ``sign(0) = +1``.
+
+    The projection uses the pivot structure (:meth:`projection`): per scan it costs ``C * D + F``
+    instead of the ``F * D`` of the dense form (:meth:`reference_projection`).
+
+    :param n_features: beams per scan ``F``
+    :param dim: hypervector dimension ``D``
+    :param kappa: beams per pivot segment
+    :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
+    :param bandwidth: multiplies the projection (inverse kernel length scale, in units of ``max_range``)
+    :param max_range: range that maps to 1 before projecting
+    """
+
+    def __init__(
+        self,
+        n_features: int,
+        dim: int = 10_000,
+        kappa: int = 10,
+        history: int = 1,
+        bandwidth: float = 1.0,
+        max_range: float = 1.0,
+    ) -> None:
+        super().__init__(dim, history, (n_features,))
+        if kappa < 1 or kappa > n_features:
+            raise ValueError(f"kappa must be in [1, n_features={n_features}], got {kappa}")
+        if not (max_range > 0 and math.isfinite(max_range)):
+            raise ValueError(f"max_range must be positive and finite, got {max_range}")
+        self.n_features = int(n_features)
+        self.kappa = int(kappa)
+        self.n_pivots = math.ceil(n_features / kappa)
+        self.bandwidth = float(bandwidth)
+        self.max_range = float(max_range)
+        self.register_buffer("pivots", th.randn(self.n_pivots, dim))
+        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
+        # Component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda].
+        self._cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
+
+    def frames(self, obs: th.Tensor) -> th.Tensor:
+        if obs.dim() == 2:  # (B, F): one scan per observation
+            obs = obs[:, None]
+        if obs.dim() != 3 or obs.shape[-1] != self.n_features or obs.shape[1] < self.history:
+            raise ValueError(
+                f"CircularEncoder expects scans of shape (B, F={self.n_features}) or stacks "
+                f"(B, rows>={self.history}, F={self.n_features}), got {tuple(obs.shape)}"
+            )
+        return obs[:, : self.history]
+
+    def _segment_sums(self, x: th.Tensor) -> th.Tensor:
+        """``W[b, j, k]``: weight of pivot ``j`` on the components of interval ``k``."""
+        n_padded = self.n_pivots * self.kappa
+        x = nn.functional.pad(x, (0, n_padded - self.n_features)).reshape(x.shape[0], self.n_pivots, self.kappa)
+        prefix = x.cumsum(dim=-1)  # prefix[b, j, k]: beams lambda <= k of segment j (use pivot j)
+        total = prefix[..., -1:]
+        # beams lambda > k of segment j-1 use pivot j as their "next" pivot (wraps: C-1 -> 0)
+        return prefix + th.roll(total - prefix, shifts=1, dims=1)
+
+    def projection(self, scans: th.Tensor) -> th.Tensor:
+        """
+        ``sum_i x_i B_i`` through the pivots, in ``C * D + F`` operations per scan.
+
+        :param scans: ``(N, F)`` ranges
+        :return: ``(N, D)``
+        """
+        weights = self._segment_sums(scans / self.max_range)
+        out = scans.new_empty(scans.shape[0], self.dim)
+        for k in range(self.kappa):
+            lo, hi = self._cuts[k + 1], self._cuts[k]
+            if hi > lo:
+                out[:, lo:hi] = weights[:, :, k] @ self.pivots[:, lo:hi]
+        return out
+
+    def reference_base_hypervectors(self) -> th.Tensor:
+        """The ``F`` base hypervectors ``B_i`` written out densely, ``(F, D)`` (for tests and docs)."""
+        bases = self.pivots.new_empty(self.n_features, self.dim)
+        for i in range(self.n_features):
+            j, lam = divmod(i, self.kappa)
+            cut = self._cuts[lam]
+            bases[i, :cut] = self.pivots[j, :cut]
+            bases[i, cut:] = self.pivots[(j + 1) % self.n_pivots, cut:]
+        return bases
+
+    def reference_projection(self, scans: th.Tensor) -> th.Tensor:
+        """Dense ``x @ B`` in ``F * D`` operations; :meth:`projection` must match it."""
+        return (scans / self.max_range) @ self.reference_base_hypervectors()
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        frames = frames.float()
+        _check_finite(frames, "LiDAR scan")
+        return bipolarize(th.cos(self.bandwidth * self.projection(frames) + self.phase))
+
+    def extra_repr(self) -> str:
+        return f"{super().extra_repr()}, kappa={self.kappa}, pivots={self.n_pivots}, bandwidth={self.bandwidth}"
+
+
+class RFFEncoder(HDEncoder):
+    """
+    Random Fourier features for a flat ``Box`` observation: ``H = sign(cos(bandwidth * (x * s) W + b))``.
+
+    ``W`` is Gaussian, ``b ~ U[0, 2 pi)``, ``s`` scales bounded features by the inverse of their
+    half-range (unbounded features are left as they are). ``history`` is 1: the whole
+    observation is one frame.
+
+    :param n_features: size of the flattened observation
+    :param dim: hypervector dimension ``D``
+    :param bandwidth: inverse kernel length scale (in scaled units)
+    :param input_scale: per-feature scale ``s`` (default 1)
+    """
+
+    def __init__(
+        self,
+        n_features: int,
+        dim: int = 10_000,
+        bandwidth: float = 1.0,
+        input_scale: np.ndarray | None = None,
+    ) -> None:
+        super().__init__(dim, 1, (n_features,))
+        self.n_features = int(n_features)
+        self.bandwidth = float(bandwidth)
+        scale = th.ones(n_features) if input_scale is None else th.as_tensor(input_scale, dtype=th.float32)
+        self.register_buffer("input_scale", scale.reshape(n_features))
+        self.register_buffer("projection_matrix", th.randn(n_features, dim))
+        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
+
+    def frames(self, obs: th.Tensor) -> th.Tensor:
+        return obs.reshape(obs.shape[0], 1, self.n_features)
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        frames = frames.float()
+        _check_finite(frames, "Observation")
+        return bipolarize(th.cos(self.bandwidth * (frames * self.input_scale) @ self.projection_matrix + self.phase))
+
+
+class DiscreteEncoder(HDEncoder):
+    """
+    ``Discrete(n)`` observations: one random bipolar hypervector per value (a codebook).
+
+    :param n_values: number of observation values ``n``
+    :param dim: hypervector dimension ``D``
+    :param start: the space's ``start`` (lowest value)
+    """
+
+    def __init__(self, n_values: int, dim: int = 10_000, start: int = 0) -> None:
+        super().__init__(dim, 1, ())
+        self.n_values = int(n_values)
+        self.start = int(start)
+        self.register_buffer("codebook", random_bipolar(n_values, dim))
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        index = frames.reshape(-1).long() - self.start
+        if index.numel() and (int(index.min()) < 0 or int(index.max()) >= self.n_values):
+            raise ValueError(
+                f"Discrete observation out of range: accepted {self.start}..{self.start + self.n_values - 1}, "
+                f"got values in [{int(index.min()) + self.start}, {int(index.max()) + self.start}]"
+            )
+        return self.codebook[index]
+
+
+class LevelEncoder(HDEncoder):
+    """
+    The baseline encoding of the older HDC robot work (paper IV-A, [13]):
+    ``H = sign(sum_i V_(q(f_i)) * B_i)``, with ``q`` quantising each feature into ``levels`` bins
+    over ``[low, high]``, ``V`` an independent random hypervector per level and ``B_i`` a random
+    hypervector per feature position. Features are treated as independent.
+
+    Frames are the rows of a ``(rows, F)`` observation (newest ``history`` of them) or the whole
+    flat observation.
+
+    :param n_features: features per frame ``F``
+    :param low: lowest value (per feature or scalar); lower values go to the first level
+    :param high: highest value; higher values go to the last level
+    :param dim: hypervector dimension ``D``
+    :param levels: number of quantisation levels
+    :param history: frames bundled per observation
+    """
+
+    def __init__(
+        self,
+        n_features: int,
+        low: float | np.ndarray,
+        high: float | np.ndarray,
+        dim: int = 10_000,
+        levels: int = 16,
+        history: int = 1,
+    ) -> None:
+        super().__init__(dim, history, (n_features,))
+        low_arr = np.broadcast_to(np.asarray(low, dtype=np.float32), (n_features,))
+        high_arr = np.broadcast_to(np.asarray(high, dtype=np.float32), (n_features,))
+        if not (np.all(np.isfinite(low_arr)) and np.all(np.isfinite(high_arr)) and np.all(high_arr > low_arr)):
+            raise ValueError("LevelEncoder needs finite bounds with high > low for every feature")
+        if levels < 2:
+            raise ValueError(f"levels must be >= 2, got {levels}")
+        self.n_features = int(n_features)
+        self.levels = int(levels)
+        self.register_buffer("low", th.as_tensor(low_arr.copy()))
+        self.register_buffer("high", th.as_tensor(high_arr.copy()))
+        self.register_buffer("level_hypervectors", random_bipolar(levels, dim))
+        self.register_buffer("position_hypervectors", random_bipolar(n_features, dim))
+
+    def frames(self, obs: th.Tensor) -> th.Tensor:
+        if obs.dim() == 3 and obs.shape[-1] == self.n_features and obs.shape[1] >= self.history:
+            return obs[:, : self.history]
+        if self.history == 1 and obs[0].numel() == self.n_features:
+            return obs.reshape(obs.shape[0], 1, self.n_features)
+        raise ValueError(
+            f"LevelEncoder expects (B, {self.n_features}) or (B, rows>={self.history}, {self.n_features}), "
+            f"got {tuple(obs.shape)}"
+        )
+
+    def quantise(self, frames: th.Tensor) -> th.Tensor:
+        """Level index in ``[0, levels)`` of every feature."""
+        unit = (frames - self.low) / (self.high - self.low)
+        return (unit * self.levels).long().clamp_(0, self.levels - 1)
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        frames = frames.float()
+        _check_finite(frames, "Observation")
+        bound = self.level_hypervectors[self.quantise(frames)] * self.position_hypervectors
+        return bipolarize(bound.sum(dim=1))
+
+
+class TemporalWindow:
+    """
+    Incremental temporal bundling for a stream of frames (a robot receiving one scan at a time).
+
+    With a ring of the last ``L`` frame hypervectors, a new frame updates the bundle exactly in
+    ``O(L * D)`` work without re-encoding old frames::
+
+        E_t = H_t + rho(E_(t-1)) - rho^L(H_(t-L))
+
+    The result always equals the batched :meth:`HDEncoder.forward` of the stacked observation.
+
+    :param encoder: the encoder whose frames are bundled
+    """
+
+    def __init__(self, encoder: HDEncoder) -> None:
+        self.encoder = encoder
+        self._frames: th.Tensor | None = None  # (L, D), newest first
+        self._sum: th.Tensor | None = None  # unscaled, exact
+
+    def reset(self, observation: np.ndarray | th.Tensor) -> th.Tensor:
+        """
+        Start the window from a full observation (e.g. the first stacked scan of an episode).
+
+        :param observation: one observation, ``obs_shape``
+        :return: the scaled encoding ``(D,)``
+        """
+        obs = th.as_tensor(np.asarray(observation), device=self.encoder_device).unsqueeze(0)
+        frames = self.encoder.frames(obs)[0]
+        self._frames = self.encoder.encode_frames(frames)
+        self._sum = self.encoder.temporal_sum(self._frames[None])[0]
+        return self._sum * self.encoder.scale
+
+    @property
+    def encoder_device(self) -> th.device:
+        return next(iter(self.encoder.buffers())).device
+
+    def push(self, frame: np.ndarray | th.Tensor) -> th.Tensor:
+        """
+        Add the newest frame (one scan) and drop the oldest.
+
+        :param frame: one frame, ``frame_shape``
+        :return: the scaled encoding ``(D,)``
+        """
+        if self._frames is None or self._sum is None:
+            raise RuntimeError("Call reset(observation) before push(frame)")
+        frame_tensor = th.as_tensor(np.asarray(frame), device=self._frames.device)
+        if frame_tensor.shape != self.encoder.frame_shape:
+            raise ValueError(f"push expects one frame of shape {self.encoder.frame_shape}, got {tuple(frame_tensor.shape)}")
+        new = self.encoder.encode_frames(frame_tensor[None])[0]
+        self._sum = self.encoder.slide(self._sum[None], new[None], self._frames[-1][None])[0]
+        self._frames = th.cat([new[None], self._frames[:-1]], dim=0)
+        return self._sum * self.encoder.scale
+
+
+ENCODERS: dict[str, type[HDEncoder]] = {
+    "circular": CircularEncoder,
+    "rff": RFFEncoder,
+    "discrete": DiscreteEncoder,
+    "level": LevelEncoder,
+}
+
+
+def _unsupported(space: spaces.Space) -> ValueError:
+    return ValueError(
+        f"Unsupported observation space {space}. HDC encoders accept: Box of shape (F,) (random Fourier "
+        "features) or (L, F) (LiDAR scan history, circular encoding), and Discrete. Dict, Tuple, "
+        "MultiDiscrete, MultiBinary and image spaces are not supported; flatten them with a wrapper."
+    )
+
+
+def make_encoder(
+    observation_space: spaces.Space,
+    encoder: str | type[HDEncoder] = "auto",
+    dim: int = 10_000,
+    kappa: int | None = None,
+    history: int | None = None,
+    **encoder_kwargs: Any,
+) -> HDEncoder:
+    """
+    Build the encoder for an observation space.
+
+    ``"auto"`` picks :class:`CircularEncoder` for a 2-D ``Box`` ``(L, F)`` (a stack of LiDAR scans,
+    newest first), :class:`RFFEncoder` for a 1-D ``Box`` and :class:`DiscreteEncoder` for ``Discrete``.
+
+    :param observation_space: the environment's observation space
+    :param encoder: ``"auto"``, a name from :data:`ENCODERS` or an :class:`HDEncoder` subclass
+    :param dim: hypervector dimension ``D``
+    :param kappa: beams per pivot (circular encoder only; default 10)
+    :param history: frames ``L`` to bundle (circular/level encoders; default all rows of the observation)
+    :param encoder_kwargs: further keyword arguments of the encoder class (e.g. ``bandwidth``)
+    :return: the encoder
+    """
+    if isinstance(observation_space, spaces.Discrete):
+        kind = "discrete"
+    elif isinstance(observation_space, spaces.Box) and len(observation_space.shape) in (1, 2):
+        kind = "circular" if len(observation_space.shape) == 2 else "rff"
+    else:
+        raise _unsupported(observation_space)
+    if encoder == "auto":
+        encoder = kind
+    encoder_class = ENCODERS.get(encoder) if isinstance(encoder, str) else encoder
+    if encoder_class is None:
+        raise ValueError(f"Unknown encoder {encoder!r}; accepted: 'auto', {', '.join(map(repr, ENCODERS))}")
+
+    def reject(name: str, value: Any) -> None:
+        if value is not None:
+            raise ValueError(f"{name}={value} is not used by {encoder_class.__name__}")
+
+    if encoder_class is DiscreteEncoder:
+        if not isinstance(observation_space, spaces.Discrete):
+            raise ValueError(f"DiscreteEncoder needs a Discrete observation space, got {observation_space}")
+        reject("kappa", kappa)
+        reject("history", history)
+        return DiscreteEncoder(int(observation_space.n), dim=dim, start=int(observation_space.start), **encoder_kwargs)
+    if not isinstance(observation_space, spaces.Box):
+        raise _unsupported(observation_space)
+    shape = observation_space.shape
+    low, high = observation_space.low, observation_space.high
+    if encoder_class is RFFEncoder:
+        reject("kappa", kappa)
+        reject("history", history)
+        encoder_kwargs.setdefault("input_scale", _input_scale(low.reshape(-1), high.reshape(-1)))
+        return RFFEncoder(int(np.prod(shape)), dim=dim, **encoder_kwargs)
+    rows, n_features = (1, shape[0]) if len(shape) == 1 else shape
+    history = rows if history is None else history
+    if not 1 <= history <= rows:
+        raise ValueError(f"history must be in [1, {rows}] for observations of shape {shape}, got {history}")
+    if encoder_class is CircularEncoder:
+        if "max_range" not in encoder_kwargs:
+            finite_high = high[np.isfinite(high)]
+            has_range = finite_high.size > 0 and finite_high.max() > 0
+            encoder_kwargs["max_range"] = float(finite_high.max()) if has_range else 1.0
+        kappa = 10 if kappa is None else kappa
+        return CircularEncoder(n_features, dim=dim, kappa=kappa, history=history, **encoder_kwargs)
+    if encoder_class is LevelEncoder:
+        reject("kappa", kappa)
+        encoder_kwargs.setdefault("low", low.reshape(rows, n_features)[0])
+        encoder_kwargs.setdefault("high", high.reshape(rows, n_features)[0])
+        return LevelEncoder(n_features, dim=dim, history=history, **encoder_kwargs)
+    return encoder_class(observation_space=observation_space, dim=dim, kappa=kappa, history=history, **encoder_kwargs)

@@ -1,0 +1,294 @@
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import LinearSchedule
+
+from sb3_hdc.buffers import HDCReplayBuffer, PrioritizedHDCReplayBuffer
+from sb3_hdc.hdcq.policies import HDCPolicy
+
+SelfHDCQ = TypeVar("SelfHDCQ", bound="HDCQ")
+
+
+class HDCQ(OffPolicyAlgorithm):
+    """
+    HDC Q-learning (ReactHD's HDC-RL, paper section IV-C).
+
+    The Q-function is a set of action hypervectors ``A`` (see :class:`~sb3_hdc.HDCPolicy`),
+    learned in closed form, with a target copy ``A'``, epsilon-greedy exploration and prioritized
+    replay by surprise (:class:`~sb3_hdc.PrioritizedHDCReplayBuffer`). One gradient step on a
+    mini-batch ``M`` of encoded transitions is::
+
+        q_pred   = <A_(a_t), E_t>
+        q_true   = r_t + gamma * max_a <A'_a, E_(t+1)>        (no bootstrap on termination)
+        A_(a_t) += beta * w * (q_true - q_pred) * E_t           (mean over M)
+
+    with ``beta`` the learning rate and ``w`` the importance-sampling weight. Averaging over the
+    mini-batch makes this SGD on ``mean(w * (q_true - q_pred)^2) / 2``; with ``batch_size=1`` it
+    is exactly the paper's per-sample rule. ``E`` is scaled to unit norm (see
+    :mod:`sb3_hdc.encoders`), so ``learning_rate`` does not depend on ``D``.
+
+    ``HDCQ("LidarEnv")`` builds the default policy for a registered env id; ``HDCQ("HDCPolicy", env)``
+    and keywords work as in SB3.
+
+    :param policy: The policy model to use (``"HDCPolicy"``), or an env id (then ``env`` must be None)
+    :param env: The environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: ``beta``, the step size of the closed-form update (a float, or a function
+        of the remaining progress from 1 to 0)
+    :param buffer_size: size of the replay buffer
+    :param learning_starts: how many steps of the model to collect transitions for before learning starts
+    :param batch_size: Minibatch size for each gradient update
+    :param gamma: the discount factor
+    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
+        like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
+        Set to ``-1`` means to do as many gradient steps as steps done in the environment
+        during the rollout.
+    :param replay_buffer_class: Replay buffer class to use. Default :class:`~sb3_hdc.PrioritizedHDCReplayBuffer`;
+        :class:`~sb3_hdc.HDCReplayBuffer` samples uniformly (the paper's ablation without PER);
+        SB3's ``ReplayBuffer`` also works (uniform, raw observations re-encoded at every step: slower).
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
+        (e.g. ``alpha``, ``importance_exponent`` of the prioritized buffer).
+    :param target_update_interval: update the target hypervectors ``A' <- A`` every
+        ``target_update_interval`` environment steps.
+    :param exploration_fraction: fraction of entire training period over which the exploration rate is reduced
+    :param exploration_initial_eps: initial value of random action probability
+    :param exploration_final_eps: final value of random action probability
+    :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
+        the reported success rate, mean episode length, and mean reward over
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation: ``encoder``,
+        ``dim`` (D), ``kappa``, ``history`` (L), ``encoder_kwargs`` (see :class:`~sb3_hdc.HDCPolicy`)
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
+        debug messages
+    :param seed: Seed for the pseudo random generators (also draws the encoder's bases)
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+        Setting it to auto, the code will be run on the GPU if possible.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"HDCPolicy": HDCPolicy}
+    exploration_schedule: Schedule
+    policy: HDCPolicy
+
+    def __init__(
+        self,
+        policy: str | type[HDCPolicy] = "HDCPolicy",
+        env: GymEnv | str | None = None,
+        learning_rate: float | Schedule = 0.05,
+        buffer_size: int = 100_000,
+        learning_starts: int = 1000,
+        batch_size: int = 64,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        target_update_interval: int = 500,
+        exploration_fraction: float = 0.1,
+        exploration_initial_eps: float = 1.0,
+        exploration_final_eps: float = 0.05,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if env is None and isinstance(policy, str) and policy not in self.policy_aliases:
+            # HDCQ("LidarEnv"): the only positional argument is an env id
+            policy, env = "HDCPolicy", policy
+        if replay_buffer_class is None:
+            replay_buffer_class = PrioritizedHDCReplayBuffer
+        if not (isinstance(replay_buffer_class, type) and issubclass(replay_buffer_class, ReplayBuffer)) or issubclass(
+            replay_buffer_class, DictReplayBuffer
+        ):
+            raise ValueError(
+                f"replay_buffer_class must be a (non-Dict) ReplayBuffer subclass, got {replay_buffer_class}; "
+                "accepted: PrioritizedHDCReplayBuffer (default), HDCReplayBuffer, ReplayBuffer"
+            )
+        super().__init__(
+            policy,
+            env,  # type: ignore[arg-type]
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau=1.0,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=None,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=False,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Discrete,),
+            support_multi_env=True,
+        )
+        self.exploration_initial_eps = exploration_initial_eps
+        self.exploration_final_eps = exploration_final_eps
+        self.exploration_fraction = exploration_fraction
+        self.target_update_interval = target_update_interval
+        # For updating the target hypervectors with multiple envs:
+        self._n_calls = 0
+        # "epsilon" for the epsilon-greedy exploration
+        self.exploration_rate = 0.0
+
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self._attach_replay_buffer()
+        self.exploration_schedule = LinearSchedule(
+            self.exploration_initial_eps,
+            self.exploration_final_eps,
+            self.exploration_fraction,
+        )
+        if self.n_envs > 1 and self.n_envs > self.target_update_interval:
+            warnings.warn(
+                "The number of environments used is greater than the target network "
+                f"update interval ({self.n_envs} > {self.target_update_interval}), "
+                "therefore the target network will be updated after each call to env.step() "
+                f"which corresponds to {self.n_envs} steps.",
+                stacklevel=2,
+            )
+
+    def _attach_replay_buffer(self) -> None:
+        """Give the HDC buffer the encoder (and the surprise function) it needs to store encodings."""
+        if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
+            self.replay_buffer.attach(self.policy.encoder, self._surprise)
+        elif isinstance(self.replay_buffer, HDCReplayBuffer):
+            self.replay_buffer.attach(self.policy.encoder)
+
+    @th.no_grad()
+    def _surprise(
+        self,
+        encodings: th.Tensor,
+        actions: th.Tensor,
+        rewards: th.Tensor,
+        dones: th.Tensor,
+        next_encodings: th.Tensor,
+    ) -> th.Tensor:
+        """The paper's surprise ``|q_true - q_pred|`` of transitions, with the current ``A`` and ``A'``."""
+        return self.policy.td_errors(encodings, actions, rewards, dones, next_encodings, self.gamma).abs()
+
+    def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True) -> None:
+        super().load_replay_buffer(path, truncate_last_traj)
+        self._attach_replay_buffer()
+
+    def _on_step(self) -> None:
+        """
+        Update the exploration rate and target hypervectors if needed.
+        This method is called in ``collect_rollouts()`` after each step in the environment.
+        """
+        self._n_calls += 1
+        # Account for multiple environments: each call to step() corresponds to n_envs transitions
+        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            self.policy.update_target()
+
+        self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    @th.no_grad()
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        self.policy.set_training_mode(True)
+        learning_rate = self.lr_schedule(self._current_progress_remaining)
+        if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
+            self.replay_buffer.anneal(self._current_progress_remaining)
+        action_hypervectors = self.policy.action_hypervectors
+
+        losses, surprises = [], []
+        for _ in range(gradient_steps):
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            if isinstance(self.replay_buffer, HDCReplayBuffer):
+                encodings, next_encodings = replay_data.observations, replay_data.next_observations
+            else:  # raw observations from SB3's ReplayBuffer
+                encodings = self.policy.encode(replay_data.observations)
+                next_encodings = self.policy.encode(replay_data.next_observations)
+            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+            td_errors = self.policy.td_errors(
+                encodings, replay_data.actions, replay_data.rewards, replay_data.dones, next_encodings, discounts
+            )
+            weights = getattr(replay_data, "weights", None)
+            step = td_errors if weights is None else td_errors * weights.reshape(-1)
+            # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch
+            action_hypervectors.index_add_(
+                0, replay_data.actions.long().reshape(-1), encodings * (learning_rate / len(step) * step)[:, None]
+            )
+            if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
+                self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
+            losses.append(0.5 * float((td_errors**2).mean()))
+            surprises.append(float(td_errors.abs().mean()))
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/learning_rate", learning_rate)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", np.mean(losses))
+        self.logger.record("train/surprise", np.mean(surprises))
+        self.logger.record("train/action_hv_norm", float(action_hypervectors.norm(dim=1).mean()))
+        if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
+            self.logger.record("train/importance_exponent", self.replay_buffer.importance_exponent)
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """
+        Overrides the base_class predict function to include epsilon-greedy exploration.
+
+        :param observation: the input observation
+        :param state: The last states (can be None, used in recurrent policies)
+        :param episode_start: The last masks (can be None, used in recurrent policies)
+        :param deterministic: Whether or not to return deterministic actions.
+        :return: the model's action and the next state
+            (used in recurrent policies)
+        """
+        if not deterministic and np.random.rand() < self.exploration_rate:
+            if self.policy.is_vectorized_observation(observation):
+                n_batch = np.asarray(observation).shape[0]
+                action = np.array([self.action_space.sample() for _ in range(n_batch)])
+            else:
+                action = np.array(self.action_space.sample())
+        else:
+            action, state = self.policy.predict(observation, state, episode_start, deterministic)
+        return action, state
+
+    def learn(
+        self: SelfHDCQ,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "HDCQ",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfHDCQ:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        # No optimizer: the action hypervectors are updated in closed form.
+        return ["policy"], []

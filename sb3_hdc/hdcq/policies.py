@@ -1,0 +1,161 @@
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+
+from sb3_hdc.encoders import HDEncoder, TemporalWindow, make_encoder
+
+
+class HDCPolicy(BasePolicy):
+    """
+    HDC Q-function (paper IV-C): one *action hypervector* ``A_a`` per action, and
+    ``Q(s, a) = <A_a, E(s)>`` with ``E`` the encoder's hypervector of the observation.
+    A target copy ``A'`` gives the bootstrap values. Both start at zero.
+
+    Everything is a torch buffer (no gradients): the action hypervectors are updated in closed
+    form by :class:`~sb3_hdc.HDCQ`.
+
+    :param observation_space: Observation space (Box of shape (F,) or (L, F), or Discrete)
+    :param action_space: Action space (Discrete)
+    :param lr_schedule: learning rate schedule (kept for SB3's interface; HDCQ reads its own)
+    :param encoder: ``"auto"`` (circular for (L, F) scan stacks, RFF for flat Box, codebook for
+        Discrete), ``"circular"``, ``"rff"``, ``"discrete"``, ``"level"`` or an ``HDEncoder`` class
+    :param dim: hypervector dimension ``D`` (default 10000, the paper's)
+    :param kappa: beams per pivot of the circular encoder (default 10)
+    :param history: scans ``L`` bundled per observation (default: all rows of the observation)
+    :param encoder_kwargs: further encoder arguments, e.g. ``dict(bandwidth=2.0)``
+    """
+
+    action_space: spaces.Discrete
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Discrete,
+        lr_schedule: Schedule,
+        encoder: str | type[HDEncoder] = "auto",
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        encoder_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        if not isinstance(action_space, spaces.Discrete):
+            raise ValueError(f"HDCPolicy supports Discrete action spaces only, got {action_space}")
+        super().__init__(observation_space, action_space)
+        self.encoder_name = encoder
+        self.dim = dim
+        self.kappa = kappa
+        self.history = history
+        self.encoder_kwargs = dict(encoder_kwargs or {})
+        self.encoder = make_encoder(observation_space, encoder, dim=dim, kappa=kappa, history=history, **self.encoder_kwargs)
+        n_actions = int(action_space.n)
+        self.register_buffer("action_hypervectors", th.zeros(n_actions, dim))
+        self.register_buffer("target_action_hypervectors", th.zeros(n_actions, dim))
+
+    @property
+    def device(self) -> th.device:
+        """The device of the hypervectors (SB3's default looks at parameters only, and there are none)."""
+        return self.action_hypervectors.device
+
+    def encode(self, obs: PyTorchObs) -> th.Tensor:
+        """Encodings ``E`` of a batch of observations, ``(B, D)``."""
+        assert isinstance(obs, th.Tensor), "HDCPolicy does not support Dict observations"
+        return self.encoder(obs)
+
+    def q_values(self, encodings: th.Tensor) -> th.Tensor:
+        """``<A_a, E>`` for every action, ``(B, n_actions)``."""
+        return encodings @ self.action_hypervectors.T
+
+    def target_q_values(self, encodings: th.Tensor) -> th.Tensor:
+        """``<A'_a, E>`` for every action, ``(B, n_actions)``."""
+        return encodings @ self.target_action_hypervectors.T
+
+    def td_errors(
+        self,
+        encodings: th.Tensor,
+        actions: th.Tensor,
+        rewards: th.Tensor,
+        dones: th.Tensor,
+        next_encodings: th.Tensor,
+        discounts: th.Tensor | float,
+    ) -> th.Tensor:
+        """
+        ``q_true - q_pred`` with ``q_pred = <A_(a_t), E_t>`` and
+        ``q_true = r_t + gamma * (1 - done) * max_a <A'_a, E_(t+1)>`` (no bootstrap on termination).
+
+        :param encodings: ``E_t``, ``(B, D)``
+        :param actions: ``(B, 1)`` action indices
+        :param rewards: ``(B, 1)``
+        :param dones: ``(B, 1)`` termination flags (timeouts already removed)
+        :param next_encodings: ``E_(t+1)``, ``(B, D)``
+        :param discounts: ``gamma`` (or per-sample discounts ``(B, 1)``)
+        :return: ``(B,)``
+        """
+        q_pred = th.gather(self.q_values(encodings), 1, actions.long().reshape(-1, 1))
+        next_q = self.target_q_values(next_encodings).max(dim=1, keepdim=True).values
+        q_true = rewards + (1.0 - dones) * discounts * next_q
+        return (q_true - q_pred).reshape(-1)
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        return self.q_values(self.encode(observation)).argmax(dim=1).reshape(-1)
+
+    def update_target(self) -> None:
+        """``A' <- A``."""
+        self.target_action_hypervectors.copy_(self.action_hypervectors)
+
+    def streaming_actor(self) -> "StreamingActor":
+        """A greedy actor that encodes one new scan per decision (see :class:`StreamingActor`)."""
+        return StreamingActor(self)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            dict(
+                lr_schedule=self._dummy_schedule,
+                encoder=self.encoder_name,
+                dim=self.dim,
+                kappa=self.kappa,
+                history=self.history,
+                encoder_kwargs=self.encoder_kwargs,
+            )
+        )
+        return data
+
+
+class StreamingActor:
+    """
+    Greedy action selection for a robot that receives one scan at a time: the temporal bundle is
+    updated incrementally (:class:`~sb3_hdc.encoders.TemporalWindow`), so a decision costs one scan
+    encoding plus ``n_actions`` dot products, whatever ``L``.
+
+    .. code-block:: python
+
+        actor = model.policy.streaming_actor()
+        action = actor.reset(first_observation)  # full (L, F) stack
+        action = actor.act(new_scan)  # (F,) newest scan only
+
+    :param policy: a trained :class:`HDCPolicy`
+    """
+
+    def __init__(self, policy: HDCPolicy) -> None:
+        self.policy = policy
+        self.window: TemporalWindow = policy.encoder.stream()
+
+    @th.no_grad()
+    def reset(self, observation: np.ndarray) -> int:
+        """Start from a full observation; returns the greedy action for it."""
+        return self._greedy(self.window.reset(observation))
+
+    @th.no_grad()
+    def act(self, scan: np.ndarray) -> int:
+        """Push the newest scan and return the greedy action."""
+        return self._greedy(self.window.push(scan))
+
+    def _greedy(self, encoding: th.Tensor) -> int:
+        return int(th.argmax(self.policy.action_hypervectors @ encoding))

@@ -1,0 +1,160 @@
+"""
+Hypervector primitives (paper section III), in one place.
+
+Hypervectors are bipolar (+1/-1) torch tensors whose last axis is the dimension ``D``.
+
+- bundling  (``+``): element-wise addition, :func:`bundle`
+- binding   (``*``): element-wise multiplication, :func:`bind`
+- permutation ``rho^n``: cyclic shift of the components by ``n``, :func:`permute`
+- similarity: dot product, :func:`similarity`
+
+The replay buffers store bipolar hypervectors bit-packed (one bit per component, numpy
+``uint8``); :func:`pack_bipolar`, :func:`unpack_bipolar` and :func:`permute_packed` work in that
+packed form so that a permutation never needs the unpacked vector.
+"""
+
+import numpy as np
+import torch as th
+
+
+def random_bipolar(n: int, dim: int, generator: th.Generator | None = None) -> th.Tensor:
+    """
+    Draw ``n`` random bipolar hypervectors, i.i.d. uniform over {-1, +1}.
+
+    :param n: number of hypervectors
+    :param dim: dimension ``D``
+    :param generator: torch random generator (for reproducible bases)
+    :return: float32 tensor of shape ``(n, dim)``
+    """
+    bits = th.randint(0, 2, (n, dim), generator=generator, dtype=th.int8)
+    return bits.float() * 2.0 - 1.0
+
+
+def bipolarize(x: th.Tensor) -> th.Tensor:
+    """
+    ``sign(x)`` with the tie-break ``sign(0) = +1``, so the result is always bipolar.
+
+    :param x: any real tensor
+    :return: float tensor of +1/-1, same shape
+    """
+    return th.where(x >= 0, 1.0, -1.0).to(x.dtype if x.is_floating_point() else th.float32)
+
+
+def bind(a: th.Tensor, b: th.Tensor) -> th.Tensor:
+    """Binding: element-wise product; the result is nearly orthogonal to both inputs."""
+    return a * b
+
+
+def bundle(hypervectors: th.Tensor, dim: int = 0) -> th.Tensor:
+    """Bundling: element-wise sum along ``dim``; the result stays similar to each input."""
+    return hypervectors.sum(dim=dim)
+
+
+def permute(hypervector: th.Tensor, shifts: int = 1) -> th.Tensor:
+    """
+    Permutation ``rho^shifts``: cyclic shift of the components (last axis) by ``shifts``.
+
+    ``permute(permute(h, n), -n) == h``, and ``<h, permute(h, n)>`` is about 0 for random ``h``.
+    """
+    return th.roll(hypervector, shifts=shifts, dims=-1)
+
+
+def similarity(a: th.Tensor, b: th.Tensor) -> th.Tensor:
+    """Dot-product similarity along the last axis (broadcasting)."""
+    return (a * b).sum(dim=-1)
+
+
+def cosine_similarity(a: th.Tensor, b: th.Tensor) -> th.Tensor:
+    """Cosine similarity along the last axis: 1 for equal hypervectors, about 0 for random ones."""
+    return th.nn.functional.cosine_similarity(a, b, dim=-1)
+
+
+# --- bit-packed bipolar hypervectors (storage form) -------------------------------------------
+
+
+def check_packable(dim: int) -> None:
+    """Raise a clear error if ``dim`` cannot be bit-packed into whole bytes."""
+    if dim <= 0 or dim % 8 != 0:
+        raise ValueError(f"Hypervector dimension must be a positive multiple of 8 to be stored bit-packed, got {dim}.")
+
+
+def pack_bipolar(hypervectors: th.Tensor | np.ndarray) -> np.ndarray:
+    """
+    Pack bipolar hypervectors into bits (+1 -> 1, -1 -> 0) along the last axis.
+
+    :param hypervectors: bipolar array of shape ``(..., D)`` with ``D % 8 == 0``
+    :return: ``uint8`` array of shape ``(..., D // 8)``
+    """
+    if isinstance(hypervectors, th.Tensor):
+        hypervectors = hypervectors.detach().cpu().numpy()
+    check_packable(hypervectors.shape[-1])
+    return np.packbits(hypervectors > 0, axis=-1)
+
+
+def unpack_bipolar(packed: np.ndarray) -> np.ndarray:
+    """
+    Inverse of :func:`pack_bipolar`.
+
+    :param packed: ``uint8`` array of shape ``(..., D // 8)``
+    :return: float32 bipolar array of shape ``(..., D)``
+    """
+    bipolar = np.unpackbits(packed, axis=-1).astype(np.float32)
+    bipolar *= 2.0
+    bipolar -= 1.0
+    return bipolar
+
+
+def permute_packed(packed: np.ndarray, shifts: int) -> np.ndarray:
+    """
+    ``rho^shifts`` applied to bit-packed hypervectors, without unpacking them.
+
+    Equal to ``pack_bipolar(permute(unpack_bipolar(packed), shifts))``: the byte part of the
+    shift is a byte roll, the remaining ``r < 8`` bits carry over from the neighbouring byte.
+
+    :param packed: ``uint8`` array of shape ``(..., D // 8)``
+    :param shifts: cyclic shift in components (any integer, negative shifts left)
+    :return: ``uint8`` array of the same shape
+    """
+    n_bytes = packed.shape[-1]
+    shifts %= n_bytes * 8
+    byte_shift, bit_shift = divmod(shifts, 8)
+    rolled = np.roll(packed, byte_shift, axis=-1) if byte_shift else packed
+    if bit_shift == 0:
+        return rolled.copy() if rolled is packed else rolled
+    carry = np.roll(rolled, 1, axis=-1)
+    return (rolled >> bit_shift) | (carry << (8 - bit_shift))
+
+
+def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None) -> th.Tensor:
+    """
+    ``sum_l rho^(shifts[l])(H_l)`` of bit-packed bipolar hypervectors, computed without unpacking
+    each one: the packed vectors go through a bit-sliced counter (a carry-save adder on machine
+    words), and only the ``ceil(log2(L + 1))`` bit planes of the count are unpacked.
+
+    :param packed: ``uint8`` array ``(B, L, D // 8)``
+    :param shifts: permutation applied to each of the ``L`` vectors (default ``0, 1, ..., L - 1``)
+    :return: float32 tensor ``(B, D)`` of integers in ``[-L, L]``
+    """
+    batch, n_vectors, n_bytes = packed.shape
+    shifts = list(range(n_vectors)) if shifts is None else shifts
+    # Pad to whole 64-bit words; the padding bytes are dropped after unpacking.
+    n_words = -(-n_bytes // 8)
+    stacked = np.zeros((n_vectors, batch, n_words * 8), dtype=np.uint8)
+    for i, shift in enumerate(shifts):
+        stacked[i, :, :n_bytes] = permute_packed(packed[:, i], shift) if shift else packed[:, i]
+    words = stacked.view(np.uint64)
+    planes = np.zeros((n_vectors.bit_length(), batch, n_words), dtype=np.uint64)
+    for i in range(n_vectors):
+        carry = words[i]
+        for plane in planes:
+            carry, plane[...] = plane & carry, plane ^ carry
+    plane_bits = np.unpackbits(planes.view(np.uint8)[:, :, :n_bytes], axis=-1)
+    # twice the count of +1 components, built with additions (numpy's uint8 shifts are slow)
+    twice_count = plane_bits[0] + plane_bits[0]
+    for i in range(1, len(planes)):
+        weighted = plane_bits[i] + plane_bits[i]
+        for _ in range(i):
+            weighted += weighted
+        twice_count += weighted
+    # sum of L bipolar values = 2 * (number of +1) - L
+    return th.from_numpy(twice_count).float().sub_(n_vectors)

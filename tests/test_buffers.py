@@ -1,0 +1,164 @@
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from sb3_hdc import HDCQ, HDCReplayBuffer, PrioritizedHDCReplayBuffer
+from sb3_hdc.encoders import CircularEncoder
+from sb3_hdc.sum_tree import SumTree
+
+N_BEAMS, HISTORY, DIM = 24, 3, 256
+OBS_SPACE = spaces.Box(0.0, 3.0, (HISTORY, N_BEAMS), np.float32)
+
+
+def stacked_stream(rng, n_steps, n_envs, episode_length):
+    """(obs, next_obs, done) per step for n_envs envs with stacked scans and repeat-padding at reset."""
+    stacks = [None] * n_envs
+    steps_in_episode = [0] * n_envs
+    for _ in range(n_steps):
+        obs, next_obs, dones = [], [], []
+        for env in range(n_envs):
+            if stacks[env] is None:
+                stacks[env] = np.repeat(rng.uniform(0, 3, (1, N_BEAMS)).astype(np.float32), HISTORY, axis=0)
+            scan = rng.uniform(0, 3, (1, N_BEAMS)).astype(np.float32)
+            nxt = np.concatenate([scan, stacks[env][:-1]])
+            steps_in_episode[env] += 1
+            done = steps_in_episode[env] >= episode_length[env]
+            obs.append(stacks[env])
+            next_obs.append(nxt)
+            dones.append(done)
+            stacks[env] = None if done else nxt
+            if done:
+                steps_in_episode[env] = 0
+        yield np.stack(obs), np.stack(next_obs), np.array(dones, dtype=np.float32)
+
+
+def filled_buffer(buffer_class=HDCReplayBuffer, n_envs=2, size=40, n_steps=100, episode_length=(7, 1), **kwargs):
+    th.manual_seed(0)
+    encoder = CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0)
+    buffer = buffer_class(size, OBS_SPACE, spaces.Discrete(9), device="cpu", n_envs=n_envs, **kwargs)
+    buffer.attach(encoder)
+    rng = np.random.default_rng(0)
+    raw = []
+    for obs, next_obs, dones in stacked_stream(rng, n_steps, n_envs, episode_length):
+        actions = rng.integers(0, 9, (n_envs, 1))
+        buffer.add(obs, next_obs, actions, np.ones(n_envs), dones, [{} for _ in range(n_envs)])
+        raw.append((obs, next_obs))
+    return buffer, encoder, raw
+
+
+def test_stored_encodings_equal_encoding_the_raw_observations():
+    buffer, encoder, raw = filled_buffer(size=80, n_steps=100)  # 40 positions x 2 envs
+    # the buffer wrapped around: position p holds the last step s with s % 40 == p
+    batch_inds = np.repeat(np.arange(40), 2)
+    env_indices = np.tile(np.arange(2), 40)
+    encodings, next_encodings = buffer.encodings(batch_inds, env_indices)
+    steps = 60 + (batch_inds - 100) % 40
+    obs = np.stack([raw[s][0][e] for s, e in zip(steps, env_indices)])
+    next_obs = np.stack([raw[s][1][e] for s, e in zip(steps, env_indices)])
+    assert th.allclose(encodings, encoder(th.as_tensor(obs)), atol=1e-5)
+    assert th.allclose(next_encodings, encoder(th.as_tensor(next_obs)), atol=1e-5)
+
+
+def test_frames_are_shared_between_transitions():
+    # one env, long episodes: about one new frame per step, not 2 * L
+    buffer, _, _ = filled_buffer(n_envs=1, size=200, n_steps=200, episode_length=(1000,))
+    assert buffer.frames_written == 200 + 1  # the padded first stack is one frame
+    assert buffer.observations is None  # no raw observations kept
+
+
+def test_frame_ring_grows_instead_of_overwriting_live_frames():
+    # episodes of length 1 need more frames than transitions; encodings must stay right
+    buffer, encoder, raw = filled_buffer(n_envs=1, size=10, n_steps=60, episode_length=(1,))
+    encodings, next_encodings = buffer.encodings(np.arange(10), np.zeros(10, dtype=np.int64))
+    assert th.allclose(encodings, encoder(th.as_tensor(np.stack([raw[50 + i][0][0] for i in range(10)]))), atol=1e-5)
+    assert th.allclose(next_encodings, encoder(th.as_tensor(np.stack([raw[50 + i][1][0] for i in range(10)]))), atol=1e-5)
+
+
+def test_sample_uses_sb3_field_names_and_timeouts():
+    buffer, _, _ = filled_buffer(size=40, n_steps=10)
+    batch = buffer.sample(8)
+    assert batch.observations.shape == (8, DIM) and batch.next_observations.shape == (8, DIM)
+    assert batch.actions.shape == (8, 1) and batch.rewards.shape == (8, 1) and batch.dones.shape == (8, 1)
+    assert batch.weights is None
+
+
+def test_buffer_errors():
+    with pytest.raises(ValueError, match="optimize_memory_usage"):
+        HDCReplayBuffer(10, OBS_SPACE, spaces.Discrete(3), optimize_memory_usage=True)
+    with pytest.raises(ValueError, match="Discrete action"):
+        HDCReplayBuffer(10, OBS_SPACE, spaces.Box(-1, 1, (2,)))
+    buffer = HDCReplayBuffer(10, OBS_SPACE, spaces.Discrete(3))
+    with pytest.raises(RuntimeError, match="attach"):
+        buffer.add(
+            np.zeros((1, HISTORY, N_BEAMS)), np.zeros((1, HISTORY, N_BEAMS)), np.zeros(1), np.zeros(1), np.zeros(1), [{}]
+        )
+    buffer.attach(CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY))
+    with pytest.raises(ValueError, match="expected"):
+        buffer.add(np.zeros((1, 2, N_BEAMS)), np.zeros((1, 2, N_BEAMS)), np.zeros(1), np.zeros(1), np.zeros(1), [{}])
+    bad = np.zeros((1, HISTORY, N_BEAMS), dtype=np.float32)
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        buffer.add(bad, bad, np.zeros(1), np.zeros(1), np.zeros(1), [{}])
+
+
+def test_sum_tree_sampling_frequencies_match_priorities():
+    tree = SumTree(7)
+    priorities = np.array([1.0, 0.0, 3.0, 0.5, 2.0, 0.0, 5.5])
+    tree.update(np.arange(7), priorities)
+    assert tree.total == pytest.approx(priorities.sum())
+    np.random.seed(0)
+    draws = np.concatenate([tree.sample(64) for _ in range(2000)])
+    freq = np.bincount(draws, minlength=7) / draws.size
+    assert np.allclose(freq, priorities / priorities.sum(), atol=0.01)
+    assert freq[1] == 0 and freq[5] == 0
+    tree.update(np.array([6, 6]), np.array([1.0, 0.0]))  # last write wins
+    assert tree.total == pytest.approx(6.5)
+
+
+def test_prioritized_sampling_weights_and_updates():
+    buffer, _, _ = filled_buffer(PrioritizedHDCReplayBuffer, n_envs=2, size=80, n_steps=40, alpha=1.0, epsilon=1e-3)
+    n = 80
+    # without a surprise function every transition got the same (max) priority: uniform
+    priorities = np.full(n, 1e-3)
+    priorities[5] = 10.0
+    buffer.update_priorities(np.arange(n), priorities - 1e-3)
+    np.random.seed(0)
+    batch = buffer.sample(64)
+    assert batch.indices.shape == (64,) and batch.weights.shape == (64, 1)
+    hits = np.sum(batch.indices == 5)
+    assert hits >= 60  # P(5) = 10 / 10.079
+    probabilities = (priorities / priorities.sum())[batch.indices]
+    expected = (n * probabilities) ** -buffer.importance_exponent
+    assert np.allclose(batch.weights.numpy().ravel(), expected / expected.max(), rtol=1e-5)
+    buffer.anneal(0.0)
+    assert buffer.importance_exponent == pytest.approx(1.0)
+    # sampled encodings match the index they claim
+    inds, envs = np.divmod(batch.indices, 2)
+    assert th.allclose(batch.observations, buffer.encodings(inds, envs)[0])
+
+
+def test_replay_buffer_save_load_keeps_samples(tmp_path, lidar_env):
+    model = HDCQ("HDCPolicy", lidar_env, learning_starts=20, buffer_size=200, seed=3, policy_kwargs=dict(dim=256))
+    model.learn(60)
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    other = HDCQ.load(_save(model, tmp_path), env=lidar_env)
+    other.load_replay_buffer(tmp_path / "buffer.pkl")
+    assert other.replay_buffer.encoder is other.policy.encoder
+    assert other.replay_buffer.surprise_fn is not None
+    np.random.seed(1)
+    a = model.replay_buffer.sample(16)
+    np.random.seed(1)
+    b = other.replay_buffer.sample(16)
+    assert th.equal(a.observations, b.observations) and np.array_equal(a.indices, b.indices)
+    other.learn(30, reset_num_timesteps=False)  # keeps training on the loaded buffer
+
+    stranger = HDCQ("HDCPolicy", lidar_env, seed=99, policy_kwargs=dict(dim=256))
+    with pytest.raises(ValueError, match="different encoder"):
+        stranger.load_replay_buffer(tmp_path / "buffer.pkl")
+
+
+def _save(model, tmp_path):
+    path = tmp_path / "model.zip"
+    model.save(path)
+    return path

@@ -1,0 +1,146 @@
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from sb3_hdc.encoders import (
+    CircularEncoder,
+    DiscreteEncoder,
+    LevelEncoder,
+    RFFEncoder,
+    make_encoder,
+)
+from sb3_hdc.hypervectors import cosine_similarity
+
+
+@pytest.mark.parametrize(("n_features", "dim", "kappa"), [(720, 10_000, 10), (725, 1000, 7), (50, 96, 50), (16, 64, 1)])
+def test_fast_projection_matches_dense_reference(n_features, dim, kappa):
+    th.manual_seed(0)
+    encoder = CircularEncoder(n_features, dim, kappa=kappa, max_range=12.0)
+    scans = th.rand(4, n_features) * 12
+    fast, dense = encoder.projection(scans), encoder.reference_projection(scans)
+    assert th.allclose(fast, dense, atol=1e-3 * dense.abs().max().item())
+
+
+def test_base_hypervectors_interpolate_between_pivots_and_wrap_around():
+    th.manual_seed(0)
+    encoder = CircularEncoder(720, 10_000, kappa=10)
+    bases = encoder.reference_base_hypervectors()
+    sim_to_first = cosine_similarity(bases[:1], bases)
+    # within a segment, similarity falls as the beams move apart
+    assert th.all(sim_to_first[1:10] < sim_to_first[:9])
+    assert sim_to_first[5] == pytest.approx(0.5, abs=0.05)
+    # beyond the neighbouring pivot, nearly orthogonal
+    assert sim_to_first[20:700].abs().max() < 0.06
+    # circular: the last beams are close to beam 0 again
+    assert sim_to_first[719] > 0.85 and sim_to_first[715] == pytest.approx(0.5, abs=0.05)
+    # the pivots are exactly the bases of beams j * kappa
+    assert th.equal(bases[::10], encoder.pivots)
+
+
+def test_similar_scans_give_similar_encodings():
+    th.manual_seed(0)
+    encoder = CircularEncoder(720, 10_000, kappa=10, max_range=12.0)
+    scan = th.rand(1, 720) * 12
+    nearby = scan + 0.01 * th.randn(1, 720)
+    other = th.rand(1, 720) * 12
+    h, h_near, h_other = (encoder.encode_frames(s) for s in (scan, nearby, other))
+    assert set(h.unique().tolist()) == {-1.0, 1.0}
+    assert cosine_similarity(h, h_near) > 0.9
+    assert cosine_similarity(h, h_other).abs() < 0.2
+
+
+def test_streaming_window_equals_batched_encoding():
+    th.manual_seed(0)
+    encoder = CircularEncoder(72, 1000, kappa=6, history=4, max_range=3.0)
+    scans = th.rand(12, 72) * 3
+    stacks = [th.stack([scans[max(t - lag, 0)] for lag in range(4)]) for t in range(12)]  # newest first, padded
+    batched = encoder(th.stack(stacks))
+    window = encoder.stream()
+    streamed = [window.reset(stacks[0].numpy())] + [window.push(scans[t].numpy()) for t in range(1, 12)]
+    assert th.allclose(th.stack(streamed), batched, atol=1e-6)
+    assert th.equal(th.stack(streamed) / encoder.scale, (batched / encoder.scale).round())
+
+
+def test_temporal_bundle_tells_order_apart():
+    th.manual_seed(0)
+    encoder = CircularEncoder(72, 2000, kappa=6, history=2, max_range=3.0)
+    a, b = th.rand(72) * 3, th.rand(72) * 3
+    ab, ba = encoder(th.stack([th.stack([a, b]), th.stack([b, a])]))
+    assert cosine_similarity(ab, ba) < 0.3
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_scans_are_rejected(bad):
+    encoder = CircularEncoder(72, 96, kappa=6)
+    scan = th.ones(1, 72)
+    scan[0, 3] = bad
+    with pytest.raises(ValueError, match="NaN or inf"):
+        encoder.encode_frames(scan)
+
+
+def test_wrong_scan_shape_is_rejected():
+    encoder = CircularEncoder(72, 96, kappa=6, history=3)
+    with pytest.raises(ValueError, match="F=72"):
+        encoder(th.ones(2, 3, 70))
+    with pytest.raises(ValueError, match="rows>=3"):
+        encoder(th.ones(2, 2, 72))
+
+
+def test_make_encoder_picks_by_space():
+    lidar = make_encoder(spaces.Box(0, 12, (7, 720)), dim=96, kappa=8)
+    assert isinstance(lidar, CircularEncoder) and lidar.history == 7 and lidar.max_range == 12 and lidar.kappa == 8
+    assert make_encoder(spaces.Box(0, 12, (7, 720)), dim=96, history=3).history == 3
+    flat = make_encoder(spaces.Box(-1, 1, (4,)), dim=96)
+    assert isinstance(flat, RFFEncoder) and flat.history == 1
+    discrete = make_encoder(spaces.Discrete(5, start=2), dim=96)
+    assert isinstance(discrete, DiscreteEncoder)
+    assert make_encoder(spaces.Box(0, 12, (7, 720)), "level", dim=96, history=1).__class__ is LevelEncoder
+
+
+@pytest.mark.parametrize(
+    "space",
+    [
+        spaces.Dict({"a": spaces.Discrete(2)}),
+        spaces.MultiDiscrete([2, 3]),
+        spaces.MultiBinary(4),
+        spaces.Box(0, 255, (3, 8, 8), np.uint8),
+    ],
+)
+def test_unsupported_spaces_raise_clear_errors(space):
+    with pytest.raises(ValueError, match="Unsupported observation space.*accept"):
+        make_encoder(space, dim=96)
+
+
+def test_make_encoder_rejects_unused_and_unknown_arguments():
+    with pytest.raises(ValueError, match="kappa=4 is not used by RFFEncoder"):
+        make_encoder(spaces.Box(-1, 1, (4,)), dim=96, kappa=4)
+    with pytest.raises(ValueError, match="Unknown encoder 'foo'"):
+        make_encoder(spaces.Box(-1, 1, (4,)), "foo", dim=96)
+
+
+def test_rff_scales_bounded_features_and_keeps_similarity():
+    th.manual_seed(0)
+    encoder = make_encoder(spaces.Box(np.array([-10.0, -np.inf]), np.array([10.0, np.inf])), dim=4096)
+    assert th.allclose(encoder.input_scale, th.tensor([0.1, 1.0]))
+    h = encoder.encode_frames(th.tensor([[0.0, 0.0], [0.1, 0.0], [10.0, 3.0]]))
+    assert cosine_similarity(h[0], h[1]) > 0.9 > cosine_similarity(h[0], h[2])
+
+
+def test_discrete_encoder_codebook_and_range_error():
+    encoder = DiscreteEncoder(4, 96, start=1)
+    h = encoder(th.tensor([1, 4, 1]))
+    assert th.allclose(h[0], h[2]) and not th.allclose(h[0], h[1])
+    with pytest.raises(ValueError, match="accepted 1..4"):
+        encoder(th.tensor([5]))
+
+
+def test_level_encoder_treats_features_independently():
+    th.manual_seed(0)
+    encoder = LevelEncoder(8, low=0.0, high=1.0, dim=4096, levels=4)
+    x = th.full((1, 8), 0.1)
+    one_changed = x.clone()
+    one_changed[0, 0] = 0.9
+    assert encoder.quantise(th.tensor([[0.0, 0.3, 0.99, 5.0, -1.0, 0.5, 0.74, 0.76]])).tolist() == [[0, 1, 3, 3, 0, 2, 2, 3]]
+    sim = cosine_similarity(encoder.encode_frames(x), encoder.encode_frames(one_changed))
+    assert 0.5 < sim < 0.95
