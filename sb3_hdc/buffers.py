@@ -21,7 +21,7 @@ from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_hdc.encoders import HDEncoder
-from sb3_hdc.hypervectors import bundle_packed, pack_bipolar, unpack_bipolar
+from sb3_hdc.hypervectors import bundle_packed, pack_bipolar
 from sb3_hdc.sum_tree import SumTree
 
 
@@ -271,27 +271,17 @@ class HDCReplayBuffer(ReplayBuffer):
 
     def encodings(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[th.Tensor, th.Tensor]:
         """
-        Rebuild ``E_t`` and ``E_(t+1)`` of stored transitions from their packed frames.
-
-        When the next observation is the observation shifted by one new scan (the usual case), the
-        streaming identity ``E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))`` costs far less than
-        bundling all ``L`` frames again.
+        Rebuild ``E_t`` and ``E_(t+1)`` of stored transitions from their packed frames
+        (:func:`~sb3_hdc.hypervectors.bundle_packed`), without re-encoding any scan.
 
         :return: two float tensors ``(B, D)`` on the buffer's device
         """
         encoder = self._require_encoder()
         capacity = len(self.frames)
-        obs_serials = self.obs_serials[batch_inds, env_indices]
-        next_serials = self.next_serials[batch_inds, env_indices]
-        sums = bundle_packed(self.frames[obs_serials % capacity])
-        shifted = np.all(next_serials[:, 1:] == obs_serials[:, :-1], axis=1)
-        if encoder.history > 1 and shifted.all():
-            newest = th.from_numpy(unpack_bipolar(self.frames[next_serials[:, 0] % capacity]))
-            oldest = th.from_numpy(unpack_bipolar(self.frames[obs_serials[:, -1] % capacity]))
-            next_sums = encoder.slide(sums, newest, oldest)
-        else:
-            next_sums = bundle_packed(self.frames[next_serials % capacity])
-        encodings, next_encodings = sums.mul_(encoder.scale), next_sums.mul_(encoder.scale)
+        obs_serials = self.obs_serials[batch_inds, env_indices] % capacity
+        next_serials = self.next_serials[batch_inds, env_indices] % capacity
+        encodings = bundle_packed(self.frames[obs_serials]).mul_(encoder.scale)
+        next_encodings = bundle_packed(self.frames[next_serials]).mul_(encoder.scale)
         return encodings.to(self.device), next_encodings.to(self.device)
 
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> HDCReplayBufferSamples:  # type: ignore[override]

@@ -446,8 +446,16 @@ ENCODERS: dict[str, type[HDEncoder]] = {
 }
 
 
-def _unsupported(space: spaces.Space) -> ValueError:
-    return ValueError(
+def check_observation_space(space: spaces.Space) -> None:
+    """
+    Raise a clear error for observation spaces the HDC encoders cannot take.
+
+    :param space: an observation space
+    :raises ValueError: naming the space and the supported ones
+    """
+    if isinstance(space, spaces.Discrete) or (isinstance(space, spaces.Box) and len(space.shape) in (1, 2)):
+        return
+    raise ValueError(
         f"Unsupported observation space {space}. HDC encoders accept: Box of shape (F,) (random Fourier "
         "features) or (L, F) (LiDAR scan history, circular encoding), and Discrete. Dict, Tuple, "
         "MultiDiscrete, MultiBinary and image spaces are not supported; flatten them with a wrapper."
@@ -476,12 +484,11 @@ def make_encoder(
     :param encoder_kwargs: further keyword arguments of the encoder class (e.g. ``bandwidth``)
     :return: the encoder
     """
+    check_observation_space(observation_space)
     if isinstance(observation_space, spaces.Discrete):
         kind = "discrete"
-    elif isinstance(observation_space, spaces.Box) and len(observation_space.shape) in (1, 2):
-        kind = "circular" if len(observation_space.shape) == 2 else "rff"
     else:
-        raise _unsupported(observation_space)
+        kind = "circular" if len(observation_space.shape) == 2 else "rff"
     if encoder == "auto":
         encoder = kind
     encoder_class = ENCODERS.get(encoder) if isinstance(encoder, str) else encoder
@@ -499,7 +506,7 @@ def make_encoder(
         reject("history", history)
         return DiscreteEncoder(int(observation_space.n), dim=dim, start=int(observation_space.start), **encoder_kwargs)
     if not isinstance(observation_space, spaces.Box):
-        raise _unsupported(observation_space)
+        raise ValueError(f"{encoder_class.__name__} needs a Box observation space, got {observation_space}")
     shape = observation_space.shape
     low, high = observation_space.low, observation_space.high
     if encoder_class is RFFEncoder:

@@ -128,24 +128,29 @@ def permute_packed(packed: np.ndarray, shifts: int) -> np.ndarray:
 def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None) -> th.Tensor:
     """
     ``sum_l rho^(shifts[l])(H_l)`` of bit-packed bipolar hypervectors, computed without unpacking
-    each one: the packed vectors go through a bit-sliced counter (a carry-save adder on machine
-    words), and only the ``ceil(log2(L + 1))`` bit planes of the count are unpacked.
+    each one: the permuted packed vectors go through a bit-sliced counter (a carry-save adder on
+    64-bit words), and only the ``ceil(log2(L + 1))`` bit planes of the count are unpacked.
 
     :param packed: ``uint8`` array ``(B, L, D // 8)``
     :param shifts: permutation applied to each of the ``L`` vectors (default ``0, 1, ..., L - 1``)
     :return: float32 tensor ``(B, D)`` of integers in ``[-L, L]``
     """
     batch, n_vectors, n_bytes = packed.shape
-    shifts = list(range(n_vectors)) if shifts is None else shifts
-    # Pad to whole 64-bit words; the padding bytes are dropped after unpacking.
-    n_words = -(-n_bytes // 8)
-    stacked = np.zeros((n_vectors, batch, n_words * 8), dtype=np.uint8)
-    for i, shift in enumerate(shifts):
-        stacked[i, :, :n_bytes] = permute_packed(packed[:, i], shift) if shift else packed[:, i]
-    words = stacked.view(np.uint64)
+    shifts_arr = (np.arange(n_vectors) if shifts is None else np.asarray(shifts)) % (n_bytes * 8)
+    byte_shift, bit_shift = np.divmod(shifts_arr, 8)
+    if byte_shift.any():
+        packed = np.stack([np.roll(packed[:, i], byte_shift[i], axis=-1) for i in range(n_vectors)], axis=1)
+    # the remaining bit shift of every vector at once: (x >> r) | (previous byte << (8 - r))
+    rolled = th.from_numpy(np.ascontiguousarray(packed))
+    carried = th.from_numpy(np.roll(packed, 1, axis=-1))
+    bits = th.from_numpy(bit_shift.astype(np.uint8))[None, :, None]
+    n_words = -(-n_bytes // 8)  # padded to whole 64-bit words; the padding is dropped after unpacking
+    permuted = np.zeros((batch, n_vectors, n_words * 8), dtype=np.uint8)
+    permuted[:, :, :n_bytes] = ((rolled >> bits) | (carried << (8 - bits))).numpy()
+    words = permuted.view(np.uint64)
     planes = np.zeros((n_vectors.bit_length(), batch, n_words), dtype=np.uint64)
     for i in range(n_vectors):
-        carry = words[i]
+        carry = words[:, i]
         for plane in planes:
             carry, plane[...] = plane & carry, plane ^ carry
     plane_bits = np.unpackbits(planes.view(np.uint8)[:, :, :n_bytes], axis=-1)

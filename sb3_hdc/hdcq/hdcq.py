@@ -11,6 +11,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_hdc.buffers import HDCReplayBuffer, PrioritizedHDCReplayBuffer
+from sb3_hdc.encoders import check_observation_space
 from sb3_hdc.hdcq.policies import HDCPolicy
 
 SelfHDCQ = TypeVar("SelfHDCQ", bound="HDCQ")
@@ -81,7 +82,7 @@ class HDCQ(OffPolicyAlgorithm):
         self,
         policy: str | type[HDCPolicy] = "HDCPolicy",
         env: GymEnv | str | None = None,
-        learning_rate: float | Schedule = 0.05,
+        learning_rate: float | Schedule = 0.2,
         buffer_size: int = 100_000,
         learning_starts: int = 1000,
         batch_size: int = 64,
@@ -152,6 +153,7 @@ class HDCQ(OffPolicyAlgorithm):
             self._setup_model()
 
     def _setup_model(self) -> None:
+        check_observation_space(self.observation_space)
         super()._setup_model()
         self._attach_replay_buffer()
         self.exploration_schedule = LinearSchedule(

@@ -1,0 +1,259 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+from sb3_hdc import HDCQ, CircularEncoder, HDCPolicy, HDCReplayBuffer, PrioritizedHDCReplayBuffer, RFFEncoder
+from tests.lidar_stub import StubLidarEnv
+
+SMALL = dict(dim=256)
+
+
+def small_model(env="LidarEnv", **kwargs):
+    kwargs.setdefault("policy_kwargs", SMALL)
+    kwargs.setdefault("learning_starts", 20)
+    kwargs.setdefault("buffer_size", 500)
+    kwargs.setdefault("batch_size", 16)
+    return HDCQ("HDCPolicy", env, **kwargs)
+
+
+def test_one_line_usage_with_env_id():
+    model = HDCQ("LidarEnv", policy_kwargs=SMALL, learning_starts=10)
+    assert isinstance(model.policy, HDCPolicy) and isinstance(model.policy.encoder, CircularEncoder)
+    assert isinstance(model.replay_buffer, PrioritizedHDCReplayBuffer)
+    assert model.learn(30) is model
+
+
+def test_positional_and_keyword_forms():
+    assert isinstance(HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=SMALL).policy.encoder, RFFEncoder)
+    model = HDCQ(policy="HDCPolicy", env="CartPole-v1", policy_kwargs=SMALL, learning_rate=0.1, seed=0)
+    assert model.learning_rate == 0.1
+    assert HDCQ(HDCPolicy, gym.make("CartPole-v1"), policy_kwargs=SMALL).policy_class is HDCPolicy
+
+
+def test_policy_kwargs_reach_the_encoder():
+    model = small_model(policy_kwargs=dict(dim=128, kappa=6, history=2, encoder_kwargs=dict(bandwidth=3.0)))
+    encoder = model.policy.encoder
+    assert (encoder.dim, encoder.kappa, encoder.history, encoder.bandwidth) == (128, 6, 2, 3.0)
+    assert model.policy.action_hypervectors.shape == (9, 128)
+
+
+def test_learn_with_callback_progress_bar_and_continuation():
+    calls = []
+
+    class Count(BaseCallback):
+        def _on_step(self) -> bool:
+            calls.append(self.num_timesteps)
+            return True
+
+    model = small_model()
+    model.learn(40, callback=Count(), progress_bar=True)
+    assert model.num_timesteps == 40 and len(calls) == 40
+    model.learn(20, reset_num_timesteps=False)
+    assert model.num_timesteps == 60
+    assert model._n_updates == 60 - 20  # train_freq=1, gradient_steps=1, from learning_starts
+
+
+def test_nothing_is_learned_before_learning_starts():
+    model = small_model(learning_starts=50)
+    model.learn(40)
+    assert model._n_updates == 0 and th.count_nonzero(model.policy.action_hypervectors) == 0
+
+
+@pytest.mark.parametrize(
+    ("train_freq", "gradient_steps", "expected"),
+    [(4, 1, 10), ((2, "step"), 3, 60), (4, -1, 40), ((1, "episode"), 1, None)],
+)
+def test_train_freq_forms(train_freq, gradient_steps, expected):
+    model = small_model(learning_starts=0, train_freq=train_freq, gradient_steps=gradient_steps)
+    model.learn(40)
+    if expected is None:  # one update per finished episode
+        assert model._n_updates == model._episode_num or model._n_updates == model._episode_num + 1
+        assert model._n_updates >= 1
+    else:
+        assert model._n_updates == expected
+
+
+@pytest.mark.parametrize("vec_env_cls", [DummyVecEnv, SubprocVecEnv])
+def test_multi_env_update_counts_and_target_copies(vec_env_cls):
+    env = make_vec_env(StubLidarEnv, n_envs=2, vec_env_cls=vec_env_cls)
+    model = small_model(env, learning_starts=0, train_freq=2, gradient_steps=1, target_update_interval=8)
+    target_copies = []
+    update_target = model.policy.update_target
+    model.policy.update_target = lambda: (target_copies.append(model.num_timesteps), update_target())
+    model.learn(40)
+    env.close()
+    # 20 env.step calls of 2 envs; train every 2 calls -> 10 updates
+    assert model.num_timesteps == 40 and model._n_updates == 10
+    assert model.replay_buffer.size() == 20 and model.replay_buffer.n_envs == 2
+    # target refreshed every 8 // 2 = 4 calls, i.e. every 8 transitions
+    assert target_copies == [8, 16, 24, 32, 40]
+
+
+def test_update_rule_matches_the_paper_equation():
+    model = small_model(learning_starts=0, batch_size=1, replay_buffer_class=HDCReplayBuffer, learning_rate=0.3)
+    model.learn(5)
+    policy = model.policy
+    policy.action_hypervectors.normal_()
+    policy.target_action_hypervectors.normal_()
+    before = policy.action_hypervectors.clone()
+    np.random.seed(0)
+    batch = model.replay_buffer.sample(1)
+    np.random.seed(0)
+    model.train(gradient_steps=1, batch_size=1)
+    e_t, e_next = batch.observations[0], batch.next_observations[0]
+    a, r, done = int(batch.actions), float(batch.rewards), float(batch.dones)
+    q_pred = before[a] @ e_t
+    q_true = r + model.gamma * (1 - done) * (policy.target_action_hypervectors @ e_next).max()
+    expected = before.clone()
+    expected[a] += 0.3 * (q_true - q_pred) * e_t
+    assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
+
+
+def test_predict_shapes_and_epsilon_greedy():
+    model = small_model()
+    model.learn(30)
+    env = StubLidarEnv()
+    obs, _ = env.reset(seed=0)
+    action, state = model.predict(obs, deterministic=True)
+    assert action.shape == () and state is None and env.action_space.contains(int(action))
+    actions, _ = model.predict(np.stack([obs] * 5), deterministic=True)
+    assert actions.shape == (5,) and len(set(actions.tolist())) == 1
+    model.exploration_rate = 1.0
+    np.random.seed(0)
+    random_actions = {int(model.predict(obs)[0]) for _ in range(60)}
+    assert len(random_actions) > 5
+    with pytest.raises(ValueError):
+        model.predict(np.zeros((3, 10), dtype=np.float32))
+
+
+def test_streaming_actor_matches_predict():
+    model = small_model(learning_starts=0)
+    model.learn(60)
+    env = StubLidarEnv()
+    obs, _ = env.reset(seed=1)
+    actor = model.policy.streaming_actor()
+    assert actor.reset(obs) == int(model.predict(obs, deterministic=True)[0])
+    for action in [1, 2, 3, 0, 5]:
+        obs, *_ = env.step(action)
+        assert actor.act(obs[0]) == int(model.predict(obs, deterministic=True)[0])
+
+
+def test_save_load_restores_model_exactly(tmp_path):
+    model = small_model(seed=1, learning_rate=lambda progress: 0.1 * progress)
+    model.learn(80)
+    obs = np.stack([StubLidarEnv().reset(seed=s)[0] for s in range(6)])
+    model.save(tmp_path / "hdcq")
+    loaded = HDCQ.load(tmp_path / "hdcq", env=StubLidarEnv())
+    for name, tensor in model.policy.state_dict().items():
+        assert th.equal(tensor, loaded.policy.state_dict()[name]), name
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    assert loaded.lr_schedule(0.5) == pytest.approx(0.05)
+    assert loaded.exploration_schedule(0.5) == model.exploration_schedule(0.5)
+    assert loaded.num_timesteps == 80 and loaded.policy.device.type == "cpu"
+    loaded.learn(20, reset_num_timesteps=False)
+
+
+def test_get_and_set_parameters_roundtrip():
+    model = small_model(seed=0)
+    model.learn(60)
+    params = model.get_parameters()
+    assert set(params) == {"policy"}
+    other = small_model(seed=5)
+    other.set_parameters(params)
+    for name, tensor in model.policy.state_dict().items():
+        assert th.equal(tensor, other.policy.state_dict()[name])
+
+
+def test_set_env_and_seeded_determinism():
+    def run(seed):
+        model = small_model(StubLidarEnv(), seed=seed, learning_starts=10)
+        model.learn(60)
+        return model
+
+    a, b, c = run(3), run(3), run(4)
+    assert th.equal(a.policy.action_hypervectors, b.policy.action_hypervectors)
+    assert th.equal(a.policy.encoder.pivots, b.policy.encoder.pivots)
+    assert not th.equal(a.policy.encoder.pivots, c.policy.encoder.pivots)
+    a.set_env(StubLidarEnv())
+    a.learn(10, reset_num_timesteps=False)
+    with pytest.raises(ValueError):
+        a.set_env(gym.make("CartPole-v1"))
+
+
+def test_uniform_buffers_for_the_ablation():
+    for buffer_class in (HDCReplayBuffer, ReplayBuffer):
+        model = small_model(replay_buffer_class=buffer_class, learning_starts=10)
+        model.learn(40)
+        assert type(model.replay_buffer) is buffer_class and model._n_updates == 30
+        assert th.count_nonzero(model.policy.action_hypervectors) > 0
+
+
+def test_discrete_observations_and_replay_buffer_kwargs():
+    model = HDCQ("HDCPolicy", "FrozenLake-v1", policy_kwargs=SMALL, learning_starts=10, replay_buffer_kwargs=dict(alpha=0.3))
+    assert model.replay_buffer.alpha == 0.3
+    model.learn(40)
+
+
+class _BoxActionEnv(StubLidarEnv):
+    def __init__(self):
+        super().__init__()
+        self.action_space = spaces.Box(-1, 1, (2,))
+
+
+class _DictObsEnv(gym.Env):
+    observation_space = spaces.Dict({"scan": spaces.Box(0, 1, (8,))})
+    action_space = spaces.Discrete(2)
+
+
+class _ImageObsEnv(gym.Env):
+    observation_space = spaces.Box(0, 255, (3, 16, 16), np.uint8)
+    action_space = spaces.Discrete(2)
+
+
+def test_unsupported_spaces_raise_clear_errors():
+    with pytest.raises(AssertionError, match="Discrete"):
+        HDCQ("HDCPolicy", _BoxActionEnv())
+    with pytest.raises(ValueError, match="Unsupported observation space Dict"):
+        HDCQ("HDCPolicy", _DictObsEnv(), replay_buffer_class=ReplayBuffer)
+    with pytest.raises(ValueError, match="Unsupported observation space Box"):
+        HDCQ("HDCPolicy", _ImageObsEnv())
+    with pytest.raises(ValueError, match="replay_buffer_class"):
+        HDCQ("HDCPolicy", StubLidarEnv(), replay_buffer_class=dict)
+
+
+def test_tensorboard_logging(tmp_path):
+    model = small_model(tensorboard_log=str(tmp_path), learning_starts=5)
+    model.learn(60, log_interval=1)
+    run_dirs = [p.name for p in tmp_path.iterdir()]
+    assert run_dirs == ["HDCQ_1"]
+    assert any(f.name.startswith("events.out.tfevents") for f in (tmp_path / "HDCQ_1").iterdir())
+    logged = model.logger.name_to_value
+    for key in ("train/loss", "train/learning_rate", "train/surprise", "train/action_hv_norm"):
+        assert key in logged or key in _last_dumped(tmp_path / "HDCQ_1"), key
+
+
+def _last_dumped(run_dir):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    accumulator = EventAccumulator(str(run_dir))
+    accumulator.Reload()
+    return set(accumulator.Tags()["scalars"])
+
+
+def test_device_is_reported_from_hypervectors():
+    model = small_model(device="cpu")
+    assert model.policy.device.type == "cpu" and model.device.type == "cpu"
+
+
+@pytest.mark.skipif(not th.cuda.is_available(), reason="needs CUDA")
+def test_cuda_device():
+    model = small_model(device="cuda")
+    assert model.policy.device.type == "cuda"
+    model.learn(40)
+    assert model.policy.action_hypervectors.is_cuda
