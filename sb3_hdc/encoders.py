@@ -198,8 +198,15 @@ class CircularEncoder(HDEncoder):
         self.max_range = float(max_range)
         self.register_buffer("pivots", th.randn(self.n_pivots, dim))
         self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
-        # Component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda].
+        # Component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda], so the
+        # components fall into kappa intervals [cuts[k+1], cuts[k]) with one weight per pivot each.
         self._cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
+        self._block_cache: tuple[tuple, th.Tensor] | None = None
+        lengths = [self._cuts[k] - self._cuts[k + 1] for k in range(kappa)]
+        self._block_length = max(lengths)
+        # interval k sits in block kappa-1-k (blocks ordered by component), padded to _block_length
+        positions = [(kappa - 1 - k) * self._block_length + i for k in reversed(range(kappa)) for i in range(lengths[k])]
+        self._component_index = None if len(set(lengths)) == 1 else th.tensor(positions)
 
     def frames(self, obs: th.Tensor) -> th.Tensor:
         if obs.dim() == 2:  # (B, F): one scan per observation
@@ -220,19 +227,36 @@ class CircularEncoder(HDEncoder):
         # beams lambda > k of segment j-1 use pivot j as their "next" pivot (wraps: C-1 -> 0)
         return prefix + th.roll(total - prefix, shifts=1, dims=1)
 
+    def _pivot_blocks(self) -> th.Tensor:
+        """
+        The pivots cut into the kappa component intervals, ``(kappa, C, block_length)``, contiguous
+        for one batched matmul. Derived from :attr:`pivots` and rebuilt whenever they change
+        (loading, ``.to(device)``).
+        """
+        key = (self.pivots.data_ptr(), self.pivots._version, self.pivots.device)
+        if self._block_cache is None or self._block_cache[0] != key:
+            blocks = self.pivots.new_zeros(self.kappa, self.n_pivots, self._block_length)
+            for k in range(self.kappa):
+                lo, hi = self._cuts[k + 1], self._cuts[k]
+                blocks[self.kappa - 1 - k, :, : hi - lo] = self.pivots[:, lo:hi]
+            self._block_cache = (key, blocks)
+        return self._block_cache[1]
+
     def projection(self, scans: th.Tensor) -> th.Tensor:
         """
-        ``sum_i x_i B_i`` through the pivots, in ``C * D + F`` operations per scan.
+        ``sum_i x_i B_i`` through the pivots, in ``C * D + F`` operations per scan: in each of the
+        ``kappa`` component intervals every pivot has one weight (a sum of beams), so the projection
+        is one batched ``(B, C) @ (C, D / kappa)`` matmul per interval.
 
         :param scans: ``(N, F)`` ranges
         :return: ``(N, D)``
         """
-        weights = self._segment_sums(scans / self.max_range)
-        out = scans.new_empty(scans.shape[0], self.dim)
-        for k in range(self.kappa):
-            lo, hi = self._cuts[k + 1], self._cuts[k]
-            if hi > lo:
-                out[:, lo:hi] = weights[:, :, k] @ self.pivots[:, lo:hi]
+        weights = self._segment_sums(scans / self.max_range)  # (N, C, kappa)
+        per_block = weights.flip(-1).permute(2, 0, 1).contiguous()  # (kappa, N, C), blocks ordered by component
+        out = th.bmm(per_block, self._pivot_blocks())  # (kappa, N, block_length)
+        out = out.permute(1, 0, 2).reshape(scans.shape[0], -1)
+        if self._component_index is not None:
+            out = out.index_select(1, self._component_index.to(out.device))
         return out
 
     def reference_base_hypervectors(self) -> th.Tensor:
@@ -252,7 +276,7 @@ class CircularEncoder(HDEncoder):
     def encode_frames(self, frames: th.Tensor) -> th.Tensor:
         frames = frames.float()
         _check_finite(frames, "LiDAR scan")
-        return bipolarize(th.cos(self.bandwidth * self.projection(frames) + self.phase))
+        return bipolarize(th.add(self.phase, self.projection(frames), alpha=self.bandwidth).cos_())
 
     def extra_repr(self) -> str:
         return f"{super().extra_repr()}, kappa={self.kappa}, pivots={self.n_pivots}, bandwidth={self.bandwidth}"
@@ -389,7 +413,7 @@ class TemporalWindow:
     Incremental temporal bundling for a stream of frames (a robot receiving one scan at a time).
 
     With a ring of the last ``L`` frame hypervectors, a new frame updates the bundle exactly in
-    ``O(L * D)`` work without re-encoding old frames::
+    ``O(D)`` work without re-encoding old frames (:meth:`HDEncoder.slide`)::
 
         E_t = H_t + rho(E_(t-1)) - rho^L(H_(t-L))
 
@@ -400,8 +424,13 @@ class TemporalWindow:
 
     def __init__(self, encoder: HDEncoder) -> None:
         self.encoder = encoder
-        self._frames: th.Tensor | None = None  # (L, D), newest first
-        self._sum: th.Tensor | None = None  # unscaled, exact
+        self._ring: th.Tensor | None = None  # (L, D) frame hypervectors; _ring[_oldest] is the oldest
+        self._oldest = 0
+        self._sum: th.Tensor | None = None  # unscaled bundle, integer-valued, so streaming stays exact
+
+    @property
+    def encoder_device(self) -> th.device:
+        return next(iter(self.encoder.buffers())).device
 
     def reset(self, observation: np.ndarray | th.Tensor) -> th.Tensor:
         """
@@ -411,14 +440,11 @@ class TemporalWindow:
         :return: the scaled encoding ``(D,)``
         """
         obs = th.as_tensor(np.asarray(observation), device=self.encoder_device).unsqueeze(0)
-        frames = self.encoder.frames(obs)[0]
-        self._frames = self.encoder.encode_frames(frames)
-        self._sum = self.encoder.temporal_sum(self._frames[None])[0]
+        frames = self.encoder.encode_frames(self.encoder.frames(obs)[0])  # newest first
+        self._sum = self.encoder.temporal_sum(frames[None])[0]
+        self._ring = frames.flip(0).contiguous()  # oldest first
+        self._oldest = 0
         return self._sum * self.encoder.scale
-
-    @property
-    def encoder_device(self) -> th.device:
-        return next(iter(self.encoder.buffers())).device
 
     def push(self, frame: np.ndarray | th.Tensor) -> th.Tensor:
         """
@@ -427,14 +453,15 @@ class TemporalWindow:
         :param frame: one frame, ``frame_shape``
         :return: the scaled encoding ``(D,)``
         """
-        if self._frames is None or self._sum is None:
+        if self._ring is None or self._sum is None:
             raise RuntimeError("Call reset(observation) before push(frame)")
-        frame_tensor = th.as_tensor(np.asarray(frame), device=self._frames.device)
+        frame_tensor = th.as_tensor(np.asarray(frame), device=self._ring.device)
         if frame_tensor.shape != self.encoder.frame_shape:
             raise ValueError(f"push expects one frame of shape {self.encoder.frame_shape}, got {tuple(frame_tensor.shape)}")
-        new = self.encoder.encode_frames(frame_tensor[None])[0]
-        self._sum = self.encoder.slide(self._sum[None], new[None], self._frames[-1][None])[0]
-        self._frames = th.cat([new[None], self._frames[:-1]], dim=0)
+        new = self.encoder.encode_frames(frame_tensor[None])
+        self._sum = self.encoder.slide(self._sum[None], new, self._ring[self._oldest][None])[0]
+        self._ring[self._oldest] = new[0]
+        self._oldest = (self._oldest + 1) % self.encoder.history
         return self._sum * self.encoder.scale
 
 

@@ -34,10 +34,12 @@ def bipolarize(x: th.Tensor) -> th.Tensor:
     """
     ``sign(x)`` with the tie-break ``sign(0) = +1``, so the result is always bipolar.
 
-    :param x: any real tensor
+    :param x: a real tensor (NaN is not accepted upstream: the encoders reject non-finite input)
     :return: float tensor of +1/-1, same shape
     """
-    return th.where(x >= 0, 1.0, -1.0).to(x.dtype if x.is_floating_point() else th.float32)
+    x = x if x.is_floating_point() else x.float()
+    # sign gives -1, 0, +1; shifting by 1/2 before a second sign sends 0 (and -0) to +1
+    return th.sign(x).add_(0.5).sign_()
 
 
 def bind(a: th.Tensor, b: th.Tensor) -> th.Tensor:
@@ -148,18 +150,43 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None) -> th.Ten
     permuted = np.zeros((batch, n_vectors, n_words * 8), dtype=np.uint8)
     permuted[:, :, :n_bytes] = ((rolled >> bits) | (carried << (8 - bits))).numpy()
     words = permuted.view(np.uint64)
-    planes = np.zeros((n_vectors.bit_length(), batch, n_words), dtype=np.uint64)
-    for i in range(n_vectors):
-        carry = words[:, i]
-        for plane in planes:
-            carry, plane[...] = plane & carry, plane ^ carry
-    plane_bits = np.unpackbits(planes.view(np.uint8)[:, :, :n_bytes], axis=-1)
-    # twice the count of +1 components, built with additions (numpy's uint8 shifts are slow)
-    twice_count = plane_bits[0] + plane_bits[0]
-    for i in range(1, len(planes)):
-        weighted = plane_bits[i] + plane_bits[i]
-        for _ in range(i):
-            weighted += weighted
-        twice_count += weighted
+    planes = _count_planes([words[:, i] for i in range(n_vectors)])
+    plane_bits = np.unpackbits(np.stack(planes).view(np.uint8)[:, :, :n_bytes], axis=-1)
+    # twice the count of +1 components, by Horner's rule with additions (numpy's uint8 shifts are slow)
+    twice_count = plane_bits[-1] + plane_bits[-1]
+    for bits_of_weight in plane_bits[-2::-1]:
+        twice_count += bits_of_weight
+        twice_count += twice_count
     # sum of L bipolar values = 2 * (number of +1) - L
     return th.from_numpy(twice_count).float().sub_(n_vectors)
+
+
+def _count_planes(vectors: list[np.ndarray]) -> list[np.ndarray]:
+    """
+    Bit-sliced population count: add bit-vectors (machine words) with a tree of full adders.
+
+    :param vectors: equally shaped unsigned integer arrays, each bit one item
+    :return: planes ``p_0, p_1, ...`` with ``count = sum_i 2^i p_i`` per bit position
+    """
+    columns = [list(vectors)]  # columns[i]: bit-vectors of weight 2^i still to add
+    planes = []
+    while columns:
+        column = columns.pop(0)
+        carries: list[np.ndarray] = []
+        while len(column) > 1:
+            if len(column) >= 3:  # full adder
+                a, b, c = column.pop(), column.pop(), column.pop()
+                a_xor_b = a ^ b
+                column.append(a_xor_b ^ c)
+                carries.append((a & b) | (a_xor_b & c))
+            else:  # half adder
+                a, b = column.pop(), column.pop()
+                column.append(a ^ b)
+                carries.append(a & b)
+        planes.append(column[0] if column else np.zeros_like(vectors[0]))
+        if carries:
+            if columns:
+                columns[0].extend(carries)
+            else:
+                columns.append(carries)
+    return planes

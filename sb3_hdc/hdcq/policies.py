@@ -147,12 +147,12 @@ class StreamingActor:
         self.policy = policy
         self.window: TemporalWindow = policy.encoder.stream()
 
-    @th.no_grad()
+    @th.inference_mode()
     def reset(self, observation: np.ndarray) -> int:
         """Start from a full observation; returns the greedy action for it."""
         return self._greedy(self.window.reset(observation))
 
-    @th.no_grad()
+    @th.inference_mode()
     def act(self, scan: np.ndarray) -> int:
         """Push the newest scan and return the greedy action."""
         return self._greedy(self.window.push(scan))

@@ -1,0 +1,42 @@
+"""Shared pieces of the benchmark scripts: timing, the LiDAR-shaped env, result files."""
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from tests.lidar_stub import StubLidarEnv  # noqa: E402  (the LiDAR-shaped stand-in until the robot world lands)
+
+N_BEAMS, HISTORY, DIM = 720, 7, 10_000
+
+
+def lidar_env() -> StubLidarEnv:
+    """A (7, 720) LiDAR-shaped env: the paper's F = 720 beams and L = 7."""
+    return StubLidarEnv(n_beams=N_BEAMS, history=HISTORY, max_range=3.0)
+
+
+def time_per_call(fn: Callable[[], object], repeats: int, warmup: int = 5, rounds: int = 5) -> float:
+    """Best of ``rounds`` mean times of ``repeats`` calls, in seconds (the least disturbed round)."""
+    for _ in range(warmup):
+        fn()
+    best = float("inf")
+    for _ in range(rounds):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        best = min(best, (time.perf_counter() - start) / repeats)
+    return best
+
+
+def save_result(name: str, result: dict) -> Path:
+    """Write a benchmark's figures to benchmarks/results/NAME.json."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    path = RESULTS / f"{name}.json"
+    path.write_text(json.dumps(result, indent=2))
+    return path

@@ -1,0 +1,58 @@
+"""
+Time of one train() gradient step: HDCQ (PER, D=10000, L=7) against SB3 DQN with the paper's
+3x512 MLP and with DQN's default MlpPolicy, on the same (7, 720) LiDAR-shaped observations and
+batch size (targets: >= 5.3x, the paper's RL minibatch figure; aim 20x).
+
+    python benchmarks/train_step.py [--batch-size 64] [--threads N]
+"""
+
+import argparse
+
+import torch as th
+from common import DIM, lidar_env, save_result, time_per_call
+from stable_baselines3 import DQN
+
+from sb3_hdc import HDCQ
+
+FILL = 5000
+
+
+def per_step(model, batch_size: int, steps: int = 20) -> float:
+    model.learn(FILL)  # fills the buffer (train is timed below, with gradient_steps=0 here)
+    return time_per_call(lambda: model.train(gradient_steps=steps, batch_size=batch_size), repeats=3, warmup=1) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--batch-size", type=int, default=64)
+    parser.add_argument("--threads", type=int, default=th.get_num_threads())
+    args = parser.parse_args()
+    th.set_num_threads(args.threads)
+    common = dict(buffer_size=FILL, batch_size=args.batch_size, learning_starts=FILL, gradient_steps=0, seed=0)
+    hdcq = per_step(HDCQ("HDCPolicy", lidar_env(), policy_kwargs=dict(dim=DIM), **common), args.batch_size)
+    dqn_paper = per_step(
+        DQN("MlpPolicy", lidar_env(), policy_kwargs=dict(net_arch=[512, 512, 512]), **common), args.batch_size
+    )
+    dqn_default = per_step(DQN("MlpPolicy", lidar_env(), **common), args.batch_size)
+    result = {
+        "batch_size": args.batch_size,
+        "threads": args.threads,
+        "hdcq_ms": hdcq * 1e3,
+        "dqn_3x512_ms": dqn_paper * 1e3,
+        "dqn_default_64x64_ms": dqn_default * 1e3,
+        "speedup_vs_3x512": dqn_paper / hdcq,
+        "speedup_vs_default": dqn_default / hdcq,
+        "target_speedup": 5.3,
+    }
+    print(f"one train() gradient step, batch {args.batch_size}, (7, 720) observations, {args.threads} threads")
+    print(f"  HDCQ (D={DIM}, PER):          {hdcq * 1e3:7.2f} ms")
+    print(
+        f"  DQN, paper's 3x512 MLP:       {dqn_paper * 1e3:7.2f} ms   -> HDCQ {dqn_paper / hdcq:.1f}x faster "
+        f"(target >= 5.3x: {'met' if dqn_paper / hdcq >= 5.3 else 'MISSED'}; aim 20x)"
+    )
+    print(f"  DQN, default MlpPolicy 64x64: {dqn_default * 1e3:7.2f} ms   -> HDCQ {dqn_default / hdcq:.1f}x faster")
+    print(f"  written to {save_result('train_step', result)}")
+
+
+if __name__ == "__main__":
+    main()
