@@ -277,12 +277,9 @@ class HDCReplayBuffer(ReplayBuffer):
         :return: two float tensors ``(B, D)`` on the buffer's device
         """
         encoder = self._require_encoder()
-        capacity = len(self.frames)
-        obs_serials = self.obs_serials[batch_inds, env_indices] % capacity
-        next_serials = self.next_serials[batch_inds, env_indices] % capacity
-        encodings = bundle_packed(self.frames[obs_serials]).mul_(encoder.scale)
-        next_encodings = bundle_packed(self.frames[next_serials]).mul_(encoder.scale)
-        return encodings.to(self.device), next_encodings.to(self.device)
+        serials = np.concatenate([self.obs_serials[batch_inds, env_indices], self.next_serials[batch_inds, env_indices]])
+        both = bundle_packed(self.frames[serials % len(self.frames)], scale=encoder.scale).to(self.device)
+        return both[: len(batch_inds)], both[len(batch_inds) :]
 
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> HDCReplayBufferSamples:  # type: ignore[override]
         if env is not None and getattr(env, "norm_obs", False):

@@ -127,7 +127,7 @@ def permute_packed(packed: np.ndarray, shifts: int) -> np.ndarray:
     return (rolled >> bit_shift) | (carry << (8 - bit_shift))
 
 
-def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None) -> th.Tensor:
+def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: float = 1.0) -> th.Tensor:
     """
     ``sum_l rho^(shifts[l])(H_l)`` of bit-packed bipolar hypervectors, computed without unpacking
     each one: the permuted packed vectors go through a bit-sliced counter (a carry-save adder on
@@ -135,7 +135,8 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None) -> th.Ten
 
     :param packed: ``uint8`` array ``(B, L, D // 8)``
     :param shifts: permutation applied to each of the ``L`` vectors (default ``0, 1, ..., L - 1``)
-    :return: float32 tensor ``(B, D)`` of integers in ``[-L, L]``
+    :param scale: factor applied to the sum (folded into the conversion to float)
+    :return: float32 tensor ``(B, D)``: ``scale`` times integers in ``[-L, L]``
     """
     batch, n_vectors, n_bytes = packed.shape
     shifts_arr = (np.arange(n_vectors) if shifts is None else np.asarray(shifts)) % (n_bytes * 8)
@@ -158,7 +159,8 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None) -> th.Ten
         twice_count += bits_of_weight
         twice_count += twice_count
     # sum of L bipolar values = 2 * (number of +1) - L
-    return th.from_numpy(twice_count).float().sub_(n_vectors)
+    offset = th.tensor(-n_vectors * scale, dtype=th.float32)
+    return th.add(offset, th.from_numpy(twice_count).float(), alpha=scale)
 
 
 def _count_planes(vectors: list[np.ndarray]) -> list[np.ndarray]:

@@ -228,10 +228,11 @@ class HDCQ(OffPolicyAlgorithm):
             )
             weights = getattr(replay_data, "weights", None)
             step = td_errors if weights is None else td_errors * weights.reshape(-1)
-            # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch
-            action_hypervectors.index_add_(
-                0, replay_data.actions.long().reshape(-1), encodings * (learning_rate / len(step) * step)[:, None]
-            )
+            # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch:
+            # as one matmul, (n_actions, B) step per action and sample @ (B, D) encodings
+            per_action = th.zeros(action_hypervectors.shape[0], len(step), device=step.device)
+            per_action[replay_data.actions.long().reshape(-1), th.arange(len(step), device=step.device)] = step
+            action_hypervectors.addmm_(per_action, encodings, alpha=learning_rate / len(step))
             if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
                 self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
             losses.append(0.5 * float((td_errors**2).mean()))
