@@ -1,17 +1,57 @@
 """
-Gymnasium environments of sb3-hdc, registered on ``import envs`` (and on ``import sb3_hdc``).
+Gymnasium environments of sb3-hdc: the paper's mecanum robot with a 720-beam LiDAR in a pymunk
+world, its five tasks, and scripted experts. Registered on ``import envs`` (and on ``import sb3_hdc``):
 
-:func:`register_envs` is the registration hook: it registers every id in :data:`ENV_SPECS`
-once (gymnasium 1.x has no plugin entry points, so registration happens on import).
-The LiDAR robot tasks of the paper are added to :data:`ENV_SPECS` as they are built.
+=================  ==========================================  ==========
+id                 task                                         step limit
+=================  ==========================================  ==========
+``LidarAvoid-v0``  AVO: keep 0.5 m from approaching obstacles    300
+``LidarTrack-v0``  TRA: follow the closest walking person        300
+``LidarNav1-v0``   NAV1: drive a loop around central boxes       600
+``LidarNav2-v0``   NAV2: start to goal through scattered objects 800
+``GridNav-v0``     RORB: 10 x 10 grid, 15 obstacles, 4 moves     100
+``LidarEnv``       any LiDAR task: ``task="avoid"`` (default), ``"track"``, ``"nav1"``, ``"nav2"``
+=================  ==========================================  ==========
+
+:func:`register_envs` is the registration hook (gymnasium 1.x has no plugin entry points).
 """
 
 from typing import Any
 
 import gymnasium as gym
 
+#: LiDAR task name -> (entry point, step limit)
+LIDAR_TASKS: dict[str, tuple[str, int]] = {
+    "avoid": ("envs.avoid:LidarAvoidEnv", 300),
+    "track": ("envs.track:LidarTrackEnv", 300),
+    "nav1": ("envs.nav1:LidarNav1Env", 600),
+    "nav2": ("envs.nav2:LidarNav2Env", 800),
+}
+
 # id -> keyword arguments of gymnasium.register (entry_point, max_episode_steps, kwargs)
-ENV_SPECS: dict[str, dict[str, Any]] = {}
+ENV_SPECS: dict[str, dict[str, Any]] = {
+    "LidarAvoid-v0": {"entry_point": LIDAR_TASKS["avoid"][0], "max_episode_steps": LIDAR_TASKS["avoid"][1]},
+    "LidarTrack-v0": {"entry_point": LIDAR_TASKS["track"][0], "max_episode_steps": LIDAR_TASKS["track"][1]},
+    "LidarNav1-v0": {"entry_point": LIDAR_TASKS["nav1"][0], "max_episode_steps": LIDAR_TASKS["nav1"][1]},
+    "LidarNav2-v0": {"entry_point": LIDAR_TASKS["nav2"][0], "max_episode_steps": LIDAR_TASKS["nav2"][1]},
+    "GridNav-v0": {"entry_point": "envs.grid_nav:GridNavEnv", "max_episode_steps": 100},
+    "LidarEnv": {"entry_point": "envs:make_lidar_env"},
+}
+
+
+def make_lidar_env(task: str = "avoid", **kwargs: Any) -> gym.Env:
+    """
+    The user-facing ``LidarEnv``: one of the LiDAR tasks, with its step limit.
+
+    :param task: ``"avoid"`` (default), ``"track"``, ``"nav1"`` or ``"nav2"``
+    :param kwargs: the task's keyword arguments (``history``, ``n_beams``, ``noise``, ...)
+    """
+    if task not in LIDAR_TASKS:
+        raise ValueError(f"Unknown LiDAR task {task!r}; accepted: {', '.join(map(repr, LIDAR_TASKS))}")
+    entry_point, max_steps = LIDAR_TASKS[task]
+    module, name = entry_point.split(":")
+    env_class = getattr(__import__(module, fromlist=[name]), name)
+    return gym.wrappers.TimeLimit(env_class(**kwargs), max_episode_steps=max_steps)
 
 
 def register_envs() -> list[str]:

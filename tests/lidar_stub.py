@@ -1,5 +1,6 @@
 """
-A small LiDAR-shaped stand-in environment for the tests (the pymunk robot world comes in its own issue).
+A small LiDAR-shaped environment for fast algorithm tests and benchmarks (the real robot world is
+``envs``; this one has no physics, so tests of HDCQ's machinery stay quick and exact).
 
 A point robot in the square room [-1, 1]^2 reads the distance to the walls along ``n_beams``
 beams (beam 0 along +x, counter-clockwise), stacked over the last ``history`` steps, newest first

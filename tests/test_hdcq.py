@@ -14,7 +14,8 @@ from tests.lidar_stub import StubLidarEnv
 SMALL = dict(dim=256)
 
 
-def small_model(env="LidarEnv", **kwargs):
+def small_model(env=None, **kwargs):
+    env = StubLidarEnv() if env is None else env
     kwargs.setdefault("policy_kwargs", SMALL)
     kwargs.setdefault("learning_starts", 20)
     kwargs.setdefault("buffer_size", 500)

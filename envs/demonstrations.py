@@ -1,0 +1,174 @@
+"""
+Expert demonstrations: roll a scripted expert out and write a dataset, and load one back with checks.
+
+A dataset is an ``.npz`` file with:
+
+- ``observations``: ``(N, *obs_shape)`` float32, what the policy saw before each action
+- ``actions``: ``(N,)`` int64, the expert's actions
+- ``episode_starts``: ``(N,)`` bool, True at the first step of each episode
+- ``rewards``: ``(N,)`` float32
+- ``env_id``, ``env_kwargs`` (JSON), ``seed``, ``format_version``
+
+.. code-block:: bash
+
+    python -m envs.demonstrations --env LidarAvoid-v0 --episodes 10 --seed 0 --out demos/avo.npz
+"""
+
+import argparse
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import envs  # noqa: F401  (registers the ids)
+from envs.experts import make_expert
+
+FORMAT_VERSION = 1
+REQUIRED = ("observations", "actions", "episode_starts", "rewards", "env_id", "env_kwargs", "seed", "format_version")
+
+
+def record(
+    env_id: str,
+    n_episodes: int,
+    seed: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
+    expert_kwargs: dict[str, Any] | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Any]:
+    """
+    Roll the task's expert out for ``n_episodes`` seeded episodes (episode ``i`` uses ``seed + i``).
+
+    :return: the dataset as a dict of arrays (see the module docstring), plus ``episode_returns``
+        and ``episode_successes``
+    """
+    env_kwargs = dict(env_kwargs or {})
+    env = gym.make(env_id, **env_kwargs)
+    observations, actions, starts, rewards, returns, successes = [], [], [], [], [], []
+    for episode in tqdm(range(n_episodes), desc=f"{env_id} demonstrations", disable=not progress_bar):
+        obs, _ = env.reset(seed=seed + episode)
+        expert = make_expert(env, seed=seed + episode, **(expert_kwargs or {}))
+        total, first = 0.0, True
+        while True:
+            action = expert.act()
+            observations.append(obs)
+            actions.append(action)
+            starts.append(first)
+            obs, reward, terminated, truncated, info = env.step(action)
+            rewards.append(reward)
+            total, first = total + reward, False
+            if terminated or truncated:
+                successes.append(bool(info.get("success", truncated and not terminated)))
+                returns.append(total)
+                break
+    env.close()
+    return {
+        "observations": np.asarray(observations, dtype=np.float32),
+        "actions": np.asarray(actions, dtype=np.int64),
+        "episode_starts": np.asarray(starts, dtype=bool),
+        "rewards": np.asarray(rewards, dtype=np.float32),
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "seed": seed,
+        "format_version": FORMAT_VERSION,
+        "episode_returns": np.asarray(returns, dtype=np.float64),
+        "episode_successes": np.asarray(successes, dtype=bool),
+    }
+
+
+def save(path: str | Path, dataset: dict[str, Any]) -> Path:
+    """Write a dataset (from :func:`record`) to ``path`` (``.npz``, compressed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {key: value for key, value in dataset.items() if isinstance(value, np.ndarray)}
+    np.savez_compressed(
+        path,
+        **arrays,
+        env_id=np.array(dataset["env_id"]),
+        env_kwargs=np.array(json.dumps(dataset["env_kwargs"])),
+        seed=np.array(dataset["seed"]),
+        format_version=np.array(FORMAT_VERSION),
+    )
+    return path
+
+
+def load(path: str | Path, env: gym.Env | None = None) -> dict[str, Any]:
+    """
+    Load and check a demonstration dataset.
+
+    :param path: an ``.npz`` written by :func:`save`
+    :param env: if given, the observations and actions must fit its spaces
+    :raises ValueError: naming what is wrong with the file
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"Demonstration file {path} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            contents = {key: data[key] for key in data.files}
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
+        raise ValueError(f"{path} is not a readable demonstration file (.npz): {error}") from error
+    missing = [key for key in REQUIRED if key not in contents]
+    if missing:
+        raise ValueError(f"{path} lacks {', '.join(missing)}; a demonstration file holds {', '.join(REQUIRED)}")
+    if int(contents["format_version"]) != FORMAT_VERSION:
+        raise ValueError(f"{path} has format version {int(contents['format_version'])}; this loader reads {FORMAT_VERSION}")
+    observations, actions = contents["observations"], contents["actions"]
+    starts, rewards = contents["episode_starts"], contents["rewards"]
+    n = len(observations)
+    if n == 0:
+        raise ValueError(f"{path} holds no transitions")
+    for name, array in (("actions", actions), ("episode_starts", starts), ("rewards", rewards)):
+        if array.shape != (n,):
+            raise ValueError(f"{path}: {name} has shape {array.shape}, expected ({n},) like the {n} observations")
+    if not np.issubdtype(actions.dtype, np.integer):
+        raise ValueError(f"{path}: actions must be integers, got {actions.dtype}")
+    if starts.dtype != bool or not starts[0]:
+        raise ValueError(f"{path}: episode_starts must be booleans with the first step marked True")
+    if not np.all(np.isfinite(observations)):
+        raise ValueError(f"{path}: observations contain NaN or inf")
+    try:
+        env_kwargs = json.loads(str(contents["env_kwargs"]))
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: env_kwargs is not valid JSON: {error}") from error
+    if env is not None:
+        if observations.shape[1:] != env.observation_space.shape:
+            raise ValueError(
+                f"{path}: observations have shape {observations.shape[1:]}, the env expects {env.observation_space.shape}"
+            )
+        n_actions = int(env.action_space.n)
+        if actions.min() < 0 or actions.max() >= n_actions:
+            raise ValueError(f"{path}: actions span [{actions.min()}, {actions.max()}], the env accepts 0..{n_actions - 1}")
+    return {
+        "observations": observations,
+        "actions": actions,
+        "episode_starts": starts,
+        "rewards": rewards,
+        "env_id": str(contents["env_id"]),
+        "env_kwargs": env_kwargs,
+        "seed": int(contents["seed"]),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description="Record expert demonstrations to an .npz file.")
+    parser.add_argument("--env", required=True, help="env id, e.g. LidarAvoid-v0")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--env-kwargs", default="{}", help="JSON, e.g. '{\"history\": 7}'")
+    parser.add_argument("--out", required=True)
+    args = parser.parse_args(argv)
+    dataset = record(args.env, args.episodes, args.seed, json.loads(args.env_kwargs), progress_bar=True)
+    path = save(args.out, dataset)
+    counts = np.bincount(dataset["actions"])
+    print(
+        f"{len(dataset['actions'])} steps, {args.episodes} episodes, success {dataset['episode_successes'].mean():.0%}, "
+        f"mean return {dataset['episode_returns'].mean():.2f}; action counts {counts.tolist()} -> {path}"
+    )
+
+
+if __name__ == "__main__":
+    main()

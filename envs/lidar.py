@@ -1,0 +1,197 @@
+"""
+A 2-D ray-cast LiDAR like the RPLidar A1, vectorized in numpy over a pymunk scene.
+
+Beams: ``n_beams`` (default 720, 0.5 degrees apart) over 360 degrees in the robot frame, beam 0
+straight ahead (the robot's +x axis), counter-clockwise. Ranges in metres from the sensor
+centre, clipped to ``[min_range, max_range]`` (0.15 to 12 m); a beam that hits nothing, or drops
+out, reads ``max_range`` (real drivers publish a no-return as +inf; the observation stays finite).
+Readings closer than ``min_range`` are clamped to it (the real sensor reports them invalid; an
+obstacle that close must not vanish). Gaussian range noise of standard deviation
+``max(noise_floor, noise_fraction * range)`` and dropout probability ``dropout`` are drawn from
+the env's seeded generator; both can be switched off.
+
+The caster reads the geometry of every shape that passes the filter: segments (walls, with their
+radius), polygons (boxes, as their edges) and circles (people, posts). A broad phase keeps only the
+beams inside each object's angular extent, so the work grows with the number of (beam, object)
+pairs that can hit rather than beams x objects.
+"""
+
+import numpy as np
+import pymunk
+
+
+class Lidar:
+    """
+    :param n_beams: beams per scan (720 for the RPLidar A1 at 0.5 degrees)
+    :param min_range: closest reading (m)
+    :param max_range: farthest reading and the no-return value (m)
+    :param noise_floor: minimum standard deviation of the range noise (m)
+    :param noise_fraction: standard deviation as a fraction of the range
+    :param dropout: probability that a beam returns nothing (reads ``max_range``)
+    """
+
+    def __init__(
+        self,
+        n_beams: int = 720,
+        min_range: float = 0.15,
+        max_range: float = 12.0,
+        noise_floor: float = 0.005,
+        noise_fraction: float = 0.01,
+        dropout: float = 0.002,
+    ) -> None:
+        if n_beams < 1 or not 0 < min_range < max_range:
+            raise ValueError(f"Need n_beams >= 1 and 0 < min_range < max_range, got {n_beams}, {min_range}, {max_range}")
+        self.n_beams = n_beams
+        self.min_range, self.max_range = float(min_range), float(max_range)
+        self.noise_floor, self.noise_fraction, self.dropout = noise_floor, noise_fraction, dropout
+        self.angles = np.arange(n_beams) * (2 * np.pi / n_beams)
+        self.resolution = 2 * np.pi / n_beams
+
+    # --- geometry ------------------------------------------------------------------------------
+
+    @staticmethod
+    def scene(shapes: list[pymunk.Shape]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        World-frame geometry of shapes: segments ``(S, 2, 2)`` with radii ``(S,)`` and circles ``(K, 3)``
+        (x, y, radius). Polygon edges are segments of radius 0 (plus the polygon's own radius).
+        """
+        segments, radii, circles = [], [], []
+        for shape in shapes:
+            if isinstance(shape, pymunk.Segment):
+                body = shape.body
+                segments.append((body.local_to_world(shape.a), body.local_to_world(shape.b)))
+                radii.append(shape.radius)
+            elif isinstance(shape, pymunk.Poly):
+                vertices = [shape.body.local_to_world(v) for v in shape.get_vertices()]
+                for i, vertex in enumerate(vertices):
+                    segments.append((vertex, vertices[(i + 1) % len(vertices)]))
+                    radii.append(shape.radius)
+            elif isinstance(shape, pymunk.Circle):
+                centre = shape.body.local_to_world(shape.offset)
+                circles.append((centre[0], centre[1], shape.radius))
+        return (
+            np.asarray(segments, dtype=np.float64).reshape(-1, 2, 2),
+            np.asarray(radii, dtype=np.float64),
+            np.asarray(circles, dtype=np.float64).reshape(-1, 3),
+        )
+
+    def _beams_in(self, centre_angle: np.ndarray, half_width: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:
+        """(object index, beam index) pairs for beams within each object's angular extent."""
+        first = np.floor((centre_angle - half_width - heading) / self.resolution).astype(np.int64)
+        count = np.minimum(
+            np.ceil((centre_angle + half_width - heading) / self.resolution).astype(np.int64) - first + 1, self.n_beams
+        )
+        owner = np.repeat(np.arange(len(first)), count)
+        offsets = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        return owner, (np.repeat(first, count) + offsets) % self.n_beams
+
+    def true_ranges(
+        self,
+        origin: tuple[float, float],
+        heading: float,
+        segments: np.ndarray,
+        segment_radii: np.ndarray,
+        circles: np.ndarray,
+    ) -> np.ndarray:
+        """
+        Exact distance along each beam to the first hit, ``inf`` where nothing is hit.
+
+        :param origin: sensor position (m)
+        :param heading: robot heading (rad); beam ``i`` points at ``heading + i * 2 pi / n_beams``
+        :param segments: ``(S, 2, 2)`` segment end points
+        :param segment_radii: ``(S,)`` segment radii (thick walls)
+        :param circles: ``(K, 3)`` circles ``(x, y, r)``
+        :return: ``(n_beams,)``
+        """
+        ox, oy = origin
+        ranges = np.full(self.n_beams, np.inf)
+        if len(segments):
+            # thick segments: cast against the two offset edges and the two end caps
+            a, b = segments[:, 0] - (ox, oy), segments[:, 1] - (ox, oy)
+            edge = b - a
+            length = np.hypot(edge[:, 0], edge[:, 1])
+            normal = np.stack([-edge[:, 1], edge[:, 0]], axis=1) / np.maximum(length, 1e-12)[:, None]
+            thick = segment_radii > 0
+            offset = normal[thick] * segment_radii[thick, None]
+            lines_a = np.concatenate([a, a[thick] + offset, a[thick] - offset])
+            lines_b = np.concatenate([b, b[thick] + offset, b[thick] - offset])
+            self._cast_segments(lines_a, lines_b, heading, ranges)
+            if thick.any():
+                caps = np.concatenate([a[thick], b[thick]])
+                cap_radii = np.concatenate([segment_radii[thick]] * 2)
+                self._cast_circles(caps, cap_radii, heading, ranges)
+        if len(circles):
+            self._cast_circles(circles[:, :2] - (ox, oy), circles[:, 2], heading, ranges)
+        return ranges
+
+    def _cast_segments(self, a: np.ndarray, b: np.ndarray, heading: float, ranges: np.ndarray) -> None:
+        angle_a, angle_b = np.arctan2(a[:, 1], a[:, 0]), np.arctan2(b[:, 1], b[:, 0])
+        span = np.angle(np.exp(1j * (angle_b - angle_a)))  # signed angle from a to b, in (-pi, pi]
+        centre = angle_a + span / 2
+        # a segment passing (nearly) through the sensor covers every direction
+        touching = _point_segment_distance(a, b) < 1e-9
+        half = np.where(touching, np.pi, np.abs(span) / 2)
+        owner, beam = self._beams_in(centre, half, heading)
+        theta = self.angles[beam] + heading
+        dx, dy = np.cos(theta), np.sin(theta)
+        ax, ay = a[owner, 0], a[owner, 1]
+        ex, ey = b[owner, 0] - ax, b[owner, 1] - ay
+        # solve t * d = a + u * e: t = (a x e) / (d x e), u = (a x d) / (d x e)
+        denom = dx * ey - dy * ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (ax * ey - ay * ex) / denom
+            u = (ax * dy - ay * dx) / denom
+        hit = (np.abs(denom) > 1e-12) & (t >= 0) & (u >= 0) & (u <= 1)
+        np.minimum.at(ranges, beam[hit], t[hit])
+
+    def _cast_circles(self, centres: np.ndarray, radii: np.ndarray, heading: float, ranges: np.ndarray) -> None:
+        distance = np.hypot(centres[:, 0], centres[:, 1])
+        inside = distance <= radii
+        half = np.where(inside, np.pi, np.arcsin(np.clip(radii / np.maximum(distance, 1e-12), 0, 1)))
+        owner, beam = self._beams_in(np.arctan2(centres[:, 1], centres[:, 0]), half, heading)
+        theta = self.angles[beam] + heading
+        cx, cy, r = centres[owner, 0], centres[owner, 1], radii[owner]
+        along = cx * np.cos(theta) + cy * np.sin(theta)
+        perpendicular_sq = cx * cx + cy * cy - along * along
+        chord = r * r - perpendicular_sq
+        root = np.sqrt(np.maximum(chord, 0))
+        t = np.where(inside[owner], along + root, along - root)
+        hit = (chord >= 0) & (t >= 0)
+        np.minimum.at(ranges, beam[hit], t[hit])
+
+    # --- the sensor ----------------------------------------------------------------------------
+
+    def scan(
+        self,
+        origin: tuple[float, float],
+        heading: float,
+        shapes: list[pymunk.Shape],
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
+        """
+        One scan, as the sensor reports it (float32, noise and dropout drawn from ``rng``; none without it).
+
+        :param origin: sensor position (m)
+        :param heading: robot heading (rad)
+        :param shapes: the shapes the beams can hit
+        :param rng: the env's generator (``None``: noise-free)
+        :return: ``(n_beams,)`` ranges in ``[min_range, max_range]``
+        """
+        ranges = self.true_ranges(origin, heading, *self.scene(shapes))
+        if rng is not None:
+            if self.noise_floor > 0 or self.noise_fraction > 0:
+                sigma = np.maximum(self.noise_floor, self.noise_fraction * np.minimum(ranges, self.max_range))
+                ranges = ranges + rng.normal(0.0, 1.0, self.n_beams) * sigma
+            if self.dropout > 0:
+                ranges = np.where(rng.random(self.n_beams) < self.dropout, np.inf, ranges)
+        ranges = np.where(ranges > self.max_range, self.max_range, ranges)
+        return np.maximum(ranges, self.min_range).astype(np.float32)
+
+
+def _point_segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from the origin to each segment ``a-b``."""
+    edge = b - a
+    length_sq = np.maximum((edge * edge).sum(axis=1), 1e-24)
+    u = np.clip(-(a * edge).sum(axis=1) / length_sq, 0, 1)
+    closest = a + u[:, None] * edge
+    return np.hypot(closest[:, 0], closest[:, 1])

@@ -1,0 +1,63 @@
+"""Grid path planning over a LiDAR world (used by the NAV2 checkpoints and the navigation experts)."""
+
+import heapq
+
+import numpy as np
+
+SQRT2 = float(np.sqrt(2))
+MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0), (1, 1, SQRT2), (1, -1, SQRT2), (-1, 1, SQRT2), (-1, -1, SQRT2)]
+
+
+def free_grid(clearance_at, width: float, height: float, resolution: float, margin: float) -> np.ndarray:
+    """Boolean grid ``[ix, iy]`` of cell centres whose clearance exceeds ``margin``."""
+    nx, ny = int(round(width / resolution)), int(round(height / resolution))
+    grid = np.zeros((nx, ny), dtype=bool)
+    for ix in range(nx):
+        for iy in range(ny):
+            grid[ix, iy] = clearance_at(((ix + 0.5) * resolution, (iy + 0.5) * resolution)) > margin
+    return grid
+
+
+def astar(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> list[tuple[int, int]] | None:
+    """Shortest 8-connected path of free cells from start to goal (no corner cutting), or None."""
+    if not (grid[start] and grid[goal]):
+        return None
+    nx, ny = grid.shape
+    best = {start: 0.0}
+    parent: dict[tuple[int, int], tuple[int, int]] = {}
+    frontier = [(0.0, 0.0, start)]
+    while frontier:
+        _, cost, cell = heapq.heappop(frontier)
+        if cell == goal:
+            path = [cell]
+            while cell in parent:
+                cell = parent[cell]
+                path.append(cell)
+            return path[::-1]
+        if cost > best.get(cell, np.inf):
+            continue
+        for dx, dy, step in MOVES:
+            nxt = (cell[0] + dx, cell[1] + dy)
+            if not (0 <= nxt[0] < nx and 0 <= nxt[1] < ny) or not grid[nxt]:
+                continue
+            if dx and dy and not (grid[cell[0] + dx, cell[1]] and grid[cell[0], cell[1] + dy]):
+                continue
+            new_cost = cost + step
+            if new_cost < best.get(nxt, np.inf):
+                best[nxt] = new_cost
+                parent[nxt] = cell
+                heuristic = float(np.hypot(goal[0] - nxt[0], goal[1] - nxt[1]))
+                heapq.heappush(frontier, (new_cost + heuristic, new_cost, nxt))
+    return None
+
+
+def turning_points(points: np.ndarray, min_turn_degrees: float = 30.0, min_spacing: float = 0.6) -> np.ndarray:
+    """Points of a polyline where its direction turns by more than ``min_turn_degrees``."""
+    keep = []
+    for i in range(1, len(points) - 1):
+        before, after = points[i] - points[i - 1], points[i + 1] - points[i]
+        cos = before @ after / max(np.linalg.norm(before) * np.linalg.norm(after), 1e-12)
+        if np.degrees(np.arccos(np.clip(cos, -1, 1))) > min_turn_degrees:
+            if not keep or np.linalg.norm(points[i] - keep[-1]) >= min_spacing:
+                keep.append(points[i])
+    return np.array(keep).reshape(-1, 2)

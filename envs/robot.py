@@ -1,0 +1,131 @@
+"""
+The Wheeltec mini mecanum robot as a pymunk body.
+
+Footprint 0.27 x 0.22 m (long side along the robot's +x, its forward direction). Nine actions:
+0 = stop, ``k = 1..8`` = drive in direction ``(k - 1) * 45`` degrees in the robot frame
+(1 forward, 3 left, 5 backward, 7 right), at ``speed`` m/s. A move goes through mecanum wheel
+kinematics: the commanded body velocity gives four wheel speeds, which are limited in speed
+(``max_wheel_speed``) and ramp toward their command at most ``max_wheel_acceleration`` rad/s^2;
+the forward kinematics of the ramped wheel speeds give the body velocity. The actions have no
+turn, so the heading stays fixed (the body's moment is infinite and its angular velocity held at 0).
+
+The velocity is set inside the body's ``velocity_func``, so pymunk's contact solver sees it and
+the robot cannot sink into or tunnel through walls (with ``collision_slop`` in metres, set by the
+world).
+"""
+
+import math
+
+import numpy as np
+import pymunk
+
+WHEEL_RADIUS = 0.0375  # m (75 mm wheels)
+HALF_TRACK = 0.093  # m
+HALF_WHEELBASE = 0.085  # m
+LENGTH, WIDTH = 0.27, 0.22  # m
+N_ACTIONS = 9
+ACTION_NAMES = (
+    "stop",
+    "forward",
+    "forward-left",
+    "left",
+    "backward-left",
+    "backward",
+    "backward-right",
+    "right",
+    "forward-right",
+)
+
+ROBOT_CATEGORY = 0b1
+OBSTACLE_CATEGORY = 0b10
+SENSOR_CATEGORY = 0b100  # checkpoints and other markers: ignored by the LiDAR and by collisions
+ROBOT_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE = 1, 2
+
+
+def action_direction(action: int) -> np.ndarray:
+    """Unit vector of an action in the robot frame (zeros for stop)."""
+    if not 0 <= int(action) < N_ACTIONS:
+        raise ValueError(f"Action must be an integer in [0, {N_ACTIONS - 1}], got {action}")
+    if action == 0:
+        return np.zeros(2)
+    angle = (int(action) - 1) * math.pi / 4
+    return np.array([math.cos(angle), math.sin(angle)])
+
+
+def inverse_kinematics(vx: float, vy: float, wz: float = 0.0) -> np.ndarray:
+    """Wheel angular speeds (FL, FR, RL, RR) for a body velocity in the robot frame."""
+    k = HALF_TRACK + HALF_WHEELBASE
+    return np.array([vx - vy - k * wz, vx + vy + k * wz, vx + vy - k * wz, vx - vy + k * wz]) / WHEEL_RADIUS
+
+
+def forward_kinematics(wheels: np.ndarray) -> tuple[float, float, float]:
+    """Body velocity (vx, vy, wz) in the robot frame from wheel speeds (FL, FR, RL, RR)."""
+    fl, fr, rl, rr = wheels
+    k = HALF_TRACK + HALF_WHEELBASE
+    vx = WHEEL_RADIUS / 4 * (fl + fr + rl + rr)
+    vy = WHEEL_RADIUS / 4 * (-fl + fr + rl - rr)
+    wz = WHEEL_RADIUS / (4 * k) * (-fl + fr - rl + rr)
+    return vx, vy, wz
+
+
+class MecanumRobot:
+    """
+    :param space: the pymunk space to add the robot to
+    :param position: initial position (m)
+    :param heading: fixed heading (rad)
+    :param speed: driving speed of the 8 moves (m/s)
+    :param max_wheel_speed: wheel speed limit (rad/s; default: 0.8 m/s of the remote's top speed)
+    :param max_wheel_acceleration: wheel acceleration limit (rad/s^2)
+    """
+
+    def __init__(
+        self,
+        space: pymunk.Space,
+        position: tuple[float, float],
+        heading: float = 0.0,
+        speed: float = 0.35,
+        max_wheel_speed: float = 0.8 / WHEEL_RADIUS,
+        max_wheel_acceleration: float = 2.0 / WHEEL_RADIUS,
+    ) -> None:
+        if speed <= 0:
+            raise ValueError(f"speed must be positive, got {speed}")
+        self.speed = speed
+        self.max_wheel_speed = max_wheel_speed
+        self.max_wheel_acceleration = max_wheel_acceleration
+        self.heading = heading
+        self.wheels = np.zeros(4)
+        self.command = np.zeros(4)
+        self.body = pymunk.Body(mass=1.5, moment=float("inf"))
+        self.body.position = position
+        self.body.angle = heading
+        self.body.velocity_func = self._velocity_func
+        self.shape = pymunk.Poly.create_box(self.body, (LENGTH, WIDTH))
+        self.shape.friction = 0.0
+        self.shape.collision_type = ROBOT_COLLISION_TYPE
+        self.shape.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY, mask=OBSTACLE_CATEGORY)
+        space.add(self.body, self.shape)
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array(self.body.position)
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return np.array(self.body.velocity)
+
+    def act(self, action: int) -> None:
+        """Set the wheel command for an action (applied over the next physics steps)."""
+        vx, vy = self.speed * action_direction(action)
+        command = inverse_kinematics(vx, vy)
+        peak = np.abs(command).max()
+        if peak > self.max_wheel_speed:  # scale down, keeping the direction
+            command *= self.max_wheel_speed / peak
+        self.command = command
+
+    def _velocity_func(self, body: pymunk.Body, gravity: tuple[float, float], damping: float, dt: float) -> None:
+        step = self.max_wheel_acceleration * dt
+        self.wheels += np.clip(self.command - self.wheels, -step, step)
+        vx, vy, _ = forward_kinematics(self.wheels)
+        cos, sin = math.cos(self.heading), math.sin(self.heading)
+        body.velocity = (vx * cos - vy * sin, vx * sin + vy * cos)
+        body.angular_velocity = 0.0

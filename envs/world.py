@@ -1,0 +1,295 @@
+"""
+The shared robot world of the LiDAR tasks: a pymunk space in metres with the mecanum robot
+(:mod:`envs.robot`), static walls and boxes, moving bodies, the LiDAR (:mod:`envs.lidar`),
+the scan history observation, collision reporting, placement and rendering.
+
+Each task (``avoid.py``, ``track.py``, ``nav1.py``, ``nav2.py``) subclasses :class:`LidarWorldEnv`
+and says how its scene is built, how its bodies move and how it is scored.
+"""
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from gymnasium import spaces
+from gymnasium.error import DependencyNotInstalled
+
+from envs.lidar import Lidar
+from envs.robot import (
+    LENGTH,
+    N_ACTIONS,
+    OBSTACLE_CATEGORY,
+    OBSTACLE_COLLISION_TYPE,
+    ROBOT_CATEGORY,
+    ROBOT_COLLISION_TYPE,
+    WIDTH,
+    MecanumRobot,
+)
+
+CONTROL_DT = 1 / 8.5  # one LiDAR scan per control step (about 8.5 Hz)
+PHYSICS_SUBSTEPS = 10  # 12 ms: at 0.8 m/s the robot moves under 1 cm between contact checks
+ROBOT_RADIUS = math.hypot(LENGTH, WIDTH) / 2  # circumscribed radius of the footprint
+OBSTACLE_FILTER = pymunk.ShapeFilter(categories=OBSTACLE_CATEGORY, mask=OBSTACLE_CATEGORY)  # obstacles only
+
+
+class LidarWorldEnv(gym.Env):
+    """
+    Base class of the LiDAR tasks (see each task's module docstring for its rules).
+
+    :param history: scans ``L`` in the observation, newest first (``history=1``: one scan)
+    :param n_beams: LiDAR beams per scan
+    :param speed: robot speed of the 8 moves (m/s)
+    :param noise: Gaussian range noise on (False: exact ranges)
+    :param dropout: probability of a no-return per beam
+    :param render_mode: ``"rgb_array"`` or ``"human"``
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 8}
+    #: arena size (m): walls enclose [0, width] x [0, height]
+    width: float = 6.0
+    height: float = 6.0
+
+    def __init__(
+        self,
+        history: int = 7,
+        n_beams: int = 720,
+        speed: float = 0.35,
+        noise: bool = True,
+        dropout: float = 0.002,
+        render_mode: str | None = None,
+    ) -> None:
+        if history < 1:
+            raise ValueError(f"history must be >= 1, got {history}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.history, self.speed = history, speed
+        self.lidar = Lidar(
+            n_beams, noise_floor=0.005 if noise else 0.0, noise_fraction=0.01 if noise else 0.0, dropout=dropout
+        )
+        self.render_mode = render_mode
+        self.observation_space = spaces.Box(0.0, self.lidar.max_range, (history, n_beams), np.float32)
+        self.action_space = spaces.Discrete(N_ACTIONS)
+        self.space: pymunk.Space | None = None
+        self.robot: MecanumRobot | None = None
+        self._screen: Any = None
+        self._clock: Any = None
+
+    # --- to be written by each task ------------------------------------------------------------
+
+    def _build(self) -> tuple[float, float]:
+        """Add the task's walls, obstacles and bodies to ``self.space``; return a default robot position."""
+        raise NotImplementedError
+
+    def _move_bodies(self, dt: float) -> None:
+        """Move the task's moving bodies for ``dt`` seconds (before each physics substep)."""
+
+    def _score(self, collided: bool) -> tuple[float, bool, dict[str, Any]]:
+        """Reward, termination and task info after a control step."""
+        raise NotImplementedError
+
+    def _markers(self) -> list[tuple[tuple[float, float], tuple[int, int, int]]]:
+        """Points to draw (checkpoints, goal) with their colours."""
+        return []
+
+    # --- world -----------------------------------------------------------------------------------
+
+    def _new_space(self) -> None:
+        self.space = pymunk.Space()
+        self.space.collision_slop = 0.005  # metres: pymunk's pixel-scale default lets the robot pass through walls
+        self.space.iterations = 20
+        self._collided = False
+
+        def touched(arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+            self._collided = True
+
+        self.space.on_collision(ROBOT_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE, begin=touched, pre_solve=touched)
+
+    def add_wall(self, a: tuple[float, float], b: tuple[float, float], radius: float = 0.02) -> pymunk.Segment:
+        """A static wall segment."""
+        wall = pymunk.Segment(self.space.static_body, a, b, radius)
+        self._obstacle(wall)
+        self.space.add(wall)
+        return wall
+
+    def add_box(self, centre: tuple[float, float], size: tuple[float, float], angle: float = 0.0) -> pymunk.Poly:
+        """A static box."""
+        body = pymunk.Body(body_type=pymunk.Body.STATIC)
+        body.position, body.angle = centre, angle
+        box = pymunk.Poly.create_box(body, size)
+        self._obstacle(box)
+        self.space.add(body, box)
+        return box
+
+    def add_post(self, centre: tuple[float, float], radius: float) -> pymunk.Circle:
+        """A static round post."""
+        post = pymunk.Circle(self.space.static_body, radius, offset=centre)
+        self._obstacle(post)
+        self.space.add(post)
+        return post
+
+    def add_mover(self, position: tuple[float, float], radius: float) -> pymunk.Body:
+        """A kinematic disc (a moving obstacle or a person); the task sets its velocity."""
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        body.position = position
+        disc = pymunk.Circle(body, radius)
+        self._obstacle(disc)
+        self.space.add(body, disc)
+        return body
+
+    @staticmethod
+    def _obstacle(shape: pymunk.Shape) -> None:
+        shape.collision_type = OBSTACLE_COLLISION_TYPE
+        shape.filter = pymunk.ShapeFilter(categories=OBSTACLE_CATEGORY, mask=ROBOT_CATEGORY | OBSTACLE_CATEGORY)
+        shape.friction = 0.0
+
+    def add_arena_walls(self) -> None:
+        w, h = self.width, self.height
+        for a, b in (((0, 0), (w, 0)), ((w, 0), (w, h)), ((w, h), (0, h)), ((0, h), (0, 0))):
+            self.add_wall(a, b)
+
+    def obstacle_shapes(self) -> list[pymunk.Shape]:
+        """The shapes the LiDAR sees (everything but the robot and markers)."""
+        return [s for s in self.space.shapes if s.collision_type == OBSTACLE_COLLISION_TYPE]
+
+    def is_free(self, position: tuple[float, float], margin: float = 0.0) -> bool:
+        """Whether the robot's footprint (plus ``margin``) fits at ``position`` inside the arena."""
+        x, y = position
+        half_l, half_w = LENGTH / 2 + margin, WIDTH / 2 + margin
+        if not (half_l <= x <= self.width - half_l and half_w <= y <= self.height - half_w):
+            return False
+        probe = pymunk.Poly.create_box(pymunk.Body(body_type=pymunk.Body.KINEMATIC), (2 * half_l, 2 * half_w))
+        probe.body.position = position
+        probe.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY, mask=OBSTACLE_CATEGORY)
+        probe.cache_bb()
+        return not self.space.shape_query(probe)
+
+    def clearance(self, position: np.ndarray | None = None) -> float:
+        """Distance from a point (default: the robot's centre) to the nearest obstacle surface."""
+        point = self.robot.position if position is None else position
+        nearest = self.space.point_query_nearest(tuple(point), self.lidar.max_range, OBSTACLE_FILTER)
+        return float(nearest.distance) if nearest is not None else self.lidar.max_range
+
+    def _scan(self) -> np.ndarray:
+        rng = self.np_random if (self.lidar.noise_floor > 0 or self.lidar.dropout > 0) else None
+        return self.lidar.scan(tuple(self.robot.position), self.robot.heading, self.obstacle_shapes(), rng)
+
+    # --- gymnasium API -------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._new_space()
+        default_position = self._build()
+        position = default_position
+        if options and options.get("robot_pose") is not None:
+            pose = options["robot_pose"]
+            if len(pose) not in (2, 3) or not all(np.isfinite(pose)):
+                raise ValueError(f"robot_pose must be (x, y) in metres, got {pose!r}")
+            position = (float(pose[0]), float(pose[1]))
+            if not self.is_free(position):
+                raise ValueError(
+                    f"robot_pose {position} is not a free place for the robot: it must lie inside the "
+                    f"{self.width} x {self.height} m arena with the 0.27 x 0.22 m footprint clear of obstacles"
+                )
+        self.robot = MecanumRobot(self.space, position, speed=self.speed)
+        self.steps = 0
+        self._after_reset()
+        scan = self._scan()
+        self._stack = np.repeat(scan[None], self.history, axis=0)
+        if self.render_mode == "human":
+            self.render()
+        return self._stack.copy(), self._info(collided=False)
+
+    def _after_reset(self) -> None:
+        """Hook for tasks that need the robot placed (e.g. to aim obstacles at it)."""
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self.robot is None:
+            raise RuntimeError("Call reset() before step()")
+        if not self.action_space.contains(int(action)) or int(action) != action:
+            raise ValueError(f"Action must be an integer in [0, {N_ACTIONS - 1}], got {action!r}")
+        self.robot.act(int(action))
+        self._collided = False
+        dt = CONTROL_DT / PHYSICS_SUBSTEPS
+        for _ in range(PHYSICS_SUBSTEPS):
+            self._move_bodies(dt)
+            self.space.step(dt)
+        self.steps += 1
+        collided = self._collided
+        reward, terminated, task_info = self._score(collided)
+        scan = self._scan()
+        self._stack = np.concatenate([scan[None], self._stack[:-1]], axis=0)
+        if self.render_mode == "human":
+            self.render()
+        info = self._info(collided)
+        info.update(task_info)
+        return self._stack.copy(), float(reward), bool(terminated), False, info
+
+    def _info(self, collided: bool) -> dict[str, Any]:
+        return {"collision": collided, "robot_pose": (*self.robot.position.tolist(), self.robot.heading)}
+
+    # --- rendering -----------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human' to make()")
+            return None
+        try:
+            import pygame
+        except ImportError as error:
+            raise DependencyNotInstalled('pygame is needed for rendering: pip install "sb3-hdc[render]"') from error
+        scale = 80  # pixels per metre
+        size = (int(self.width * scale), int(self.height * scale))
+        if self._screen is None:
+            pygame.init()
+            if self.render_mode == "human":
+                pygame.display.init()
+                self._screen = pygame.display.set_mode(size)
+                self._clock = pygame.time.Clock()
+            else:
+                self._screen = pygame.Surface(size)
+        surface = pygame.Surface(size)
+        surface.fill((250, 250, 250))
+
+        def px(point: Any) -> tuple[int, int]:
+            return int(point[0] * scale), int(size[1] - point[1] * scale)
+
+        for shape in self.obstacle_shapes():
+            if isinstance(shape, pymunk.Segment):
+                a, b = shape.body.local_to_world(shape.a), shape.body.local_to_world(shape.b)
+                pygame.draw.line(surface, (40, 40, 40), px(a), px(b), max(2, int(2 * shape.radius * scale)))
+            elif isinstance(shape, pymunk.Poly):
+                pygame.draw.polygon(surface, (120, 120, 140), [px(shape.body.local_to_world(v)) for v in shape.get_vertices()])
+            elif isinstance(shape, pymunk.Circle):
+                colour = (220, 120, 60) if shape.body.body_type == pymunk.Body.KINEMATIC else (120, 120, 140)
+                centre = shape.body.local_to_world(shape.offset)
+                pygame.draw.circle(surface, colour, px(centre), int(shape.radius * scale))
+        for point, colour in self._markers():
+            pygame.draw.circle(surface, colour, px(point), 6, 2)
+        # LiDAR hits of the newest scan
+        ranges = self._stack[0]
+        angles = self.lidar.angles + self.robot.heading
+        hits = self.robot.position + ranges[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        for hit, r in zip(hits[::2], ranges[::2]):
+            if r < self.lidar.max_range:
+                surface.set_at(px(hit), (220, 30, 30))
+        pygame.draw.polygon(
+            surface, (30, 90, 200), [px(self.robot.body.local_to_world(v)) for v in self.robot.shape.get_vertices()]
+        )
+        self._screen.blit(surface, (0, 0))
+        if self.render_mode == "human":
+            pygame.event.pump()
+            pygame.display.flip()
+            self._clock.tick(self.metadata["render_fps"])
+            return None
+        return np.transpose(pygame.surfarray.array3d(self._screen), (1, 0, 2)).copy()
+
+    def close(self) -> None:
+        if self._screen is not None:
+            import pygame
+
+            if self.render_mode == "human":
+                pygame.display.quit()
+            pygame.quit()
+            self._screen = None

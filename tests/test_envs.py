@@ -1,0 +1,283 @@
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import envs
+from envs import demonstrations
+from envs.experts import action_towards, make_expert
+from envs.lidar import Lidar
+from envs.robot import LENGTH, WIDTH, action_direction, forward_kinematics, inverse_kinematics
+from envs.world import CONTROL_DT, OBSTACLE_FILTER
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+LIDAR_IDS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
+ALL_IDS = [*LIDAR_IDS, "GridNav-v0", "LidarEnv"]
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_env_checkers_pass(env_id):
+    gym_check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+    sb3_check_env(gym.make(env_id), warn=True)
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_seeded_resets_and_steps_are_reproducible(env_id):
+    def rollout(seed):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=seed)
+        trace = [obs]
+        for action in np.random.default_rng(0).integers(0, env.action_space.n, 25):
+            obs, reward, terminated, truncated, _ = env.step(int(action))
+            trace.append(obs)
+            if terminated or truncated:
+                trace.append(env.reset()[0])
+        return np.stack(trace)
+
+    a, b, c = rollout(3), rollout(3), rollout(4)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_lidar_env_selects_the_task_and_history():
+    assert isinstance(gym.make("LidarEnv").unwrapped, envs.avoid.LidarAvoidEnv)
+    env = gym.make("LidarEnv", task="nav2", history=1)
+    assert isinstance(env.unwrapped, envs.nav2.LidarNav2Env) and env.observation_space.shape == (1, 720)
+    assert env.reset(seed=0)[0].shape == (1, 720)
+    with pytest.raises(ValueError, match="Unknown LiDAR task 'fly'.*'avoid'"):
+        gym.make("LidarEnv", task="fly")
+
+
+def test_mecanum_kinematics_round_trip_and_moves():
+    for action in range(1, 9):
+        vx, vy = 0.35 * action_direction(action)
+        assert np.allclose(forward_kinematics(inverse_kinematics(vx, vy))[:2], (vx, vy))
+    assert action_direction(3) == pytest.approx([0, 1])  # left
+    assert action_towards(np.array([1.0, 1.0])) == 2
+    with pytest.raises(ValueError, match=r"\[0, 8\]"):
+        action_direction(9)
+
+
+def test_robot_accelerates_with_a_ramp_and_keeps_its_heading():
+    env = gym.make("LidarNav1-v0", noise=False, dropout=0.0)
+    env.reset(seed=0)
+    robot = env.unwrapped.robot
+    env.step(3)  # left
+    first = np.hypot(*robot.velocity)
+    for _ in range(5):
+        env.step(3)
+    assert 0 < first < 0.3 and np.hypot(*robot.velocity) == pytest.approx(0.35, abs=1e-3)
+    assert robot.velocity[0] == pytest.approx(0, abs=1e-6) and robot.body.angle == 0.0
+
+
+@pytest.mark.parametrize(("pose", "action", "axis", "limit"), [((5.5, 1.0), 1, 0, 6.0), ((0.5, 4.5), 3, 1, 5.0)])
+def test_no_tunnelling_into_walls_at_full_speed(pose, action, axis, limit):
+    env = gym.make("LidarNav1-v0", speed=0.8, noise=False, dropout=0.0)
+    env.reset(seed=0, options={"robot_pose": pose})
+    collisions = 0
+    for _ in range(60):
+        _, reward, terminated, _, info = env.step(action)
+        collisions += info["collision"]
+        if terminated:
+            break
+    half = (LENGTH if axis == 0 else WIDTH) / 2
+    assert collisions >= 1 and reward == -1.0
+    # the wall's inner face is at limit - 0.02; penetration stays under 1 cm
+    assert env.unwrapped.robot.position[axis] + half < limit - 0.02 + 0.01
+
+
+def test_no_tunnelling_over_long_random_rollouts():
+    env = gym.make("LidarNav2-v0", speed=0.8, noise=False, dropout=0.0).unwrapped
+    rng = np.random.default_rng(0)
+    for episode in range(3):
+        env.reset(seed=episode)
+        for _ in range(300):
+            env.step(int(rng.integers(1, 9)))
+            x, y = env.robot.position
+            assert LENGTH / 2 - 0.02 < x < env.width - LENGTH / 2 + 0.02
+            assert WIDTH / 2 - 0.02 < y < env.height - WIDTH / 2 + 0.02
+            # the robot centre never gets inside an obstacle
+            assert env.clearance() > min(LENGTH, WIDTH) / 2 - 0.02
+
+
+@pytest.mark.parametrize("env_id", LIDAR_IDS)
+def test_lidar_matches_pymunk_segment_queries(env_id):
+    env = gym.make(env_id, noise=False, dropout=0.0).unwrapped
+    env.reset(seed=7)
+    for step in range(6):
+        env.step(step % 9)
+        position, lidar = env.robot.position, env.lidar
+        exact = lidar.true_ranges(tuple(position), env.robot.heading, *lidar.scene(env.obstacle_shapes()))
+        for i, angle in enumerate(lidar.angles):
+            end = position + 20 * np.array([np.cos(angle), np.sin(angle)])
+            hit = env.space.segment_query_first(tuple(position), tuple(end), 0, OBSTACLE_FILTER)
+            expected = np.inf if hit is None else hit.alpha * 20
+            assert exact[i] == pytest.approx(expected, abs=1e-6), (i, exact[i], expected)
+
+
+def test_lidar_noise_dropout_and_limits():
+    lidar = Lidar(n_beams=8, max_range=5.0, dropout=0.5)
+    env = gym.make("LidarNav1-v0").unwrapped
+    env.reset(seed=0)
+    shapes = env.obstacle_shapes()
+    clean = lidar.scan((3.0, 0.3), 0.0, shapes)
+    noisy = lidar.scan((3.0, 0.3), 0.0, shapes, np.random.default_rng(0))
+    assert clean.dtype == np.float32 and np.all((clean >= 0.15) & (clean <= 5.0))
+    assert np.sum(noisy == 5.0) > np.sum(clean == 5.0)  # dropouts read as max range
+    assert clean[6] == pytest.approx(0.28, abs=1e-3)  # beam 6 points down (270 deg) to the wall face at y=0.02
+    with pytest.raises(ValueError):
+        Lidar(min_range=2.0, max_range=1.0)
+
+
+def test_impossible_robot_pose_is_a_clear_error():
+    env = gym.make("LidarNav1-v0")
+    with pytest.raises(ValueError, match="not a free place"):
+        env.reset(seed=0, options={"robot_pose": (3.0, 2.5)})  # inside the central boxes
+    with pytest.raises(ValueError, match="not a free place"):
+        env.reset(seed=0, options={"robot_pose": (-1.0, 2.5)})
+    with pytest.raises(ValueError, match="robot_pose must be"):
+        env.reset(seed=0, options={"robot_pose": (1.0,)})
+    obs, info = env.reset(seed=0, options={"robot_pose": (0.8, 2.5)})
+    assert info["robot_pose"][:2] == pytest.approx((0.8, 2.5))
+
+
+def test_avoid_violation_ends_with_a_single_minus_one():
+    env = gym.make("LidarAvoid-v0", noise=False)
+    env.reset(seed=0, options={"robot_pose": (3.0, 3.0)})
+    obstacle = env.unwrapped.obstacles[0]
+    obstacle.position, obstacle.velocity = (4.0, 3.0), (0.0, 0.0)
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated) == (0.0, False) and info["obstacle_distance"] == pytest.approx(0.75, abs=0.01)
+    obstacle.position = (3.6, 3.0)
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated, info["violation"]) == (-1.0, True, True)
+
+
+def test_track_fails_when_the_person_is_lost_or_too_close():
+    env = gym.make("LidarTrack-v0", noise=False)
+    env.reset(seed=0, options={"robot_pose": (3.5, 3.5)})
+    people = env.unwrapped.people
+    for person, position in zip(people, [(4.5, 3.5), (6.5, 6.5), (0.5, 6.5)]):
+        person.position, person.velocity = position, (0.0, 0.0)
+    env.unwrapped.pauses[:] = 100.0
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated, info["target"]) == (0.0, False, 0)
+    people[0].position = (6.2, 3.5)  # 2.5 m away: lost
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated, info["lost"]) == (-1.0, True, True)
+    env.reset(seed=0, options={"robot_pose": (3.5, 3.5)})
+    env.unwrapped.pauses[:] = 100.0
+    env.unwrapped.people[0].position = (3.9, 3.5)  # 0.2 m from its surface: too close
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated, info["too_close"]) == (-1.0, True, True)
+
+
+def test_nav1_checkpoints_in_order_and_collision():
+    env = gym.make("LidarNav1-v0", noise=False)
+    env.reset(seed=0)
+    first = tuple(env.unwrapped.checkpoints[0])
+    second = tuple(env.unwrapped.checkpoints[1])
+    env.reset(seed=0, options={"robot_pose": second})  # out of order: nothing
+    assert env.step(0)[1] == 0.0
+    env.reset(seed=0, options={"robot_pose": first})
+    _, reward, terminated, _, info = env.step(0)
+    assert (reward, terminated, info["checkpoints_passed"]) == (1.0, False, 1)
+
+
+def test_nav2_goal_reward_and_success():
+    env = gym.make("LidarNav2-v0", noise=False)
+    env.reset(seed=0)
+    goal = env.unwrapped.goal
+    env.reset(seed=0, options={"robot_pose": tuple(goal)})
+    _, reward, terminated, _, info = env.step(0)
+    assert terminated and info["success"] and reward >= 1.0
+    assert len(env.unwrapped.checkpoints) >= 2
+
+
+def test_grid_nav_rules():
+    env = gym.make("GridNav-v0")
+    obs, info = env.reset(seed=0)
+    grid = env.unwrapped
+    assert obs.shape == (7,) and obs[-1] == 4
+    path = grid.shortest_path()
+    for action in path[:-1]:
+        obs, reward, terminated, _, _ = env.step(action)
+        assert (reward, terminated) == (0.0, False)
+    obs, reward, terminated, _, info = env.step(path[-1])
+    assert (reward, terminated, info["success"]) == (1.0, True, True)
+    obs, _ = env.reset(seed=1)
+    blocked = [a for a in range(4) if obs[a] == 1.0]
+    if blocked:
+        _, reward, terminated, _, info = env.step(blocked[0])
+        assert (reward, terminated, info["crashed"]) == (-1.0, True, True)
+
+
+@pytest.mark.parametrize("env_id", LIDAR_IDS)
+def test_render_rgb_array(env_id):
+    pytest.importorskip("pygame")
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8 and frame.std() > 0
+    env.close()
+
+
+@pytest.mark.parametrize(("env_id", "seeds"), [(i, range(3)) for i in [*LIDAR_IDS, "GridNav-v0"]])
+def test_experts_succeed(env_id, seeds):
+    env = gym.make(env_id)
+    for seed in seeds:
+        env.reset(seed=seed)
+        expert = make_expert(env, seed=seed)
+        while True:
+            _, _, terminated, truncated, info = env.step(expert.act())
+            if terminated or truncated:
+                break
+        success = info["success"] if "success" in info else truncated and not terminated
+        assert success, (env_id, seed)
+
+
+def test_avoid_expert_mostly_stops():
+    data = demonstrations.record("LidarAvoid-v0", n_episodes=2, seed=0)
+    counts = np.bincount(data["actions"], minlength=9)
+    assert counts[0] > 3 * counts[1:].max()
+
+
+def test_demonstration_round_trip_and_errors(tmp_path):
+    data = demonstrations.record("GridNav-v0", n_episodes=3, seed=5)
+    path = demonstrations.save(tmp_path / "demo.npz", data)
+    loaded = demonstrations.load(path, env=gym.make("GridNav-v0"))
+    assert np.array_equal(loaded["observations"], data["observations"])
+    assert np.array_equal(loaded["actions"], data["actions"])
+    assert loaded["episode_starts"].sum() == 3 and loaded["env_id"] == "GridNav-v0" and loaded["seed"] == 5
+
+    with pytest.raises(ValueError, match="does not exist"):
+        demonstrations.load(tmp_path / "missing.npz")
+    (tmp_path / "corrupt.npz").write_bytes(b"not a zip file")
+    with pytest.raises(ValueError, match="not a readable demonstration file"):
+        demonstrations.load(tmp_path / "corrupt.npz")
+    np.savez(tmp_path / "partial.npz", observations=data["observations"])
+    with pytest.raises(ValueError, match="lacks actions"):
+        demonstrations.load(tmp_path / "partial.npz")
+    bad = dict(data, actions=data["actions"][:-1])
+    with pytest.raises(ValueError, match="actions has shape"):
+        demonstrations.load(demonstrations.save(tmp_path / "short.npz", bad))
+    with pytest.raises(ValueError, match="the env expects"):
+        demonstrations.load(path, env=gym.make("LidarAvoid-v0"))
+    wide = dict(data, actions=np.full_like(data["actions"], 7))
+    with pytest.raises(ValueError, match="accepts 0..3"):
+        demonstrations.load(demonstrations.save(tmp_path / "wide.npz", wide), env=gym.make("GridNav-v0"))
+
+
+def test_demonstration_command(tmp_path, capsys):
+    demonstrations.main(["--env", "GridNav-v0", "--episodes", "2", "--out", str(tmp_path / "grid.npz")])
+    assert "2 episodes" in capsys.readouterr().out
+    assert demonstrations.load(tmp_path / "grid.npz")["episode_starts"].sum() == 2
+
+
+def test_control_rate_is_the_lidar_scan_rate():
+    assert 1 / CONTROL_DT == pytest.approx(8.5)
