@@ -28,6 +28,8 @@ class Lidar:
     :param noise_floor: minimum standard deviation of the range noise (m)
     :param noise_fraction: standard deviation as a fraction of the range
     :param dropout: probability that a beam returns nothing (reads ``max_range``)
+    :param caster: ``"numpy"`` (vectorized, default) or ``"pymunk"`` (one ``segment_query_first`` per
+        beam: the slow reference, kept for checks and benchmarks)
     """
 
     def __init__(
@@ -38,9 +40,13 @@ class Lidar:
         noise_floor: float = 0.005,
         noise_fraction: float = 0.01,
         dropout: float = 0.002,
+        caster: str = "numpy",
     ) -> None:
         if n_beams < 1 or not 0 < min_range < max_range:
             raise ValueError(f"Need n_beams >= 1 and 0 < min_range < max_range, got {n_beams}, {min_range}, {max_range}")
+        if caster not in ("numpy", "pymunk"):
+            raise ValueError(f"caster must be 'numpy' or 'pymunk', got {caster!r}")
+        self.caster = caster
         self.n_beams = n_beams
         self.min_range, self.max_range = float(min_range), float(max_range)
         self.noise_floor, self.noise_fraction, self.dropout = noise_floor, noise_fraction, dropout
@@ -159,6 +165,22 @@ class Lidar:
         hit = (chord >= 0) & (t >= 0)
         np.minimum.at(ranges, beam[hit], t[hit])
 
+    def pymunk_ranges(self, origin: tuple[float, float], heading: float, space: pymunk.Space | None) -> np.ndarray:
+        """The same ranges from one pymunk ``segment_query_first`` per beam (obstacle shapes only)."""
+        from envs.robot import OBSTACLE_CATEGORY
+
+        ranges = np.full(self.n_beams, np.inf)
+        if space is None:
+            return ranges
+        query_filter = pymunk.ShapeFilter(categories=OBSTACLE_CATEGORY, mask=OBSTACLE_CATEGORY)
+        reach = 2 * self.max_range
+        for i, angle in enumerate(self.angles + heading):
+            end = (origin[0] + reach * np.cos(angle), origin[1] + reach * np.sin(angle))
+            hit = space.segment_query_first(origin, end, 0, query_filter)
+            if hit is not None:
+                ranges[i] = hit.alpha * reach
+        return ranges
+
     # --- the sensor ----------------------------------------------------------------------------
 
     def scan(
@@ -167,6 +189,7 @@ class Lidar:
         heading: float,
         shapes: list[pymunk.Shape],
         rng: np.random.Generator | None = None,
+        geometry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """
         One scan, as the sensor reports it (float32, noise and dropout drawn from ``rng``; none without it).
@@ -175,9 +198,14 @@ class Lidar:
         :param heading: robot heading (rad)
         :param shapes: the shapes the beams can hit
         :param rng: the env's generator (``None``: noise-free)
+        :param geometry: :meth:`scene` of ``shapes`` if the caller has it already (static shapes
+            do not move, so the world caches theirs)
         :return: ``(n_beams,)`` ranges in ``[min_range, max_range]``
         """
-        ranges = self.true_ranges(origin, heading, *self.scene(shapes))
+        if self.caster == "pymunk":
+            ranges = self.pymunk_ranges(origin, heading, shapes[0].space if shapes else None)
+        else:
+            ranges = self.true_ranges(origin, heading, *(geometry if geometry is not None else self.scene(shapes)))
         if rng is not None:
             if self.noise_floor > 0 or self.noise_fraction > 0:
                 sigma = np.maximum(self.noise_floor, self.noise_fraction * np.minimum(ranges, self.max_range))

@@ -43,6 +43,7 @@ class LidarWorldEnv(gym.Env):
     :param speed: robot speed of the 8 moves (m/s)
     :param noise: Gaussian range noise on (False: exact ranges)
     :param dropout: probability of a no-return per beam
+    :param lidar_caster: ``"numpy"`` (vectorized) or ``"pymunk"`` (per-beam queries, slow reference)
     :param render_mode: ``"rgb_array"`` or ``"human"``
     """
 
@@ -58,6 +59,7 @@ class LidarWorldEnv(gym.Env):
         speed: float = 0.35,
         noise: bool = True,
         dropout: float = 0.002,
+        lidar_caster: str = "numpy",
         render_mode: str | None = None,
     ) -> None:
         if history < 1:
@@ -65,8 +67,9 @@ class LidarWorldEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.history, self.speed = history, speed
+        noise_floor, noise_fraction = (0.005, 0.01) if noise else (0.0, 0.0)
         self.lidar = Lidar(
-            n_beams, noise_floor=0.005 if noise else 0.0, noise_fraction=0.01 if noise else 0.0, dropout=dropout
+            n_beams, noise_floor=noise_floor, noise_fraction=noise_fraction, dropout=dropout, caster=lidar_caster
         )
         self.render_mode = render_mode
         self.observation_space = spaces.Box(0.0, self.lidar.max_range, (history, n_beams), np.float32)
@@ -75,6 +78,7 @@ class LidarWorldEnv(gym.Env):
         self.robot: MecanumRobot | None = None
         self._screen: Any = None
         self._clock: Any = None
+        self._static_geometry = None
 
     # --- to be written by each task ------------------------------------------------------------
 
@@ -100,6 +104,7 @@ class LidarWorldEnv(gym.Env):
         self.space.collision_slop = 0.005  # metres: pymunk's pixel-scale default lets the robot pass through walls
         self.space.iterations = 20
         self._collided = False
+        self._static_geometry: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
         def touched(arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
             self._collided = True
@@ -173,7 +178,12 @@ class LidarWorldEnv(gym.Env):
 
     def _scan(self) -> np.ndarray:
         rng = self.np_random if (self.lidar.noise_floor > 0 or self.lidar.dropout > 0) else None
-        return self.lidar.scan(tuple(self.robot.position), self.robot.heading, self.obstacle_shapes(), rng)
+        shapes = self.obstacle_shapes()
+        if self._static_geometry is None:  # walls and boxes do not move during an episode
+            self._static_geometry = Lidar.scene([s for s in shapes if s.body.body_type == pymunk.Body.STATIC])
+        moving = Lidar.scene([s for s in shapes if s.body.body_type != pymunk.Body.STATIC])
+        geometry = tuple(np.concatenate([fixed, new]) for fixed, new in zip(self._static_geometry, moving))
+        return self.lidar.scan(tuple(self.robot.position), self.robot.heading, shapes, rng, geometry)
 
     # --- gymnasium API -------------------------------------------------------------------------
 

@@ -1,0 +1,60 @@
+"""
+Env steps per second on one core for LidarNav2-v0 with 720 beams and history 7, render off
+(target >= 1500), with the vectorized numpy LiDAR beside the same env using pymunk's per-ray
+segment queries. Only ``step`` is timed (resets, which plan the checkpoint path, are not).
+
+    python benchmarks/env_speed.py [--steps 3000] [--env LidarNav2-v0]
+"""
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from common import save_result
+
+import envs  # noqa: F401
+
+
+def steps_per_second(env_id: str, steps: int, caster: str) -> float:
+    env = gym.make(env_id, lidar_caster=caster)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.integers(0, 9, steps)
+    stepping = 0.0
+    for action in actions:
+        start = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(int(action))
+        stepping += time.perf_counter() - start
+        if terminated or truncated:
+            env.reset()
+    return steps / stepping
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="LidarNav2-v0")
+    parser.add_argument("--steps", type=int, default=3000)
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    numpy_rate = steps_per_second(args.env, args.steps, "numpy")
+    pymunk_rate = steps_per_second(args.env, max(args.steps // 5, 200), "pymunk")
+    result = {
+        "env": args.env,
+        "beams": 720,
+        "history": 7,
+        "numpy_lidar_steps_per_s": numpy_rate,
+        "pymunk_per_ray_steps_per_s": pymunk_rate,
+        "speedup": numpy_rate / pymunk_rate,
+        "target_steps_per_s": 1500,
+    }
+    print(f"{args.env}, 720 beams, history 7, render off, one core")
+    verdict = "met" if numpy_rate >= 1500 else "MISSED"
+    print(f"  vectorized numpy LiDAR:    {numpy_rate:7.0f} steps/s (target >= 1500: {verdict})")
+    print(f"  pymunk per-ray queries:    {pymunk_rate:7.0f} steps/s ({numpy_rate / pymunk_rate:.1f}x slower)")
+    print(f"  written to {save_result('env_speed', result)}")
+
+
+if __name__ == "__main__":
+    main()
