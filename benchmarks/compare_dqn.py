@@ -1,12 +1,16 @@
 """
 The main job: train HDCQ and SB3's DQN on the same env and budget, evaluate both as they learn,
-and compare returns against environment steps and against training wall-clock.
+and compare their scores against environment steps and against training wall-clock.
 
-    python benchmarks/compare_dqn.py [--env CartPole-v1] [--timesteps 50000] [--seed 0]
+    python benchmarks/compare_dqn.py [--env LidarEnv] [--timesteps 20000] [--seed 0]
+    python benchmarks/compare_dqn.py --env CartPole-v1 --timesteps 50000 --eval-freq 2500 --eval-episodes 10
 
-Hyperparameters come from zoo_configs/hdcq.yml and zoo_configs/dqn.yml (rl-zoo's tuned DQN);
-an env missing there uses each algorithm's defaults. Writes tensorboard logs (runs/compare/,
-``tensorboard --logdir runs/compare``), benchmarks/results/compare_ENV.png and .json.
+Hyperparameters come from zoo_configs/hdcq.yml and zoo_configs/dqn.yml (for CartPole, rl-zoo's
+tuned DQN; for LidarEnv, DQN with the paper's 3x512 MLP); an env missing there uses each
+algorithm's defaults. The score is the mean return, or for the survival tasks (LidarEnv's default
+obstacle avoidance, LidarAvoid-v0, LidarTrack-v0) the mean number of steps survived, as in the
+paper. Writes tensorboard logs (runs/compare/, ``tensorboard --logdir runs/compare``),
+benchmarks/results/compare_ENV.png and .json.
 """
 
 import argparse
@@ -39,15 +43,19 @@ def load_hyperparameters(algo: str, env_id: str) -> dict:
     return entry
 
 
+SURVIVAL_TASKS = {"LidarEnv", "LidarAvoid-v0", "LidarTrack-v0"}
+
+
 class LearningCurve(BaseCallback):
-    """Every ``eval_freq`` steps: mean deterministic return, with training time (evaluation excluded)."""
+    """Every ``eval_freq`` steps: mean deterministic score, with training time (evaluation excluded)."""
 
     def __init__(self, env_id: str, eval_freq: int, n_eval_episodes: int, seed: int) -> None:
         super().__init__()
         self.eval_env = Monitor(gym.make(env_id))
         self.eval_env.reset(seed=seed + 1000)
         self.eval_freq, self.n_eval_episodes = eval_freq, n_eval_episodes
-        self.points: list[tuple[int, float, float]] = []  # (steps, train seconds, mean return)
+        self.survival = env_id in SURVIVAL_TASKS
+        self.points: list[tuple[int, float, float]] = []  # (steps, train seconds, mean score)
         self.eval_seconds = 0.0
 
     def _on_training_start(self) -> None:
@@ -60,21 +68,25 @@ class LearningCurve(BaseCallback):
 
     def evaluate(self) -> None:
         started = time.perf_counter()
-        mean_return, _ = evaluate_policy(self.model, self.eval_env, n_eval_episodes=self.n_eval_episodes, deterministic=True)
+        returns, lengths = evaluate_policy(
+            self.model, self.eval_env, n_eval_episodes=self.n_eval_episodes, deterministic=True, return_episode_rewards=True
+        )
+        score = float(np.mean(lengths if self.survival else returns))
         self.eval_seconds += time.perf_counter() - started
         train_seconds = started - self.start - (self.eval_seconds - (time.perf_counter() - started))
-        self.points.append((self.num_timesteps, train_seconds, float(mean_return)))
-        self.logger.record("eval/mean_reward", float(mean_return))
+        self.points.append((self.num_timesteps, train_seconds, score))
+        self.logger.record("eval/mean_reward", float(np.mean(returns)))
+        self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
 
 
-def run(name: str, algo_class, env_id: str, timesteps: int, seed: int, eval_freq: int, log_dir: Path) -> dict:
+def run(name: str, algo_class, env_id: str, timesteps: int, seed: int, eval_freq: int, episodes: int, log_dir: Path) -> dict:
     hyperparameters = load_hyperparameters(name.lower(), env_id)
     policy = hyperparameters.pop("policy", "HDCPolicy" if algo_class is HDCQ else "MlpPolicy")
     model = algo_class(policy, env_id, seed=seed, tensorboard_log=str(log_dir), **hyperparameters)
-    curve = LearningCurve(env_id, eval_freq, n_eval_episodes=10, seed=seed)
+    curve = LearningCurve(env_id, eval_freq, n_eval_episodes=episodes, seed=seed)
     model.learn(timesteps, callback=curve, tb_log_name=name, progress_bar=True)
     steps, seconds, returns = map(np.array, zip(*curve.points))
-    threshold = gym.spec(env_id).reward_threshold
+    threshold = None if env_id in SURVIVAL_TASKS else gym.spec(env_id).reward_threshold
     solved = np.flatnonzero(returns >= threshold) if threshold is not None else np.array([], dtype=int)
     return {
         "hyperparameters": {k: str(v) for k, v in hyperparameters.items()},
@@ -90,14 +102,15 @@ def run(name: str, algo_class, env_id: str, timesteps: int, seed: int, eval_freq
     }
 
 
-def plot(results: dict, env_id: str, path: Path) -> None:
+def plot(results: dict, env_id: str, path: Path, episodes: int) -> None:
     figure, (by_steps, by_time) = plt.subplots(1, 2, figsize=(11, 4))
     for name, result in results.items():
         by_steps.plot(result["steps"], result["returns"], marker="o", label=name)
         by_time.plot(result["train_seconds"], result["returns"], marker="o", label=name)
     for axis, label in ((by_steps, "environment steps"), (by_time, "training wall-clock (s)")):
         axis.set_xlabel(label)
-        axis.set_ylabel("mean return (10 deterministic episodes)")
+        what = "steps survived" if env_id in SURVIVAL_TASKS else "return"
+        axis.set_ylabel(f"mean {what} ({episodes} deterministic episodes)")
         axis.grid(alpha=0.3)
         axis.legend()
     figure.suptitle(f"HDCQ vs DQN on {env_id}")
@@ -107,20 +120,22 @@ def plot(results: dict, env_id: str, path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--env", default="CartPole-v1")
-    parser.add_argument("--timesteps", type=int, default=50_000)
-    parser.add_argument("--eval-freq", type=int, default=2500)
+    parser.add_argument("--env", default="LidarEnv")
+    parser.add_argument("--timesteps", type=int, default=20_000)
+    parser.add_argument("--eval-freq", type=int, default=4000)
+    parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     log_dir = ROOT / "runs" / "compare"
     results = {
-        name: run(name, algo, args.env, args.timesteps, args.seed, args.eval_freq, log_dir)
+        name: run(name, algo, args.env, args.timesteps, args.seed, args.eval_freq, args.eval_episodes, log_dir)
         for name, algo in (("HDCQ", HDCQ), ("DQN", DQN))
     }
     RESULTS.mkdir(parents=True, exist_ok=True)
     png = RESULTS / f"compare_{args.env}.png"
-    plot(results, args.env, png)
-    print(f"\n{args.env}, {args.timesteps} steps, seed {args.seed} (returns: 10 deterministic episodes)")
+    plot(results, args.env, png, args.eval_episodes)
+    what = "steps survived" if args.env in SURVIVAL_TASKS else "returns"
+    print(f"\n{args.env}, {args.timesteps} steps, seed {args.seed} ({what}: {args.eval_episodes} deterministic episodes)")
     print(f"{'':6} {'final':>8} {'best':>8} {'steps to solve':>15} {'train s to solve':>17} {'train s total':>14}")
     for name, r in results.items():
         to_steps = "-" if r["steps_to_threshold"] is None else f"{r['steps_to_threshold']:,}"

@@ -281,3 +281,12 @@ def test_demonstration_command(tmp_path, capsys):
 
 def test_control_rate_is_the_lidar_scan_rate():
     assert 1 / CONTROL_DT == pytest.approx(8.5)
+
+
+def test_render_human_on_a_dummy_display():
+    pytest.importorskip("pygame")
+    env = gym.make("LidarAvoid-v0", render_mode="human")
+    env.reset(seed=0)
+    assert env.render() is None
+    env.step(0)
+    env.close()
