@@ -12,13 +12,16 @@ from sb3_hdc.encoders import (
     make_encoder,
 )
 from sb3_hdc.hdcq import HDCQ, HDCPolicy, StreamingActor
+from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC
 
 __version__ = "0.1.0"
 
 __all__ = [
     "HDCQ",
+    "BehaviorCloning",
     "CircularEncoder",
     "DiscreteEncoder",
+    "HDCImitation",
     "HDCPolicy",
     "HDCReplayBuffer",
     "HDCReplayBufferSamples",
@@ -26,6 +29,7 @@ __all__ = [
     "LevelEncoder",
     "PrioritizedHDCReplayBuffer",
     "RFFEncoder",
+    "SinglePassHDC",
     "StreamingActor",
     "TemporalWindow",
     "make_encoder",

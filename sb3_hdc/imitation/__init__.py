@@ -1,0 +1,18 @@
+from sb3_hdc.imitation.baselines import BehaviorCloning, SinglePassHDC
+from sb3_hdc.imitation.data import Demonstrations, as_demonstrations
+from sb3_hdc.imitation.hdc_imitation import HDCImitation, hard_negative_weights, hard_negatives
+from sb3_hdc.imitation.metrics import accuracy, closed_loop_score, confusion_matrix, negative_aware_accuracy
+
+__all__ = [
+    "BehaviorCloning",
+    "Demonstrations",
+    "HDCImitation",
+    "SinglePassHDC",
+    "accuracy",
+    "as_demonstrations",
+    "closed_loop_score",
+    "confusion_matrix",
+    "hard_negative_weights",
+    "hard_negatives",
+    "negative_aware_accuracy",
+]

@@ -1,0 +1,86 @@
+"""Demonstrations as the imitation learners take them: checked arrays of observations and actions."""
+
+import pathlib
+from typing import Any, NamedTuple
+
+import numpy as np
+from gymnasium import spaces
+
+
+class Demonstrations(NamedTuple):
+    observations: np.ndarray  # (N, *obs_shape) float32
+    actions: np.ndarray  # (N,) int64
+    episode_starts: np.ndarray  # (N,) bool
+
+
+def as_demonstrations(source: Any, observation_space: spaces.Space, action_space: spaces.Discrete) -> Demonstrations:
+    """
+    Demonstrations from a file, a dict or an ``(observations, actions)`` pair, checked against the spaces.
+
+    :param source: a path to an ``.npz`` of :mod:`envs.demonstrations`, a dict with ``observations``,
+        ``actions`` (and optionally ``episode_starts``), or a pair of arrays
+    :param observation_space: the learner's observation space
+    :param action_space: the learner's action space
+    :raises ValueError: saying what does not fit
+    """
+    if isinstance(source, (str, pathlib.Path)):
+        from envs.demonstrations import load
+
+        source = load(source)
+    if isinstance(source, tuple) and len(source) == 2:
+        source = {"observations": source[0], "actions": source[1]}
+    if not isinstance(source, dict) or "observations" not in source or "actions" not in source:
+        raise ValueError("Demonstrations must be a .npz path, a dict with 'observations' and 'actions', or a pair of arrays")
+    observations = np.asarray(source["observations"])
+    actions = np.asarray(source["actions"])
+    n = len(observations)
+    if n == 0:
+        raise ValueError("The demonstrations hold no samples")
+    if actions.shape != (n,):
+        raise ValueError(f"actions must have shape ({n},) for {n} observations, got {actions.shape}")
+    expected = observation_space.shape
+    if observations.shape[1:] != expected:
+        raise ValueError(f"Demonstration observations have shape {observations.shape[1:]}, the model expects {expected}")
+    if np.issubdtype(observations.dtype, np.floating) and not np.all(np.isfinite(observations)):
+        raise ValueError("Demonstration observations contain NaN or inf")
+    if not np.issubdtype(actions.dtype, np.integer):
+        if not np.all(np.mod(actions, 1) == 0):
+            raise ValueError(f"Demonstration actions must be integers, got {actions.dtype} values")
+        actions = actions.astype(np.int64)
+    n_actions = int(action_space.n)
+    if actions.min() < 0 or actions.max() >= n_actions:
+        raise ValueError(
+            f"Demonstration actions span [{actions.min()}, {actions.max()}]; the model accepts 0..{n_actions - 1}"
+        )
+    starts = source.get("episode_starts")
+    starts = np.zeros(n, dtype=bool) if starts is None else np.asarray(starts, dtype=bool)
+    if starts.shape != (n,):
+        raise ValueError(f"episode_starts must have shape ({n},), got {starts.shape}")
+    starts = starts.copy()
+    starts[0] = True
+    dtype = np.float32 if np.issubdtype(observations.dtype, np.floating) else observations.dtype
+    return Demonstrations(observations.astype(dtype, copy=False), actions.astype(np.int64), starts)
+
+
+def split_episodes(
+    data: Demonstrations, validation_fraction: float, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Training and validation indices. Whole episodes are held out when there are several (consecutive
+    steps are nearly identical, so a per-sample split would leak); otherwise single samples.
+
+    :param data: demonstrations
+    :param validation_fraction: fraction of the episodes (or samples) held out
+    :param rng: generator of the split (a seed gives the same split to every learner)
+    """
+    n = len(data.actions)
+    if validation_fraction <= 0:
+        return np.arange(n), np.zeros(0, dtype=np.int64)
+    episode = np.cumsum(data.episode_starts) - 1
+    n_episodes = int(episode[-1]) + 1
+    if n_episodes >= 2:
+        n_val = max(1, int(round(validation_fraction * n_episodes)))
+        is_val = np.isin(episode, rng.choice(n_episodes, size=n_val, replace=False))
+    else:
+        is_val = rng.random(n) < validation_fraction
+    return np.flatnonzero(~is_val), np.flatnonzero(is_val)

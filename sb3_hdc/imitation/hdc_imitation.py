@@ -1,0 +1,357 @@
+"""
+HDC imitation learning (ReactHD's HDC-IL, paper section IV-B and Algorithm 1).
+
+Learns one action hypervector per action from expert demonstrations with the same encoders and the
+same policy structure as :class:`~sb3_hdc.HDCQ` (an :class:`~sb3_hdc.HDCPolicy`), so a learned
+model can start an HDCQ for RL fine-tuning (:meth:`HDCImitation.to_hdcq`).
+"""
+
+import pathlib
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.logger import Logger, configure
+from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
+from stable_baselines3.common.utils import get_device, set_random_seed
+from tqdm import tqdm
+
+from sb3_hdc.hdcq.policies import HDCPolicy
+from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+from sb3_hdc.imitation.metrics import accuracy, confusion_matrix, negative_aware_accuracy
+
+
+def hard_negative_weights(similarities: th.Tensor, negative: int) -> th.Tensor:
+    """
+    Algorithm 1, lines 4-7: the difficulty of each sample labelled with the negative action.
+
+    ``V = onehot(negative) - softmax(similarities)``. The paper takes ``mean(V)``, but both vectors
+    sum to 1, so that mean is 0 for every sample; we take ``mean(|V|) = 2 (1 - p_negative) / A``,
+    which ranks samples the same way the paper intends: the less the model believes 'stop', the harder.
+
+    :param similarities: ``(n, A)`` similarities of the negative samples to every action hypervector
+    :param negative: index of the negative action
+    :return: ``(n,)`` non-negative weights
+    """
+    onehot = th.zeros_like(similarities)
+    onehot[:, negative] = 1.0
+    return (onehot - th.softmax(similarities, dim=1)).abs().mean(dim=1)
+
+
+def hard_negatives(weights: np.ndarray, n_draw: int, rng: np.random.Generator) -> np.ndarray:
+    """
+    Algorithm 1, lines 8-9: draw ``n_draw`` negative samples by weighted sampling (without
+    replacement while there are enough samples with a positive weight).
+
+    :return: indices into ``weights``
+    """
+    n_draw = int(min(n_draw, len(weights)))
+    total = float(weights.sum())
+    if n_draw <= 0:
+        return np.zeros(0, dtype=np.int64)
+    if total <= 0:
+        return rng.choice(len(weights), size=n_draw, replace=False)
+    replace = n_draw > int(np.count_nonzero(weights))
+    return rng.choice(len(weights), size=n_draw, replace=replace, p=weights / total)
+
+
+class HDCImitation:
+    """
+    HDC imitation learning with iterative retraining and hard-negative mining.
+
+    Training (:meth:`learn`): the demonstrations are encoded once. Before each epoch, if mining is
+    on, the samples of the negative action (default 0, 'stop') are weighted by how hard they are for
+    the current model (:func:`hard_negative_weights`) and ``hard_negative_ratio * N~`` of them are
+    drawn (:func:`hard_negatives`; ``N~`` = mean sample count of the other actions); the epoch runs
+    on those plus every non-negative sample. For each misclassified sample with encoding ``Q``::
+
+        A_miss -= learning_rate * Q        A_true += learning_rate * Q
+
+    Samples are processed in mini-batches of ``batch_size``: a batch is classified with the model
+    as it stands, then all its corrections are applied (``batch_size=1`` is the strictly sequential
+    rule). The action hypervectors start from one single-pass bundle per action. After each epoch
+    the validation accuracies are logged; the epoch with the best plain validation accuracy is kept
+    (not the best negative-aware one: a model that always stops scores 100% on that metric).
+
+    :param env: the env (or env id) the demonstrations come from; gives the spaces
+    :param observation_space: the observation space, when no env is given
+    :param action_space: the (Discrete) action space, when no env is given
+    :param learning_rate: step of the retraining update
+    :param negative_action: the negative class ``H`` (default 0, 'stop'); None for tasks without one
+    :param hard_negative_mining: draw hard negatives before each epoch (Algorithm 1)
+    :param hard_negative_ratio: ``alpha``: hard negatives drawn per epoch, in units of ``N~``
+    :param similarity_weighted: scale each correction by ``1 - cos(Q, A_true)`` (an OnlineHD-style
+        variant; off by default: the paper's rule)
+    :param batch_size: samples classified before their corrections are applied
+    :param validation_fraction: fraction of the episodes held out for validation
+    :param policy_kwargs: encoder settings as for HDCQ (``encoder``, ``dim``, ``kappa``, ``history``, ``encoder_kwargs``)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param verbose: 0 quiet, 1 per-epoch accuracies
+    :param seed: seed of the encoder bases, the split and the sampling
+    :param device: torch device (``"auto"``: cuda if available)
+    """
+
+    def __init__(
+        self,
+        env: gym.Env | str | None = None,
+        observation_space: spaces.Space | None = None,
+        action_space: spaces.Space | None = None,
+        learning_rate: float = 1.0,
+        negative_action: int | None = 0,
+        hard_negative_mining: bool = True,
+        hard_negative_ratio: float = 1.0,
+        similarity_weighted: bool = False,
+        batch_size: int = 32,
+        validation_fraction: float = 0.1,
+        policy_kwargs: dict[str, Any] | None = None,
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+    ) -> None:
+        if isinstance(env, str):
+            env = gym.make(env)
+        if env is not None:
+            observation_space, action_space = env.observation_space, env.action_space
+        if observation_space is None or action_space is None:
+            raise ValueError("Give an env (or env id), or both observation_space and action_space")
+        if not isinstance(action_space, spaces.Discrete):
+            raise ValueError(f"HDCImitation supports Discrete action spaces only, got {action_space}")
+        if negative_action is not None and not 0 <= negative_action < action_space.n:
+            raise ValueError(f"negative_action must be an action in [0, {action_space.n - 1}] or None, got {negative_action}")
+        if not 0 <= validation_fraction < 1:
+            raise ValueError(f"validation_fraction must be in [0, 1), got {validation_fraction}")
+        self.observation_space, self.action_space = observation_space, action_space
+        self.learning_rate, self.negative_action = learning_rate, negative_action
+        self.hard_negative_mining = hard_negative_mining and negative_action is not None
+        self.hard_negative_ratio, self.similarity_weighted = hard_negative_ratio, similarity_weighted
+        self.batch_size, self.validation_fraction = batch_size, validation_fraction
+        self.policy_kwargs = dict(policy_kwargs or {})
+        self.tensorboard_log, self.verbose, self.seed = tensorboard_log, verbose, seed
+        self.device = get_device(device)
+        if seed is not None:
+            set_random_seed(seed, using_cuda=self.device.type == "cuda")
+        self.policy = HDCPolicy(observation_space, action_space, lambda _: learning_rate, **self.policy_kwargs).to(self.device)
+        self.history: list[dict[str, float]] = []
+        self.n_epochs = 0
+
+    # --- encoding ------------------------------------------------------------------------------
+
+    @th.no_grad()
+    def encode(self, observations: np.ndarray, batch_size: int = 512) -> th.Tensor:
+        """Encodings of many observations, in batches, ``(N, D)``."""
+        chunks = [
+            self.policy.encode(th.as_tensor(observations[i : i + batch_size], device=self.device))
+            for i in range(0, len(observations), batch_size)
+        ]
+        return th.cat(chunks)
+
+    # --- training ------------------------------------------------------------------------------
+
+    @th.no_grad()
+    def _epoch_indices(self, encodings: th.Tensor, labels: th.Tensor, rng: np.random.Generator) -> np.ndarray:
+        """The samples of one epoch: every sample, or with mining the non-negatives plus hard negatives."""
+        all_indices = np.arange(len(labels))
+        if not self.hard_negative_mining:
+            return rng.permutation(all_indices)
+        labels_np = labels.cpu().numpy()
+        is_negative = labels_np == self.negative_action
+        negatives, others = all_indices[is_negative], all_indices[~is_negative]
+        if len(negatives) == 0 or len(others) == 0:
+            return rng.permutation(all_indices)
+        counts = np.bincount(labels_np[others], minlength=self.action_space.n)
+        n_tilde = counts[counts > 0].mean()
+        similarities = self.policy.q_values(encodings[th.as_tensor(negatives, device=encodings.device)])
+        weights = hard_negative_weights(similarities, self.negative_action).cpu().numpy().astype(np.float64)
+        drawn = negatives[hard_negatives(weights, int(round(self.hard_negative_ratio * n_tilde)), rng)]
+        return rng.permutation(np.concatenate([others, drawn]))
+
+    @th.no_grad()
+    def _retrain(self, encodings: th.Tensor, labels: th.Tensor, order: np.ndarray) -> int:
+        """One pass of iterative retraining over ``order``; returns the number of corrections."""
+        action_hvs = self.policy.action_hypervectors
+        corrections = 0
+        for start in range(0, len(order), self.batch_size):
+            batch = th.as_tensor(order[start : start + self.batch_size], device=encodings.device)
+            queries, truth = encodings[batch], labels[batch]
+            predicted = (queries @ action_hvs.T).argmax(dim=1)
+            missed = predicted != truth
+            if not bool(missed.any()):
+                continue
+            queries, truth, predicted = queries[missed], truth[missed], predicted[missed]
+            step = th.full((len(truth),), self.learning_rate, device=queries.device)
+            if self.similarity_weighted:
+                cosine = th.nn.functional.cosine_similarity(queries, action_hvs[truth], dim=1)
+                step = step * (1 - cosine)
+            # A_true += lr * Q ; A_miss -= lr * Q
+            action_hvs.index_add_(0, truth, queries * step[:, None])
+            action_hvs.index_add_(0, predicted, -queries * step[:, None])
+            corrections += len(truth)
+        return corrections
+
+    def _scores(self, encodings: th.Tensor, labels: th.Tensor) -> dict[str, float]:
+        predicted = self.policy.q_values(encodings).argmax(dim=1).cpu().numpy()
+        truth = labels.cpu().numpy()
+        return {
+            "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self.negative_action),
+            "accuracy": accuracy(truth, predicted),
+        }
+
+    def learn(
+        self,
+        demonstrations: Any,
+        epochs: int = 30,
+        progress_bar: bool = False,
+        tb_log_name: str = "HDCImitation",
+        reset: bool = True,
+    ) -> "HDCImitation":
+        """
+        Learn the action hypervectors from demonstrations.
+
+        :param demonstrations: a demonstration file (``.npz`` of :mod:`envs.demonstrations`), a dict
+            with ``observations`` and ``actions`` (and optionally ``episode_starts``), or a
+            ``(observations, actions)`` pair
+        :param epochs: retraining epochs
+        :param progress_bar: show a progress bar over epochs
+        :param tb_log_name: tensorboard run name
+        :param reset: start from scratch (False: continue from the current hypervectors)
+        :raises ValueError: if the demonstrations do not fit the spaces
+        """
+        data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
+        rng = np.random.default_rng(self.seed)
+        train_idx, val_idx = split_episodes(data, self.validation_fraction, rng)
+        logger = self._logger(tb_log_name)
+        start = time.perf_counter()
+        encodings = self.encode(data.observations)
+        labels = th.as_tensor(data.actions, device=self.device)
+        train_enc, train_lab = encodings[train_idx], labels[train_idx]
+        val_enc, val_lab = (encodings[val_idx], labels[val_idx]) if len(val_idx) else (train_enc, train_lab)
+        self.encoding_seconds = time.perf_counter() - start
+        action_hvs = self.policy.action_hypervectors
+        if reset:
+            # single-pass initialisation: A_a = sum of the encodings labelled a
+            action_hvs.zero_()
+            action_hvs.index_add_(0, train_lab, train_enc)
+            self.history, self.n_epochs = [], 0
+        best = (-1.0, action_hvs.clone())
+        for _ in tqdm(range(epochs), desc="HDCImitation epochs", disable=not progress_bar):
+            order = self._epoch_indices(train_enc, train_lab, rng)
+            corrections = self._retrain(train_enc, train_lab, order)
+            self.n_epochs += 1
+            train_scores, val_scores = self._scores(train_enc, train_lab), self._scores(val_enc, val_lab)
+            record = {
+                "epoch": self.n_epochs,
+                "seconds": time.perf_counter() - start,
+                "corrections": corrections,
+                "epoch_samples": len(order),
+                **{f"train_{k}": v for k, v in train_scores.items()},
+                **{f"val_{k}": v for k, v in val_scores.items()},
+            }
+            self.history.append(record)
+            for key, value in record.items():
+                if key != "epoch":
+                    logger.record(f"train/{key}", value)
+            logger.dump(step=self.n_epochs)
+            if self.verbose:
+                print(
+                    f"epoch {self.n_epochs}: val negative-aware {val_scores['negative_aware_accuracy']:.3f}, "
+                    f"val accuracy {val_scores['accuracy']:.3f}, corrections {corrections}"
+                )
+            if val_scores["accuracy"] > best[0]:
+                best = (val_scores["accuracy"], action_hvs.clone())
+        action_hvs.copy_(best[1])
+        self.best_validation_accuracy = best[0]
+        self.train_seconds = time.perf_counter() - start
+        self.validation_indices = val_idx
+        return self
+
+    def _logger(self, tb_log_name: str) -> Logger:
+        if self.tensorboard_log is None:
+            return configure(None, ["stdout"] if self.verbose > 1 else [])
+        run = 1
+        while (pathlib.Path(self.tensorboard_log) / f"{tb_log_name}_{run}").exists():
+            run += 1
+        return configure(str(pathlib.Path(self.tensorboard_log) / f"{tb_log_name}_{run}"), ["tensorboard"])
+
+    # --- using the model -----------------------------------------------------------------------
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """The action with the most similar action hypervector (SB3's return shape)."""
+        return self.policy.predict(observation, state, episode_start, deterministic)
+
+    def evaluate(self, demonstrations: Any) -> dict[str, Any]:
+        """Negative-aware accuracy, accuracy and confusion matrix on demonstrations."""
+        data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
+        predicted = self.policy.q_values(self.encode(data.observations)).argmax(dim=1).cpu().numpy()
+        return {
+            "negative_aware_accuracy": negative_aware_accuracy(data.actions, predicted, self.negative_action),
+            "accuracy": accuracy(data.actions, predicted),
+            "confusion_matrix": confusion_matrix(data.actions, predicted, int(self.action_space.n)),
+        }
+
+    def to_hdcq(self, env: gym.Env | str, **hdcq_kwargs: Any) -> Any:
+        """
+        An :class:`~sb3_hdc.HDCQ` whose encoder and action hypervectors (and target copy) are this
+        model's, for RL fine-tuning: the IL and RL models share one structure.
+
+        :param env: the env to fine-tune on (same spaces)
+        :param hdcq_kwargs: further HDCQ arguments (``policy_kwargs`` are this model's)
+        """
+        from sb3_hdc.hdcq import HDCQ
+
+        if "policy_kwargs" in hdcq_kwargs and hdcq_kwargs["policy_kwargs"] != self.policy_kwargs:
+            raise ValueError("to_hdcq uses this model's policy_kwargs; do not pass different ones")
+        model = HDCQ("HDCPolicy", env, policy_kwargs=self.policy_kwargs, device=self.device, **hdcq_kwargs)
+        if model.observation_space != self.observation_space or model.action_space != self.action_space:
+            raise ValueError(
+                f"The env's spaces {model.observation_space}, {model.action_space} differ from the model's "
+                f"{self.observation_space}, {self.action_space}"
+            )
+        model.policy.load_state_dict(self.policy.state_dict())
+        model.policy.update_target()
+        model._attach_replay_buffer()  # the encoder's bases changed: re-fingerprint the (empty) buffer
+        return model
+
+    # --- saving --------------------------------------------------------------------------------
+
+    _saved_attributes = (
+        "observation_space",
+        "action_space",
+        "learning_rate",
+        "negative_action",
+        "hard_negative_mining",
+        "hard_negative_ratio",
+        "similarity_weighted",
+        "batch_size",
+        "validation_fraction",
+        "policy_kwargs",
+        "seed",
+        "history",
+        "n_epochs",
+    )
+
+    def save(self, path: str | pathlib.Path) -> None:
+        """Save the model (hypervectors, encoder bases, settings) to a zip file."""
+        data = {name: getattr(self, name) for name in self._saved_attributes}
+        save_to_zip_file(path, data=data, params={"policy": self.policy.state_dict()})
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path, device: th.device | str = "auto") -> "HDCImitation":
+        """Load a model saved with :meth:`save`."""
+        data, params, _ = load_from_zip_file(path, device=device)
+        if data is None or "policy" not in (params or {}):
+            raise ValueError(f"{path} is not an HDCImitation model file")
+        settings = {k: data[k] for k in cls._saved_attributes if k not in ("history", "n_epochs")}
+        model = cls(device=device, **settings)
+        model.policy.load_state_dict(params["policy"])
+        model.history, model.n_epochs = data.get("history", []), data.get("n_epochs", 0)
+        return model

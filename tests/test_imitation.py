@@ -1,0 +1,159 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from envs import demonstrations
+from sb3_hdc import HDCQ, BehaviorCloning, HDCImitation, SinglePassHDC
+from sb3_hdc.imitation import (
+    closed_loop_score,
+    confusion_matrix,
+    hard_negative_weights,
+    hard_negatives,
+    negative_aware_accuracy,
+)
+
+
+def test_negative_aware_accuracy_on_hand_made_labels():
+    labels = np.array([0, 0, 1, 2, 3, 3])
+    predictions = np.array([0, 1, 1, 0, 2, 3])
+    # stop->stop ok, stop->1 wrong, 1->1 ok, 2->stop ok, 3->2 wrong, 3->3 ok
+    assert negative_aware_accuracy(labels, predictions) == pytest.approx(4 / 6)
+    assert negative_aware_accuracy(labels, predictions, negative=None) == pytest.approx(3 / 6)
+    assert confusion_matrix(labels, predictions, 4).tolist() == [[1, 1, 0, 0], [0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 1]]
+    with pytest.raises(ValueError, match="differ in shape"):
+        negative_aware_accuracy(labels, predictions[:3])
+
+
+def test_hard_negative_mining_on_a_hand_built_case():
+    # three 'stop' samples: the model is sure of the first, unsure of the second, wrong on the third
+    similarities = th.tensor([[10.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 5.0, 0.0]])
+    weights = hard_negative_weights(similarities, negative=0).numpy()
+    assert weights[0] < weights[1] < weights[2]
+    probabilities = th.softmax(similarities, dim=1)[:, 0].numpy()
+    assert np.allclose(weights, 2 * (1 - probabilities) / 3, rtol=1e-3)
+    rng = np.random.default_rng(0)
+    draws = np.concatenate([hard_negatives(weights.astype(np.float64), 1, rng) for _ in range(2000)])
+    counts = np.bincount(draws, minlength=3)
+    assert counts[2] > counts[1] > counts[0]
+    assert len(set(hard_negatives(weights.astype(np.float64), 3, rng))) == 3  # without replacement
+
+
+def _two_class_toy(n=200, seed=0):
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(0, 2, n)
+    features = rng.normal(0, 0.3, (n, 2)) + np.where(labels[:, None] == 1, 1.0, -1.0)
+    return features.astype(np.float32), labels
+
+
+def test_retraining_fixes_what_single_pass_bundling_gets_wrong():
+    features, labels = _two_class_toy()
+    space = spaces.Box(-3, 3, (2,), np.float32)
+    model = HDCImitation(
+        observation_space=space,
+        action_space=spaces.Discrete(2),
+        negative_action=None,
+        validation_fraction=0.0,
+        seed=0,
+        policy_kwargs=dict(dim=512, encoder_kwargs=dict(bandwidth=1.0)),
+    )
+    model.learn((features, labels), epochs=10)
+    history = model.history
+    assert history[-1]["train_accuracy"] >= 0.97
+    assert history[-1]["corrections"] <= history[0]["corrections"]
+    test_features, test_labels = _two_class_toy(seed=1)
+    assert (model.predict(test_features)[0] == test_labels).mean() > 0.9
+
+
+def test_retraining_update_rule_on_one_sample():
+    space = spaces.Box(-1, 1, (2,), np.float32)
+    model = HDCImitation(
+        observation_space=space,
+        action_space=spaces.Discrete(2),
+        negative_action=None,
+        learning_rate=0.5,
+        seed=0,
+        policy_kwargs=dict(dim=64),
+    )
+    query = model.encode(np.array([[0.3, -0.2]], dtype=np.float32))
+    model.policy.action_hypervectors.copy_(th.stack([query[0], -query[0]]))  # predicts 0
+    before = model.policy.action_hypervectors.clone()
+    corrections = model._retrain(query, th.tensor([1]), np.array([0]))
+    assert corrections == 1
+    assert th.allclose(model.policy.action_hypervectors[0], before[0] - 0.5 * query[0])
+    assert th.allclose(model.policy.action_hypervectors[1], before[1] + 0.5 * query[0])
+
+
+@pytest.fixture(scope="module")
+def avoid_demos(tmp_path_factory):
+    data = demonstrations.record("LidarAvoid-v0", n_episodes=3, seed=0, env_kwargs=dict(n_beams=72, history=3))
+    return demonstrations.save(tmp_path_factory.mktemp("demos") / "avo.npz", data)
+
+
+def _small_il(**kwargs):
+    env = gym.make("LidarAvoid-v0", n_beams=72, history=3)
+    return HDCImitation(env, seed=0, policy_kwargs=dict(dim=512, kappa=6), **kwargs)
+
+
+def test_learn_from_a_file_with_mining_and_log(avoid_demos, tmp_path):
+    model = _small_il(tensorboard_log=str(tmp_path)).learn(avoid_demos, epochs=3)
+    assert model.n_epochs == 3 and len(model.history) == 3
+    assert all(r["epoch_samples"] < 600 for r in model.history)  # mining drops easy 'stop' samples
+    assert (tmp_path / "HDCImitation_1").is_dir()
+    report = model.evaluate(avoid_demos)
+    assert report["confusion_matrix"].shape == (9, 9) and report["confusion_matrix"].sum() > 0
+    score = closed_loop_score(model, "LidarAvoid-v0", n_episodes=1, env_kwargs=dict(n_beams=72, history=3))
+    assert score["score"] >= 1 and score["mean_length"] == score["score"]
+
+
+def test_save_load_gives_the_same_predictions(avoid_demos, tmp_path):
+    model = _small_il().learn(avoid_demos, epochs=2)
+    obs = demonstrations.load(avoid_demos)["observations"][:50]
+    model.save(tmp_path / "il.zip")
+    loaded = HDCImitation.load(tmp_path / "il.zip")
+    assert np.array_equal(model.predict(obs)[0], loaded.predict(obs)[0])
+    assert loaded.history == model.history
+    single, _ = loaded.predict(obs[0])
+    assert single.shape == ()
+
+
+def test_warm_start_of_hdcq(avoid_demos):
+    model = _small_il().learn(avoid_demos, epochs=2)
+    env = gym.make("LidarAvoid-v0", n_beams=72, history=3)
+    rl = model.to_hdcq(env, learning_starts=10, seed=0)
+    assert isinstance(rl, HDCQ)
+    assert th.equal(rl.policy.action_hypervectors, model.policy.action_hypervectors)
+    assert th.equal(rl.policy.target_action_hypervectors, model.policy.action_hypervectors)
+    assert th.equal(rl.policy.encoder.pivots, model.policy.encoder.pivots)
+    obs = demonstrations.load(avoid_demos)["observations"][:20]
+    assert np.array_equal(rl.predict(obs, deterministic=True)[0], model.predict(obs)[0])
+    rl.learn(30)
+    with pytest.raises(ValueError, match="differ"):
+        model.to_hdcq(gym.make("LidarAvoid-v0", n_beams=72, history=2))
+
+
+def test_demonstrations_that_do_not_fit_are_refused(avoid_demos):
+    model = _small_il()
+    data = demonstrations.load(avoid_demos)
+    with pytest.raises(ValueError, match="the model expects"):
+        model.learn((data["observations"][:, :2], data["actions"]))
+    with pytest.raises(ValueError, match="accepts 0..8"):
+        model.learn((data["observations"], data["actions"] + 9))
+    with pytest.raises(ValueError, match=r"shape \(\d+,\)"):
+        model.learn((data["observations"], data["actions"][:-1]))
+    with pytest.raises(ValueError, match="a .npz path"):
+        model.learn([1, 2, 3])
+    with pytest.raises(ValueError, match="Discrete action"):
+        HDCImitation(observation_space=spaces.Box(0, 1, (3,)), action_space=spaces.Box(0, 1, (2,)))
+
+
+def test_baselines_learn_and_predict_like_sb3_policies(avoid_demos):
+    env = gym.make("LidarAvoid-v0", n_beams=72, history=3)
+    obs = demonstrations.load(avoid_demos)["observations"][:10]
+    bc = BehaviorCloning(env, seed=0, net_arch=(64, 64), max_epochs=3).learn(avoid_demos)
+    assert 1 <= len(bc.history) <= 3 and bc.predict(obs)[0].shape == (10,) and bc.predict(obs[0])[0].shape == ()
+    single = SinglePassHDC(env, dim=512, seed=0).learn(avoid_demos)
+    norms = single.policy.action_hypervectors.norm(dim=1)
+    assert th.allclose(norms[norms > 0], th.ones_like(norms[norms > 0]))
+    assert single.predict(obs)[0].shape == (10,)
