@@ -173,7 +173,9 @@ class CircularEncoder(HDEncoder):
     :param dim: hypervector dimension ``D``
     :param kappa: beams per pivot segment
     :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
-    :param bandwidth: multiplies the projection (inverse kernel length scale, in units of ``max_range``)
+    :param bandwidth: multiplies the projection (inverse kernel length scale, in units of ``max_range``).
+        The default 0.2 was chosen on imitation of the tracking task: at 1.0 the encodings of nearby
+        scans are already nearly orthogonal and the learners memorise instead of generalising.
     :param max_range: range that maps to 1 before projecting
     """
 
@@ -183,7 +185,7 @@ class CircularEncoder(HDEncoder):
         dim: int = 10_000,
         kappa: int = 10,
         history: int = 1,
-        bandwidth: float = 1.0,
+        bandwidth: float = 0.2,
         max_range: float = 1.0,
     ) -> None:
         super().__init__(dim, history, (n_features,))

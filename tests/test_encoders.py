@@ -40,7 +40,7 @@ def test_base_hypervectors_interpolate_between_pivots_and_wrap_around():
 
 def test_similar_scans_give_similar_encodings():
     th.manual_seed(0)
-    encoder = CircularEncoder(720, 10_000, kappa=10, max_range=12.0)
+    encoder = CircularEncoder(720, 10_000, kappa=10, max_range=12.0, bandwidth=1.0)
     scan = th.rand(1, 720) * 12
     nearby = scan + 0.01 * th.randn(1, 720)
     other = th.rand(1, 720) * 12
@@ -48,6 +48,17 @@ def test_similar_scans_give_similar_encodings():
     assert set(h.unique().tolist()) == {-1.0, 1.0}
     assert cosine_similarity(h, h_near) > 0.9
     assert cosine_similarity(h, h_other).abs() < 0.2
+
+
+def test_bandwidth_sets_how_fast_similarity_falls():
+    scan = th.rand(1, 720) * 12
+    moved = scan + 0.3 * th.randn(1, 720)
+    similarities = []
+    for bandwidth in (0.05, 0.2, 1.0, 4.0):
+        th.manual_seed(0)
+        encoder = CircularEncoder(720, 10_000, kappa=10, max_range=12.0, bandwidth=bandwidth)
+        similarities.append(float(cosine_similarity(encoder.encode_frames(scan), encoder.encode_frames(moved))))
+    assert similarities == sorted(similarities, reverse=True) and similarities[0] > 0.9 > similarities[-1]
 
 
 def test_streaming_window_equals_batched_encoding():
@@ -64,7 +75,7 @@ def test_streaming_window_equals_batched_encoding():
 
 def test_temporal_bundle_tells_order_apart():
     th.manual_seed(0)
-    encoder = CircularEncoder(72, 2000, kappa=6, history=2, max_range=3.0)
+    encoder = CircularEncoder(72, 2000, kappa=6, history=2, max_range=3.0, bandwidth=1.0)  # a, b dissimilar
     a, b = th.rand(72) * 3, th.rand(72) * 3
     ab, ba = encoder(th.stack([th.stack([a, b]), th.stack([b, a])]))
     assert cosine_similarity(ab, ba) < 0.3

@@ -1,0 +1,156 @@
+"""
+HDC imitation learning against behaviour cloning (3x512 MLP) and the single-pass HDC of the older
+robot work, with the paper's ablations (no circular encoding: kappa=1, independent random base
+hypervectors; no hard-negative mining), on all five tasks and several seeds, with the same
+demonstrations, split and seeds for every method.
+
+Targets: on each LiDAR task HDC-IL's negative-aware accuracy >= BC's - 2 points, and on average
+>= single-pass HDC's + 20 points (the paper: +24.3); training time (encoding included) to each
+method's final validation accuracy, HDC-IL against BC (the paper: 14.2x).
+
+    python benchmarks/imitation.py [--seeds 3] [--tasks LidarAvoid-v0,...] [--epochs 20]
+
+Writes benchmarks/results/imitation.json, imitation.md (the table) and imitation.png.
+"""
+
+import argparse
+import time
+
+import matplotlib
+import numpy as np
+import torch as th
+from common import RESULTS, save_result
+
+from envs import demonstrations
+from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
+from sb3_hdc.imitation import accuracy, closed_loop_score, negative_aware_accuracy
+from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+TASKS = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 60}
+LIDAR = [t for t in TASKS if t != "GridNav-v0"]
+METHODS = ["HDC-IL", "HDC-IL no circular", "HDC-IL no mining", "BC (3x512)", "single-pass HDC"]
+
+
+def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> dict:
+    negative = None if env_id == "GridNav-v0" else 0
+    start = time.perf_counter()
+    if method.startswith("HDC-IL"):
+        policy_kwargs = dict(kappa=1) if method == "HDC-IL no circular" and env_id != "GridNav-v0" else {}
+        model = HDCImitation(
+            env_id,
+            seed=seed,
+            negative_action=negative,
+            hard_negative_mining=method != "HDC-IL no mining",
+            policy_kwargs=policy_kwargs,
+        ).learn(data, epochs=epochs)
+        best = max(model.history, key=lambda r: r["val_accuracy"])
+        time_to_final = best["seconds"]
+    elif method.startswith("BC"):
+        model = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
+        time_to_final = model.history[model.best_epoch - 1]["seconds"]
+    else:
+        model = SinglePassHDC(env_id, seed=seed).learn(data, seed=seed)
+        time_to_final = time.perf_counter() - start
+    train_seconds = time.perf_counter() - start
+    demos = as_demonstrations(data, model.observation_space, model.action_space)
+    _, val = split_episodes(demos, 0.1, np.random.default_rng(seed))
+    predicted = model.predict(demos.observations[val])[0]
+    closed = closed_loop_score(model, env_id, n_episodes=3, seed=10_000 + seed)
+    return {
+        "negative_aware_accuracy": negative_aware_accuracy(demos.actions[val], predicted, negative),
+        "accuracy": accuracy(demos.actions[val], predicted),
+        "closed_loop_score": closed["score"],
+        "closed_loop_success": closed["success_rate"],
+        "train_seconds": train_seconds,
+        "seconds_to_final_validation_accuracy": time_to_final,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--tasks", default=",".join(TASKS))
+    parser.add_argument("--epochs", type=int, default=20)
+    args = parser.parse_args()
+    th.set_num_threads(1)  # same thread count for every method
+    tasks = args.tasks.split(",")
+    results: dict = {task: {method: [] for method in METHODS} for task in tasks}
+    for task in tasks:
+        for seed in range(args.seeds):
+            data = demonstrations.record(task, TASKS[task], seed=100 * seed)
+            for method in METHODS:
+                results[task][method].append(run_method(method, task, data, seed, args.epochs))
+                r = results[task][method][-1]
+                print(
+                    f"{task:14} seed {seed} {method:20} NA-acc {r['negative_aware_accuracy']:.3f} acc {r['accuracy']:.3f} "
+                    f"closed-loop {r['closed_loop_score']:7.2f} train {r['train_seconds']:6.1f}s",
+                    flush=True,
+                )
+    mean = {
+        t: {m: {k: float(np.mean([r[k] for r in rs])) for k in rs[0]} for m, rs in ms.items()} for t, ms in results.items()
+    }
+    lines = [
+        "| task | method | negative-aware acc | accuracy | closed-loop score | train s | s to final val acc |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for task, methods in mean.items():
+        for method, r in methods.items():
+            lines.append(
+                f"| {task} | {method} | {100 * r['negative_aware_accuracy']:.1f} | {100 * r['accuracy']:.1f} | "
+                f"{r['closed_loop_score']:.2f} | {r['train_seconds']:.1f} | {r['seconds_to_final_validation_accuracy']:.1f} |"
+            )
+    lidar = [t for t in tasks if t in LIDAR]
+    checks = []
+    for task in lidar:
+        gap = 100 * (mean[task]["HDC-IL"]["negative_aware_accuracy"] - mean[task]["BC (3x512)"]["negative_aware_accuracy"])
+        checks.append(f"{task}: HDC-IL - BC = {gap:+.1f} points (target >= -2: {'met' if gap >= -2 else 'MISSED'})")
+    if lidar:
+        over_single = 100 * np.mean(
+            [
+                mean[t]["HDC-IL"]["negative_aware_accuracy"] - mean[t]["single-pass HDC"]["negative_aware_accuracy"]
+                for t in lidar
+            ]
+        )
+        no_circular = 100 * np.mean(
+            [
+                mean[t]["HDC-IL"]["negative_aware_accuracy"] - mean[t]["HDC-IL no circular"]["negative_aware_accuracy"]
+                for t in lidar
+            ]
+        )
+        checks.append(f"HDC-IL - single-pass HDC, LiDAR mean = {over_single:+.1f} points (target >= +20; paper +24.3)")
+        checks.append(f"HDC-IL - no circular encoding, LiDAR mean = {no_circular:+.1f} points (paper +12.5)")
+    if "LidarTrack-v0" in mean:
+        mining = 100 * (
+            mean["LidarTrack-v0"]["HDC-IL"]["negative_aware_accuracy"]
+            - mean["LidarTrack-v0"]["HDC-IL no mining"]["negative_aware_accuracy"]
+        )
+        checks.append(f"hard-negative mining on TRA = {mining:+.1f} points (paper +5.8)")
+    speed = [
+        mean[t]["BC (3x512)"]["seconds_to_final_validation_accuracy"]
+        / mean[t]["HDC-IL"]["seconds_to_final_validation_accuracy"]
+        for t in tasks
+    ]
+    checks.append(f"time to final validation accuracy, BC / HDC-IL, mean over tasks = {np.mean(speed):.1f}x (paper 14.2x)")
+    table = "\n".join(lines + [""] + [f"- {c}" for c in checks]) + "\n"
+    print("\n" + table)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "imitation.md").write_text(table)
+    figure, axis = plt.subplots(figsize=(11, 4))
+    width = 0.16
+    for i, method in enumerate(METHODS):
+        values = [100 * mean[t][method]["negative_aware_accuracy"] for t in tasks]
+        axis.bar(np.arange(len(tasks)) + (i - 2) * width, values, width, label=method)
+    axis.set_xticks(np.arange(len(tasks)), tasks)
+    axis.set_ylabel("negative-aware accuracy (%)")
+    axis.set_title(f"Imitation on held-out episodes ({args.seeds} seeds)")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(RESULTS / "imitation.png", dpi=110)
+    print(f"written to {save_result('imitation', {'runs': results, 'mean': mean, 'checks': checks})}")
+
+
+if __name__ == "__main__":
+    main()
