@@ -23,18 +23,8 @@ from stable_baselines3.common.utils import get_device, set_random_seed
 from tqdm import tqdm
 
 from sb3_hdc.hdcq.policies import HDCPolicy
-from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+from sb3_hdc.imitation.data import PolicyLearner, as_demonstrations, resolve_spaces, split_episodes
 from sb3_hdc.imitation.metrics import accuracy, negative_aware_accuracy
-
-
-def _spaces(env: gym.Env | str | None, observation_space: Any, action_space: Any) -> tuple[spaces.Space, spaces.Discrete]:
-    if isinstance(env, str):
-        env = gym.make(env)
-    if env is not None:
-        observation_space, action_space = env.observation_space, env.action_space
-    if observation_space is None or not isinstance(action_space, spaces.Discrete):
-        raise ValueError("Give an env (or env id), or an observation space and a Discrete action space")
-    return observation_space, action_space
 
 
 class BCPolicy(BasePolicy):
@@ -71,7 +61,7 @@ class BCPolicy(BasePolicy):
         return data
 
 
-class BehaviorCloning:
+class BehaviorCloning(PolicyLearner):
     """
     Behaviour cloning with the paper's DNN.
 
@@ -104,7 +94,7 @@ class BehaviorCloning:
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
-        self.observation_space, self.action_space = _spaces(env, observation_space, action_space)
+        self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
         self.learning_rate, self.batch_size = learning_rate, batch_size
         self.max_epochs, self.patience, self.validation_fraction = max_epochs, patience, validation_fraction
         self.negative_action, self.seed = negative_action, seed
@@ -164,19 +154,8 @@ class BehaviorCloning:
         self.validation_indices = val_idx
         return self
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """SB3's ``predict``: the most likely action for one or a batch of observations."""
-        self.policy.eval()
-        return self.policy.predict(observation, state, episode_start, deterministic)
 
-
-class SinglePassHDC:
+class SinglePassHDC(PolicyLearner):
     """
     The older HDC robot learner: level/position encoding of the newest frame and one bundle per
     action in a single pass; the action is the most (cosine-)similar bundle.
@@ -200,7 +179,7 @@ class SinglePassHDC:
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
-        self.observation_space, self.action_space = _spaces(env, observation_space, action_space)
+        self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
         self.device = get_device(device)
         if seed is not None:
             set_random_seed(seed, using_cuda=self.device.type == "cuda")
@@ -224,20 +203,8 @@ class SinglePassHDC:
         start = time.perf_counter()
         action_hvs = self.policy.action_hypervectors
         action_hvs.zero_()
-        for i in range(0, len(train_idx), 512):
-            batch = train_idx[i : i + 512]
-            encodings = self.policy.encode(th.as_tensor(data.observations[batch], device=self.device))
-            action_hvs.index_add_(0, th.as_tensor(data.actions[batch], device=self.device), encodings)
+        encodings = self.policy.encode_batches(data.observations[train_idx])
+        action_hvs.index_add_(0, th.as_tensor(data.actions[train_idx], device=self.device), encodings)
         action_hvs /= action_hvs.norm(dim=1, keepdim=True).clamp_min(1e-12)
         self.train_seconds = time.perf_counter() - start
         return self
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """SB3's ``predict``: the action whose bundle is most similar."""
-        return self.policy.predict(observation, state, episode_start, deterministic)

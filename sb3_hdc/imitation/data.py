@@ -3,6 +3,7 @@
 import pathlib
 from typing import Any, NamedTuple
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -84,3 +85,34 @@ def split_episodes(
     else:
         is_val = rng.random(n) < validation_fraction
     return np.flatnonzero(~is_val), np.flatnonzero(is_val)
+
+
+def resolve_spaces(
+    env: gym.Env | str | None, observation_space: spaces.Space | None, action_space: spaces.Space | None
+) -> tuple[spaces.Space, spaces.Discrete]:
+    """The spaces of an env (or env id), or the ones given; the action space must be Discrete."""
+    if isinstance(env, str):
+        env = gym.make(env)
+    if env is not None:
+        observation_space, action_space = env.observation_space, env.action_space
+    if observation_space is None or action_space is None:
+        raise ValueError("Give an env (or env id), or both observation_space and action_space")
+    if not isinstance(action_space, spaces.Discrete):
+        raise ValueError(f"Imitation learners support Discrete action spaces only, got {action_space}")
+    return observation_space, action_space
+
+
+class PolicyLearner:
+    """What the imitation learners share: a ``policy`` (an SB3 ``BasePolicy``) that predicts."""
+
+    policy: Any
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """SB3's ``predict``: the policy's action for one observation or a batch."""
+        return self.policy.predict(observation, state, episode_start, deterministic)

@@ -20,7 +20,7 @@ from stable_baselines3.common.utils import get_device, set_random_seed
 from tqdm import tqdm
 
 from sb3_hdc.hdcq.policies import HDCPolicy
-from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+from sb3_hdc.imitation.data import PolicyLearner, as_demonstrations, resolve_spaces, split_episodes
 from sb3_hdc.imitation.metrics import accuracy, confusion_matrix, negative_aware_accuracy
 
 
@@ -58,7 +58,7 @@ def hard_negatives(weights: np.ndarray, n_draw: int, rng: np.random.Generator) -
     return rng.choice(len(weights), size=n_draw, replace=replace, p=weights / total)
 
 
-class HDCImitation:
+class HDCImitation(PolicyLearner):
     """
     HDC imitation learning with iterative retraining and hard-negative mining.
 
@@ -112,14 +112,7 @@ class HDCImitation:
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
-        if isinstance(env, str):
-            env = gym.make(env)
-        if env is not None:
-            observation_space, action_space = env.observation_space, env.action_space
-        if observation_space is None or action_space is None:
-            raise ValueError("Give an env (or env id), or both observation_space and action_space")
-        if not isinstance(action_space, spaces.Discrete):
-            raise ValueError(f"HDCImitation supports Discrete action spaces only, got {action_space}")
+        observation_space, action_space = resolve_spaces(env, observation_space, action_space)
         if negative_action is not None and not 0 <= negative_action < action_space.n:
             raise ValueError(f"negative_action must be an action in [0, {action_space.n - 1}] or None, got {negative_action}")
         if not 0 <= validation_fraction < 1:
@@ -140,16 +133,9 @@ class HDCImitation:
 
     # --- encoding ------------------------------------------------------------------------------
 
-    @th.no_grad()
-    def encode(self, observations: np.ndarray, batch_size: int = 512) -> th.Tensor:
-        """Encodings of many observations, in batches, ``(N, D)``."""
-        chunks = [
-            self.policy.encode(th.as_tensor(observations[i : i + batch_size], device=self.device))
-            for i in range(0, len(observations), batch_size)
-        ]
-        return th.cat(chunks)
-
-    # --- training ------------------------------------------------------------------------------
+    def encode(self, observations: np.ndarray) -> th.Tensor:
+        """Encodings of many observations, ``(N, D)``."""
+        return self.policy.encode_batches(observations)
 
     @th.no_grad()
     def _epoch_indices(self, encodings: th.Tensor, labels: th.Tensor, rng: np.random.Generator) -> np.ndarray:
@@ -277,16 +263,6 @@ class HDCImitation:
         return configure(str(pathlib.Path(self.tensorboard_log) / f"{tb_log_name}_{run}"), ["tensorboard"])
 
     # --- using the model -----------------------------------------------------------------------
-
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """The action with the most similar action hypervector (SB3's return shape)."""
-        return self.policy.predict(observation, state, episode_start, deterministic)
 
     def evaluate(self, demonstrations: Any) -> dict[str, Any]:
         """Negative-aware accuracy, accuracy and confusion matrix on demonstrations."""
