@@ -406,8 +406,15 @@ class LevelEncoder(HDEncoder):
     def encode_frames(self, frames: th.Tensor) -> th.Tensor:
         frames = frames.float()
         _check_finite(frames, "Observation")
-        bound = self.level_hypervectors[self.quantise(frames)] * self.position_hypervectors
-        return bipolarize(bound.sum(dim=1))
+        levels = self.quantise(frames)
+        # sum_i V[q_i] * B_i = sum_v V_v * (sum of the B_i at level v): one matmul per level,
+        # instead of materialising the (N, F, D) bound vectors
+        out = frames.new_zeros(len(frames), self.dim)
+        for level in range(self.levels):
+            at_level = (levels == level).float()
+            out += (at_level @ self.position_hypervectors) * self.level_hypervectors[level]
+        out = bipolarize(out)
+        return out
 
 
 class TemporalWindow:

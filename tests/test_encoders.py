@@ -155,3 +155,12 @@ def test_level_encoder_treats_features_independently():
     assert encoder.quantise(th.tensor([[0.0, 0.3, 0.99, 5.0, -1.0, 0.5, 0.74, 0.76]])).tolist() == [[0, 1, 3, 3, 0, 2, 2, 3]]
     sim = cosine_similarity(encoder.encode_frames(x), encoder.encode_frames(one_changed))
     assert 0.5 < sim < 0.95
+
+
+def test_level_encoder_matches_its_definition():
+    th.manual_seed(0)
+    encoder = LevelEncoder(12, low=0.0, high=3.0, dim=256, levels=5)
+    frames = th.rand(7, 12) * 3
+    bound = encoder.level_hypervectors[encoder.quantise(frames)] * encoder.position_hypervectors  # (7, 12, D)
+    expected = th.where(bound.sum(dim=1) >= 0, 1.0, -1.0)
+    assert th.equal(encoder.encode_frames(frames), expected)
