@@ -11,14 +11,16 @@ RESULTS = ROOT / "benchmarks" / "results"
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from tests.lidar_stub import StubLidarEnv  # noqa: E402  (the LiDAR-shaped stand-in until the robot world lands)
+import gymnasium as gym  # noqa: E402
+
+import envs  # noqa: E402, F401  (registers the robot world)
 
 N_BEAMS, HISTORY, DIM = 720, 7, 10_000
 
 
-def lidar_env() -> StubLidarEnv:
-    """A (7, 720) LiDAR-shaped env: the paper's F = 720 beams and L = 7."""
-    return StubLidarEnv(n_beams=N_BEAMS, history=HISTORY, max_range=3.0)
+def lidar_env() -> gym.Env:
+    """The robot's obstacle-avoidance task with the paper's F = 720 beams and L = 7 scans."""
+    return gym.make("LidarEnv", n_beams=N_BEAMS, history=HISTORY)
 
 
 def time_per_call(fn: Callable[[], object], repeats: int, warmup: int = 5, rounds: int = 5) -> float:

@@ -5,8 +5,8 @@ Cost of prioritized replay: sample + priority update of a batch of 64 from a 100
 
     python benchmarks/per_cost.py [--size 100000] [--batch-size 64]
 
-The HDC buffers are filled through ``add`` (8 envs at once, to fill faster) from the LiDAR-shaped
-env at D=10000, L=7; each sample rebuilds E_t and E_(t+1) from the packed frames.
+The HDC buffers are filled through ``add`` (8 envs at once, to fill faster) from the robot's
+obstacle-avoidance env at D=10000, L=7; each sample rebuilds E_t and E_(t+1) from the packed frames.
 """
 
 import argparse
@@ -17,7 +17,7 @@ from common import DIM, lidar_env, save_result, time_per_call
 from stable_baselines3.common.buffers import ReplayBuffer
 from tqdm import tqdm
 
-from sb3_hdc import CircularEncoder, HDCReplayBuffer, PrioritizedHDCReplayBuffer
+from sb3_hdc import HDCReplayBuffer, PrioritizedHDCReplayBuffer, make_encoder
 
 N_ENVS = 8
 
@@ -30,7 +30,7 @@ def fill(buffer: HDCReplayBuffer, size: int) -> None:
         actions = rng.integers(0, 9, N_ENVS)
         steps = [env.step(a) for env, a in zip(envs, actions)]
         next_obs = np.stack([s[0] for s in steps])
-        dones = np.array([s[2] for s in steps], dtype=np.float32)
+        dones = np.array([s[2] or s[3] for s in steps], dtype=np.float32)
         buffer.add(obs, next_obs, actions[:, None], np.array([s[1] for s in steps]), dones, [{}] * N_ENVS)
         obs = next_obs.copy()
         for i, done in enumerate(dones):
@@ -46,7 +46,7 @@ def main() -> None:
     th.manual_seed(0)
     np.random.seed(0)
     env = lidar_env()
-    encoder = CircularEncoder(env.n_beams, DIM, kappa=10, history=env.history, max_range=env.max_range)
+    encoder = make_encoder(env.observation_space, dim=DIM)
 
     sb3 = ReplayBuffer(args.size, env.observation_space, env.action_space, device="cpu")
     sb3.full = True  # sampling cost does not depend on the contents
