@@ -154,12 +154,11 @@ class _PathExpert(_LidarExpert):
     def decide(self) -> int:
         env = self.env
         direction = self.target() - env.robot.position
-        clearance = env.clearance()
-        if clearance < 0.3:  # steer away from the nearest obstacle surface
-            nearest = env.space.point_query_nearest(tuple(env.robot.position), 1.0, OBSTACLE_FILTER)
-            if nearest is not None:
-                away = env.robot.position - np.array(nearest.point)
-                direction = direction / max(np.linalg.norm(direction), 1e-9) + 1.5 * away / max(np.linalg.norm(away), 1e-9)
+        # within 0.3 m of an obstacle surface, steer away from it
+        nearest = env.space.point_query_nearest(tuple(env.robot.position), 0.3, OBSTACLE_FILTER)
+        if nearest is not None:
+            away = env.robot.position - np.array(nearest.point)
+            direction = direction / max(np.linalg.norm(direction), 1e-9) + 1.5 * away / max(np.linalg.norm(away), 1e-9)
         return action_towards(direction, env.robot.heading)
 
 
