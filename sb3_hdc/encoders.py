@@ -134,6 +134,42 @@ class HDEncoder(nn.Module):
         frame_hvs = self.encode_frames(frames.reshape(batch * self.history, *self.frame_shape))
         return self.bundle(frame_hvs.reshape(batch, self.history, self.dim))
 
+    @th.no_grad()
+    def encode_many(self, observations: np.ndarray | th.Tensor, batch_size: int = 4096) -> th.Tensor:
+        """
+        Encodings of a long sequence of observations (e.g. a demonstration dataset), encoding each
+        distinct frame once: where an observation is the previous one shifted by one new scan (the
+        usual case within an episode), only its newest scan is encoded. Equal to :meth:`forward`.
+
+        :param observations: ``(N, *obs_shape)``, in time order
+        :param batch_size: frames (and then observations) processed at a time
+        :return: ``(N, D)``
+        """
+        device = next(iter(self.buffers())).device
+        frames = self.frames(th.as_tensor(np.asarray(observations)))  # (N, L, *frame_shape), on the CPU
+        n, history = frames.shape[:2]
+        shifted = np.zeros(n, dtype=bool)
+        if history > 1 and n > 1:
+            shifted[1:] = (frames[1:, 1:] == frames[:-1, :-1]).reshape(n - 1, -1).all(dim=1).numpy()
+        # index of each observation's frames in the list of distinct frames
+        index = np.empty((n, history), dtype=np.int64)
+        rows: list[th.Tensor] = []
+        for i in range(n):
+            if shifted[i]:
+                index[i, 1:] = index[i - 1, :-1]
+                index[i, 0] = len(rows)
+                rows.append(frames[i, 0])
+            else:
+                index[i] = np.arange(len(rows), len(rows) + history)
+                rows.extend(frames[i])
+        distinct = th.stack(rows)
+        frame_hvs = th.cat(
+            [self.encode_frames(distinct[i : i + batch_size].to(device)) for i in range(0, len(distinct), batch_size)]
+        )
+        index_t = th.as_tensor(index, device=device)
+        step = max(1, batch_size // history)
+        return th.cat([self.bundle(frame_hvs[index_t[i : i + step]]) for i in range(0, n, step)])
+
     def stream(self) -> "TemporalWindow":
         """A :class:`TemporalWindow` for encoding one new frame at a time."""
         return TemporalWindow(self)

@@ -164,3 +164,20 @@ def test_level_encoder_matches_its_definition():
     bound = encoder.level_hypervectors[encoder.quantise(frames)] * encoder.position_hypervectors  # (7, 12, D)
     expected = th.where(bound.sum(dim=1) >= 0, 1.0, -1.0)
     assert th.equal(encoder.encode_frames(frames), expected)
+
+
+def test_encode_many_encodes_each_scan_once_and_equals_forward():
+    th.manual_seed(0)
+    encoder = CircularEncoder(72, 512, kappa=6, history=4, max_range=3.0)
+    scans = th.rand(30, 72) * 3
+    stacks = []
+    for t in range(30):  # two episodes, each padded by repeating its first scan
+        start = 0 if t < 12 else 12
+        stacks.append(th.stack([scans[max(t - lag, start)] for lag in range(4)]))
+    stacks = th.stack(stacks)
+    calls = []
+    encode_frames = encoder.encode_frames
+    encoder.encode_frames = lambda frames: (calls.append(len(frames)), encode_frames(frames))[1]
+    fast = encoder.encode_many(stacks.numpy(), batch_size=8)
+    assert th.allclose(fast, encoder.forward(stacks), atol=1e-6)
+    assert sum(calls[:-1]) <= 30 + 2 * 4  # one frame per step, plus the first stack of each episode

@@ -65,14 +65,9 @@ class HDCPolicy(BasePolicy):
         assert isinstance(obs, th.Tensor), "HDCPolicy does not support Dict observations"
         return self.encoder(obs)
 
-    @th.no_grad()
-    def encode_batches(self, observations: np.ndarray, batch_size: int = 512) -> th.Tensor:
-        """Encodings of many observations (e.g. a demonstration dataset), ``batch_size`` at a time."""
-        chunks = [
-            self.encode(th.as_tensor(observations[i : i + batch_size], device=self.device))
-            for i in range(0, len(observations), batch_size)
-        ]
-        return th.cat(chunks)
+    def encode_batches(self, observations: np.ndarray) -> th.Tensor:
+        """Encodings of many observations in time order (e.g. a demonstration dataset), ``(N, D)``."""
+        return self.encoder.encode_many(observations)
 
     def q_values(self, encodings: th.Tensor) -> th.Tensor:
         """``<A_a, E>`` for every action, ``(B, n_actions)``."""
