@@ -68,10 +68,7 @@ def main() -> None:
         prioritized.update_priorities(batch.indices, rng.exponential(1.0, args.batch_size))
 
     def per_bookkeeping() -> None:  # the prioritization alone: tree sampling, weights, priority update
-        flat = prioritized.tree.sample(args.batch_size)
-        probabilities = prioritized.tree[flat] / prioritized.tree.total
-        weights = (args.size * probabilities) ** -prioritized.importance_exponent
-        weights /= weights.max()
+        flat, _ = prioritized.draw(args.batch_size)
         prioritized.update_priorities(flat, rng.exponential(1.0, args.batch_size))
 
     per_total = time_per_call(sample_and_update, repeats=100)

@@ -433,13 +433,19 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
             return self._get_samples(np.zeros(1, dtype=np.int64), env)  # raises the clear error
         if self.size() == 0:
             raise ValueError("Cannot sample from an empty replay buffer")
-        flat = self.tree.sample(batch_size)
-        probabilities = self.tree[flat] / self.tree.total
-        n_stored = self.size() * self.n_envs
-        weights = (n_stored * probabilities) ** -self.importance_exponent
-        weights /= weights.max()
+        flat, weights = self.draw(batch_size)
         batch_inds, env_indices = np.divmod(flat, self.n_envs)
         return self._samples(batch_inds, env_indices, self.to_torch(weights.reshape(-1, 1).astype(np.float32)))
+
+    def draw(self, batch_size: int) -> tuple[np.ndarray, np.ndarray]:
+        """
+        The prioritization alone: flat indices drawn proportionally to priority, and their
+        importance-sampling weights ``(N * P(i)) ** -beta``, normalised by the batch maximum.
+        """
+        flat = self.tree.sample(batch_size)
+        probabilities = self.tree[flat] / self.tree.total
+        weights = (self.size() * self.n_envs * probabilities) ** -self.importance_exponent
+        return flat, weights / weights.max()
 
     def update_priorities(self, indices: np.ndarray, surprise: np.ndarray | th.Tensor) -> None:
         """
