@@ -72,8 +72,8 @@ class LearningCurve(BaseCallback):
             self.model, self.eval_env, n_eval_episodes=self.n_eval_episodes, deterministic=True, return_episode_rewards=True
         )
         score = float(np.mean(lengths if self.survival else returns))
+        train_seconds = started - self.start - self.eval_seconds  # earlier evaluations excluded
         self.eval_seconds += time.perf_counter() - started
-        train_seconds = started - self.start - (self.eval_seconds - (time.perf_counter() - started))
         self.points.append((self.num_timesteps, train_seconds, score))
         self.logger.record("eval/mean_reward", float(np.mean(returns)))
         self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
