@@ -19,7 +19,6 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import create_mlp
 from stable_baselines3.common.type_aliases import PyTorchObs
-from stable_baselines3.common.utils import get_device, set_random_seed
 from tqdm import tqdm
 
 from sb3_hdc.hdcq.policies import HDCPolicy
@@ -98,9 +97,7 @@ class BehaviorCloning(PolicyLearner):
         self.learning_rate, self.batch_size = learning_rate, batch_size
         self.max_epochs, self.patience, self.validation_fraction = max_epochs, patience, validation_fraction
         self.negative_action, self.seed = negative_action, seed
-        self.device = get_device(device)
-        if seed is not None:
-            set_random_seed(seed, using_cuda=self.device.type == "cuda")
+        self._setup_device(device, seed)
         self.policy = BCPolicy(self.observation_space, self.action_space, net_arch).to(self.device)  # type: ignore[arg-type]
         self.history: list[dict[str, float]] = []
 
@@ -180,9 +177,7 @@ class SinglePassHDC(PolicyLearner):
         device: th.device | str = "auto",
     ) -> None:
         self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
-        self.device = get_device(device)
-        if seed is not None:
-            set_random_seed(seed, using_cuda=self.device.type == "cuda")
+        self._setup_device(device, seed)
         history = 1 if len(self.observation_space.shape) == 2 else None
         encoder_kwargs = {"levels": levels}
         self.policy = HDCPolicy(

@@ -5,7 +5,9 @@ from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.utils import get_device, set_random_seed
 
 
 class Demonstrations(NamedTuple):
@@ -106,6 +108,13 @@ class PolicyLearner:
     """What the imitation learners share: a ``policy`` (an SB3 ``BasePolicy``) that predicts."""
 
     policy: Any
+    device: th.device
+
+    def _setup_device(self, device: th.device | str, seed: int | None) -> None:
+        """Pick the device and seed the generators (before the policy's random weights or bases are drawn)."""
+        self.device = get_device(device)
+        if seed is not None:
+            set_random_seed(seed, using_cuda=self.device.type == "cuda")
 
     def predict(
         self,

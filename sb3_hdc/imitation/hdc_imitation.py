@@ -16,7 +16,6 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
-from stable_baselines3.common.utils import get_device, set_random_seed
 from tqdm import tqdm
 
 from sb3_hdc.hdcq.policies import HDCPolicy
@@ -124,9 +123,7 @@ class HDCImitation(PolicyLearner):
         self.batch_size, self.validation_fraction = batch_size, validation_fraction
         self.policy_kwargs = dict(policy_kwargs or {})
         self.tensorboard_log, self.verbose, self.seed = tensorboard_log, verbose, seed
-        self.device = get_device(device)
-        if seed is not None:
-            set_random_seed(seed, using_cuda=self.device.type == "cuda")
+        self._setup_device(device, seed)
         self.policy = HDCPolicy(observation_space, action_space, lambda _: learning_rate, **self.policy_kwargs).to(self.device)
         self.history: list[dict[str, float]] = []
         self.n_epochs = 0
