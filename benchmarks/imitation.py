@@ -4,6 +4,10 @@ robot work, with the paper's ablations (no circular encoding: kappa=1, independe
 hypervectors; no hard-negative mining), on all five tasks and several seeds, with the same
 demonstrations, split and seeds for every method.
 
+Every method is scored on the held-out episodes (negative-aware and plain accuracy) and in closed
+loop. "HDC-IL stop margin" is HDC-IL acting by ``stop_when_unsure`` (stop unless the best action wins
+by a margin), one margin for every task.
+
 Targets: on each LiDAR task HDC-IL's negative-aware accuracy >= BC's - 2 points, and on average
 >= single-pass HDC's + 20 points (the paper: +24.3); training time (encoding included) to each
 method's final validation accuracy, HDC-IL against BC (the paper: 14.2x).
@@ -29,9 +33,17 @@ from sb3_hdc.imitation.data import as_demonstrations, split_episodes
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-TASKS = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 60}
+TASKS = {"LidarAvoid-v0": 20, "LidarTrack-v0": 20, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 60}
 LIDAR = [t for t in TASKS if t != "GridNav-v0"]
-METHODS = ["HDC-IL", "HDC-IL no circular", "HDC-IL no mining", "BC (3x512)", "single-pass HDC"]
+STOP_MARGIN = 0.3  # one value for every task, not tuned per task
+METHODS = [
+    "HDC-IL",
+    f"HDC-IL stop margin {STOP_MARGIN}",
+    "HDC-IL no circular",
+    "HDC-IL no mining",
+    "BC (3x512)",
+    "single-pass HDC",
+]
 
 
 def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> dict:
@@ -44,6 +56,7 @@ def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> 
             seed=seed,
             negative_action=negative,
             hard_negative_mining=method != "HDC-IL no mining",
+            stop_margin=STOP_MARGIN if "stop margin" in method else 0.0,
             policy_kwargs=policy_kwargs,
         ).learn(data, epochs=epochs)
         best = max(model.history, key=lambda r: r["val_accuracy"])
@@ -105,8 +118,9 @@ def main() -> None:
     lidar = [t for t in tasks if t in LIDAR]
     checks = []
     for task in lidar:
-        gap = 100 * (mean[task]["HDC-IL"]["negative_aware_accuracy"] - mean[task]["BC (3x512)"]["negative_aware_accuracy"])
-        checks.append(f"{task}: HDC-IL - BC = {gap:+.1f} points (target >= -2: {'met' if gap >= -2 else 'MISSED'})")
+        for hdc in METHODS[:2]:
+            gap = 100 * (mean[task][hdc]["negative_aware_accuracy"] - mean[task]["BC (3x512)"]["negative_aware_accuracy"])
+            checks.append(f"{task}: {hdc} - BC = {gap:+.1f} points (target >= -2: {'met' if gap >= -2 else 'MISSED'})")
     if lidar:
         over_single = 100 * np.mean(
             [
@@ -138,15 +152,18 @@ def main() -> None:
     print("\n" + table)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "imitation.md").write_text(table)
-    figure, axis = plt.subplots(figsize=(11, 4))
-    width = 0.16
-    for i, method in enumerate(METHODS):
-        values = [100 * mean[t][method]["negative_aware_accuracy"] for t in tasks]
-        axis.bar(np.arange(len(tasks)) + (i - 2) * width, values, width, label=method)
-    axis.set_xticks(np.arange(len(tasks)), tasks)
-    axis.set_ylabel("negative-aware accuracy (%)")
-    axis.set_title(f"Imitation on held-out episodes ({args.seeds} seeds)")
-    axis.legend(fontsize=8)
+    figure, axes = plt.subplots(1, 2, figsize=(15, 4.5))
+    width = 0.8 / len(METHODS)
+    for axis, metric, label in zip(
+        axes, ["negative_aware_accuracy", "accuracy"], ["negative-aware accuracy (%)", "plain accuracy (%)"], strict=True
+    ):
+        for i, method in enumerate(METHODS):
+            values = [100 * mean[t][method][metric] for t in tasks]
+            axis.bar(np.arange(len(tasks)) + (i - (len(METHODS) - 1) / 2) * width, values, width, label=method)
+        axis.set_xticks(np.arange(len(tasks)), [t.removesuffix("-v0") for t in tasks])
+        axis.set_ylabel(label)
+        axis.set_title(f"Imitation on held-out episodes ({args.seeds} seeds)")
+    axes[0].legend(fontsize=7)
     figure.tight_layout()
     figure.savefig(RESULTS / "imitation.png", dpi=110)
     print(f"written to {save_result('imitation', {'runs': results, 'mean': mean, 'checks': checks})}")

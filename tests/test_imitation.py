@@ -12,6 +12,7 @@ from sb3_hdc.imitation import (
     hard_negative_weights,
     hard_negatives,
     negative_aware_accuracy,
+    stop_when_unsure,
 )
 
 
@@ -107,11 +108,40 @@ def test_learn_from_a_file_with_mining_and_log(avoid_demos, tmp_path):
     assert score["score"] >= 1 and score["mean_length"] == score["score"]
 
 
+def test_stop_when_unsure_on_hand_built_similarities():
+    similarities = th.tensor([[0.8, 1.0, 0.0], [0.2, 1.0, 0.5], [1.0, 0.9, 0.0], [-0.5, -0.1, -0.9]])
+    assert stop_when_unsure(similarities, 0, 0.0).tolist() == [1, 1, 0, 1]  # plain argmax
+    assert stop_when_unsure(similarities, None, 0.5).tolist() == [1, 1, 0, 1]
+    # row 0 wins by 0.2 < 0.3 * 1.0: stop; row 1 wins by 0.8; row 3 wins by 0.4 >= 0.3 * |-0.1|
+    assert stop_when_unsure(similarities, 0, 0.3).tolist() == [0, 1, 0, 1]
+    assert stop_when_unsure(similarities, 0, 0.9).tolist() == [0, 0, 0, 1]
+
+
+def test_stop_margin_only_turns_actions_into_stop(avoid_demos):
+    model = _small_il().learn(avoid_demos, epochs=1)
+    obs = demonstrations.load(avoid_demos)["observations"]
+    # hypervectors whose argmax varies over the samples (centred encodings of nine of them), so the
+    # margin has something to turn into stop
+    encodings = model.encode(obs)
+    centred = encodings - encodings.mean(dim=0)
+    model.policy.action_hypervectors.copy_(centred[:: len(obs) // 9][:9])
+    argmax = model.predict(obs)[0]
+    assert np.array_equal(argmax, model.policy.q_values(model.encode(obs)).argmax(dim=1).numpy())
+    model.stop_margin = 0.5
+    cautious = model.predict(obs)[0]
+    changed = cautious != argmax
+    assert np.all(cautious[changed] == 0) and changed.any() and (cautious != 0).any()
+    with pytest.raises(ValueError, match="stop_margin"):
+        model.stop_margin = -1.0
+
+
 def test_save_load_gives_the_same_predictions(avoid_demos, tmp_path):
     model = _small_il().learn(avoid_demos, epochs=2)
+    model.stop_margin = 0.2
     obs = demonstrations.load(avoid_demos)["observations"][:50]
     model.save(tmp_path / "il.zip")
     loaded = HDCImitation.load(tmp_path / "il.zip")
+    assert loaded.stop_margin == 0.2
     assert np.array_equal(model.predict(obs)[0], loaded.predict(obs)[0])
     assert loaded.history == model.history
     single, _ = loaded.predict(obs[0])

@@ -1,12 +1,19 @@
 from sb3_hdc.imitation.baselines import BehaviorCloning, SinglePassHDC
 from sb3_hdc.imitation.data import Demonstrations, as_demonstrations
-from sb3_hdc.imitation.hdc_imitation import HDCImitation, hard_negative_weights, hard_negatives
+from sb3_hdc.imitation.hdc_imitation import (
+    HDCImitation,
+    HDCImitationPolicy,
+    hard_negative_weights,
+    hard_negatives,
+    stop_when_unsure,
+)
 from sb3_hdc.imitation.metrics import accuracy, closed_loop_score, confusion_matrix, negative_aware_accuracy
 
 __all__ = [
     "BehaviorCloning",
     "Demonstrations",
     "HDCImitation",
+    "HDCImitationPolicy",
     "SinglePassHDC",
     "accuracy",
     "as_demonstrations",
@@ -15,4 +22,5 @@ __all__ = [
     "hard_negative_weights",
     "hard_negatives",
     "negative_aware_accuracy",
+    "stop_when_unsure",
 ]

@@ -16,6 +16,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
+from stable_baselines3.common.type_aliases import PyTorchObs
 from tqdm import tqdm
 
 from sb3_hdc.hdcq.policies import HDCPolicy
@@ -57,6 +58,46 @@ def hard_negatives(weights: np.ndarray, n_draw: int, rng: np.random.Generator) -
     return rng.choice(len(weights), size=n_draw, replace=replace, p=weights / total)
 
 
+def stop_when_unsure(similarities: th.Tensor, negative: int | None, margin: float) -> th.Tensor:
+    """
+    The decision rule of an imitation policy: the most similar action, unless it beats the negative
+    action ('stop') by less than ``margin * |its similarity|``; then the negative action. This is the
+    paper's "recognition of inaction when uncertain" (V-A) made explicit; ``margin=0`` is the
+    plain argmax of Algorithm 1.
+
+    :param similarities: ``(n, A)`` similarities to every action hypervector
+    :param negative: index of the negative action (None: plain argmax)
+    :param margin: relative margin the best action must win by (0: plain argmax)
+    :return: ``(n,)`` actions
+    """
+    best_similarity, best = similarities.max(dim=1)
+    if negative is None or margin <= 0:
+        return best
+    unsure = best_similarity - similarities[:, negative] < margin * best_similarity.abs()
+    return th.where(unsure, th.full_like(best, negative), best)
+
+
+class HDCImitationPolicy(HDCPolicy):
+    """
+    :class:`~sb3_hdc.HDCPolicy` acting by :func:`stop_when_unsure`; the same parameters, so its
+    state loads into an HDCQ policy unchanged.
+
+    :param stop_margin: the margin of :func:`stop_when_unsure` (0: argmax)
+    :param negative_action: the negative action (None: argmax)
+    """
+
+    def __init__(self, *args: Any, stop_margin: float = 0.0, negative_action: int | None = 0, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.stop_margin, self.negative_action = stop_margin, negative_action
+
+    def decide(self, encodings: th.Tensor) -> th.Tensor:
+        """Actions for a batch of encodings, ``(B,)``."""
+        return stop_when_unsure(self.q_values(encodings), self.negative_action, self.stop_margin)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
+        return self.decide(self.encode(observation)).reshape(-1)
+
+
 class HDCImitation(PolicyLearner):
     """
     HDC imitation learning with iterative retraining and hard-negative mining.
@@ -82,6 +123,10 @@ class HDCImitation(PolicyLearner):
     :param negative_action: the negative class ``H`` (default 0, 'stop'); None for tasks without one
     :param hard_negative_mining: draw hard negatives before each epoch (Algorithm 1)
     :param hard_negative_ratio: ``alpha``: hard negatives drawn per epoch, in units of ``N~``
+    :param stop_margin: act by :func:`stop_when_unsure` with this margin: choose 'stop' unless the
+        best action beats it by ``stop_margin * |its similarity|`` (default 0: the paper's argmax).
+        It applies to prediction and scoring only; training is unchanged. It can be changed after
+        training (``model.stop_margin = 0.3``)
     :param similarity_weighted: scale each correction by ``1 - cos(Q, A_true)`` (an OnlineHD-style
         variant; off by default: the paper's rule)
     :param batch_size: samples classified before their corrections are applied
@@ -102,6 +147,7 @@ class HDCImitation(PolicyLearner):
         negative_action: int | None = 0,
         hard_negative_mining: bool = True,
         hard_negative_ratio: float = 1.0,
+        stop_margin: float = 0.0,
         similarity_weighted: bool = False,
         batch_size: int = 32,
         validation_fraction: float = 0.1,
@@ -116,6 +162,8 @@ class HDCImitation(PolicyLearner):
             raise ValueError(f"negative_action must be an action in [0, {action_space.n - 1}] or None, got {negative_action}")
         if not 0 <= validation_fraction < 1:
             raise ValueError(f"validation_fraction must be in [0, 1), got {validation_fraction}")
+        if not (np.isfinite(stop_margin) and stop_margin >= 0):
+            raise ValueError(f"stop_margin must be a finite number >= 0, got {stop_margin}")
         self.observation_space, self.action_space = observation_space, action_space
         self.learning_rate, self.negative_action = learning_rate, negative_action
         self.hard_negative_mining = hard_negative_mining and negative_action is not None
@@ -124,7 +172,14 @@ class HDCImitation(PolicyLearner):
         self.policy_kwargs = dict(policy_kwargs or {})
         self.tensorboard_log, self.verbose, self.seed = tensorboard_log, verbose, seed
         self._setup_device(device, seed)
-        self.policy = HDCPolicy(observation_space, action_space, lambda _: learning_rate, **self.policy_kwargs).to(self.device)
+        self.policy = HDCImitationPolicy(
+            observation_space,
+            action_space,
+            lambda _: learning_rate,
+            stop_margin=stop_margin,
+            negative_action=negative_action,
+            **self.policy_kwargs,
+        ).to(self.device)
         self.history: list[dict[str, float]] = []
         self.n_epochs = 0
 
@@ -175,8 +230,19 @@ class HDCImitation(PolicyLearner):
             corrections += len(truth)
         return corrections
 
+    @property
+    def stop_margin(self) -> float:
+        """The margin of :func:`stop_when_unsure` the model acts with (0: argmax)."""
+        return self.policy.stop_margin
+
+    @stop_margin.setter
+    def stop_margin(self, margin: float) -> None:
+        if not (np.isfinite(margin) and margin >= 0):
+            raise ValueError(f"stop_margin must be a finite number >= 0, got {margin}")
+        self.policy.stop_margin = float(margin)
+
     def _scores(self, encodings: th.Tensor, labels: th.Tensor) -> dict[str, float]:
-        predicted = self.policy.q_values(encodings).argmax(dim=1).cpu().numpy()
+        predicted = self.policy.decide(encodings).cpu().numpy()
         truth = labels.cpu().numpy()
         return {
             "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self.negative_action),
@@ -264,7 +330,7 @@ class HDCImitation(PolicyLearner):
     def evaluate(self, demonstrations: Any) -> dict[str, Any]:
         """Negative-aware accuracy, accuracy and confusion matrix on demonstrations."""
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
-        predicted = self.policy.q_values(self.encode(data.observations)).argmax(dim=1).cpu().numpy()
+        predicted = self.policy.decide(self.encode(data.observations)).cpu().numpy()
         return {
             "negative_aware_accuracy": negative_aware_accuracy(data.actions, predicted, self.negative_action),
             "accuracy": accuracy(data.actions, predicted),
@@ -303,6 +369,7 @@ class HDCImitation(PolicyLearner):
         "negative_action",
         "hard_negative_mining",
         "hard_negative_ratio",
+        "stop_margin",
         "similarity_weighted",
         "batch_size",
         "validation_fraction",
