@@ -14,6 +14,7 @@ from sb3_hdc.imitation import (
     negative_aware_accuracy,
     stop_when_unsure,
 )
+from sb3_hdc.imitation.baselines import BCPolicy
 
 
 def test_negative_aware_accuracy_on_hand_made_labels():
@@ -178,11 +179,14 @@ def test_demonstrations_that_do_not_fit_are_refused(avoid_demos):
         HDCImitation(observation_space=spaces.Box(0, 1, (3,)), action_space=spaces.Box(0, 1, (2,)))
 
 
-def test_baselines_learn_and_predict_like_sb3_policies(avoid_demos):
+def test_baselines_learn_and_predict_like_sb3_policies(avoid_demos, tmp_path):
     env = gym.make("LidarAvoid-v0", n_beams=72, history=3)
     obs = demonstrations.load(avoid_demos)["observations"][:10]
     bc = BehaviorCloning(env, seed=0, net_arch=(64, 64), max_epochs=3).learn(avoid_demos)
     assert 1 <= len(bc.history) <= 3 and bc.predict(obs)[0].shape == (10,) and bc.predict(obs[0])[0].shape == ()
+    bc.policy.save(str(tmp_path / "bc.zip"))  # SB3's BasePolicy.save / load
+    loaded = BCPolicy.load(str(tmp_path / "bc.zip"))
+    assert loaded.net_arch == (64, 64) and np.array_equal(loaded.predict(obs)[0], bc.predict(obs)[0])
     single = SinglePassHDC(env, dim=512, seed=0).learn(avoid_demos)
     norms = single.policy.action_hypervectors.norm(dim=1)
     assert th.allclose(norms[norms > 0], th.ones_like(norms[norms > 0]))

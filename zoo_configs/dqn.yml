@@ -1,4 +1,9 @@
-# rl-zoo3's tuned DQN hyperparameters (hyperparams/dqn.yml), the baseline HDCQ is compared with.
+# SB3 DQN baselines, one entry per env id (rl-zoo3 format, read by sb3-hdc compare / train).
+# - classic control: rl-zoo3's tuned hyperparameters (its hyperparams/dqn.yml), copied unchanged.
+# - LiDAR tasks and GridNav: DQN with the paper's DNN (3 fully connected layers of 512) on the same
+#   schedule as zoo_configs/hdcq.yml, so the comparison changes only the Q-function; lr 1e-4 is
+#   SB3's DQN default (not swept).
+
 CartPole-v1:
   n_timesteps: !!float 5e4
   policy: 'MlpPolicy'
@@ -14,8 +19,51 @@ CartPole-v1:
   exploration_final_eps: 0.04
   policy_kwargs: "dict(net_arch=[256, 256])"
 
-# DQN with the paper's DNN (3 x 512) on the same schedule as zoo_configs/hdcq.yml's LidarEnv.
-LidarEnv:
+Acrobot-v1:
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  learning_rate: !!float 6.3e-4
+  batch_size: 128
+  buffer_size: 50000
+  learning_starts: 0
+  gamma: 0.99
+  target_update_interval: 250
+  train_freq: 4
+  gradient_steps: -1
+  exploration_fraction: 0.12
+  exploration_final_eps: 0.1
+  policy_kwargs: "dict(net_arch=[256, 256])"
+
+MountainCar-v0:
+  n_timesteps: !!float 1.2e5
+  policy: 'MlpPolicy'
+  learning_rate: !!float 4e-3
+  batch_size: 128
+  buffer_size: 10000
+  learning_starts: 1000
+  gamma: 0.98
+  target_update_interval: 600
+  train_freq: 16
+  gradient_steps: 8
+  exploration_fraction: 0.2
+  exploration_final_eps: 0.07
+  policy_kwargs: "dict(net_arch=[256, 256])"
+
+GridNav-v0:
+  n_timesteps: !!float 3e4
+  policy: 'MlpPolicy'
+  learning_rate: !!float 1e-4
+  buffer_size: 30000
+  learning_starts: 500
+  batch_size: 64
+  gamma: 0.95
+  target_update_interval: 500
+  train_freq: 4
+  exploration_fraction: 0.3
+  exploration_final_eps: 0.05
+  policy_kwargs: "dict(net_arch=[512, 512, 512])"
+
+LidarEnv: &lidar
   n_timesteps: !!float 2e4
   policy: 'MlpPolicy'
   learning_rate: !!float 1e-4
@@ -27,3 +75,19 @@ LidarEnv:
   exploration_fraction: 0.3
   gamma: 0.98
   policy_kwargs: "dict(net_arch=[512, 512, 512])"
+
+LidarAvoid-v0:
+  <<: *lidar
+
+LidarTrack-v0:
+  <<: *lidar
+
+LidarNav1-v0:
+  <<: *lidar
+  n_timesteps: !!float 5e4
+  gamma: 0.99
+
+LidarNav2-v0:
+  <<: *lidar
+  n_timesteps: !!float 5e4
+  gamma: 0.99

@@ -1,4 +1,16 @@
-# rl-zoo3 hyperparameters for HDCQ (run with: python -m sb3_hdc.zoo train --algo hdcq --env ENV -conf zoo_configs/hdcq.yml)
+# rl-zoo3 hyperparameters for HDCQ, one entry per env id.
+#   python -m sb3_hdc.zoo train --algo hdcq --env ENV          (this file is the default -conf)
+#   sb3-hdc train hdcq ENV / sb3-hdc compare ENV               (read the same entries)
+# How they were set:
+# - LiDAR tasks: the paper's D = 10000 and L = 7 (the env's history), kappa = 10, HDCQ's default
+#   step learning_rate = 0.2; the schedule (buffer, batch, train_freq, target interval, exploration)
+#   is the DQN entry's, so the two differ only in the Q-function. gamma 0.98 for the survival tasks,
+#   0.99 for navigation. Not swept per task (too costly on our 2-core CI machine).
+# - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps.
+# - Acrobot-v1, MountainCar-v0, GridNav-v0: rl-zoo's DQN schedule for the env (GridNav: the LiDAR
+#   one, shorter) with HDCQ's step; the bandwidth from the short check runs noted at each entry.
+# `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
+
 CartPole-v1:
   n_timesteps: !!float 5e4
   policy: 'HDCPolicy'
@@ -9,10 +21,49 @@ Acrobot-v1:
   n_timesteps: !!float 1e5
   policy: 'HDCPolicy'
   learning_rate: 0.2
+  buffer_size: 50000
+  learning_starts: 0
+  batch_size: 128
+  gamma: 0.99
+  target_update_interval: 250
+  train_freq: 4
+  gradient_steps: 1
+  exploration_fraction: 0.12
+  exploration_final_eps: 0.1
   policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=2.0))"
 
-# The LiDAR robot's obstacle avoidance (LidarEnv's default task), D and L of the paper.
-LidarEnv:
+MountainCar-v0:
+  n_timesteps: !!float 1.2e5
+  policy: 'HDCPolicy'
+  learning_rate: 0.2
+  buffer_size: 10000
+  learning_starts: 1000
+  batch_size: 128
+  gamma: 0.98
+  target_update_interval: 600
+  train_freq: 16
+  gradient_steps: 8
+  exploration_fraction: 0.2
+  exploration_final_eps: 0.07
+  policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=4.0))"
+
+# The older HDC robot work's grid world (7 features: obstacle flags, goal direction, last action).
+GridNav-v0:
+  n_timesteps: !!float 3e4
+  policy: 'HDCPolicy'
+  learning_rate: 0.2
+  buffer_size: 30000
+  learning_starts: 500
+  batch_size: 64
+  gamma: 0.95
+  target_update_interval: 500
+  train_freq: 4
+  exploration_fraction: 0.3
+  exploration_final_eps: 0.05
+  policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=2.0))"
+
+# The LiDAR robot: obstacle avoidance (LidarEnv's default task), D and L of the paper.
+LidarEnv: &lidar
   n_timesteps: !!float 2e4
   policy: 'HDCPolicy'
   learning_rate: 0.2
@@ -24,3 +75,19 @@ LidarEnv:
   exploration_fraction: 0.3
   gamma: 0.98
   policy_kwargs: "dict(dim=10000, kappa=10)"
+
+LidarAvoid-v0:
+  <<: *lidar
+
+LidarTrack-v0:
+  <<: *lidar
+
+LidarNav1-v0:
+  <<: *lidar
+  n_timesteps: !!float 5e4
+  gamma: 0.99
+
+LidarNav2-v0:
+  <<: *lidar
+  n_timesteps: !!float 5e4
+  gamma: 0.99

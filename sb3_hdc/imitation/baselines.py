@@ -55,9 +55,8 @@ class BCPolicy(BasePolicy):
         return self(observation).argmax(dim=1)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(net_arch=self.net_arch)
-        return data
+        # only what __init__ takes (BasePolicy's own list has feature-extractor arguments)
+        return dict(observation_space=self.observation_space, action_space=self.action_space, net_arch=self.net_arch)
 
 
 class BehaviorCloning(PolicyLearner):

@@ -1,0 +1,283 @@
+"""
+The ``sb3-hdc`` command: the everyday jobs.
+
+.. code-block:: bash
+
+    sb3-hdc train hdcq LidarNav2-v0 --timesteps 20000      # HDCQ or DQN with the zoo config
+    sb3-hdc imitate LidarAvoid-v0 --episodes 20             # expert demos -> HDC-IL and BC
+    sb3-hdc evaluate runs/train/hdcq_LidarNav2-v0.zip --gif nav2.gif
+    sb3-hdc compare LidarEnv                                # HDCQ vs DQN, one tensorboard folder, PNG, table
+    sb3-hdc bench latency                                   # a script of benchmarks/ (``list``: all of them)
+
+``python -m sb3_hdc.zoo`` is rl-zoo3's own command line with HDCQ registered.
+"""
+
+import argparse
+import runpy
+import sys
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(s) for s in text.split(","))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f"seeds must be comma-separated integers, got {text!r}") from error
+
+
+def _train(args: argparse.Namespace) -> None:
+    from sb3_hdc.experiment import VARIANTS, load_hyperparameters, make_model
+
+    variant = {"hdcq": "HDCQ", "hdcq-uniform": "HDCQ-uniform", "dqn": "DQN"}[args.algo]
+    n_timesteps, _, _ = load_hyperparameters(VARIANTS[variant][0], args.env)
+    timesteps = args.timesteps or n_timesteps or 20_000
+    model = make_model(variant, args.env, seed=args.seed, tensorboard_log=args.tensorboard_log, verbose=args.verbose)
+    model.learn(timesteps, tb_log_name=variant, progress_bar=not args.no_progress_bar)
+    path = Path(args.save_path or f"runs/train/{args.algo}_{args.env}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    model.save(path)
+    print(f"trained {variant} on {args.env} for {timesteps:,} steps; saved to {path.with_suffix('.zip')}")
+
+
+def _imitate(args: argparse.Namespace) -> None:
+    from envs import demonstrations
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, accuracy, closed_loop_score, negative_aware_accuracy
+    from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = demonstrations.record(args.env, args.episodes, seed=args.seed)
+    demo_path = demonstrations.save(out / f"demos_{args.env}.npz", data)
+    print(f"recorded {args.episodes} expert episodes ({len(data['actions'])} samples) -> {demo_path}")
+    negative = None if args.env == "GridNav-v0" else 0
+    learners = {
+        "HDC-IL": HDCImitation(args.env, seed=args.seed, negative_action=negative, stop_margin=args.stop_margin),
+        "BC (3x512)": BehaviorCloning(args.env, seed=args.seed, negative_action=negative),
+    }
+    print(f"| {args.env} | negative-aware acc | accuracy | closed-loop score | train s |\n|---|---|---|---|---|")
+    for name, learner in learners.items():
+        if isinstance(learner, HDCImitation):
+            learner.learn(demo_path, epochs=args.epochs, progress_bar=True)
+            learner.save(out / f"hdc_il_{args.env}.zip")
+        else:
+            learner.learn(demo_path, progress_bar=True)
+            learner.policy.save(str(out / f"bc_{args.env}.zip"))
+        demos = as_demonstrations(data, learner.observation_space, learner.action_space)
+        _, val = split_episodes(demos, 0.1, np.random.default_rng(args.seed))
+        predicted = learner.predict(demos.observations[val])[0]
+        closed = closed_loop_score(learner, args.env, n_episodes=args.eval_episodes, seed=10_000 + args.seed)
+        print(
+            f"| {name} | {100 * negative_aware_accuracy(demos.actions[val], predicted, negative):.1f} | "
+            f"{100 * accuracy(demos.actions[val], predicted):.1f} | {closed['score']:.1f} | {learner.train_seconds:.1f} |",
+            flush=True,
+        )
+    print(f"models saved in {out}/ (HDC-IL: HDCImitation.load; BC: BCPolicy.load)")
+
+
+def load_model(path: str, device: str = "auto") -> Any:
+    """Load a model saved by HDCQ, DQN, HDCImitation or a BC policy, telling them apart by the file's content."""
+    import zipfile
+
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    from sb3_hdc.hdcq import HDCQ
+    from sb3_hdc.imitation import HDCImitation
+    from sb3_hdc.imitation.baselines import BCPolicy
+
+    if not Path(path).exists() and Path(f"{path}.zip").exists():
+        path = f"{path}.zip"
+    if not Path(path).exists():
+        raise FileNotFoundError(f"No model file {path}")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path} is not a model file (not a zip archive)")
+    with zipfile.ZipFile(path) as archive:
+        is_sb3_archive = "data" in archive.namelist()
+    if not is_sb3_archive:  # SB3's BasePolicy.save (the BC policy) writes a torch file
+        return BCPolicy.load(path, device=device)
+    data, _, _ = load_from_zip_file(path, device=device, load_data=True)
+    if data is None:
+        raise ValueError(f"{path} holds no model data")
+    if "hard_negative_mining" in data:
+        return HDCImitation.load(path, device=device)
+    policy_name = getattr(data.get("policy_class"), "__name__", "")
+    if policy_name == "HDCPolicy":
+        return HDCQ.load(path, device=device)
+    if policy_name in ("DQNPolicy", "MlpPolicy", "CnnPolicy", "MultiInputPolicy"):
+        from stable_baselines3 import DQN
+
+        return DQN.load(path, device=device)
+    raise ValueError(f"{path} is not a model sb3-hdc can evaluate (HDCQ, DQN, HDCImitation, BC), policy {policy_name!r}")
+
+
+def _evaluate(args: argparse.Namespace) -> None:
+    from stable_baselines3.common.monitor import Monitor
+
+    from sb3_hdc.experiment import SURVIVAL_TASKS, episode_scores
+
+    model = load_model(args.model)
+    env_id = args.env or _env_id_of(args.model)
+    recording = args.gif or args.video
+    env = gym.make(env_id, render_mode="rgb_array") if recording else gym.make(env_id)
+    frames: list[np.ndarray] = []
+    if recording:
+        env = FrameRecorder(env, frames)
+    scores = episode_scores(model, env_id, args.episodes, args.seed, Monitor(env))
+    what = "steps survived" if env_id in SURVIVAL_TASKS else "return"
+    print(f"{env_id}: mean {what} {scores.mean():.2f} ± {scores.std():.2f} over {args.episodes} episodes ({scores.tolist()})")
+    if args.gif:
+        from PIL import Image
+
+        images = [Image.fromarray(frame) for frame in frames]
+        fps = env.metadata.get("render_fps", 8)
+        images[0].save(args.gif, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+        print(f"GIF of {len(frames)} frames -> {args.gif}")
+    if args.video:
+        try:
+            from gymnasium.utils.save_video import save_video
+        except ImportError as error:  # pragma: no cover
+            raise SystemExit(f"Video needs gymnasium's save_video: {error}") from error
+        try:
+            save_video(
+                frames, str(Path(args.video).parent), name_prefix=Path(args.video).stem, fps=env.metadata.get("render_fps", 8)
+            )
+        except Exception as error:  # moviepy is an optional gymnasium dependency
+            raise SystemExit(f"Could not write {args.video} ({error}); pip install moviepy, or use --gif") from error
+        print(f"video of {len(frames)} frames -> {Path(args.video).parent}/{Path(args.video).stem}*.mp4")
+
+
+def _env_id_of(path: str) -> str:
+    for part in reversed(Path(path).stem.split("_")):
+        try:
+            gym.spec(part)
+            return part
+        except gym.error.Error:
+            continue
+    raise SystemExit(f"Cannot tell the env from {path}; pass --env")
+
+
+class FrameRecorder(gym.Wrapper):
+    """Appends ``env.render()`` to ``frames`` after every reset and step."""
+
+    def __init__(self, env: gym.Env, frames: list[np.ndarray]) -> None:
+        super().__init__(env)
+        self.frames = frames
+
+    def reset(self, **kwargs: Any) -> Any:
+        result = self.env.reset(**kwargs)
+        self.frames.append(self.env.render())
+        return result
+
+    def step(self, action: Any) -> Any:
+        result = self.env.step(action)
+        self.frames.append(self.env.render())
+        return result
+
+
+def _compare(args: argparse.Namespace) -> None:
+    from sb3_hdc.experiment import compare
+
+    variants = tuple(args.variants.split(","))
+    compare(
+        args.env,
+        args.timesteps,
+        args.seeds,
+        variants,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        log_dir=args.log_dir,
+        out_dir=args.out,
+        progress_bar=not args.no_progress_bar,
+    )
+    print((Path(args.out) / f"compare_{args.env}.md").read_text())
+    print(f"plot: {Path(args.out) / f'compare_{args.env}.png'}")
+    print(f"tensorboard: tensorboard --logdir {Path(args.log_dir) / args.env}")
+
+
+def benchmarks_dir() -> Path:
+    """``benchmarks/`` of the checkout (the scripts are not part of the installed package)."""
+    for candidate in (Path.cwd() / "benchmarks", Path(__file__).resolve().parent.parent / "benchmarks"):
+        if (candidate / "common.py").exists():
+            return candidate
+    raise SystemExit("No benchmarks/ folder found: run sb3-hdc bench from the sb3-hdc checkout")
+
+
+def _bench(args: argparse.Namespace, rest: list[str]) -> None:
+    folder = benchmarks_dir()
+    scripts = sorted(p.stem for p in folder.glob("*.py") if p.stem != "common")
+    if args.name == "list":
+        for name in scripts:
+            doc = (folder / f"{name}.py").read_text().split('"""')[1].strip().splitlines()[0]
+            print(f"{name:12} {doc}")
+        return
+    if args.name not in scripts:
+        raise SystemExit(f"No benchmark {args.name!r}; choose from {scripts} (or 'list')")
+    sys.path.insert(0, str(folder))
+    sys.argv = [str(folder / f"{args.name}.py"), *rest]
+    runpy.run_path(str(folder / f"{args.name}.py"), run_name="__main__")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sb3-hdc", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train HDCQ or DQN on an env with the zoo config")
+    train.add_argument("algo", choices=["hdcq", "hdcq-uniform", "dqn"])
+    train.add_argument("env", help="env id, e.g. LidarNav2-v0 or CartPole-v1")
+    train.add_argument("--timesteps", type=int, default=None, help="default: the config's n_timesteps (else 20000)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--save-path", default=None, help="default: runs/train/ALGO_ENV.zip")
+    train.add_argument("--tensorboard-log", default="runs/train/tb")
+    train.add_argument("--verbose", type=int, default=0)
+    train.add_argument("--no-progress-bar", action="store_true")
+
+    imitate = commands.add_parser("imitate", help="record expert demonstrations, train HDC-IL and BC, score both")
+    imitate.add_argument("env", help="a task with a scripted expert, e.g. LidarAvoid-v0")
+    imitate.add_argument("--episodes", type=int, default=20)
+    imitate.add_argument("--epochs", type=int, default=20)
+    imitate.add_argument("--stop-margin", type=float, default=0.0, help="HDC-IL's stop-when-unsure margin (0: argmax)")
+    imitate.add_argument("--eval-episodes", type=int, default=3)
+    imitate.add_argument("--seed", type=int, default=0)
+    imitate.add_argument("--out", default="runs/imitate")
+
+    evaluate = commands.add_parser("evaluate", help="score a saved model; optionally record a GIF or video")
+    evaluate.add_argument("model", help="a .zip saved by HDCQ, DQN or HDCImitation, or a BC policy file")
+    evaluate.add_argument("--env", default=None, help="env id (default: read from the file name, e.g. hdcq_LidarNav2-v0.zip)")
+    evaluate.add_argument("--episodes", type=int, default=5)
+    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--gif", default=None, help="write the episodes as a GIF (rgb_array frames)")
+    evaluate.add_argument("--video", default=None, help="write an mp4 (needs moviepy)")
+
+    comp = commands.add_parser("compare", help="HDCQ and DQN on one env, seeds and budget: tensorboard, PNG, table")
+    comp.add_argument("env", nargs="?", default="LidarEnv")
+    comp.add_argument("--timesteps", type=int, default=20_000)
+    comp.add_argument("--seeds", type=_seeds, default=(0,), help="comma-separated, e.g. 0,1,2")
+    comp.add_argument("--variants", default="HDCQ,DQN", help="from HDCQ, HDCQ-uniform, DQN")
+    comp.add_argument("--eval-freq", type=int, default=4000)
+    comp.add_argument("--eval-episodes", type=int, default=5)
+    comp.add_argument("--log-dir", default="runs/compare", help="tensorboard folder (runs go to LOG_DIR/ENV)")
+    comp.add_argument("--out", default="runs/compare", help="where compare_ENV.png and .md go")
+    comp.add_argument("--no-progress-bar", action="store_true")
+
+    bench = commands.add_parser("bench", help="run a script of benchmarks/ (e.g. latency, report); 'list' shows them")
+    bench.add_argument("name")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
+    if rest and args.command != "bench":
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    if args.command == "bench":
+        _bench(args, rest)
+        return
+    {"train": _train, "imitate": _imitate, "evaluate": _evaluate, "compare": _compare}[args.command](args)
+
+
+if __name__ == "__main__":
+    main()

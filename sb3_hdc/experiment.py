@@ -1,0 +1,339 @@
+"""
+Experiments: HDCQ and DQN trained from the rl-zoo configs of ``zoo_configs/``, scored as they learn,
+compared side by side (tensorboard, a PNG of the learning curves, a markdown table), and the policy
+maps of the paper's Figure 6. The ``sb3-hdc`` command and ``benchmarks/report.py`` are built on it.
+
+The score of an episode is the number of steps survived on the survival tasks (obstacle avoidance
+and tracking, as in the paper) and the return elsewhere.
+"""
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+from stable_baselines3 import DQN
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+
+from sb3_hdc.buffers import HDCReplayBuffer
+from sb3_hdc.hdcq import HDCQ
+
+SURVIVAL_TASKS = frozenset({"LidarEnv", "LidarAvoid-v0", "LidarTrack-v0"})
+# keys of an rl-zoo entry that configure the experiment rather than the algorithm
+ZOO_ONLY_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "frame_stack", "env_wrapper", "callback", "vec_env_wrapper")
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"hdcq": HDCQ, "dqn": DQN}
+# name -> (config of zoo_configs/, constructor arguments on top of it)
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "HDCQ": ("hdcq", {}),
+    "HDCQ-uniform": ("hdcq", {"replay_buffer_class": HDCReplayBuffer}),  # no prioritized replay (paper Fig. 6)
+    "DQN": ("dqn", {}),
+}
+
+
+def config_dir() -> Path:
+    """The rl-zoo configs: ``$SB3_HDC_CONFIGS`` if set, else ``zoo_configs/`` of this checkout."""
+    path = Path(os.environ.get("SB3_HDC_CONFIGS", Path(__file__).resolve().parent.parent / "zoo_configs"))
+    if not path.is_dir():
+        raise FileNotFoundError(f"No rl-zoo config folder at {path}; set SB3_HDC_CONFIGS to the zoo_configs/ folder")
+    return path
+
+
+def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None, dict[str, Any]]:
+    """
+    The entry of ``zoo_configs/ALGO.yml`` for an env id, as rl-zoo reads it.
+
+    :param algo: ``"hdcq"`` or ``"dqn"``
+    :param env_id: the env id (an env without an entry gets the algorithm's defaults)
+    :return: ``(n_timesteps or None, policy or None, constructor arguments)``; ``policy_kwargs``
+        given as a string (rl-zoo's convention) is evaluated
+    """
+    path = config_dir() / f"{algo}.yml"
+    if not path.exists():
+        raise FileNotFoundError(f"No config {path}: the algorithms with configs are {sorted(ALGORITHMS)}")
+    entry = dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
+    n_timesteps = entry.get("n_timesteps")
+    policy = entry.get("policy")
+    for key in ZOO_ONLY_KEYS:
+        entry.pop(key, None)
+    if isinstance(entry.get("policy_kwargs"), str):
+        entry["policy_kwargs"] = eval(entry["policy_kwargs"], {"dict": dict})  # rl-zoo's convention
+    return (int(n_timesteps) if n_timesteps is not None else None), policy, entry
+
+
+def make_model(
+    variant: str, env: gym.Env | str, seed: int | None = None, tensorboard_log: str | None = None, **overrides: Any
+) -> BaseAlgorithm:
+    """
+    A model of one of :data:`VARIANTS` with its zoo-config hyperparameters for the env.
+
+    :param variant: ``"HDCQ"``, ``"HDCQ-uniform"`` or ``"DQN"``
+    :param env: env id (or env; its spec id picks the config entry)
+    :param overrides: constructor arguments that replace the config's
+    """
+    if variant not in VARIANTS:
+        raise ValueError(f"Unknown variant {variant!r}; choose from {sorted(VARIANTS)}")
+    algo, extra = VARIANTS[variant]
+    env_id = env if isinstance(env, str) else env.spec.id if env.spec else ""
+    _, policy, hyperparameters = load_hyperparameters(algo, env_id)
+    hyperparameters.update(extra)
+    hyperparameters.update(overrides)
+    policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
+    return ALGORITHMS[algo](policy, env, seed=seed, tensorboard_log=tensorboard_log, **hyperparameters)
+
+
+def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym.Env | None = None) -> np.ndarray:
+    """Scores of ``n_episodes`` deterministic episodes (steps survived, or returns)."""
+    env = env if env is not None else Monitor(gym.make(env_id))
+    env.reset(seed=seed)
+    returns, lengths = evaluate_policy(model, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True)
+    return np.asarray(lengths if env_id in SURVIVAL_TASKS else returns, dtype=np.float64)
+
+
+class LearningCurve(BaseCallback):
+    """
+    Every ``eval_freq`` steps: the mean deterministic score, with the training wall-clock so far
+    (evaluations excluded); optionally saves the model at given step counts (for policy maps).
+
+    :param env_id: the env to evaluate on
+    :param eval_freq: steps between evaluations
+    :param n_eval_episodes: episodes per evaluation
+    :param seed: evaluation episodes use seeds from ``seed + 1000``
+    :param checkpoints: step counts at which to save the model into ``checkpoint_dir``
+    :param checkpoint_dir: where checkpoints go (``steps_N.zip``)
+    """
+
+    def __init__(
+        self,
+        env_id: str,
+        eval_freq: int,
+        n_eval_episodes: int,
+        seed: int,
+        checkpoints: tuple[int, ...] = (),
+        checkpoint_dir: Path | None = None,
+    ) -> None:
+        super().__init__()
+        if eval_freq <= 0 or n_eval_episodes <= 0:
+            raise ValueError(f"eval_freq and n_eval_episodes must be positive, got {eval_freq}, {n_eval_episodes}")
+        self.env_id, self.seed = env_id, seed
+        self.eval_env = Monitor(gym.make(env_id))
+        self.eval_freq, self.n_eval_episodes = eval_freq, n_eval_episodes
+        self.checkpoints, self.checkpoint_dir = set(checkpoints), checkpoint_dir
+        self.points: list[tuple[int, float, float]] = []  # (steps, train seconds, mean score)
+        self.eval_seconds = 0.0
+
+    def _on_training_start(self) -> None:
+        self.start = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.eval_freq == 0:
+            self.evaluate()
+        if self.num_timesteps in self.checkpoints and self.checkpoint_dir is not None:
+            self.model.save(self.checkpoint_dir / f"steps_{self.num_timesteps}")
+        return True
+
+    def evaluate(self) -> None:
+        started = time.perf_counter()
+        scores = episode_scores(self.model, self.env_id, self.n_eval_episodes, self.seed + 1000, self.eval_env)
+        train_seconds = started - self.start - self.eval_seconds  # earlier evaluations excluded
+        self.eval_seconds += time.perf_counter() - started
+        self.points.append((self.num_timesteps, train_seconds, float(scores.mean())))
+        self.logger.record("eval/mean_score", float(scores.mean()))
+
+
+def train_and_evaluate(
+    variant: str,
+    env_id: str,
+    timesteps: int,
+    seed: int = 0,
+    eval_freq: int = 4000,
+    eval_episodes: int = 5,
+    log_dir: str | Path | None = None,
+    checkpoints: tuple[int, ...] = (),
+    checkpoint_dir: Path | None = None,
+    progress_bar: bool = False,
+    **overrides: Any,
+) -> dict[str, Any]:
+    """
+    Train one variant with its config, scoring it every ``eval_freq`` steps.
+
+    :return: the learning curve (``steps``, ``train_seconds``, ``scores``) and summary figures
+    """
+    model = make_model(variant, env_id, seed=seed, tensorboard_log=None if log_dir is None else str(log_dir), **overrides)
+    if checkpoint_dir is not None:
+        Path(checkpoint_dir).mkdir(parents=True, exist_ok=True)
+    curve = LearningCurve(env_id, eval_freq, eval_episodes, seed, checkpoints, checkpoint_dir)
+    model.learn(timesteps, callback=curve, tb_log_name=variant, progress_bar=progress_bar)
+    if not curve.points or curve.points[-1][0] != model.num_timesteps:
+        curve.evaluate()  # the budget is not a multiple of eval_freq: score the final model too
+    steps, seconds, scores = (np.asarray(v) for v in zip(*curve.points))
+    threshold = (
+        None if env_id in SURVIVAL_TASKS or gym.spec(env_id).reward_threshold is None else gym.spec(env_id).reward_threshold
+    )
+    solved = np.flatnonzero(scores >= threshold) if threshold is not None else np.zeros(0, dtype=int)
+    return {
+        "variant": variant,
+        "env_id": env_id,
+        "seed": seed,
+        "steps": steps.tolist(),
+        "train_seconds": seconds.tolist(),
+        "scores": scores.tolist(),
+        "final_score": float(scores[-1]),
+        "best_score": float(scores.max()),
+        "train_seconds_total": float(seconds[-1]),
+        "reward_threshold": threshold,
+        "steps_to_threshold": int(steps[solved[0]]) if solved.size else None,
+        "seconds_to_threshold": float(seconds[solved[0]]) if solved.size else None,
+        "model": model,
+    }
+
+
+def score_name(env_id: str) -> str:
+    return "steps survived" if env_id in SURVIVAL_TASKS else "return"
+
+
+def plot_learning_curves(runs: dict[str, list[dict[str, Any]]], env_id: str, path: Path, axes: Any = None) -> None:
+    """Mean and min-max spread over seeds of each variant's score, against steps and wall-clock."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    own_figure = axes is None
+    if own_figure:
+        figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    by_steps, by_time = axes
+    for variant, seeds in runs.items():
+        n = min(len(r["scores"]) for r in seeds)
+        scores = np.array([r["scores"][:n] for r in seeds])
+        steps = np.asarray(seeds[0]["steps"][:n])
+        seconds = np.mean([r["train_seconds"][:n] for r in seeds], axis=0)
+        for axis, x in ((by_steps, steps), (by_time, seconds)):
+            (line,) = axis.plot(x, scores.mean(axis=0), marker="o", markersize=3, label=f"{variant} ({len(seeds)} seeds)")
+            if len(seeds) > 1:
+                axis.fill_between(x, scores.min(axis=0), scores.max(axis=0), color=line.get_color(), alpha=0.2)
+    for axis, label in ((by_steps, "environment steps"), (by_time, "training wall-clock (s)")):
+        axis.set_xlabel(label)
+        axis.set_ylabel(f"mean {score_name(env_id)}")
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=8)
+    by_steps.set_title(env_id)
+    if own_figure:
+        figure.tight_layout()
+        figure.savefig(path, dpi=110)
+        plt.close(figure)
+
+
+def summary_table(runs: dict[str, list[dict[str, Any]]], env_id: str) -> str:
+    """A markdown table: final and best score (mean +- std over seeds), steps and seconds to solve, wall-clock."""
+
+    def mean_std(values: list[float]) -> str:
+        return f"{np.mean(values):.1f} ± {np.std(values):.1f}"
+
+    def solved(values: list[Any], fmt: str) -> str:
+        done = [v for v in values if v is not None]
+        return f"{fmt.format(np.mean(done))} ({len(done)}/{len(values)})" if done else "-"
+
+    lines = [
+        f"| {env_id} | final {score_name(env_id)} | best | steps to threshold | train s to threshold | train s total |",
+        "|---|---|---|---|---|---|",
+    ]
+    for variant, seeds in runs.items():
+        lines.append(
+            f"| {variant} | {mean_std([r['final_score'] for r in seeds])} | {mean_std([r['best_score'] for r in seeds])} | "
+            f"{solved([r['steps_to_threshold'] for r in seeds], '{:,.0f}')} | "
+            f"{solved([r['seconds_to_threshold'] for r in seeds], '{:.1f}')} | "
+            f"{mean_std([r['train_seconds_total'] for r in seeds])} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def compare(
+    env_id: str,
+    timesteps: int,
+    seeds: tuple[int, ...] = (0,),
+    variants: tuple[str, ...] = ("HDCQ", "DQN"),
+    eval_freq: int = 4000,
+    eval_episodes: int = 5,
+    log_dir: str | Path = "runs/compare",
+    out_dir: str | Path = "runs/compare",
+    progress_bar: bool = True,
+) -> dict[str, list[dict[str, Any]]]:
+    """
+    Train each variant on the same env, step budget and seeds; log them into one tensorboard folder
+    (``log_dir/ENV``, runs named after the variant: ``HDCQ_1``, ``DQN_1``, ...), then write
+    ``out_dir/compare_ENV.png`` (learning curves) and ``out_dir/compare_ENV.md`` (the table).
+
+    :return: the runs of each variant (without the models)
+    """
+    log_path, out_path = Path(log_dir) / env_id, Path(out_dir)
+    out_path.mkdir(parents=True, exist_ok=True)
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for variant in variants:
+        for seed in seeds:
+            run = train_and_evaluate(
+                variant, env_id, timesteps, seed, eval_freq, eval_episodes, log_path, progress_bar=progress_bar
+            )
+            run.pop("model")
+            runs.setdefault(variant, []).append(run)
+    plot_learning_curves(runs, env_id, out_path / f"compare_{env_id}.png")
+    header = (
+        f"{env_id}: {timesteps:,} steps, seeds {list(seeds)}, score = mean {score_name(env_id)} over "
+        f"{eval_episodes} deterministic episodes every {eval_freq:,} steps\n\n"
+    )
+    (out_path / f"compare_{env_id}.md").write_text(header + summary_table(runs, env_id))
+    return runs
+
+
+def policy_map(model: Any, env_id: str, seed: int = 0, resolution: float = 0.25) -> dict[str, np.ndarray]:
+    """
+    The greedy action at each point of a grid over a LiDAR task's arena (the paper's Figure 6):
+    the robot is placed there (``reset(options={"robot_pose": ...})``, same seed: same layout) and
+    the model acts on the resulting observation.
+
+    :param model: anything with SB3's ``predict``
+    :param env_id: a LiDAR task
+    :param seed: the layout's seed
+    :param resolution: grid spacing (m)
+    :return: ``xs``, ``ys`` (grid coordinates) and ``actions`` (``(len(ys), len(xs))``, -1 where the
+        robot does not fit)
+    """
+    env = gym.make(env_id)
+    env.reset(seed=seed)
+    world = env.unwrapped
+    if not hasattr(world, "is_free"):
+        raise ValueError(f"{env_id} is not a LiDAR world task; policy maps need robot_pose placement")
+    xs = np.arange(resolution / 2, world.width, resolution)
+    ys = np.arange(resolution / 2, world.height, resolution)
+    actions = np.full((len(ys), len(xs)), -1, dtype=np.int64)
+    for i, y in enumerate(ys):
+        for j, x in enumerate(xs):
+            if world.is_free((x, y)):
+                obs, _ = env.reset(seed=seed, options={"robot_pose": (float(x), float(y))})
+                actions[i, j] = int(model.predict(obs, deterministic=True)[0])
+    return {"xs": xs, "ys": ys, "actions": actions}
+
+
+def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str) -> None:
+    """Arrows in each action's direction (robot frame, heading +x), dots for 'stop', grey where blocked."""
+    xs, ys, actions = grid["xs"], grid["ys"], grid["actions"]
+    gx, gy = np.meshgrid(xs, ys)
+    blocked = actions < 0
+    axis.scatter(gx[blocked], gy[blocked], marker="s", s=12, color="0.75")
+    stop = actions == 0
+    axis.scatter(gx[stop], gy[stop], marker="o", s=6, color="tab:red")
+    moving = actions > 0
+    angle = np.deg2rad((actions[moving] - 1) * 45.0)
+    step = 0.4 * (xs[1] - xs[0] if len(xs) > 1 else 1.0)
+    axis.quiver(
+        gx[moving], gy[moving], np.cos(angle) * step, np.sin(angle) * step, angles="xy", scale_units="xy", scale=1, width=0.004
+    )
+    axis.set_aspect("equal")
+    axis.set_xlim(0, xs[-1] + xs[0])
+    axis.set_ylim(0, ys[-1] + ys[0])
+    axis.set_title(title, fontsize=9)

@@ -1,0 +1,115 @@
+"""The command line: rl-zoo3 wrapper (train, enjoy, optimize), and the sb3-hdc subcommands."""
+
+import numpy as np
+import pytest
+
+from sb3_hdc import HDCQ
+from sb3_hdc.cli import load_model, main
+
+pytest.importorskip("rl_zoo3")
+
+
+def test_zoo_trains_from_our_config_and_enjoy_loads_it(tmp_path):
+    from sb3_hdc.zoo import main as zoo
+
+    # no -conf: the wrapper points rl-zoo at zoo_configs/hdcq.yml
+    zoo(["train", "--algo", "hdcq", "--env", "CartPole-v1", "-n", "300", "-f", str(tmp_path), "--seed", "0"])
+    saved = tmp_path / "hdcq" / "CartPole-v1_1" / "CartPole-v1.zip"
+    model = HDCQ.load(saved)
+    assert model.policy.encoder.dim == 2048 and model.lr_schedule(1.0) == 0.2
+    zoo(["enjoy", "--algo", "hdcq", "--env", "CartPole-v1", "-f", str(tmp_path), "-n", "50", "--no-render", "--deterministic"])
+
+
+def test_hdcq_sampler_gives_constructor_arguments():
+    optuna = pytest.importorskip("optuna")
+    from sb3_hdc.zoo import sample_hdcq_params
+
+    trial = optuna.trial.FixedTrial(
+        {
+            "learning_rate": 0.3,
+            "dim": 2048,
+            "bandwidth": 1.5,
+            "one_minus_gamma": 0.01,
+            "batch_size_pow": 6,
+            "train_freq": 4,
+            "target_update_interval": 200,
+            "exploration_fraction": 0.2,
+            "exploration_final_eps": 0.05,
+            "alpha": 0.5,
+        }
+    )
+    kwargs = sample_hdcq_params(trial, 2, 1, {})
+    assert kwargs["gamma"] == pytest.approx(0.99) and kwargs["batch_size"] == 64 and kwargs["gradient_steps"] == 4
+    model = HDCQ("HDCPolicy", "CartPole-v1", **kwargs)
+    assert model.policy.encoder.dim == 2048 and model.replay_buffer.alpha == 0.5
+
+
+def test_zoo_optimize_shares_a_study_through_storage(tmp_path):
+    pytest.importorskip("optuna")
+    import optuna
+
+    from sb3_hdc.zoo import main as zoo
+
+    storage = str(tmp_path / "study.log")
+    arguments = ["train", "--algo", "hdcq", "--env", "CartPole-v1", "-n", "200", "-f", str(tmp_path), "-optimize"]
+    arguments += ["--n-trials", "1", "--n-evaluations", "1", "--eval-episodes", "1", "--n-startup-trials", "1"]
+    arguments += ["--storage", storage, "--study-name", "hdcq-test", "--seed", "0", "--no-optim-plots"]
+    zoo(arguments)
+    study = optuna.load_study(
+        study_name="hdcq-test", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    )
+    assert len(study.trials) == 1 and "learning_rate" in study.trials[0].params
+
+
+def test_compare_writes_both_tensorboard_runs_a_png_and_a_table(tmp_path, capsys):
+    main(
+        ["compare", "CartPole-v1", "--timesteps", "300", "--eval-freq", "150", "--eval-episodes", "1"]
+        + ["--log-dir", str(tmp_path / "tb"), "--out", str(tmp_path / "out"), "--no-progress-bar"]
+    )
+    runs = sorted(p.name for p in (tmp_path / "tb" / "CartPole-v1").iterdir())
+    assert runs == ["DQN_1", "HDCQ_1"]
+    for run in runs:
+        assert list((tmp_path / "tb" / "CartPole-v1" / run).glob("events.out.tfevents.*"))
+    assert (tmp_path / "out" / "compare_CartPole-v1.png").stat().st_size > 0
+    table = (tmp_path / "out" / "compare_CartPole-v1.md").read_text()
+    assert "| HDCQ |" in table and "| DQN |" in table
+    assert "compare_CartPole-v1.png" in capsys.readouterr().out
+
+
+def test_train_then_evaluate_with_a_gif(tmp_path, capsys):
+    path = tmp_path / "hdcq_GridNav-v0"
+    main(["train", "hdcq", "GridNav-v0", "--timesteps", "300", "--save-path", str(path), "--no-progress-bar"])
+    assert isinstance(load_model(str(path)), HDCQ)
+    gif = tmp_path / "grid.gif"
+    main(["evaluate", str(path) + ".zip", "--episodes", "2", "--gif", str(gif)])  # env read from the file name
+    out = capsys.readouterr().out
+    assert "GridNav-v0: mean return" in out and gif.stat().st_size > 0
+    from PIL import Image
+
+    assert Image.open(gif).n_frames >= 3
+
+
+def test_imitate_records_trains_and_saves_both_learners(tmp_path, capsys):
+    main(["imitate", "LidarAvoid-v0", "--episodes", "2", "--epochs", "2", "--eval-episodes", "1", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "| HDC-IL |" in out and "| BC (3x512) |" in out
+    il, bc = load_model(str(tmp_path / "hdc_il_LidarAvoid-v0.zip")), load_model(str(tmp_path / "bc_LidarAvoid-v0.zip"))
+    obs = np.load(tmp_path / "demos_LidarAvoid-v0.npz")["observations"][:5]
+    assert il.predict(obs)[0].shape == (5,) and bc.predict(obs)[0].shape == (5,)
+
+
+def test_bad_input_is_refused_clearly(tmp_path):
+    with pytest.raises(SystemExit):
+        main(["compare", "CartPole-v1", "--seeds", "a,b"])
+    with pytest.raises(FileNotFoundError, match="No model file"):
+        load_model(str(tmp_path / "missing.zip"))
+    with pytest.raises(ValueError, match="Unknown variant"):
+        main(["compare", "CartPole-v1", "--variants", "PPO", "--timesteps", "10", "--out", str(tmp_path)])
+    with pytest.raises(SystemExit, match="No benchmark"):
+        main(["bench", "nonsense"])
+
+
+def test_bench_lists_the_benchmark_scripts(capsys):
+    main(["bench", "list"])
+    listing = capsys.readouterr().out
+    assert all(name in listing for name in ("latency", "imitation", "train_step"))
