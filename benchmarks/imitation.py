@@ -46,7 +46,7 @@ METHODS = [
 ]
 
 
-def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> dict:
+def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int, closed_loop_episodes: int = 3) -> dict:
     negative = None if env_id == "GridNav-v0" else 0
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
@@ -71,7 +71,7 @@ def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> 
     demos = as_demonstrations(data, model.observation_space, model.action_space)
     _, val = split_episodes(demos, 0.1, np.random.default_rng(seed))
     predicted = model.predict(demos.observations[val])[0]
-    closed = closed_loop_score(model, env_id, n_episodes=3, seed=10_000 + seed)
+    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=10_000 + seed)
     return {
         "negative_aware_accuracy": negative_aware_accuracy(demos.actions[val], predicted, negative),
         "accuracy": accuracy(demos.actions[val], predicted),
@@ -82,20 +82,23 @@ def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> 
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--tasks", default=",".join(TASKS))
-    parser.add_argument("--epochs", type=int, default=20)
-    args = parser.parse_args()
+def run(
+    tasks: list[str], seeds: int, epochs: int, episodes: dict[str, int] | None = None, closed_loop_episodes: int = 3
+) -> dict:
+    """
+    Every method on every task and seed (same demonstrations, split and seeds for all methods).
+
+    :param episodes: demonstration episodes per task (default :data:`TASKS`)
+    :return: ``runs`` (per seed), ``mean`` (over seeds), ``checks`` (the targets, as text), ``table`` (markdown)
+    """
     th.set_num_threads(1)  # same thread count for every method
-    tasks = args.tasks.split(",")
+    episodes = {**TASKS, **(episodes or {})}
     results: dict = {task: {method: [] for method in METHODS} for task in tasks}
     for task in tasks:
-        for seed in range(args.seeds):
-            data = demonstrations.record(task, TASKS[task], seed=100 * seed)
+        for seed in range(seeds):
+            data = demonstrations.record(task, episodes[task], seed=100 * seed)
             for method in METHODS:
-                results[task][method].append(run_method(method, task, data, seed, args.epochs))
+                results[task][method].append(run_method(method, task, data, seed, epochs, closed_loop_episodes))
                 r = results[task][method][-1]
                 print(
                     f"{task:14} seed {seed} {method:20} NA-acc {r['negative_aware_accuracy']:.3f} acc {r['accuracy']:.3f} "
@@ -115,58 +118,79 @@ def main() -> None:
                 f"| {task} | {method} | {100 * r['negative_aware_accuracy']:.1f} | {100 * r['accuracy']:.1f} | "
                 f"{r['closed_loop_score']:.2f} | {r['train_seconds']:.1f} | {r['seconds_to_final_validation_accuracy']:.1f} |"
             )
+    return {"runs": results, "mean": mean, "checks": checks(mean, tasks), "table": "\n".join(lines) + "\n"}
+
+
+def checks(mean: dict, tasks: list[str]) -> list[str]:
+    """The issue's targets, met or missed, as lines of text."""
     lidar = [t for t in tasks if t in LIDAR]
-    checks = []
+    lines = []
     for task in lidar:
         for hdc in METHODS[:2]:
             gap = 100 * (mean[task][hdc]["negative_aware_accuracy"] - mean[task]["BC (3x512)"]["negative_aware_accuracy"])
-            checks.append(f"{task}: {hdc} - BC = {gap:+.1f} points (target >= -2: {'met' if gap >= -2 else 'MISSED'})")
+            lines.append(f"{task}: {hdc} - BC = {gap:+.1f} points (target >= -2: {'met' if gap >= -2 else 'MISSED'})")
     if lidar:
-        over_single = 100 * np.mean(
-            [
-                mean[t]["HDC-IL"]["negative_aware_accuracy"] - mean[t]["single-pass HDC"]["negative_aware_accuracy"]
-                for t in lidar
-            ]
+
+        def mean_gap(method: str) -> float:
+            return 100 * float(
+                np.mean(
+                    [mean[t]["HDC-IL"]["negative_aware_accuracy"] - mean[t][method]["negative_aware_accuracy"] for t in lidar]
+                )
+            )
+
+        lines.append(
+            f"HDC-IL - single-pass HDC, LiDAR mean = {mean_gap('single-pass HDC'):+.1f} points (target >= +20; paper +24.3)"
         )
-        no_circular = 100 * np.mean(
-            [
-                mean[t]["HDC-IL"]["negative_aware_accuracy"] - mean[t]["HDC-IL no circular"]["negative_aware_accuracy"]
-                for t in lidar
-            ]
-        )
-        checks.append(f"HDC-IL - single-pass HDC, LiDAR mean = {over_single:+.1f} points (target >= +20; paper +24.3)")
-        checks.append(f"HDC-IL - no circular encoding, LiDAR mean = {no_circular:+.1f} points (paper +12.5)")
+        lines.append(f"HDC-IL - no circular encoding, LiDAR mean = {mean_gap('HDC-IL no circular'):+.1f} points (paper +12.5)")
     if "LidarTrack-v0" in mean:
         mining = 100 * (
             mean["LidarTrack-v0"]["HDC-IL"]["negative_aware_accuracy"]
             - mean["LidarTrack-v0"]["HDC-IL no mining"]["negative_aware_accuracy"]
         )
-        checks.append(f"hard-negative mining on TRA = {mining:+.1f} points (paper +5.8)")
+        lines.append(f"hard-negative mining on TRA = {mining:+.1f} points (paper +5.8)")
     speed = [
         mean[t]["BC (3x512)"]["seconds_to_final_validation_accuracy"]
         / mean[t]["HDC-IL"]["seconds_to_final_validation_accuracy"]
         for t in tasks
     ]
-    checks.append(f"time to final validation accuracy, BC / HDC-IL, mean over tasks = {np.mean(speed):.1f}x (paper 14.2x)")
-    table = "\n".join(lines + [""] + [f"- {c}" for c in checks]) + "\n"
-    print("\n" + table)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "imitation.md").write_text(table)
+    lines.append(f"time to final validation accuracy, BC / HDC-IL, mean over tasks = {np.mean(speed):.1f}x (paper 14.2x)")
+    return lines
+
+
+def plot(mean: dict, tasks: list[str], seeds: int, path, methods: list[str] | None = None) -> None:
+    """Bars of negative-aware and plain accuracy per task and method."""
+    methods = methods or METHODS
     figure, axes = plt.subplots(1, 2, figsize=(15, 4.5))
-    width = 0.8 / len(METHODS)
+    width = 0.8 / len(methods)
     for axis, metric, label in zip(
         axes, ["negative_aware_accuracy", "accuracy"], ["negative-aware accuracy (%)", "plain accuracy (%)"], strict=True
     ):
-        for i, method in enumerate(METHODS):
+        for i, method in enumerate(methods):
             values = [100 * mean[t][method][metric] for t in tasks]
-            axis.bar(np.arange(len(tasks)) + (i - (len(METHODS) - 1) / 2) * width, values, width, label=method)
+            axis.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * width, values, width, label=method)
         axis.set_xticks(np.arange(len(tasks)), [t.removesuffix("-v0") for t in tasks])
         axis.set_ylabel(label)
-        axis.set_title(f"Imitation on held-out episodes ({args.seeds} seeds)")
+        axis.set_title(f"Imitation on held-out episodes ({seeds} seeds)")
     axes[0].legend(fontsize=7)
     figure.tight_layout()
-    figure.savefig(RESULTS / "imitation.png", dpi=110)
-    print(f"written to {save_result('imitation', {'runs': results, 'mean': mean, 'checks': checks})}")
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--tasks", default=",".join(TASKS))
+    parser.add_argument("--epochs", type=int, default=20)
+    args = parser.parse_args()
+    tasks = args.tasks.split(",")
+    result = run(tasks, args.seeds, args.epochs)
+    table = result["table"] + "\n" + "\n".join(f"- {c}" for c in result["checks"]) + "\n"
+    print("\n" + table)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "imitation.md").write_text(table)
+    plot(result["mean"], tasks, args.seeds, RESULTS / "imitation.png")
+    print(f"written to {save_result('imitation', {k: result[k] for k in ('runs', 'mean', 'checks')})}")
 
 
 if __name__ == "__main__":

@@ -16,10 +16,8 @@ from stable_baselines3 import DQN
 from sb3_hdc import HDCQ
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=500)
-    args = parser.parse_args()
+def measure(repeats: int = 500) -> dict:
+    """Single-thread decision latency for one new scan: HDC streaming actor and 3x512 MLP forward, in us."""
     th.set_num_threads(1)
     env = lidar_env()
     obs, _ = env.reset(seed=0)
@@ -29,8 +27,8 @@ def main() -> None:
     hdcq.policy.action_hypervectors.normal_()
     actor = hdcq.policy.streaming_actor()
     actor.reset(obs)
-    scan_iter = iter(scans * (args.repeats // len(scans) + 20))
-    hdc_latency = time_per_call(lambda: actor.act(next(scan_iter)), repeats=args.repeats // 5, rounds=5)
+    scan_iter = iter(scans * (repeats // len(scans) + 20))
+    hdc_latency = time_per_call(lambda: actor.act(next(scan_iter)), repeats=repeats // 5, rounds=5)
 
     dqn = DQN("MlpPolicy", env, policy_kwargs=dict(net_arch=[512, 512, 512]), seed=0)
     obs_tensor = th.as_tensor(obs)[None]
@@ -40,10 +38,10 @@ def main() -> None:
         with th.no_grad():
             return int(q_net(obs_tensor).argmax())
 
-    mlp_latency = time_per_call(mlp_decision, repeats=args.repeats // 5, rounds=5)
-    hdc_predict = time_per_call(lambda: hdcq.predict(obs, deterministic=True), repeats=args.repeats // 5, rounds=5)
-    dqn_predict = time_per_call(lambda: dqn.predict(obs, deterministic=True), repeats=args.repeats // 5, rounds=5)
-    result = {
+    mlp_latency = time_per_call(mlp_decision, repeats=repeats // 5, rounds=5)
+    hdc_predict = time_per_call(lambda: hdcq.predict(obs, deterministic=True), repeats=repeats // 5, rounds=5)
+    dqn_predict = time_per_call(lambda: dqn.predict(obs, deterministic=True), repeats=repeats // 5, rounds=5)
+    return {
         "threads": 1,
         "hdc_streaming_us": hdc_latency * 1e6,
         "mlp_3x512_forward_us": mlp_latency * 1e6,
@@ -52,6 +50,15 @@ def main() -> None:
         "dqn_predict_us": dqn_predict * 1e6,
         "paper_ratio": 14.2,
     }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=500)
+    args = parser.parse_args()
+    result = measure(args.repeats)
+    hdc_latency, mlp_latency = result["hdc_streaming_us"] / 1e6, result["mlp_3x512_forward_us"] / 1e6
+    hdc_predict, dqn_predict = result["hdcq_predict_full_stack_us"] / 1e6, result["dqn_predict_us"] / 1e6
     print(f"decision for one new 720-beam scan, 1 thread, D={DIM}, L=7")
     print(f"  HDC streaming actor (encode 1 scan + window + argmax): {hdc_latency * 1e6:7.0f} us")
     print(f"  3x512 MLP forward + argmax on the 7x720 stack:         {mlp_latency * 1e6:7.0f} us")

@@ -17,26 +17,24 @@ from sb3_hdc import HDCQ
 FILL = 5000
 
 
-def per_step(model, batch_size: int, steps: int = 20) -> float:
-    model.learn(FILL)  # fills the buffer (train is timed below, with gradient_steps=0 here)
+def per_step(model, batch_size: int, steps: int = 20, fill: int = FILL) -> float:
+    model.learn(fill)  # fills the buffer (train is timed below, with gradient_steps=0 here)
     return time_per_call(lambda: model.train(gradient_steps=steps, batch_size=batch_size), repeats=3, warmup=1) / steps
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--batch-size", type=int, default=64)
-    parser.add_argument("--threads", type=int, default=th.get_num_threads())
-    args = parser.parse_args()
-    th.set_num_threads(args.threads)
-    common = dict(buffer_size=FILL, batch_size=args.batch_size, learning_starts=FILL, gradient_steps=0, seed=0)
-    hdcq = per_step(HDCQ("HDCPolicy", lidar_env(), policy_kwargs=dict(dim=DIM), **common), args.batch_size)
+def measure(batch_size: int = 64, threads: int | None = None, fill: int = FILL) -> dict:
+    """Mean time of one gradient step of HDCQ and of DQN (3x512 and 64x64 MLPs), in ms, from buffers of ``fill`` steps."""
+    if threads is not None:
+        th.set_num_threads(threads)
+    common = dict(buffer_size=fill, batch_size=batch_size, learning_starts=fill, gradient_steps=0, seed=0)
+    hdcq = per_step(HDCQ("HDCPolicy", lidar_env(), policy_kwargs=dict(dim=DIM), **common), batch_size, fill=fill)
     dqn_paper = per_step(
-        DQN("MlpPolicy", lidar_env(), policy_kwargs=dict(net_arch=[512, 512, 512]), **common), args.batch_size
+        DQN("MlpPolicy", lidar_env(), policy_kwargs=dict(net_arch=[512, 512, 512]), **common), batch_size, fill=fill
     )
-    dqn_default = per_step(DQN("MlpPolicy", lidar_env(), **common), args.batch_size)
-    result = {
-        "batch_size": args.batch_size,
-        "threads": args.threads,
+    dqn_default = per_step(DQN("MlpPolicy", lidar_env(), **common), batch_size, fill=fill)
+    return {
+        "batch_size": batch_size,
+        "threads": th.get_num_threads(),
         "hdcq_ms": hdcq * 1e3,
         "dqn_3x512_ms": dqn_paper * 1e3,
         "dqn_default_64x64_ms": dqn_default * 1e3,
@@ -44,6 +42,15 @@ def main() -> None:
         "speedup_vs_default": dqn_default / hdcq,
         "target_speedup": 5.3,
     }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--batch-size", type=int, default=64)
+    parser.add_argument("--threads", type=int, default=th.get_num_threads())
+    args = parser.parse_args()
+    result = measure(args.batch_size, args.threads)
+    hdcq, dqn_paper, dqn_default = result["hdcq_ms"] / 1e3, result["dqn_3x512_ms"] / 1e3, result["dqn_default_64x64_ms"] / 1e3
     print(f"one train() gradient step, batch {args.batch_size}, (7, 720) observations, {args.threads} threads")
     print(f"  HDCQ (D={DIM}, PER):          {hdcq * 1e3:7.2f} ms")
     print(

@@ -300,8 +300,8 @@ def policy_map(model: Any, env_id: str, seed: int = 0, resolution: float = 0.25)
     :param env_id: a LiDAR task
     :param seed: the layout's seed
     :param resolution: grid spacing (m)
-    :return: ``xs``, ``ys`` (grid coordinates) and ``actions`` (``(len(ys), len(xs))``, -1 where the
-        robot does not fit)
+    :return: ``xs``, ``ys`` (grid coordinates), ``actions`` (``(len(ys), len(xs))``, -1 where the
+        robot does not fit) and ``obstacles`` (outlines of the static obstacles, for drawing)
     """
     env = gym.make(env_id)
     env.reset(seed=seed)
@@ -316,12 +316,36 @@ def policy_map(model: Any, env_id: str, seed: int = 0, resolution: float = 0.25)
             if world.is_free((x, y)):
                 obs, _ = env.reset(seed=seed, options={"robot_pose": (float(x), float(y))})
                 actions[i, j] = int(model.predict(obs, deterministic=True)[0])
-    return {"xs": xs, "ys": ys, "actions": actions}
+    return {"xs": xs, "ys": ys, "actions": actions, "obstacles": obstacle_outlines(world)}
+
+
+def obstacle_outlines(world: Any) -> list[list[list[float]]]:
+    """Closed outlines (lists of ``[x, y]``) of a LiDAR world's static obstacles: polygons, circles, segments."""
+    import pymunk
+
+    outlines = []
+    for shape in world.obstacle_shapes():
+        if shape.body.body_type != pymunk.Body.STATIC:
+            continue
+        if isinstance(shape, pymunk.Poly):
+            points = [shape.body.local_to_world(v) for v in shape.get_vertices()]
+            outlines.append([[p.x, p.y] for p in points + points[:1]])
+        elif isinstance(shape, pymunk.Circle):
+            centre = shape.body.local_to_world(shape.offset)
+            angles = np.linspace(0, 2 * np.pi, 25)
+            outlines.append([[centre.x + shape.radius * np.cos(a), centre.y + shape.radius * np.sin(a)] for a in angles])
+        elif isinstance(shape, pymunk.Segment):
+            a, b = shape.body.local_to_world(shape.a), shape.body.local_to_world(shape.b)
+            outlines.append([[a.x, a.y], [b.x, b.y]])
+    return outlines
 
 
 def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str) -> None:
     """Arrows in each action's direction (robot frame, heading +x), dots for 'stop', grey where blocked."""
-    xs, ys, actions = grid["xs"], grid["ys"], grid["actions"]
+    xs, ys, actions = np.asarray(grid["xs"]), np.asarray(grid["ys"]), np.asarray(grid["actions"])
+    for outline in grid.get("obstacles", []):
+        outline = np.asarray(outline)
+        axis.plot(outline[:, 0], outline[:, 1], color="0.3", lw=1)
     gx, gy = np.meshgrid(xs, ys)
     blocked = actions < 0
     axis.scatter(gx[blocked], gy[blocked], marker="s", s=12, color="0.75")
@@ -337,3 +361,18 @@ def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str) -> None:
     axis.set_xlim(0, xs[-1] + xs[0])
     axis.set_ylim(0, ys[-1] + ys[0])
     axis.set_title(title, fontsize=9)
+
+
+def run_job(job: dict[str, Any]) -> dict[str, Any]:
+    """
+    :func:`train_and_evaluate` for a process pool: one thread per worker (so parallel runs do not
+    fight over cores and their wall-clocks stay comparable), the model dropped from the result.
+
+    :param job: keyword arguments of :func:`train_and_evaluate`
+    """
+    import torch as th
+
+    th.set_num_threads(1)
+    result = train_and_evaluate(**job)
+    result.pop("model")
+    return result

@@ -1,0 +1,467 @@
+"""
+The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
+figures, every number from runs made by this script.
+
+    python benchmarks/report.py                       # the "short" budget, 2 worker processes
+    python benchmarks/report.py --budget tiny --out /tmp/report   # a smoke run (the tests use it)
+    sb3-hdc bench report --parts rl,maps --resume     # redo some parts, reuse the others' results
+
+Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ, HDCQ without prioritized
+replay, DQN with the paper's 3x512 MLP on AVO, TRA, NAV1, NAV2), ``efficiency`` (Fig. 5c: IL
+training time, RL minibatch update time, decision latency), ``maps`` (Fig. 6b-e: NAV1 and NAV2
+policy maps of HDCQ with and without PER after several budgets; needs ``rl``), ``classic``
+(CartPole-v1, Acrobot-v1, MountainCar-v0 at rl-zoo's step budgets). Each part's raw results go to
+``OUT/results/report/PART.json`` (``--resume`` reuses them).
+"""
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import imitation as il_bench
+import latency as latency_bench
+import matplotlib
+import numpy as np
+import torch as th
+import train_step as train_step_bench
+from common import ROOT
+
+from sb3_hdc import HDCQ
+from sb3_hdc.experiment import plot_learning_curves, plot_policy_map, policy_map, run_job, summary_table
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+LIDAR_RL_TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
+RL_VARIANTS = ["HDCQ", "HDCQ-uniform", "DQN"]
+RL_EVALUATIONS = 10  # points per learning curve
+ZOO_BUDGETS = {"CartPole-v1": 50_000, "Acrobot-v1": 100_000, "MountainCar-v0": 120_000}  # rl-zoo's n_timesteps
+BUDGETS = {
+    "tiny": dict(
+        seeds=1,
+        il_tasks=["GridNav-v0"],
+        il_episodes={"GridNav-v0": 6},
+        il_epochs=2,
+        il_closed_loop=1,
+        rl_steps={"LidarNav1-v0": 300},
+        rl_eval_episodes=1,
+        map_tasks=["LidarNav1-v0"],
+        map_budgets=[150, 300],
+        map_resolution=1.0,
+        classic={"CartPole-v1": 300},
+        classic_eval_episodes=1,
+        latency_repeats=50,
+        train_step_fill=500,
+    ),
+    "short": dict(
+        seeds=3,
+        il_tasks=list(il_bench.TASKS),
+        il_episodes=None,
+        il_epochs=20,
+        il_closed_loop=3,
+        # the navigation tasks get 2.5x the steps: their episodes are 2-2.7x longer (600 and 800 steps)
+        rl_steps={"LidarAvoid-v0": 10_000, "LidarTrack-v0": 10_000, "LidarNav1-v0": 25_000, "LidarNav2-v0": 25_000},
+        rl_eval_episodes=3,
+        map_tasks=["LidarNav1-v0", "LidarNav2-v0"],
+        map_budgets=[5000, 10_000, 25_000],
+        map_resolution=0.25,
+        classic=ZOO_BUDGETS,
+        classic_eval_episodes=5,
+        latency_repeats=500,
+        train_step_fill=train_step_bench.FILL,
+    ),
+}
+BUDGETS["full"] = {
+    **BUDGETS["short"],
+    "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
+    "map_budgets": [10_000, 25_000, 50_000],
+}
+
+
+# --- running ----------------------------------------------------------------------------------
+
+
+def run_pool(jobs: list[dict], workers: int) -> list[dict]:
+    """Run training jobs (``experiment.run_job``), in ``workers`` processes of one thread each."""
+    if workers <= 1:
+        results = []
+        for i, job in enumerate(jobs):
+            results.append(run_job(job))
+            print(f"  [{i + 1}/{len(jobs)}] {job['variant']} {job['env_id']} seed {job['seed']} done", flush=True)
+        return results
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(run_job, job) for job in jobs]
+        results = []
+        for i, future in enumerate(futures):
+            results.append(future.result())
+            print(f"  [{i + 1}/{len(jobs)}] {jobs[i]['variant']} {jobs[i]['env_id']} seed {jobs[i]['seed']} done", flush=True)
+        return results
+
+
+def group(runs: list[dict]) -> dict[str, dict[str, list[dict]]]:
+    """Runs by env id, then variant."""
+    grouped: dict[str, dict[str, list[dict]]] = {}
+    for run in runs:
+        grouped.setdefault(run["env_id"], {}).setdefault(run["variant"], []).append(run)
+    return grouped
+
+
+def part_il(budget: dict, out: Path) -> dict:
+    result = il_bench.run(
+        budget["il_tasks"], budget["seeds"], budget["il_epochs"], budget["il_episodes"], budget["il_closed_loop"]
+    )
+    return {k: result[k] for k in ("runs", "mean", "checks", "table")}
+
+
+def part_rl(budget: dict, out: Path, workers: int) -> dict:
+    checkpoint_root = out / "results" / "report" / "checkpoints"
+    jobs = []
+    for task, steps in budget["rl_steps"].items():
+        for variant in RL_VARIANTS:
+            for seed in range(budget["seeds"]):
+                wants_map = task in budget["map_tasks"] and variant != "DQN" and seed == 0
+                jobs.append(
+                    dict(
+                        variant=variant,
+                        env_id=task,
+                        timesteps=steps,
+                        seed=seed,
+                        eval_freq=steps // RL_EVALUATIONS,
+                        eval_episodes=budget["rl_eval_episodes"],
+                        checkpoints=tuple(budget["map_budgets"]) if wants_map else (),
+                        checkpoint_dir=checkpoint_root / f"{task}_{variant}" if wants_map else None,
+                    )
+                )
+    jobs.sort(key=lambda job: job["variant"] != "DQN")  # the slowest first, for a balanced pool
+    runs = run_pool(jobs, workers)
+    for run in runs:
+        run.pop("model", None)
+    return {"runs": runs, "checkpoints": str(checkpoint_root)}
+
+
+def part_classic(budget: dict, out: Path, workers: int) -> dict:
+    jobs = [
+        dict(
+            variant=variant,
+            env_id=env_id,
+            timesteps=steps,
+            seed=seed,
+            eval_freq=max(steps // 10, 1),
+            eval_episodes=budget["classic_eval_episodes"],
+        )
+        for env_id, steps in budget["classic"].items()
+        for variant in ("HDCQ", "DQN")
+        for seed in range(budget["seeds"])
+    ]
+    return {"runs": run_pool(jobs, workers), "budgets": budget["classic"]}
+
+
+def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
+    result: dict = {
+        "train_step": train_step_bench.measure(64, threads=1),
+        "latency": latency_bench.measure(budget["latency_repeats"]),
+    }
+    if il is not None:
+        ratios = {
+            task: methods["BC (3x512)"]["seconds_to_final_validation_accuracy"]
+            / methods["HDC-IL"]["seconds_to_final_validation_accuracy"]
+            for task, methods in il["mean"].items()
+        }
+        result["il_time_ratio"] = {"per_task": ratios, "mean": float(np.mean(list(ratios.values())))}
+    return result
+
+
+def part_maps(budget: dict, out: Path, rl: dict) -> dict:
+    maps = {}
+    for task in budget["map_tasks"]:
+        for variant in ("HDCQ", "HDCQ-uniform"):
+            for steps in budget["map_budgets"]:
+                path = Path(rl["checkpoints"]) / f"{task}_{variant}" / f"steps_{steps}.zip"
+                if not path.exists():
+                    raise FileNotFoundError(f"No checkpoint {path}: run the rl part with this budget first")
+                grid = policy_map(HDCQ.load(path, device="cpu"), task, seed=0, resolution=budget["map_resolution"])
+                maps[f"{task}|{variant}|{steps}"] = {
+                    k: np.asarray(v).tolist() if k != "obstacles" else v for k, v in grid.items()
+                }
+    return {"maps": maps}
+
+
+# --- figures and text -------------------------------------------------------------------------
+
+
+def fig_il(il: dict, figures: Path) -> list[str]:
+    tasks = list(il["mean"])
+    seeds = len(next(iter(next(iter(il["runs"].values())).values())))
+    il_bench.plot(il["mean"], tasks, seeds, figures / "fig5a_imitation.png", ["HDC-IL", "BC (3x512)", "single-pass HDC"])
+    il_bench.plot(
+        il["mean"], tasks, seeds, figures / "fig6a_ablations.png", ["HDC-IL", "HDC-IL no circular", "HDC-IL no mining"]
+    )
+    return ["fig5a_imitation.png", "fig6a_ablations.png"]
+
+
+def fig_rl(grouped: dict, figures: Path, name: str) -> None:
+    tasks = list(grouped)
+    figure, axes = plt.subplots(2, len(tasks), figsize=(4.6 * len(tasks), 7.5), squeeze=False)
+    for i, task in enumerate(tasks):
+        plot_learning_curves(grouped[task], task, figures / name, axes=(axes[0, i], axes[1, i]))
+    figure.tight_layout()
+    figure.savefig(figures / name, dpi=100)
+    plt.close(figure)
+
+
+def rl_checks(grouped: dict) -> list[str]:
+    """The issue's RL targets per task, met or missed."""
+    lines = []
+    for task, variants in grouped.items():
+        if "HDCQ" not in variants or "DQN" not in variants:
+            continue
+        hdcq, dqn = variants["HDCQ"], variants["DQN"]
+        hdcq_final, dqn_final = np.mean([r["final_score"] for r in hdcq]), np.mean([r["final_score"] for r in dqn])
+        curve = np.mean([r["scores"] for r in hdcq], axis=0)
+        reached = np.flatnonzero(curve >= dqn_final)
+        steps = f"{hdcq[0]['steps'][reached[0]]:,} steps" if reached.size else "never"
+        clock = np.mean([r["train_seconds_total"] for r in dqn]) / np.mean([r["train_seconds_total"] for r in hdcq])
+        verdict = "met" if hdcq_final >= dqn_final and clock >= 5 else "MISSED"
+        ahead = "HDCQ ahead" if hdcq_final >= dqn_final else "HDCQ behind"
+        lines.append(
+            f"{task}: HDCQ final {hdcq_final:.2f} vs DQN {dqn_final:.2f} ({ahead}); "
+            f"HDCQ's mean curve reaches DQN's final score after {steps} of {hdcq[0]['steps'][-1]:,}; "
+            f"training wall-clock DQN / HDCQ = {clock:.1f}x (target: final >= DQN and >= 5x: {verdict})"
+        )
+        if "HDCQ-uniform" in variants:
+            uniform = variants["HDCQ-uniform"]
+            area = np.mean([np.mean(r["scores"]) for r in hdcq]), np.mean([np.mean(r["scores"]) for r in uniform])
+            final_uniform = np.mean([r["final_score"] for r in uniform])
+            lines.append(
+                f"{task}: prioritized vs uniform replay: mean score over training {area[0]:.2f} vs {area[1]:.2f}, "
+                f"final {hdcq_final:.2f} vs {final_uniform:.2f} ({'PER ahead' if area[0] > area[1] else 'PER not ahead'})"
+            )
+    return lines
+
+
+def fig_efficiency(efficiency: dict, figures: Path) -> None:
+    labels, ours, paper = [], [], []
+    if "il_time_ratio" in efficiency:
+        labels.append("IL training time\n(BC / HDC-IL)")
+        ours.append(efficiency["il_time_ratio"]["mean"])
+        paper.append(14.2)
+    labels += ["RL minibatch update\n(DQN 3x512 / HDCQ)", "decision latency\n(MLP / HDC streaming)"]
+    ours += [efficiency["train_step"]["speedup_vs_3x512"], efficiency["latency"]["ratio"]]
+    paper += [5.3, 14.2]
+    figure, axis = plt.subplots(figsize=(7.5, 4))
+    x = np.arange(len(labels))
+    axis.bar(x - 0.18, ours, 0.36, label="measured here")
+    axis.bar(x + 0.18, paper, 0.36, label="paper (Raspberry Pi 4)")
+    for xi, value in zip(x, ours):
+        axis.text(xi - 0.18, value, f"{value:.1f}x", ha="center", va="bottom", fontsize=8)
+    axis.axhline(1, color="k", lw=0.8)
+    axis.set_xticks(x, labels, fontsize=8)
+    axis.set_ylabel("HDC speed-up over the DNN (x)")
+    axis.legend()
+    figure.tight_layout()
+    figure.savefig(figures / "fig5c_efficiency.png", dpi=110)
+    plt.close(figure)
+
+
+def fig_maps(maps: dict, budget: dict, figures: Path) -> None:
+    rows = [(t, v) for t in budget["map_tasks"] for v in ("HDCQ", "HDCQ-uniform")]
+    columns = budget["map_budgets"]
+    figure, axes = plt.subplots(len(rows), len(columns), figsize=(3.6 * len(columns), 2.9 * len(rows)), squeeze=False)
+    for i, (task, variant) in enumerate(rows):
+        for j, steps in enumerate(columns):
+            plot_policy_map(maps[f"{task}|{variant}|{steps}"], axes[i, j], f"{task} {variant}, {steps:,} steps")
+    figure.suptitle("Greedy action over the map (arrows: direction of motion, red: stop, grey: no room)", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(figures / "fig6be_policy_maps.png", dpi=100)
+    plt.close(figure)
+
+
+def machine() -> str:
+    import gymnasium
+    import pymunk
+    import stable_baselines3
+
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+        ).stdout.strip()
+    except OSError:
+        commit = ""
+    return (
+        f"{platform.platform()}, {os.cpu_count()} CPUs ({platform.processor() or platform.machine()}), no GPU used; "
+        f"Python {platform.python_version()}, torch {th.__version__}, stable-baselines3 {stable_baselines3.__version__}, "
+        f"gymnasium {gymnasium.__version__}, pymunk {pymunk.version}, numpy {np.__version__}; "
+        f"sb3-hdc commit {commit or 'unknown'}"
+    )
+
+
+def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out: Path, command: str, seconds: float) -> Path:
+    figures = out / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(budget["seeds"]))
+    text = [
+        "# ReactHD on our simulator: the paper's evaluation, reproduced",
+        "",
+        f"Made by `{command}` (budget `{budget_name}`) in {seconds / 60:.0f} min on: {machine()}. "
+        f"Seeds {seeds} everywhere. Training runs went {workers} at a time in separate processes of one "
+        "thread each, so wall-clock figures compare runs on one core each. Every number below comes from these runs; "
+        "where HDC loses, the text says so.",
+        "",
+    ]
+    if "il" in parts:
+        il = parts["il"]
+        fig_il(il, figures)
+        text += [
+            "## Imitation (Fig. 5a) and its ablations (Fig. 6a)",
+            "",
+            "Scripted experts' demonstrations (`envs.experts`), the same episodes, split (10% of the episodes held out) "
+            "and seeds for every method; accuracies on the held-out episodes; closed-loop score: the learned policy "
+            "driving its env (steps survived on AVO/TRA, return on the others). Negative-aware accuracy counts 'stop' as "
+            "correct for any label, so a policy that always stops scores 100%: read it next to plain accuracy and "
+            "the closed-loop score.",
+            "",
+            "![Fig. 5a](figures/fig5a_imitation.png)",
+            "",
+            "![Fig. 6a](figures/fig6a_ablations.png)",
+            "",
+            il["table"],
+            *[f"- {c}" for c in il["checks"]],
+            "",
+        ]
+    if "rl" in parts:
+        grouped = group(parts["rl"]["runs"])
+        fig_rl(grouped, figures, "fig5b_rl.png")
+        text += [
+            "## Reinforcement learning on the LiDAR tasks (Fig. 5b)",
+            "",
+            "HDCQ (prioritized replay by surprise), HDCQ-uniform (the same with uniform replay) and SB3's DQN with the "
+            "paper's 3x512 MLP, hyperparameters from `zoo_configs/`, "
+            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["rl_steps"].items())
+            + f", scored at every tenth of the budget by the mean over {budget['rl_eval_episodes']} deterministic episodes "
+            "(steps survived on AVO/TRA, return on NAV1/NAV2). Lines: mean over seeds; bands: min-max.",
+            "",
+            "![Fig. 5b](figures/fig5b_rl.png)",
+            "",
+        ]
+        for task, variants in grouped.items():
+            text += [summary_table(variants, task)]
+        text += [*[f"- {c}" for c in rl_checks(grouped)], ""]
+    if "efficiency" in parts:
+        efficiency = parts["efficiency"]
+        fig_efficiency(efficiency, figures)
+        step, latency = efficiency["train_step"], efficiency["latency"]
+        text += [
+            "## Efficiency of HDC over the DNN, side by side (Fig. 5c)",
+            "",
+            "![Fig. 5c](figures/fig5c_efficiency.png)",
+            "",
+            "| measure (one thread) | HDC | DNN (3x512) | HDC speed-up | paper |",
+            "|---|---|---|---|---|",
+        ]
+        if "il_time_ratio" in efficiency:
+            text.append(
+                f"| IL training time to final validation accuracy, encoding included (mean over tasks) | | | "
+                f"{efficiency['il_time_ratio']['mean']:.1f}x | 14.2x |"
+            )
+        text += [
+            f"| RL minibatch update (batch 64) | {step['hdcq_ms']:.2f} ms | {step['dqn_3x512_ms']:.2f} ms | "
+            f"{step['speedup_vs_3x512']:.1f}x | 5.3x |",
+            f"| decision latency per LiDAR scan | {latency['hdc_streaming_us']:.0f} us | "
+            f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio']:.1f}x | 14.2x |",
+            "",
+        ]
+    if "maps" in parts:
+        fig_maps(parts["maps"]["maps"], budget, figures)
+        text += [
+            "## Policy maps on NAV1 and NAV2 (Fig. 6b-e)",
+            "",
+            "The greedy action at each point of a grid over the map (seed-0 layout), for HDCQ with and without prioritized "
+            f"replay (seed 0) after {', '.join(f'{b:,}' for b in budget['map_budgets'])} steps. The robot is placed at "
+            "each point with `reset(options={'robot_pose': ...})` and acts on what its LiDAR sees there.",
+            "",
+            "![Fig. 6b-e](figures/fig6be_policy_maps.png)",
+            "",
+        ]
+    if "classic" in parts:
+        grouped = group(parts["classic"]["runs"])
+        fig_rl(grouped, figures, "classic_control.png")
+        text += [
+            "## Classic control",
+            "",
+            "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`) at rl-zoo's step budgets, scored every "
+            f"tenth of the budget by the mean return of {budget['classic_eval_episodes']} deterministic episodes; "
+            "final and best: mean ± std over seeds. rl-zoo's DQN benchmark: CartPole-v1 500.0, Acrobot-v1 -76.6 ± 11.8, "
+            "MountainCar-v0 -100.8 ± 9.9.",
+            "",
+            "![classic control](figures/classic_control.png)",
+            "",
+        ]
+        for task, variants in grouped.items():
+            text += [summary_table(variants, task)]
+        for task, variants in grouped.items():
+            if {"HDCQ", "DQN"} <= set(variants):
+                h, d = (np.mean([r["final_score"] for r in variants[v]]) for v in ("HDCQ", "DQN"))
+                clock = np.mean([r["train_seconds_total"] for r in variants["DQN"]]) / np.mean(
+                    [r["train_seconds_total"] for r in variants["HDCQ"]]
+                )
+                text.append(
+                    f"- {task}: HDCQ {h:.1f} vs DQN {d:.1f} ({'HDCQ ahead or level' if h >= d else 'HDCQ behind'}), "
+                    f"wall-clock DQN / HDCQ = {clock:.2f}x"
+                )
+        text.append("")
+    path = out / "RESULTS.md"
+    path.write_text("\n".join(text))
+    return path
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--budget", choices=sorted(BUDGETS), default="short")
+    parser.add_argument("--parts", default="il,rl,efficiency,maps,classic")
+    parser.add_argument("--workers", type=int, default=2, help="training processes at a time (one thread each)")
+    parser.add_argument("--out", default=str(ROOT / "benchmarks"), help="where RESULTS.md and figures/ go")
+    parser.add_argument("--resume", action="store_true", help="reuse the saved results of parts not asked for again")
+    args = parser.parse_args(argv)
+    budget, out = BUDGETS[args.budget], Path(args.out)
+    store = out / "results" / "report"
+    store.mkdir(parents=True, exist_ok=True)
+    wanted = [part for part in args.parts.split(",") if part]  # "" with --resume: rewrite the text only
+    unknown = set(wanted) - {"il", "rl", "efficiency", "maps", "classic"}
+    if unknown:
+        raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from il, rl, efficiency, maps, classic")
+    start = time.perf_counter()
+    parts: dict = {}
+    for name in ("il", "rl", "efficiency", "maps", "classic"):
+        saved = store / f"{name}.json"
+        if name not in wanted:
+            if args.resume and saved.exists():
+                parts[name] = json.loads(saved.read_text())
+            continue
+        print(f"== {name} ({args.budget})", flush=True)
+        if name == "il":
+            parts[name] = part_il(budget, out)
+        elif name == "rl":
+            parts[name] = part_rl(budget, out, args.workers)
+        elif name == "efficiency":
+            parts[name] = part_efficiency(budget, out, parts.get("il"))
+        elif name == "maps":
+            if "rl" not in parts:
+                raise SystemExit("The maps part needs the rl part's checkpoints: add rl to --parts, or --resume")
+            parts[name] = part_maps(budget, out, parts["rl"])
+        else:
+            parts[name] = part_classic(budget, out, args.workers)
+        saved.write_text(json.dumps(parts[name], default=float))
+    command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    path = write_report(parts, args.budget, budget, args.workers, out, command.strip(), time.perf_counter() - start)
+    print(f"report: {path}")
+
+
+if __name__ == "__main__":
+    main()

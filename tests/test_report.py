@@ -1,0 +1,48 @@
+"""The report generator (benchmarks/report.py) on its tiny budget, and the policy maps it draws."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sb3_hdc.experiment import policy_map
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+
+
+class AlwaysLeft:
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.int64(3), None
+
+
+def test_policy_map_places_the_robot_on_a_grid():
+    grid = policy_map(AlwaysLeft(), "LidarNav1-v0", seed=0, resolution=1.0)
+    actions = grid["actions"]
+    assert actions.shape == (len(grid["ys"]), len(grid["xs"])) == (5, 6)
+    assert set(np.unique(actions)) == {-1, 3}  # -1 where the central boxes leave no room
+    assert (actions == -1).sum() >= 1 and grid["obstacles"]
+
+
+def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    sys.modules.pop("report", None)
+    import report
+
+    report.main(["--budget", "tiny", "--out", str(tmp_path), "--workers", "1"])
+    text = (tmp_path / "RESULTS.md").read_text()
+    for heading in ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "Classic control"):
+        assert heading in text
+    assert "torch 2.13" in text and "Seeds [0]" in text and "budget `tiny`" in text
+    for figure in (
+        "fig5a_imitation",
+        "fig5b_rl",
+        "fig5c_efficiency",
+        "fig6a_ablations",
+        "fig6be_policy_maps",
+        "classic_control",
+    ):
+        assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 10_000
+    # --resume redoes one part from the others' saved results (the maps from the saved rl checkpoints)
+    (tmp_path / "figures" / "fig6be_policy_maps.png").unlink()
+    report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "maps", "--resume"])
+    assert "Fig. 5b" in (tmp_path / "RESULTS.md").read_text() and (tmp_path / "figures" / "fig6be_policy_maps.png").exists()
