@@ -66,11 +66,11 @@ BUDGETS = {
         il_episodes=None,
         il_epochs=20,
         il_closed_loop=3,
-        # the navigation tasks get 2.5x the steps: their episodes are 2-2.7x longer (600 and 800 steps)
-        rl_steps={"LidarAvoid-v0": 10_000, "LidarTrack-v0": 10_000, "LidarNav1-v0": 25_000, "LidarNav2-v0": 25_000},
+        # the navigation tasks get twice the steps: their episodes are 2-2.7x longer (600 and 800 steps)
+        rl_steps={"LidarAvoid-v0": 10_000, "LidarTrack-v0": 10_000, "LidarNav1-v0": 20_000, "LidarNav2-v0": 20_000},
         rl_eval_episodes=3,
         map_tasks=["LidarNav1-v0", "LidarNav2-v0"],
-        map_budgets=[5000, 10_000, 25_000],
+        map_budgets=[5000, 10_000, 20_000],
         map_resolution=0.25,
         classic=ZOO_BUDGETS,
         classic_eval_episodes=5,
