@@ -32,6 +32,7 @@ import numpy as np
 import torch as th
 import train_step as train_step_bench
 from common import ROOT
+from tqdm import tqdm
 
 from sb3_hdc import HDCQ
 from sb3_hdc.experiment import plot_learning_curves, plot_policy_map, policy_map, run_job, summary_table
@@ -90,19 +91,21 @@ BUDGETS["full"] = {
 
 def run_pool(jobs: list[dict], workers: int) -> list[dict]:
     """Run training jobs (``experiment.run_job``), in ``workers`` processes of one thread each."""
+    progress = tqdm(total=len(jobs), desc="training runs", unit="run")
+    results = []
     if workers <= 1:
-        results = []
-        for i, job in enumerate(jobs):
+        for job in jobs:
             results.append(run_job(job))
-            print(f"  [{i + 1}/{len(jobs)}] {job['variant']} {job['env_id']} seed {job['seed']} done", flush=True)
-        return results
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(run_job, job) for job in jobs]
-        results = []
-        for i, future in enumerate(futures):
-            results.append(future.result())
-            print(f"  [{i + 1}/{len(jobs)}] {jobs[i]['variant']} {jobs[i]['env_id']} seed {jobs[i]['seed']} done", flush=True)
-        return results
+            progress.set_postfix_str(f"{job['variant']} {job['env_id']} seed {job['seed']}")
+            progress.update()
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            for job, future in zip(jobs, [pool.submit(run_job, job) for job in jobs]):
+                results.append(future.result())
+                progress.set_postfix_str(f"{job['variant']} {job['env_id']} seed {job['seed']}")
+                progress.update()
+    progress.close()
+    return results
 
 
 def group(runs: list[dict]) -> dict[str, dict[str, list[dict]]]:
