@@ -305,17 +305,25 @@ def machine() -> str:
     )
 
 
-def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out: Path, command: str, seconds: float) -> Path:
+def provenance(part: dict) -> str:
+    """The line under each section: the command, budget, seeds and date that made its numbers."""
+    made = part.get("made_by", {})
+    minutes = made.get("minutes", float("nan"))
+    return (
+        f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, seeds {made.get('seeds', '?')}, "
+        f"{made.get('workers', '?')} worker processes) on {made.get('date', '?')} in {minutes:.0f} min; machine as above.*"
+    )
+
+
+def write_report(parts: dict, out: Path) -> Path:
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(budget["seeds"]))
     text = [
         "# ReactHD on our simulator: the paper's evaluation, reproduced",
         "",
-        f"Made by `{command}` (budget `{budget_name}`) in {seconds / 60:.0f} min on: {machine()}. "
-        f"Seeds {seeds} everywhere. Training runs went {workers} at a time in separate processes of one "
-        "thread each, so wall-clock figures compare runs on one core each. Every number below comes from these runs; "
-        "where HDC loses, the text says so.",
+        f"Machine: {machine()}. Training runs go several at a time in separate processes of one thread each, so "
+        "wall-clock figures compare runs on one core each. Every number below comes from the runs named under each "
+        "section; where HDC loses, the text says so.",
         "",
     ]
     if "il" in parts:
@@ -323,6 +331,8 @@ def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out:
         fig_il(il, figures)
         text += [
             "## Imitation (Fig. 5a) and its ablations (Fig. 6a)",
+            "",
+            provenance(il),
             "",
             "Scripted experts' demonstrations (`envs.experts`), the same episodes, split (10% of the episodes held out) "
             "and seeds for every method; accuracies on the held-out episodes; closed-loop score: the learned policy "
@@ -340,9 +350,12 @@ def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out:
         ]
     if "rl" in parts:
         grouped = group(parts["rl"]["runs"])
+        budget = BUDGETS[parts["rl"].get("made_by", {}).get("budget", "short")]
         fig_rl(grouped, figures, "fig5b_rl.png")
         text += [
             "## Reinforcement learning on the LiDAR tasks (Fig. 5b)",
+            "",
+            provenance(parts["rl"]),
             "",
             "HDCQ (prioritized replay by surprise), HDCQ-uniform (the same with uniform replay) and SB3's DQN with the "
             "paper's 3x512 MLP, hyperparameters from `zoo_configs/`, "
@@ -363,6 +376,8 @@ def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out:
         text += [
             "## Efficiency of HDC over the DNN, side by side (Fig. 5c)",
             "",
+            provenance(efficiency),
+            "",
             "![Fig. 5c](figures/fig5c_efficiency.png)",
             "",
             "| measure (one thread) | HDC | DNN (3x512) | HDC speed-up | paper |",
@@ -381,9 +396,12 @@ def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out:
             "",
         ]
     if "maps" in parts:
+        budget = BUDGETS[parts["maps"].get("made_by", {}).get("budget", "short")]
         fig_maps(parts["maps"]["maps"], budget, figures)
         text += [
             "## Policy maps on NAV1 and NAV2 (Fig. 6b-e)",
+            "",
+            provenance(parts["maps"]),
             "",
             "The greedy action at each point of a grid over the map (seed-0 layout), for HDCQ with and without prioritized "
             f"replay (seed 0) after {', '.join(f'{b:,}' for b in budget['map_budgets'])} steps. The robot is placed at "
@@ -394,9 +412,12 @@ def write_report(parts: dict, budget_name: str, budget: dict, workers: int, out:
         ]
     if "classic" in parts:
         grouped = group(parts["classic"]["runs"])
+        budget = BUDGETS[parts["classic"].get("made_by", {}).get("budget", "short")]
         fig_rl(grouped, figures, "classic_control.png")
         text += [
             "## Classic control",
+            "",
+            provenance(parts["classic"]),
             "",
             "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`) at rl-zoo's step budgets, scored every "
             f"tenth of the budget by the mean return of {budget['classic_eval_episodes']} deterministic episodes; "
@@ -439,7 +460,7 @@ def main(argv: list[str] | None = None) -> None:
     unknown = set(wanted) - {"il", "rl", "efficiency", "maps", "classic"}
     if unknown:
         raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from il, rl, efficiency, maps, classic")
-    start = time.perf_counter()
+    command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
     parts: dict = {}
     for name in ("il", "rl", "efficiency", "maps", "classic"):
         saved = store / f"{name}.json"
@@ -448,6 +469,7 @@ def main(argv: list[str] | None = None) -> None:
                 parts[name] = json.loads(saved.read_text())
             continue
         print(f"== {name} ({args.budget})", flush=True)
+        start = time.perf_counter()
         if name == "il":
             parts[name] = part_il(budget, out)
         elif name == "rl":
@@ -460,9 +482,16 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_maps(budget, out, parts["rl"])
         else:
             parts[name] = part_classic(budget, out, args.workers)
+        parts[name]["made_by"] = {
+            "command": command.strip(),
+            "budget": args.budget,
+            "seeds": list(range(budget["seeds"])),
+            "workers": args.workers,
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "minutes": (time.perf_counter() - start) / 60,
+        }
         saved.write_text(json.dumps(parts[name], default=float))
-    command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    path = write_report(parts, args.budget, budget, args.workers, out, command.strip(), time.perf_counter() - start)
+    path = write_report(parts, out)
     print(f"report: {path}")
 
 
