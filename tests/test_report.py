@@ -32,7 +32,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     text = (tmp_path / "RESULTS.md").read_text()
     for heading in ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "Classic control"):
         assert heading in text
-    assert "torch 2.13" in text and "Seeds [0]" in text and "budget `tiny`" in text
+    assert "torch 2.13" in text and "seeds [0]" in text and "budget `tiny`" in text and "--budget tiny" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
