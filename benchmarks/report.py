@@ -136,7 +136,7 @@ def part_rl(budget: dict, out: Path, workers: int) -> dict:
                         env_id=task,
                         timesteps=steps,
                         seed=seed,
-                        eval_freq=steps // RL_EVALUATIONS,
+                        eval_freq=max(steps // RL_EVALUATIONS, 1),
                         eval_episodes=budget["rl_eval_episodes"],
                         checkpoints=tuple(budget["map_budgets"]) if wants_map else (),
                         checkpoint_dir=checkpoint_root / f"{task}_{variant}" if wants_map else None,
@@ -168,7 +168,7 @@ def part_classic(budget: dict, out: Path, workers: int) -> dict:
 
 def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
     result: dict = {
-        "train_step": train_step_bench.measure(64, threads=1),
+        "train_step": train_step_bench.measure(64, threads=1, fill=budget["train_step_fill"]),
         "latency": latency_bench.measure(budget["latency_repeats"]),
     }
     if il is not None:
@@ -227,7 +227,8 @@ def rl_checks(grouped: dict) -> list[str]:
             continue
         hdcq, dqn = variants["HDCQ"], variants["DQN"]
         hdcq_final, dqn_final = np.mean([r["final_score"] for r in hdcq]), np.mean([r["final_score"] for r in dqn])
-        curve = np.mean([r["scores"] for r in hdcq], axis=0)
+        n = min(len(r["scores"]) for r in hdcq)  # runs of one budget have equal curves; mixed --resume runs may not
+        curve = np.mean([r["scores"][:n] for r in hdcq], axis=0)
         reached = np.flatnonzero(curve >= dqn_final)
         steps = f"{hdcq[0]['steps'][reached[0]]:,} steps" if reached.size else "never"
         clock = np.mean([r["train_seconds_total"] for r in dqn]) / np.mean([r["train_seconds_total"] for r in hdcq])

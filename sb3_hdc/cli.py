@@ -103,14 +103,18 @@ def load_model(path: str, device: str = "auto") -> Any:
         raise ValueError(f"{path} holds no model data")
     if "hard_negative_mining" in data:
         return HDCImitation.load(path, device=device)
-    policy_name = getattr(data.get("policy_class"), "__name__", "")
-    if policy_name == "HDCPolicy":
-        return HDCQ.load(path, device=device)
-    if policy_name in ("DQNPolicy", "MlpPolicy", "CnnPolicy", "MultiInputPolicy"):
-        from stable_baselines3 import DQN
+    from stable_baselines3 import DQN
+    from stable_baselines3.dqn.policies import DQNPolicy
 
+    from sb3_hdc.hdcq import HDCPolicy
+
+    policy_class = data.get("policy_class")
+    if isinstance(policy_class, type) and issubclass(policy_class, HDCPolicy):
+        return HDCQ.load(path, device=device)
+    if isinstance(policy_class, type) and issubclass(policy_class, DQNPolicy):
         return DQN.load(path, device=device)
-    raise ValueError(f"{path} is not a model sb3-hdc can evaluate (HDCQ, DQN, HDCImitation, BC), policy {policy_name!r}")
+    name = getattr(policy_class, "__name__", policy_class)
+    raise ValueError(f"{path} is not a model sb3-hdc can evaluate (HDCQ, DQN, HDCImitation, BC); its policy is {name!r}")
 
 
 def _evaluate(args: argparse.Namespace) -> None:
@@ -160,20 +164,31 @@ def _env_id_of(path: str) -> str:
 
 
 class FrameRecorder(gym.Wrapper):
-    """Appends ``env.render()`` to ``frames`` after every reset and step."""
+    """
+    Keeps the ``rgb_array`` frames of one episode: the first one played after ``skip_resets``
+    resets (``episode_scores`` seeds the env with a reset of its own before playing).
+    """
 
-    def __init__(self, env: gym.Env, frames: list[np.ndarray]) -> None:
+    def __init__(self, env: gym.Env, frames: list[np.ndarray], skip_resets: int = 1) -> None:
         super().__init__(env)
-        self.frames = frames
+        self.frames, self.resets_to_skip = frames, skip_resets
+        self.recording = self.recorded = False
 
     def reset(self, **kwargs: Any) -> Any:
         result = self.env.reset(**kwargs)
-        self.frames.append(self.env.render())
+        if self.recording:
+            self.recording, self.recorded = False, True
+        elif self.resets_to_skip > 0:
+            self.resets_to_skip -= 1
+        elif not self.recorded:
+            self.recording = True
+            self.frames.append(self.env.render())
         return result
 
     def step(self, action: Any) -> Any:
         result = self.env.step(action)
-        self.frames.append(self.env.render())
+        if self.recording:
+            self.frames.append(self.env.render())
         return result
 
 
@@ -248,8 +263,8 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--env", default=None, help="env id (default: read from the file name, e.g. hdcq_LidarNav2-v0.zip)")
     evaluate.add_argument("--episodes", type=int, default=5)
     evaluate.add_argument("--seed", type=int, default=0)
-    evaluate.add_argument("--gif", default=None, help="write the episodes as a GIF (rgb_array frames)")
-    evaluate.add_argument("--video", default=None, help="write an mp4 (needs moviepy)")
+    evaluate.add_argument("--gif", default=None, help="write the first episode as a GIF (rgb_array frames)")
+    evaluate.add_argument("--video", default=None, help="write the first episode as an mp4 (needs moviepy)")
 
     comp = commands.add_parser("compare", help="HDCQ and DQN on one env, seeds and budget: tensorboard, PNG, table")
     comp.add_argument("env", nargs="?", default="LidarEnv")

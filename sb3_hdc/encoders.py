@@ -24,6 +24,7 @@ The frame hypervectors are what the HDC replay buffers store (bit-packed);
 updates ``E`` incrementally when one new scan arrives (the robot's inference path).
 """
 
+import inspect
 import math
 from typing import Any
 
@@ -570,6 +571,15 @@ def make_encoder(
     def reject(name: str, value: Any) -> None:
         if value is not None:
             raise ValueError(f"{name}={value} is not used by {encoder_class.__name__}")
+
+    accepted = set(inspect.signature(encoder_class).parameters)
+    unknown = sorted(set(encoder_kwargs) - accepted)
+    if unknown and not any(
+        p.kind is inspect.Parameter.VAR_KEYWORD for p in inspect.signature(encoder_class).parameters.values()
+    ):
+        raise ValueError(
+            f"{encoder_class.__name__} does not take {unknown} in encoder_kwargs; it takes {sorted(accepted - {'dim'})}"
+        )
 
     if encoder_class is DiscreteEncoder:
         if not isinstance(observation_space, spaces.Discrete):

@@ -25,8 +25,21 @@ from sb3_hdc.buffers import HDCReplayBuffer
 from sb3_hdc.hdcq import HDCQ
 
 SURVIVAL_TASKS = frozenset({"LidarEnv", "LidarAvoid-v0", "LidarTrack-v0"})
-# keys of an rl-zoo entry that configure the experiment rather than the algorithm
-ZOO_ONLY_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "frame_stack", "env_wrapper", "callback", "vec_env_wrapper")
+# keys of an rl-zoo entry that rl-zoo3 handles itself (wrappers, vectorisation): run those with python -m sb3_hdc.zoo
+ZOO_ONLY_KEYS = (
+    "n_envs",
+    "normalize",
+    "normalize_kwargs",
+    "frame_stack",
+    "env_wrapper",
+    "callback",
+    "vec_env_wrapper",
+    "env_kwargs",
+    "eval_env_kwargs",
+    "monitor_kwargs",
+    "noise_type",
+    "noise_std",
+)
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"hdcq": HDCQ, "dqn": DQN}
 # name -> (config of zoo_configs/, constructor arguments on top of it)
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -57,12 +70,18 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
     if not path.exists():
         raise FileNotFoundError(f"No config {path}: the algorithms with configs are {sorted(ALGORITHMS)}")
     entry = dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
-    n_timesteps = entry.get("n_timesteps")
-    policy = entry.get("policy")
-    for key in ZOO_ONLY_KEYS:
-        entry.pop(key, None)
+    n_timesteps = entry.pop("n_timesteps", None)
+    policy = entry.pop("policy", None)
+    zoo_only = sorted(set(entry) & set(ZOO_ONLY_KEYS))
+    if zoo_only:
+        raise ValueError(
+            f"{path.name}'s {env_id} entry uses {zoo_only}, which only rl-zoo3 handles: "
+            f"run it with python -m sb3_hdc.zoo train --algo {algo} --env {env_id}"
+        )
     if isinstance(entry.get("policy_kwargs"), str):
         entry["policy_kwargs"] = eval(entry["policy_kwargs"], {"dict": dict})  # rl-zoo's convention
+    if isinstance(entry.get("train_freq"), list):
+        entry["train_freq"] = tuple(entry["train_freq"])  # e.g. [1, "episode"], as rl-zoo does
     return (int(n_timesteps) if n_timesteps is not None else None), policy, entry
 
 
@@ -144,6 +163,7 @@ class LearningCurve(BaseCallback):
         self.eval_seconds += time.perf_counter() - started
         self.points.append((self.num_timesteps, train_seconds, float(scores.mean())))
         self.logger.record("eval/mean_score", float(scores.mean()))
+        self.logger.dump(self.num_timesteps)  # as SB3's EvalCallback: one point per evaluation, at its step
 
 
 def train_and_evaluate(
@@ -157,10 +177,13 @@ def train_and_evaluate(
     checkpoints: tuple[int, ...] = (),
     checkpoint_dir: Path | None = None,
     progress_bar: bool = False,
+    tb_log_name: str | None = None,
     **overrides: Any,
 ) -> dict[str, Any]:
     """
     Train one variant with its config, scoring it every ``eval_freq`` steps.
+
+    :param tb_log_name: tensorboard run name (default: the variant's name)
 
     :return: the learning curve (``steps``, ``train_seconds``, ``scores``) and summary figures
     """
@@ -168,7 +191,7 @@ def train_and_evaluate(
     if checkpoint_dir is not None:
         Path(checkpoint_dir).mkdir(parents=True, exist_ok=True)
     curve = LearningCurve(env_id, eval_freq, eval_episodes, seed, checkpoints, checkpoint_dir)
-    model.learn(timesteps, callback=curve, tb_log_name=variant, progress_bar=progress_bar)
+    model.learn(timesteps, callback=curve, tb_log_name=tb_log_name or variant, progress_bar=progress_bar)
     if not curve.points or curve.points[-1][0] != model.num_timesteps:
         curve.evaluate()  # the budget is not a multiple of eval_freq: score the final model too
     steps, seconds, scores = (np.asarray(v) for v in zip(*curve.points))
@@ -266,7 +289,8 @@ def compare(
 ) -> dict[str, list[dict[str, Any]]]:
     """
     Train each variant on the same env, step budget and seeds; log them into one tensorboard folder
-    (``log_dir/ENV``, runs named after the variant: ``HDCQ_1``, ``DQN_1``, ...), then write
+    (``log_dir/ENV``, runs named after the variant, ``HDCQ_1`` and ``DQN_1``, or with several seeds
+    after variant and seed, ``HDCQ_seed0_1``, ...), then write
     ``out_dir/compare_ENV.png`` (learning curves) and ``out_dir/compare_ENV.md`` (the table).
 
     :return: the runs of each variant (without the models)
@@ -276,8 +300,17 @@ def compare(
     runs: dict[str, list[dict[str, Any]]] = {}
     for variant in variants:
         for seed in seeds:
+            name = variant if len(seeds) == 1 else f"{variant}_seed{seed}"
             run = train_and_evaluate(
-                variant, env_id, timesteps, seed, eval_freq, eval_episodes, log_path, progress_bar=progress_bar
+                variant,
+                env_id,
+                timesteps,
+                seed,
+                eval_freq,
+                eval_episodes,
+                log_path,
+                progress_bar=progress_bar,
+                tb_log_name=name,
             )
             run.pop("model")
             runs.setdefault(variant, []).append(run)

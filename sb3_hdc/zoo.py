@@ -29,6 +29,10 @@ def sample_hdcq_params(trial: Any, n_actions: int, n_envs: int, additional_args:
     rl-zoo3's sampler for HDCQ (``-optimize``): the closed-form step, the hypervector dimension
     and encoder bandwidth, the priority exponent, and DQN's schedule parameters.
 
+    It samples a bandwidth, which the RFF and circular encoders take: use it on ``Box``
+    observations (LiDAR tasks, classic control). rl-zoo3 replaces the config's ``policy_kwargs``
+    with the sampled ones, so a trial runs with the default ``kappa`` and ``history``.
+
     :param trial: the optuna trial
     :return: HDCQ constructor arguments
     """
@@ -90,17 +94,36 @@ def register() -> None:
     hyperparams_opt.HYPERPARAMS_CONVERTER["hdcq"] = convert_hdcq_params
 
 
-def _with_defaults(command: str, arguments: list[str]) -> list[str]:
-    """rl-zoo3 arguments plus our config and env package, unless the user gave their own."""
-    arguments = list(arguments)
-    if command == "train" and not {"-conf", "--conf-file"} & set(arguments):
-        from sb3_hdc.experiment import config_dir
+def _option(arguments: list[str], *names: str) -> str | None:
+    """The value of an option given as ``--name value`` or ``--name=value`` (None if absent)."""
+    for i, argument in enumerate(arguments):
+        for name in names:
+            if argument == name and i + 1 < len(arguments):
+                return arguments[i + 1]
+            if argument.startswith(f"{name}="):
+                return argument.split("=", 1)[1]
+    return None
 
-        algo = arguments[arguments.index("--algo") + 1] if "--algo" in arguments else "ppo"
+
+def _with_defaults(command: str, arguments: list[str]) -> list[str]:
+    """
+    rl-zoo3 arguments plus, unless given: ``-conf zoo_configs/ALGO.yml`` for ``train`` when the
+    algorithm is ours or our file has an entry for the env (otherwise rl-zoo's own configs), and
+    ``--gym-packages envs``.
+    """
+    import yaml
+
+    from sb3_hdc.experiment import config_dir
+
+    arguments = list(arguments)
+    given = {a.split("=", 1)[0] for a in arguments}
+    if command == "train" and not {"-conf", "--conf-file"} & given:
+        algo = _option(arguments, "--algo") or "ppo"
+        env_id = _option(arguments, "--env") or "CartPole-v1"
         config = config_dir() / f"{algo}.yml"
-        if config.exists():
+        if config.exists() and (algo in ALGOS or env_id in (yaml.safe_load(config.read_text()) or {})):
             arguments += ["-conf", str(config)]
-    if "--gym-packages" not in arguments:
+    if "--gym-packages" not in given:
         arguments += ["--gym-packages", "envs"]
     return arguments
 

@@ -113,3 +113,24 @@ def test_bench_lists_the_benchmark_scripts(capsys):
     main(["bench", "list"])
     listing = capsys.readouterr().out
     assert all(name in listing for name in ("latency", "imitation", "train_step"))
+
+
+def test_zoo_defaults_respect_what_the_user_gave():
+    from sb3_hdc.zoo import _with_defaults
+
+    ours = _with_defaults("train", ["--algo", "hdcq", "--env", "CartPole-v1"])
+    assert ours[-4] == "-conf" and ours[-3].endswith("zoo_configs/hdcq.yml") and ours[-2:] == ["--gym-packages", "envs"]
+    # DQN on an env our dqn.yml does not list: rl-zoo's own configs
+    assert "-conf" not in _with_defaults("train", ["--algo=dqn", "--env=LunarLander-v3"])
+    assert "-conf" in _with_defaults("train", ["--algo=dqn", "--env=LidarNav2-v0"])
+    given = _with_defaults("train", ["--algo", "hdcq", "--conf-file=mine.yml", "--gym-packages=mypkg"])
+    assert given == ["--algo", "hdcq", "--conf-file=mine.yml", "--gym-packages=mypkg"]
+
+
+def test_encoder_arguments_an_encoder_does_not_take_are_refused():
+    from gymnasium import spaces
+
+    from sb3_hdc import make_encoder
+
+    with pytest.raises(ValueError, match="DiscreteEncoder does not take \\['bandwidth'\\]"):
+        make_encoder(spaces.Discrete(5), dim=64, bandwidth=2.0)

@@ -8,7 +8,8 @@
 #   0.99 for navigation. Not swept per task (too costly on our 2-core CI machine).
 # - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps.
 # - Acrobot-v1, MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the env (GridNav:
-#   the LiDAR one, shorter) with HDCQ's step and CartPole's encoder settings at dim 4096
+#   the LiDAR one, shorter; Acrobot: one update per 4 steps, not rl-zoo's 4) with HDCQ's step and
+#   CartPole's encoder settings at dim 4096
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled features, since
 #   its value function changes over small velocity differences).
 # `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.

@@ -97,6 +97,11 @@ class HDCImitationPolicy(HDCPolicy):
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         return self.decide(self.encode(observation)).reshape(-1)
 
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(stop_margin=self.stop_margin, negative_action=self.negative_action)
+        return data
+
 
 class HDCImitation(PolicyLearner):
     """
@@ -125,8 +130,9 @@ class HDCImitation(PolicyLearner):
     :param hard_negative_ratio: ``alpha``: hard negatives drawn per epoch, in units of ``N~``
     :param stop_margin: act by :func:`stop_when_unsure` with this margin: choose 'stop' unless the
         best action beats it by ``stop_margin * |its similarity|`` (default 0: the paper's argmax).
-        It applies to prediction and scoring only; training is unchanged. It can be changed after
-        training (``model.stop_margin = 0.3``)
+        The retraining updates do not use it, but the epoch kept is the one with the best validation
+        accuracy when acting by this rule. It can be changed after training (``model.stop_margin =
+        0.3``), which changes how the model acts, not which epoch was kept
     :param similarity_weighted: scale each correction by ``1 - cos(Q, A_true)`` (an OnlineHD-style
         variant; off by default: the paper's rule)
     :param batch_size: samples classified before their corrections are applied
@@ -390,7 +396,8 @@ class HDCImitation(PolicyLearner):
         data, params, _ = load_from_zip_file(path, device=device)
         if data is None or "policy" not in (params or {}):
             raise ValueError(f"{path} is not an HDCImitation model file")
-        settings = {k: data[k] for k in cls._saved_attributes if k not in ("history", "n_epochs")}
+        # settings missing from older files (e.g. stop_margin) take the constructor's defaults
+        settings = {k: data[k] for k in cls._saved_attributes if k not in ("history", "n_epochs") and k in data}
         model = cls(device=device, **settings)
         model.policy.load_state_dict(params["policy"])
         model.history, model.n_epochs = data.get("history", []), data.get("n_epochs", 0)
