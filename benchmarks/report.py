@@ -230,13 +230,13 @@ def rl_checks(grouped: dict) -> list[str]:
         n = min(len(r["scores"]) for r in hdcq)  # runs of one budget have equal curves; mixed --resume runs may not
         curve = np.mean([r["scores"][:n] for r in hdcq], axis=0)
         reached = np.flatnonzero(curve >= dqn_final)
-        steps = f"{hdcq[0]['steps'][reached[0]]:,} steps" if reached.size else "never"
+        steps = f"after {hdcq[0]['steps'][reached[0]]:,} steps" if reached.size else "never"
         clock = np.mean([r["train_seconds_total"] for r in dqn]) / np.mean([r["train_seconds_total"] for r in hdcq])
         verdict = "met" if hdcq_final >= dqn_final and clock >= 5 else "MISSED"
-        ahead = "HDCQ ahead" if hdcq_final >= dqn_final else "HDCQ behind"
+        ahead = "HDCQ ahead" if hdcq_final > dqn_final else "level" if hdcq_final == dqn_final else "HDCQ behind"
         lines.append(
             f"{task}: HDCQ final {hdcq_final:.2f} vs DQN {dqn_final:.2f} ({ahead}); "
-            f"HDCQ's mean curve reaches DQN's final score after {steps} of {hdcq[0]['steps'][-1]:,}; "
+            f"HDCQ's mean curve reaches DQN's final score {steps} (of {hdcq[0]['steps'][-1]:,}); "
             f"training wall-clock DQN / HDCQ = {clock:.1f}x (target: final >= DQN and >= 5x: {verdict})"
         )
         if "HDCQ-uniform" in variants:
@@ -287,22 +287,27 @@ def fig_maps(maps: dict, budget: dict, figures: Path) -> None:
     plt.close(figure)
 
 
+def git_commit() -> str:
+    """The checkout's commit (with ``+changes`` when tracked files differ from it)."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True, text=True
+        )
+    except OSError:
+        return "unknown"
+    return (commit.strip() or "unknown") + ("+changes" if dirty.stdout.strip() else "")
+
+
 def machine() -> str:
     import gymnasium
     import pymunk
     import stable_baselines3
 
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
-        ).stdout.strip()
-    except OSError:
-        commit = ""
     return (
         f"{platform.platform()}, {os.cpu_count()} CPUs ({platform.processor() or platform.machine()}), no GPU used; "
         f"Python {platform.python_version()}, torch {th.__version__}, stable-baselines3 {stable_baselines3.__version__}, "
-        f"gymnasium {gymnasium.__version__}, pymunk {pymunk.version}, numpy {np.__version__}; "
-        f"sb3-hdc commit {commit or 'unknown'}"
+        f"gymnasium {gymnasium.__version__}, pymunk {pymunk.version}, numpy {np.__version__}"
     )
 
 
@@ -312,7 +317,8 @@ def provenance(part: dict) -> str:
     minutes = made.get("minutes", float("nan"))
     return (
         f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, seeds {made.get('seeds', '?')}, "
-        f"{made.get('workers', '?')} worker processes) on {made.get('date', '?')} in {minutes:.0f} min; machine as above.*"
+        f"{made.get('workers', '?')} worker processes, sb3-hdc commit {made.get('commit', '?')}) on {made.get('date', '?')} "
+        f"in {minutes:.0f} min; machine as above.*"
     )
 
 
@@ -462,6 +468,7 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from il, rl, efficiency, maps, classic")
     command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    commit = git_commit()
     parts: dict = {}
     for name in ("il", "rl", "efficiency", "maps", "classic"):
         saved = store / f"{name}.json"
@@ -488,6 +495,7 @@ def main(argv: list[str] | None = None) -> None:
             "budget": args.budget,
             "seeds": list(range(budget["seeds"])),
             "workers": args.workers,
+            "commit": commit,
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "minutes": (time.perf_counter() - start) / 60,
         }

@@ -386,7 +386,7 @@ def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str) -> None:
     axis.scatter(gx[stop], gy[stop], marker="o", s=6, color="tab:red")
     moving = actions > 0
     angle = np.deg2rad((actions[moving] - 1) * 45.0)
-    step = 0.4 * (xs[1] - xs[0] if len(xs) > 1 else 1.0)
+    step = 0.8 * (xs[1] - xs[0] if len(xs) > 1 else 1.0)
     axis.quiver(
         gx[moving], gy[moving], np.cos(angle) * step, np.sin(angle) * step, angles="xy", scale_units="xy", scale=1, width=0.004
     )
