@@ -27,8 +27,7 @@ from common import RESULTS, save_result
 
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
-from sb3_hdc.imitation import accuracy, closed_loop_score, negative_aware_accuracy
-from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+from sb3_hdc.imitation import held_out_scores
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -68,15 +67,8 @@ def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int, clo
         model = SinglePassHDC(env_id, seed=seed).learn(data, seed=seed)
         time_to_final = time.perf_counter() - start
     train_seconds = time.perf_counter() - start
-    demos = as_demonstrations(data, model.observation_space, model.action_space)
-    _, val = split_episodes(demos, 0.1, np.random.default_rng(seed))
-    predicted = model.predict(demos.observations[val])[0]
-    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=10_000 + seed)
     return {
-        "negative_aware_accuracy": negative_aware_accuracy(demos.actions[val], predicted, negative),
-        "accuracy": accuracy(demos.actions[val], predicted),
-        "closed_loop_score": closed["score"],
-        "closed_loop_success": closed["success_rate"],
+        **held_out_scores(model, data, env_id, seed, negative, closed_loop_episodes),
         "train_seconds": train_seconds,
         "seconds_to_final_validation_accuracy": time_to_final,
     }

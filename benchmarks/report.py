@@ -219,6 +219,16 @@ def fig_rl(grouped: dict, figures: Path, name: str) -> None:
     plt.close(figure)
 
 
+def budget_of(part: dict) -> dict:
+    """The budget a saved part was made with."""
+    return BUDGETS[part.get("made_by", {}).get("budget", "short")]
+
+
+def mean_of(runs: list[dict], key: str) -> float:
+    """Mean of one figure over the seeds' runs."""
+    return float(np.mean([run[key] for run in runs]))
+
+
 def rl_checks(grouped: dict) -> list[str]:
     """The issue's RL targets per task, met or missed."""
     lines = []
@@ -226,12 +236,12 @@ def rl_checks(grouped: dict) -> list[str]:
         if "HDCQ" not in variants or "DQN" not in variants:
             continue
         hdcq, dqn = variants["HDCQ"], variants["DQN"]
-        hdcq_final, dqn_final = np.mean([r["final_score"] for r in hdcq]), np.mean([r["final_score"] for r in dqn])
+        hdcq_final, dqn_final = mean_of(hdcq, "final_score"), mean_of(dqn, "final_score")
         n = min(len(r["scores"]) for r in hdcq)  # runs of one budget have equal curves; mixed --resume runs may not
         curve = np.mean([r["scores"][:n] for r in hdcq], axis=0)
         reached = np.flatnonzero(curve >= dqn_final)
         steps = f"after {hdcq[0]['steps'][reached[0]]:,} steps" if reached.size else "never"
-        clock = np.mean([r["train_seconds_total"] for r in dqn]) / np.mean([r["train_seconds_total"] for r in hdcq])
+        clock = mean_of(dqn, "train_seconds_total") / mean_of(hdcq, "train_seconds_total")
         verdict = "met" if hdcq_final >= dqn_final and clock >= 5 else "MISSED"
         ahead = "HDCQ ahead" if hdcq_final > dqn_final else "level" if hdcq_final == dqn_final else "HDCQ behind"
         lines.append(
@@ -242,7 +252,7 @@ def rl_checks(grouped: dict) -> list[str]:
         if "HDCQ-uniform" in variants:
             uniform = variants["HDCQ-uniform"]
             area = np.mean([np.mean(r["scores"]) for r in hdcq]), np.mean([np.mean(r["scores"]) for r in uniform])
-            final_uniform = np.mean([r["final_score"] for r in uniform])
+            final_uniform = mean_of(uniform, "final_score")
             lines.append(
                 f"{task}: prioritized vs uniform replay: mean score over training {area[0]:.2f} vs {area[1]:.2f}, "
                 f"final {hdcq_final:.2f} vs {final_uniform:.2f} ({'PER ahead' if area[0] > area[1] else 'PER not ahead'})"
@@ -357,7 +367,7 @@ def write_report(parts: dict, out: Path) -> Path:
         ]
     if "rl" in parts:
         grouped = group(parts["rl"]["runs"])
-        budget = BUDGETS[parts["rl"].get("made_by", {}).get("budget", "short")]
+        budget = budget_of(parts["rl"])
         fig_rl(grouped, figures, "fig5b_rl.png")
         text += [
             "## Reinforcement learning on the LiDAR tasks (Fig. 5b)",
@@ -403,7 +413,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
         ]
     if "maps" in parts:
-        budget = BUDGETS[parts["maps"].get("made_by", {}).get("budget", "short")]
+        budget = budget_of(parts["maps"])
         fig_maps(parts["maps"]["maps"], budget, figures)
         text += [
             "## Policy maps on NAV1 and NAV2 (Fig. 6b-e)",
@@ -419,7 +429,7 @@ def write_report(parts: dict, out: Path) -> Path:
         ]
     if "classic" in parts:
         grouped = group(parts["classic"]["runs"])
-        budget = BUDGETS[parts["classic"].get("made_by", {}).get("budget", "short")]
+        budget = budget_of(parts["classic"])
         fig_rl(grouped, figures, "classic_control.png")
         text += [
             "## Classic control",
@@ -438,10 +448,8 @@ def write_report(parts: dict, out: Path) -> Path:
             text += [summary_table(variants, task)]
         for task, variants in grouped.items():
             if {"HDCQ", "DQN"} <= set(variants):
-                h, d = (np.mean([r["final_score"] for r in variants[v]]) for v in ("HDCQ", "DQN"))
-                clock = np.mean([r["train_seconds_total"] for r in variants["DQN"]]) / np.mean(
-                    [r["train_seconds_total"] for r in variants["HDCQ"]]
-                )
+                h, d = mean_of(variants["HDCQ"], "final_score"), mean_of(variants["DQN"], "final_score")
+                clock = mean_of(variants["DQN"], "train_seconds_total") / mean_of(variants["HDCQ"], "train_seconds_total")
                 text.append(
                     f"- {task}: HDCQ {h:.1f} vs DQN {d:.1f} ({'HDCQ ahead or level' if h >= d else 'HDCQ behind'}), "
                     f"wall-clock DQN / HDCQ = {clock:.2f}x"

@@ -45,8 +45,7 @@ def _train(args: argparse.Namespace) -> None:
 
 def _imitate(args: argparse.Namespace) -> None:
     from envs import demonstrations
-    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, accuracy, closed_loop_score, negative_aware_accuracy
-    from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, held_out_scores
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -66,13 +65,10 @@ def _imitate(args: argparse.Namespace) -> None:
         else:
             learner.learn(demo_path, progress_bar=True)
             learner.policy.save(str(out / f"bc_{args.env}.zip"))
-        demos = as_demonstrations(data, learner.observation_space, learner.action_space)
-        _, val = split_episodes(demos, 0.1, np.random.default_rng(args.seed))
-        predicted = learner.predict(demos.observations[val])[0]
-        closed = closed_loop_score(learner, args.env, n_episodes=args.eval_episodes, seed=10_000 + args.seed)
+        scores = held_out_scores(learner, data, args.env, args.seed, negative, args.eval_episodes)
         print(
-            f"| {name} | {100 * negative_aware_accuracy(demos.actions[val], predicted, negative):.1f} | "
-            f"{100 * accuracy(demos.actions[val], predicted):.1f} | {closed['score']:.1f} | {learner.train_seconds:.1f} |",
+            f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "
+            f"{scores['closed_loop_score']:.1f} | {learner.train_seconds:.1f} |",
             flush=True,
         )
     print(f"models saved in {out}/ (HDC-IL: HDCImitation.load; BC: BCPolicy.load)")

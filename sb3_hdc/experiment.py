@@ -23,8 +23,9 @@ from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc.buffers import HDCReplayBuffer
 from sb3_hdc.hdcq import HDCQ
+from sb3_hdc.imitation import metrics
 
-SURVIVAL_TASKS = frozenset({"LidarEnv", "LidarAvoid-v0", "LidarTrack-v0"})
+SURVIVAL_TASKS = frozenset({*metrics.SURVIVAL_TASKS, "LidarEnv"})  # LidarEnv's default task is obstacle avoidance
 # keys of an rl-zoo entry that rl-zoo3 handles itself (wrappers, vectorisation): run those with python -m sb3_hdc.zoo
 ZOO_ONLY_KEYS = (
     "n_envs",

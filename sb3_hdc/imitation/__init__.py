@@ -7,7 +7,13 @@ from sb3_hdc.imitation.hdc_imitation import (
     hard_negatives,
     stop_when_unsure,
 )
-from sb3_hdc.imitation.metrics import accuracy, closed_loop_score, confusion_matrix, negative_aware_accuracy
+from sb3_hdc.imitation.metrics import (
+    accuracy,
+    closed_loop_score,
+    confusion_matrix,
+    held_out_scores,
+    negative_aware_accuracy,
+)
 
 __all__ = [
     "BehaviorCloning",
@@ -21,6 +27,7 @@ __all__ = [
     "confusion_matrix",
     "hard_negative_weights",
     "hard_negatives",
+    "held_out_scores",
     "negative_aware_accuracy",
     "stop_when_unsure",
 ]

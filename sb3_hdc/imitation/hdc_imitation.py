@@ -168,8 +168,6 @@ class HDCImitation(PolicyLearner):
             raise ValueError(f"negative_action must be an action in [0, {action_space.n - 1}] or None, got {negative_action}")
         if not 0 <= validation_fraction < 1:
             raise ValueError(f"validation_fraction must be in [0, 1), got {validation_fraction}")
-        if not (np.isfinite(stop_margin) and stop_margin >= 0):
-            raise ValueError(f"stop_margin must be a finite number >= 0, got {stop_margin}")
         self.observation_space, self.action_space = observation_space, action_space
         self.learning_rate, self.negative_action = learning_rate, negative_action
         self.hard_negative_mining = hard_negative_mining and negative_action is not None
@@ -182,10 +180,10 @@ class HDCImitation(PolicyLearner):
             observation_space,
             action_space,
             lambda _: learning_rate,
-            stop_margin=stop_margin,
             negative_action=negative_action,
             **self.policy_kwargs,
         ).to(self.device)
+        self.stop_margin = stop_margin  # checked by the setter
         self.history: list[dict[str, float]] = []
         self.n_epochs = 0
 

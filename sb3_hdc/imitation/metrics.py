@@ -48,6 +48,38 @@ def confusion_matrix(labels: np.ndarray, predictions: np.ndarray, n_actions: int
 SURVIVAL_TASKS = ("LidarAvoid-v0", "LidarTrack-v0")
 
 
+def held_out_scores(
+    model: Any,
+    demonstrations: Any,
+    env_id: str,
+    seed: int,
+    negative: int | None = 0,
+    closed_loop_episodes: int = 3,
+    validation_fraction: float = 0.1,
+) -> dict[str, float]:
+    """
+    What the imitation comparisons report for a trained learner: negative-aware and plain accuracy on
+    the episodes its seed held out (the learners' own split), and the closed-loop score.
+
+    :param model: a trained learner (``observation_space``, ``action_space``, ``predict``)
+    :param demonstrations: what the learner was trained on (as :func:`~sb3_hdc.imitation.data.as_demonstrations` takes)
+    :param env_id: the env for the closed-loop episodes (seeds from ``10_000 + seed``)
+    :param seed: the learner's seed (gives its split)
+    """
+    from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+
+    data = as_demonstrations(demonstrations, model.observation_space, model.action_space)
+    _, val = split_episodes(data, validation_fraction, np.random.default_rng(seed))
+    predicted = model.predict(data.observations[val])[0]
+    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=10_000 + seed)
+    return {
+        "negative_aware_accuracy": negative_aware_accuracy(data.actions[val], predicted, negative),
+        "accuracy": accuracy(data.actions[val], predicted),
+        "closed_loop_score": closed["score"],
+        "closed_loop_success": closed["success_rate"],
+    }
+
+
 def closed_loop_score(
     model: Any, env_id: str, n_episodes: int = 5, seed: int = 10_000, env_kwargs: dict | None = None
 ) -> dict[str, float]:
