@@ -42,11 +42,12 @@ class HDCReplayBufferSamples(NamedTuple):
 
 
 class _EnvCache(NamedTuple):
-    """The last next-observation stored for one env, its frame serials and frame hypervectors."""
+    """The last next-observation stored for one env: its frames, their serials and hypervectors, and its unscaled bundle."""
 
     next_frames_raw: np.ndarray
     next_serials: np.ndarray
     next_frame_hvs: th.Tensor
+    next_sum: th.Tensor
 
 
 class HDCReplayBuffer(ReplayBuffer):
@@ -239,22 +240,32 @@ class HDCReplayBuffer(ReplayBuffer):
             hvs = th.stack([s[2] if s[0] == "old" else new_hvs[s[1]] for s in slots])
             return serials, hvs
 
-        obs_hvs, next_hvs = [], []
+        obs_sums, next_sums = [], []
         for env in range(self.n_envs):
             obs_serials, obs_hv = resolve(obs_slots[env])
             next_serials, next_hv = resolve(next_slots[env])
+            cache = self._env_cache[env]
+            # unscaled bundles, reusing the previous step's: E_t is the last E_(t+1), and E_(t+1) slides from it
+            if cache is not None and np.array_equal(obs_serials, cache.next_serials):
+                obs_sum = cache.next_sum
+            else:
+                obs_sum = encoder.temporal_sum(obs_hv[None])[0]
+            if encoder.history > 1 and np.array_equal(next_serials[1:], obs_serials[:-1]):
+                next_sum = encoder.slide(obs_sum[None], next_hv[:1], obs_hv[-1:])[0]
+            else:
+                next_sum = encoder.temporal_sum(next_hv[None])[0]
             self.obs_serials[self.pos, env] = obs_serials
             self.next_serials[self.pos, env] = next_serials
-            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_serials, next_hv)
-            obs_hvs.append(obs_hv)
-            next_hvs.append(next_hv)
+            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_serials, next_hv, next_sum)
+            obs_sums.append(obs_sum)
+            next_sums.append(next_sum)
 
         self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
         self.rewards[self.pos] = np.asarray(reward)
         self.dones[self.pos] = np.asarray(done)
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        self._on_add(self.pos, encoder.bundle(th.stack(obs_hvs)), encoder.bundle(th.stack(next_hvs)))
+        self._on_add(self.pos, th.stack(obs_sums) * encoder.scale, th.stack(next_sums) * encoder.scale)
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True
@@ -266,6 +277,24 @@ class HDCReplayBuffer(ReplayBuffer):
     def reset(self) -> None:
         super().reset()
         self._env_cache = [None] * self.n_envs
+
+    def last_encoding(self, env: int, observation: np.ndarray) -> th.Tensor | None:
+        """
+        The encoding ``E`` of env ``env``'s last stored next-observation if ``observation`` is that
+        observation (the usual case during a rollout: the agent acts on the observation it just
+        stored), else ``None``. It lets HDCQ choose an action without encoding the scans again.
+
+        :param env: env index
+        :param observation: one observation, ``obs_shape``
+        :return: ``(D,)`` on the encoder's device, or ``None``
+        """
+        cache = self._env_cache[env]
+        if cache is None or self.encoder is None:
+            return None
+        frames = self._frames_of(np.asarray(observation).reshape(1, *self.obs_shape))[0]
+        if not np.array_equal(frames, cache.next_frames_raw):
+            return None
+        return cache.next_sum * self.encoder.scale
 
     # --- sampling ------------------------------------------------------------------------------
 

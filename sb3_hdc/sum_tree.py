@@ -50,6 +50,13 @@ class SumTree:
             raise IndexError(f"SumTree indices must be in [0, {self.capacity}), got [{indices.min()}, {indices.max()}]")
         if not np.all(np.isfinite(priorities)) or priorities.min() < 0:
             raise ValueError("Priorities must be finite and non-negative")
+        if indices.size == 1:  # one new transition per env step: plain scalar walk up the tree
+            node, tree = int(indices[0]) + self.size, self.nodes
+            tree[node] = priorities[0]
+            for _ in range(self.depth):
+                node >>= 1
+                tree[node] = tree[2 * node] + tree[2 * node + 1]
+            return
         nodes = indices + self.size
         self.nodes[nodes] = priorities
         for _ in range(self.depth):

@@ -162,3 +162,46 @@ def _save(model, tmp_path):
     path = tmp_path / "model.zip"
     model.save(path)
     return path
+
+
+def test_surprise_at_insertion_uses_the_exact_encodings():
+    # the add path slides E_(t+1) from E_t; the surprise it sees must be that of the full encodings
+    seen = []
+
+    def surprise(encodings, actions, rewards, dones, next_encodings):
+        seen.append((encodings.clone(), next_encodings.clone()))
+        return th.zeros(len(encodings))
+
+    buffer, encoder, raw = filled_buffer(PrioritizedHDCReplayBuffer, n_envs=2, size=80, n_steps=1)
+    buffer.attach(encoder, surprise)
+    rng = np.random.default_rng(5)
+    stream = list(stacked_stream(rng, 30, 2, (5, 2)))
+    for obs, next_obs, dones in stream:
+        buffer.add(obs, next_obs, np.zeros((2, 1)), np.zeros(2), dones, [{}, {}])
+    for (obs, next_obs, _), (encodings, next_encodings) in zip(stream, seen):
+        assert th.allclose(encodings, encoder(th.as_tensor(obs)), atol=1e-6)
+        assert th.allclose(next_encodings, encoder(th.as_tensor(next_obs)), atol=1e-6)
+
+
+def test_last_encoding_is_that_of_the_last_next_observation():
+    buffer, encoder, raw = filled_buffer(n_envs=2, size=80, n_steps=20)
+    last_next = raw[-1][1]
+    for env in range(2):
+        cached = buffer.last_encoding(env, last_next[env])
+        assert cached is not None
+        assert th.allclose(cached, encoder(th.as_tensor(last_next[env][None]))[0], atol=1e-6)
+        assert buffer.last_encoding(env, last_next[env] + 0.5) is None  # another observation: not cached
+    buffer.reset()
+    assert buffer.last_encoding(0, last_next[0]) is None
+
+
+def test_sum_tree_single_updates_match_batched_updates():
+    rng = np.random.default_rng(0)
+    one_by_one, batched = SumTree(37), SumTree(37)
+    indices, priorities = rng.integers(0, 37, 200), rng.uniform(0, 3, 200)
+    for i, p in zip(indices, priorities):
+        one_by_one.update(np.array([i]), np.array([p]))
+    batched.update(indices, priorities)
+    assert np.allclose(one_by_one.nodes, batched.nodes)
+    with pytest.raises(IndexError):
+        one_by_one.update(np.array([37]), np.array([1.0]))

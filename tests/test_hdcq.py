@@ -258,3 +258,14 @@ def test_cuda_device():
     assert model.policy.device.type == "cuda"
     model.learn(40)
     assert model.policy.action_hypervectors.is_cuda
+
+
+def test_rollout_actions_from_the_buffer_cache_equal_predict():
+    model = small_model(learning_starts=10, seed=2)
+    model.learn(80)
+    assert model.replay_buffer.last_encoding(0, model._last_obs[0]) is not None  # the cache is used
+    greedy = model._greedy_rollout_actions(model._last_obs)
+    assert np.array_equal(greedy, model.predict(model._last_obs, deterministic=True)[0])
+    # an observation the buffer has not seen is encoded in full
+    other = np.stack([StubLidarEnv().reset(seed=9)[0]])
+    assert np.array_equal(model._greedy_rollout_actions(other), model.predict(other, deterministic=True)[0])

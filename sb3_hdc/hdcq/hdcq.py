@@ -5,6 +5,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
@@ -246,6 +247,38 @@ class HDCQ(OffPolicyAlgorithm):
         self.logger.record("train/action_hv_norm", float(action_hypervectors.norm(dim=1).mean()))
         if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
             self.logger.record("train/importance_exponent", self.replay_buffer.importance_exponent)
+
+    def _sample_action(
+        self,
+        learning_starts: int,
+        action_noise: ActionNoise | None = None,
+        n_envs: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Epsilon-greedy action for the rollout, as :meth:`predict` gives it, but the greedy action
+        comes from the encoding the HDC buffer has just made of ``self._last_obs`` (it was the
+        next observation of the transition stored last), so the scans are not encoded twice.
+        """
+        if self.num_timesteps < learning_starts or not isinstance(self.replay_buffer, HDCReplayBuffer):
+            return super()._sample_action(learning_starts, action_noise, n_envs)
+        assert self._last_obs is not None, "self._last_obs was not set"
+        if np.random.rand() < self.exploration_rate:
+            action = np.array([self.action_space.sample() for _ in range(n_envs)])
+        else:
+            action = self._greedy_rollout_actions(np.asarray(self._last_obs))
+        return action, action
+
+    @th.no_grad()
+    def _greedy_rollout_actions(self, observations: np.ndarray) -> np.ndarray:
+        """Greedy actions for the envs' current observations, encoding only those the buffer has not."""
+        assert isinstance(self.replay_buffer, HDCReplayBuffer)
+        cached = [self.replay_buffer.last_encoding(env, observations[env]) for env in range(len(observations))]
+        missing = [env for env, encoding in enumerate(cached) if encoding is None]
+        if missing:
+            obs_tensor, _ = self.policy.obs_to_tensor(observations[missing])
+            for env, encoding in zip(missing, self.policy.encode(obs_tensor)):  # type: ignore[arg-type]
+                cached[env] = encoding
+        return self.policy.q_values(th.stack(cached)).argmax(dim=1).cpu().numpy()  # type: ignore[arg-type]
 
     def predict(
         self,
