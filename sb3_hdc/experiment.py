@@ -7,8 +7,10 @@ The score of an episode is the number of steps survived on the survival tasks (o
 and tracking, as in the paper) and the return elsewhere.
 """
 
+import importlib
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +34,6 @@ ZOO_ONLY_KEYS = (
     "normalize",
     "normalize_kwargs",
     "frame_stack",
-    "env_wrapper",
     "callback",
     "vec_env_wrapper",
     "env_kwargs",
@@ -73,6 +74,7 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
     entry = dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
     n_timesteps = entry.pop("n_timesteps", None)
     policy = entry.pop("policy", None)
+    entry.pop("env_wrapper", None)  # see load_env_wrapper
     zoo_only = sorted(set(entry) & set(ZOO_ONLY_KEYS))
     if zoo_only:
         raise ValueError(
@@ -84,6 +86,45 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
     if isinstance(entry.get("train_freq"), list):
         entry["train_freq"] = tuple(entry["train_freq"])  # e.g. [1, "episode"], as rl-zoo does
     return (int(n_timesteps) if n_timesteps is not None else None), policy, entry
+
+
+def load_env_wrapper(algo: str, env_id: str) -> Callable[[gym.Env], gym.Env] | None:
+    """
+    The ``env_wrapper`` of the ``zoo_configs/ALGO.yml`` entry for an env id, in rl-zoo's format (a
+    ``"module.Class"`` string, or a list of them or of ``{"module.Class": kwargs}``), as one function
+    ``env -> wrapped env`` (the first listed is innermost, as in rl-zoo); ``None`` without one.
+    """
+    path = config_dir() / f"{algo}.yml"
+    entry = (yaml.safe_load(path.read_text()) or {}).get(env_id, {}) if path.exists() else {}
+    spec = entry.get("env_wrapper")
+    if spec is None:
+        return None
+    wrappers = []
+    for item in spec if isinstance(spec, list) else [spec]:
+        name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
+        module_name, _, class_name = str(name).rpartition(".")
+        try:
+            wrapper_class = getattr(importlib.import_module(module_name), class_name)
+        except (ImportError, AttributeError, ValueError) as error:
+            raise ValueError(f"{path.name}'s {env_id} entry names env_wrapper {name!r}, which cannot be imported") from error
+        wrappers.append((wrapper_class, dict(kwargs or {})))
+
+    def wrap(env: gym.Env) -> gym.Env:
+        for wrapper_class, kwargs in wrappers:
+            env = wrapper_class(env, **kwargs)
+        return env
+
+    return wrap
+
+
+def make_training_env(algo: str, env_id: str) -> gym.Env | str:
+    """
+    The env a model of ``algo`` trains on: the env id itself, or, where the config names an
+    ``env_wrapper``, ``wrapper(Monitor(gym.make(env_id)))`` (Monitor innermost, as SB3's
+    ``make_vec_env`` does, so that logged episode returns stay the task's own).
+    """
+    wrap = load_env_wrapper(algo, env_id)
+    return env_id if wrap is None else wrap(Monitor(gym.make(env_id)))
 
 
 def make_model(
@@ -104,6 +145,8 @@ def make_model(
     hyperparameters.update(extra)
     hyperparameters.update(overrides)
     policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
+    if isinstance(env, str):
+        env = make_training_env(algo, env)
     return ALGORITHMS[algo](policy, env, seed=seed, tensorboard_log=tensorboard_log, **hyperparameters)
 
 

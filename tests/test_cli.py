@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import HDCQ
 from sb3_hdc.cli import load_model, main
@@ -134,3 +135,24 @@ def test_encoder_arguments_an_encoder_does_not_take_are_refused():
 
     with pytest.raises(ValueError, match="DiscreteEncoder does not take \\['bandwidth'\\]"):
         make_encoder(spaces.Discrete(5), dim=64, bandwidth=2.0)
+
+
+def test_navigation_configs_train_through_progress_shaping():
+    from envs.shaping import ProgressShaping
+    from sb3_hdc.experiment import load_env_wrapper, make_model
+
+    assert load_env_wrapper("hdcq", "LidarAvoid-v0") is None
+    for variant in ("HDCQ", "DQN"):
+        model = make_model(variant, "LidarNav1-v0", seed=0, learning_starts=10, buffer_size=100)
+        env = model.get_env().envs[0]
+        assert isinstance(env, ProgressShaping) and env.gamma == model.gamma
+        assert isinstance(env.env, Monitor)  # Monitor inside: logged returns are the task's
+
+
+def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
+    from sb3_hdc.experiment import load_env_wrapper
+
+    (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  env_wrapper: envs.shaping.NoSuchWrapper\n")
+    monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))
+    with pytest.raises(ValueError, match="NoSuchWrapper"):
+        load_env_wrapper("hdcq", "LidarNav1-v0")

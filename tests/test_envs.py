@@ -290,3 +290,36 @@ def test_render_human_on_a_dummy_display():
     assert env.render() is None
     env.step(0)
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["LidarNav1-v0", "LidarNav2-v0"])
+def test_progress_shaping_adds_the_potential_difference(env_id):
+    from envs.shaping import ProgressShaping
+
+    gamma, coef = 0.9, 2.0
+    shaped = ProgressShaping(gym.make(env_id), coef=coef, gamma=gamma)
+    shaped.reset(seed=3)
+    task = shaped.unwrapped
+    expert = make_expert(shaped, seed=0)
+    for _ in range(60):
+        target = np.array(task.checkpoints[min(task.next_checkpoint, len(task.checkpoints) - 1)])
+        before = -coef * np.hypot(*(np.asarray(task.robot.position) - target))
+        _, reward, terminated, truncated, info = shaped.step(expert.act())
+        after = 0.0 if terminated else -coef * np.hypot(*(np.asarray(task.robot.position) - target))
+        assert reward == pytest.approx(info["task_reward"] + gamma * after - before)
+        if terminated or truncated:
+            break
+    assert task.next_checkpoint >= 1  # the expert got to a checkpoint, and was rewarded for closing in on it
+
+
+def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
+    from envs.shaping import ProgressShaping
+
+    with pytest.raises(ValueError, match="checkpoint task"):
+        ProgressShaping(gym.make("GridNav-v0"))
+    with pytest.raises(ValueError, match="checkpoint task"):
+        ProgressShaping(gym.make("LidarAvoid-v0")).reset(seed=0)
+    with pytest.raises(ValueError, match="coef"):
+        ProgressShaping(gym.make("LidarNav1-v0"), coef=float("nan"))
+    with pytest.raises(ValueError, match="gamma"):
+        ProgressShaping(gym.make("LidarNav1-v0"), gamma=0.0)

@@ -2,7 +2,8 @@
 # - classic control: rl-zoo3's tuned hyperparameters (its hyperparams/dqn.yml), copied unchanged.
 # - LiDAR tasks and GridNav: DQN with the paper's DNN (3 fully connected layers of 512) on the same
 #   schedule as zoo_configs/hdcq.yml, so the comparison changes only the Q-function; lr 1e-4 is
-#   SB3's DQN default (not swept).
+#   SB3's DQN default (not swept). The navigation entries train through the same progress shaping
+#   wrapper as hdcq.yml's.
 
 CartPole-v1:
   n_timesteps: !!float 5e4
@@ -86,8 +87,18 @@ LidarNav1-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
+  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  env_wrapper:
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99
 
 LidarNav2-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
+  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  env_wrapper:
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99

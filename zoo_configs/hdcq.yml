@@ -12,6 +12,9 @@
 #   CartPole's encoder settings at dim 4096
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled features, since
 #   its value function changes over small velocity differences).
+# - LidarNav1-v0, LidarNav2-v0: trained through envs.shaping.ProgressShaping (potential-based, 5 per
+#   metre towards the next checkpoint; 0.5 and 2 were too weak in a 20k-step probe on NAV1), in both
+#   files; the experiments score on the task's own reward.
 # `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
 
 CartPole-v1:
@@ -89,8 +92,18 @@ LidarNav1-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
+  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  env_wrapper:
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99
 
 LidarNav2-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
+  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  env_wrapper:
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99
