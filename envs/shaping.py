@@ -9,9 +9,12 @@ there: on our step budgets neither HDCQ nor DQN saw enough checkpoint rewards to
     r'_t = r_t + gamma * Phi(s_(t+1)) - Phi(s_t),        Phi(s) = -coef * |robot(s) - c_t|
 
 with ``c_t`` the checkpoint the robot is heading for when it acts (kept for the whole step, so
-passing a checkpoint does not make ``Phi`` jump) and ``Phi = 0`` after termination. A potential-based
-term leaves the optimal policies of the task unchanged; it only tells the learner, every step,
-whether it got closer. With ``gamma`` equal to the learner's discount the guarantee is exact.
+passing a checkpoint does not make ``Phi`` jump). Summed over an episode the added terms telescope
+to ``gamma^T Phi(s_T) - Phi(s_0)``: the shaped return is the task's, less the start's distance, plus
+a term for how close the last state is to its checkpoint. Ng et al. set ``Phi = 0`` at termination,
+which makes the policies exactly invariant; we keep ``Phi`` there, because with ``Phi = 0`` a
+collision far from the checkpoint pays ``coef * distance`` at once, and in a probe on NAV2 HDCQ
+learned to crash. So ending an episode by a collision costs its distance too.
 
 The task's own reward stays in ``info["task_reward"]``. Put :class:`~stable_baselines3.common.monitor.Monitor`
 inside this wrapper (as SB3's ``make_vec_env`` and rl-zoo's ``env_wrapper`` do) and the logged
@@ -68,6 +71,6 @@ class ProgressShaping(gym.Wrapper):
         checkpoint = np.array(task.checkpoints[min(task.next_checkpoint, len(task.checkpoints) - 1)])
         before = self.potential(checkpoint)
         observation, reward, terminated, truncated, info = self.env.step(action)
-        after = 0.0 if terminated else self.potential(checkpoint)
+        after = self.potential(checkpoint)
         info["task_reward"] = reward
         return observation, float(reward) + self.gamma * after - before, terminated, truncated, info

@@ -305,7 +305,7 @@ def test_progress_shaping_adds_the_potential_difference(env_id):
         target = np.array(task.checkpoints[min(task.next_checkpoint, len(task.checkpoints) - 1)])
         before = -coef * np.hypot(*(np.asarray(task.robot.position) - target))
         _, reward, terminated, truncated, info = shaped.step(expert.act())
-        after = 0.0 if terminated else -coef * np.hypot(*(np.asarray(task.robot.position) - target))
+        after = -coef * np.hypot(*(np.asarray(task.robot.position) - target))
         assert reward == pytest.approx(info["task_reward"] + gamma * after - before)
         if terminated or truncated:
             break
