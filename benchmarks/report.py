@@ -7,9 +7,10 @@ figures, every number from runs made by this script.
     sb3-hdc bench report --parts rl,maps --resume     # redo some parts, reuse the others' results
 
 Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ, HDCQ without prioritized
-replay, DQN with the paper's 3x512 MLP on AVO, TRA, NAV1, NAV2), ``efficiency`` (Fig. 5c: IL
-training time, RL minibatch update time, decision latency), ``maps`` (Fig. 6b-e: NAV1 and NAV2
-policy maps of HDCQ with and without PER after several budgets; needs ``rl``), ``classic``
+replay, DQN with the paper's 3x512 MLP on AVO, TRA, NAV1, NAV2 on a fixed map and on a new map
+each episode), ``efficiency`` (Fig. 5c: IL training time, RL minibatch update time, decision
+latency), ``maps`` (Fig. 6b-e: NAV1 and fixed-map NAV2 policy maps of HDCQ with and without PER
+after several budgets; needs ``rl``), ``classic``
 (CartPole-v1, Acrobot-v1, MountainCar-v0 at rl-zoo's step budgets). Each part's raw results go to
 ``OUT/results/report/PART.json`` (``--resume`` reuses them).
 """
@@ -40,7 +41,8 @@ from sb3_hdc.experiment import plot_learning_curves, plot_policy_map, policy_map
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-LIDAR_RL_TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
+# NAV2 twice: on one fixed map (the paper's robot had one room) and on a new map each episode
+LIDAR_RL_TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2Fixed-v0", "LidarNav2-v0"]
 RL_VARIANTS = ["HDCQ", "HDCQ-uniform", "DQN"]
 RL_EVALUATIONS = 10  # points per learning curve
 ZOO_BUDGETS = {"CartPole-v1": 50_000, "Acrobot-v1": 100_000, "MountainCar-v0": 120_000}  # rl-zoo's n_timesteps
@@ -68,9 +70,15 @@ BUDGETS = {
         il_epochs=20,
         il_closed_loop=3,
         # the navigation tasks get twice the steps: their episodes are 2-2.7x longer (600 and 800 steps)
-        rl_steps={"LidarAvoid-v0": 10_000, "LidarTrack-v0": 10_000, "LidarNav1-v0": 20_000, "LidarNav2-v0": 20_000},
+        rl_steps={
+            "LidarAvoid-v0": 10_000,
+            "LidarTrack-v0": 10_000,
+            "LidarNav1-v0": 20_000,
+            "LidarNav2Fixed-v0": 20_000,
+            "LidarNav2-v0": 20_000,
+        },
         rl_eval_episodes=3,
-        map_tasks=["LidarNav1-v0", "LidarNav2-v0"],
+        map_tasks=["LidarNav1-v0", "LidarNav2Fixed-v0"],
         map_budgets=[5000, 10_000, 20_000],
         map_resolution=0.25,
         classic=ZOO_BUDGETS,
@@ -378,7 +386,10 @@ def write_report(parts: dict, out: Path) -> Path:
             "paper's 3x512 MLP, hyperparameters from `zoo_configs/`, "
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["rl_steps"].items())
             + f", scored at every tenth of the budget by the mean over {budget['rl_eval_episodes']} deterministic episodes "
-            "(steps survived on AVO/TRA, return on NAV1/NAV2). Lines: mean over seeds; bands: min-max.",
+            "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
+            "`envs.shaping.ProgressShaping` (potential-based progress reward towards the next checkpoint, the same for "
+            "all three) and are scored on their own reward. `LidarNav2Fixed-v0` drives one map every episode, as the "
+            "paper's robot did; `LidarNav2-v0` a new map each episode. Lines: mean over seeds; bands: min-max.",
             "",
             "![Fig. 5b](figures/fig5b_rl.png)",
             "",
@@ -416,7 +427,7 @@ def write_report(parts: dict, out: Path) -> Path:
         budget = budget_of(parts["maps"])
         fig_maps(parts["maps"]["maps"], budget, figures)
         text += [
-            "## Policy maps on NAV1 and NAV2 (Fig. 6b-e)",
+            "## Policy maps on NAV1 and fixed-map NAV2 (Fig. 6b-e)",
             "",
             provenance(parts["maps"]),
             "",

@@ -2,16 +2,17 @@
 Gymnasium environments of sb3-hdc: the paper's mecanum robot with a 720-beam LiDAR in a pymunk
 world, its five tasks, and scripted experts. Registered on ``import envs`` (and on ``import sb3_hdc``):
 
-=================  ==========================================  ==========
-id                 task                                         step limit
-=================  ==========================================  ==========
-``LidarAvoid-v0``  AVO: keep 0.5 m from approaching obstacles    300
-``LidarTrack-v0``  TRA: follow the closest walking person        300
-``LidarNav1-v0``   NAV1: drive a loop around central boxes       600
-``LidarNav2-v0``   NAV2: start to goal through scattered objects 800
-``GridNav-v0``     RORB: 10 x 10 grid, 15 obstacles, 4 moves     100
-``LidarEnv``       any LiDAR task: ``task="avoid"`` (default), ``"track"``, ``"nav1"``, ``"nav2"``
-=================  ==========================================  ==========
+=====================  ===============================================================================  ==========
+id                     task                                                                             step limit
+=====================  ===============================================================================  ==========
+``LidarAvoid-v0``      AVO: keep 0.5 m from approaching obstacles                                       300
+``LidarTrack-v0``      TRA: follow the closest walking person                                           300
+``LidarNav1-v0``       NAV1: drive a loop around central boxes                                          600
+``LidarNav2-v0``       NAV2: start to goal, a new map each episode                                      800
+``LidarNav2Fixed-v0``  NAV2 on one fixed map (``layout_seed=0``)                                        800
+``GridNav-v0``         RORB: 10 x 10 grid, 15 obstacles, 4 moves                                        100
+``LidarEnv``           any LiDAR task: ``task="avoid"`` (default), ``"track"``, ``"nav1"``, ``"nav2"``
+=====================  ===============================================================================  ==========
 
 :func:`register_envs` is the registration hook (gymnasium 1.x has no plugin entry points).
 """
@@ -34,6 +35,11 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
     "LidarTrack-v0": {"entry_point": LIDAR_TASKS["track"][0], "max_episode_steps": LIDAR_TASKS["track"][1]},
     "LidarNav1-v0": {"entry_point": LIDAR_TASKS["nav1"][0], "max_episode_steps": LIDAR_TASKS["nav1"][1]},
     "LidarNav2-v0": {"entry_point": LIDAR_TASKS["nav2"][0], "max_episode_steps": LIDAR_TASKS["nav2"][1]},
+    "LidarNav2Fixed-v0": {
+        "entry_point": LIDAR_TASKS["nav2"][0],
+        "max_episode_steps": LIDAR_TASKS["nav2"][1],
+        "kwargs": {"layout_seed": 0},
+    },
     "GridNav-v0": {"entry_point": "envs.grid_nav:GridNavEnv", "max_episode_steps": 100},
     "LidarEnv": {"entry_point": "envs:make_lidar_env"},
 }

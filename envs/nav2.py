@@ -16,9 +16,12 @@ Termination: the goal reached (``info["success"]``) or a collision. Truncation: 
 
 Scene: an 8 x 6 m walled arena with ``n_boxes`` boxes (0.3 to 1.0 m sides) and ``n_posts`` round
 posts placed at random, away from the start (bottom-left) and the goal (top-right); a layout with no
-path is drawn again.
+path is drawn again. ``LidarNav2-v0`` draws a new layout every episode (from the episode's seed);
+``LidarNav2Fixed-v0`` (``layout_seed=0``) drives the same map every episode, as the paper's robot
+did in its one real room.
 
-Version history: v0: initial version.
+Version history: v0: initial version; ``layout_seed`` and ``LidarNav2Fixed-v0`` added (the default
+behaviour of v0 is unchanged).
 """
 
 from typing import Any
@@ -36,17 +39,22 @@ class LidarNav2Env(LidarWorldEnv):
     """
     :param n_boxes: boxes scattered in the map
     :param n_posts: round posts scattered in the map
+    :param layout_seed: draw the map from this seed at every reset (one fixed map); ``None`` (the
+        default): a new map per episode, from the env's generator
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
     """
 
     width, height = 8.0, 6.0
 
-    def __init__(self, n_boxes: int = 8, n_posts: int = 4, **kwargs: Any) -> None:
+    def __init__(self, n_boxes: int = 8, n_posts: int = 4, layout_seed: int | None = None, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self.n_boxes, self.n_posts = n_boxes, n_posts
+        if layout_seed is not None and (not isinstance(layout_seed, (int, np.integer)) or layout_seed < 0):
+            raise ValueError(f"layout_seed must be None or a non-negative integer, got {layout_seed!r}")
+        self.n_boxes, self.n_posts, self.layout_seed = n_boxes, n_posts, layout_seed
+        self._fixed_plan: tuple[np.ndarray, np.ndarray] | None = None  # (path, checkpoints) of the fixed map
 
     def _build(self) -> tuple[float, float]:
-        rng = self.np_random
+        rng = self.np_random if self.layout_seed is None else np.random.default_rng(self.layout_seed)
         start, goal = np.array([0.6, 0.6]), np.array([self.width - 0.6, self.height - 0.6])
         for _ in range(50):
             if self.space.shapes:
@@ -62,6 +70,9 @@ class LidarNav2Env(LidarWorldEnv):
                 else:
                     self.add_post(tuple(centre), rng.uniform(0.15, 0.3))
                 placed += 1
+            if self._fixed_plan is not None:  # the same map as last time: its path is known
+                path = self._fixed_plan[0]
+                break
             path = self._plan(start, goal)
             if path is not None:
                 break
@@ -69,6 +80,8 @@ class LidarNav2Env(LidarWorldEnv):
             raise RuntimeError("Could not draw a NAV2 layout with a path in 50 tries")
         self.goal, self.path = goal, path
         self.checkpoints = np.vstack([turning_points(path), goal[None]])
+        if self.layout_seed is not None:
+            self._fixed_plan = (path, self.checkpoints)
         self.next_checkpoint = 0
         return tuple(start)
 

@@ -20,7 +20,7 @@ The task's own reward stays in ``info["task_reward"]``. Put :class:`~stable_base
 inside this wrapper (as SB3's ``make_vec_env`` and rl-zoo's ``env_wrapper`` do) and the logged
 episode returns remain the task's; the experiments score on unwrapped envs.
 
-Used from the zoo configs (``env_wrapper`` of the ``LidarNav1-v0``/``LidarNav2-v0`` entries of both
+Used from the zoo configs (``env_wrapper`` of the navigation entries (NAV1, NAV2, NAV2 fixed) of both
 ``hdcq.yml`` and ``dqn.yml``, so HDCQ and DQN learn from the same reward).
 """
 
@@ -45,7 +45,8 @@ class ProgressShaping(gym.Wrapper):
         super().__init__(env)
         if not isinstance(env.unwrapped, LidarWorldEnv):
             raise ValueError(
-                f"ProgressShaping needs a checkpoint task (LidarNav1-v0, LidarNav2-v0), got {type(env.unwrapped).__name__}"
+                "ProgressShaping needs a checkpoint task (LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0), "
+                f"got {type(env.unwrapped).__name__}"
             )
         if not (math.isfinite(coef) and coef >= 0):
             raise ValueError(f"coef must be finite and >= 0, got {coef}")
@@ -57,7 +58,7 @@ class ProgressShaping(gym.Wrapper):
         observation, info = self.env.reset(**kwargs)
         if not hasattr(self.env.unwrapped, "checkpoints"):
             raise ValueError(
-                f"ProgressShaping needs a checkpoint task (LidarNav1-v0, LidarNav2-v0); "
+                f"ProgressShaping needs a checkpoint task (LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0); "
                 f"{type(self.env.unwrapped).__name__} has no checkpoints"
             )
         return observation, info

@@ -17,7 +17,7 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 LIDAR_IDS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
-ALL_IDS = [*LIDAR_IDS, "GridNav-v0", "LidarEnv"]
+ALL_IDS = [*LIDAR_IDS, "LidarNav2Fixed-v0", "GridNav-v0", "LidarEnv"]
 
 
 @pytest.mark.parametrize("env_id", ALL_IDS)
@@ -323,3 +323,20 @@ def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
         ProgressShaping(gym.make("LidarNav1-v0"), coef=float("nan"))
     with pytest.raises(ValueError, match="gamma"):
         ProgressShaping(gym.make("LidarNav1-v0"), gamma=0.0)
+
+
+def test_nav2_fixed_map_is_the_same_every_episode():
+    fixed = gym.make("LidarNav2Fixed-v0")
+    outlines = []
+    for seed in (0, 1, 2):
+        fixed.reset(seed=seed)
+        outlines.append((fixed.unwrapped.checkpoints.copy(), len(fixed.unwrapped.space.shapes)))
+    assert all(np.array_equal(outlines[0][0], c) and n == outlines[0][1] for c, n in outlines)
+    drawn = gym.make("LidarNav2-v0")
+    layouts = []
+    for seed in (0, 1):
+        drawn.reset(seed=seed)
+        layouts.append(drawn.unwrapped.checkpoints.copy())
+    assert not (layouts[0].shape == layouts[1].shape and np.array_equal(*layouts))  # v0: a new map per episode
+    with pytest.raises(ValueError, match="layout_seed"):
+        gym.make("LidarNav2-v0", layout_seed=-1)

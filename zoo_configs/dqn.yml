@@ -102,3 +102,14 @@ LidarNav2-v0:
     - envs.shaping.ProgressShaping:
         coef: 5.0
         gamma: 0.99
+
+# NAV2 on one fixed map, as the paper's robot in its room (the RL benchmark's NAV2)
+LidarNav2Fixed-v0:
+  <<: *lidar
+  n_timesteps: !!float 5e4
+  gamma: 0.99
+  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  env_wrapper:
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99

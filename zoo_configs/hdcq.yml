@@ -12,7 +12,7 @@
 #   CartPole's encoder settings at dim 4096
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled features, since
 #   its value function changes over small velocity differences).
-# - LidarNav1-v0, LidarNav2-v0: trained through envs.shaping.ProgressShaping (potential-based, 5 per
+# - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping (potential-based, 5 per
 #   metre towards the next checkpoint; 0.5 and 2 were too weak in a 20k-step probe on NAV1), in both
 #   files; the experiments score on the task's own reward.
 # `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
@@ -99,6 +99,17 @@ LidarNav1-v0:
         gamma: 0.99
 
 LidarNav2-v0:
+  <<: *lidar
+  n_timesteps: !!float 5e4
+  gamma: 0.99
+  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  env_wrapper:
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99
+
+# NAV2 on one fixed map, as the paper's robot in its room (the RL benchmark's NAV2)
+LidarNav2Fixed-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
