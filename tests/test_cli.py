@@ -156,3 +156,12 @@ def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
     monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))
     with pytest.raises(ValueError, match="NoSuchWrapper"):
         load_env_wrapper("hdcq", "LidarNav1-v0")
+
+
+def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):
+    from sb3_hdc.zoo import main as zoo
+
+    zoo(["train", "--algo", "hdcq", "--env", "LidarNav1-v0", "-n", "60", "-f", str(tmp_path), "--seed", "0"])
+    run = tmp_path / "hdcq" / "LidarNav1-v0_1"
+    assert (run / "LidarNav1-v0.zip").exists()
+    assert "envs.shaping.ProgressShaping" in (run / "LidarNav1-v0" / "config.yml").read_text()
