@@ -48,42 +48,52 @@ class LidarNav2Env(LidarWorldEnv):
 
     def __init__(self, n_boxes: int = 8, n_posts: int = 4, layout_seed: int | None = None, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        if layout_seed is not None and (not isinstance(layout_seed, (int, np.integer)) or layout_seed < 0):
+        if layout_seed is not None and (
+            isinstance(layout_seed, bool) or not isinstance(layout_seed, (int, np.integer)) or layout_seed < 0
+        ):
             raise ValueError(f"layout_seed must be None or a non-negative integer, got {layout_seed!r}")
         self.n_boxes, self.n_posts, self.layout_seed = n_boxes, n_posts, layout_seed
-        self._fixed_plan: tuple[np.ndarray, np.ndarray] | None = None  # (path, checkpoints) of the fixed map
+        self._fixed_layout: tuple[int, np.ndarray] | None = None  # (draw that had a path, its path) of the fixed map
 
     def _build(self) -> tuple[float, float]:
-        rng = self.np_random if self.layout_seed is None else np.random.default_rng(self.layout_seed)
         start, goal = np.array([0.6, 0.6]), np.array([self.width - 0.6, self.height - 0.6])
-        for _ in range(50):
-            if self.space.shapes:
-                self._new_space()
-            self.add_arena_walls()
-            placed = 0
-            while placed < self.n_boxes + self.n_posts:
-                centre = rng.uniform((0.5, 0.5), (self.width - 0.5, self.height - 0.5))
-                if min(np.hypot(*(centre - start)), np.hypot(*(centre - goal))) < 1.3:
-                    continue
-                if placed < self.n_boxes:
-                    self.add_box(tuple(centre), tuple(rng.uniform(0.3, 1.0, size=2)), angle=rng.uniform(0, np.pi))
-                else:
-                    self.add_post(tuple(centre), rng.uniform(0.15, 0.3))
-                placed += 1
-            if self._fixed_plan is not None:  # the same map as last time: its path is known
-                path = self._fixed_plan[0]
-                break
-            path = self._plan(start, goal)
-            if path is not None:
-                break
+        if self._fixed_layout is not None:  # the fixed map again: rebuild that draw, its path is known
+            draw, path = self._fixed_layout
+            self._place_objects(self._layout_rng(draw), start, goal)
         else:
-            raise RuntimeError("Could not draw a NAV2 layout with a path in 50 tries")
+            for draw in range(50):
+                self._place_objects(self.np_random if self.layout_seed is None else self._layout_rng(draw), start, goal)
+                path = self._plan(start, goal)
+                if path is not None:
+                    break
+            else:
+                raise RuntimeError("Could not draw a NAV2 layout with a path in 50 tries")
+            if self.layout_seed is not None:
+                self._fixed_layout = (draw, path)
         self.goal, self.path = goal, path
         self.checkpoints = np.vstack([turning_points(path), goal[None]])
-        if self.layout_seed is not None:
-            self._fixed_plan = (path, self.checkpoints)
         self.next_checkpoint = 0
         return tuple(start)
+
+    def _layout_rng(self, draw: int) -> np.random.Generator:
+        """The generator of draw ``draw`` of the fixed map (each draw its own, so any draw can be rebuilt alone)."""
+        return np.random.default_rng([self.layout_seed, draw])
+
+    def _place_objects(self, rng: np.random.Generator, start: np.ndarray, goal: np.ndarray) -> None:
+        """Walls, boxes and posts of one draw, away from the start and the goal."""
+        if self.space.shapes:
+            self._new_space()
+        self.add_arena_walls()
+        placed = 0
+        while placed < self.n_boxes + self.n_posts:
+            centre = rng.uniform((0.5, 0.5), (self.width - 0.5, self.height - 0.5))
+            if min(np.hypot(*(centre - start)), np.hypot(*(centre - goal))) < 1.3:
+                continue
+            if placed < self.n_boxes:
+                self.add_box(tuple(centre), tuple(rng.uniform(0.3, 1.0, size=2)), angle=rng.uniform(0, np.pi))
+            else:
+                self.add_post(tuple(centre), rng.uniform(0.15, 0.3))
+            placed += 1
 
     def _plan(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
         grid = free_grid(self.clearance, self.width, self.height, GRID_RESOLUTION, PATH_CLEARANCE)

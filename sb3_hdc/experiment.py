@@ -8,9 +8,9 @@ and tracking, as in the paper) and the return elsewhere.
 """
 
 import importlib
+import inspect
 import os
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +74,7 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
     entry = dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
     n_timesteps = entry.pop("n_timesteps", None)
     policy = entry.pop("policy", None)
-    entry.pop("env_wrapper", None)  # see load_env_wrapper
+    entry.pop("env_wrapper", None)  # see load_env_wrappers
     zoo_only = sorted(set(entry) & set(ZOO_ONLY_KEYS))
     if zoo_only:
         raise ValueError(
@@ -88,19 +88,19 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
     return (int(n_timesteps) if n_timesteps is not None else None), policy, entry
 
 
-def load_env_wrapper(algo: str, env_id: str) -> Callable[[gym.Env], gym.Env] | None:
+def load_env_wrappers(algo: str, env_id: str) -> list[tuple[type[gym.Wrapper], dict[str, Any]]]:
     """
     The ``env_wrapper`` of the ``zoo_configs/ALGO.yml`` entry for an env id, in rl-zoo's format (a
-    ``"module.Class"`` string, or a list of them or of ``{"module.Class": kwargs}``), as one function
-    ``env -> wrapped env`` (the first listed is innermost, as in rl-zoo); ``None`` without one.
+    ``"module.Class"`` string, or a list of them or of ``{"module.Class": kwargs}``), as
+    ``(wrapper class, kwargs)`` pairs, innermost first (as rl-zoo applies them); empty without one.
     """
     path = config_dir() / f"{algo}.yml"
     entry = (yaml.safe_load(path.read_text()) or {}).get(env_id, {}) if path.exists() else {}
     spec = entry.get("env_wrapper")
-    if spec is None:
-        return None
     wrappers = []
-    for item in spec if isinstance(spec, list) else [spec]:
+    for item in [] if spec is None else spec if isinstance(spec, list) else [spec]:
+        if isinstance(item, dict) and len(item) != 1:
+            raise ValueError(f"{path.name}'s {env_id} entry: each env_wrapper item names one wrapper, got {sorted(item)}")
         name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
         module_name, _, class_name = str(name).rpartition(".")
         try:
@@ -108,23 +108,32 @@ def load_env_wrapper(algo: str, env_id: str) -> Callable[[gym.Env], gym.Env] | N
         except (ImportError, AttributeError, ValueError) as error:
             raise ValueError(f"{path.name}'s {env_id} entry names env_wrapper {name!r}, which cannot be imported") from error
         wrappers.append((wrapper_class, dict(kwargs or {})))
-
-    def wrap(env: gym.Env) -> gym.Env:
-        for wrapper_class, kwargs in wrappers:
-            env = wrapper_class(env, **kwargs)
-        return env
-
-    return wrap
+    return wrappers
 
 
-def make_training_env(algo: str, env_id: str) -> gym.Env | str:
+def make_training_env(algo: str, env_id: str, gamma: float | None = None) -> gym.Env | str:
     """
     The env a model of ``algo`` trains on: the env id itself, or, where the config names an
     ``env_wrapper``, ``wrapper(Monitor(gym.make(env_id)))`` (Monitor innermost, as SB3's
     ``make_vec_env`` does, so that logged episode returns stay the task's own).
+
+    :param gamma: the algorithm's discount, given to wrappers that take a ``gamma`` (reward
+        shaping must discount as the learner does)
+    :raises ValueError: if a wrapper's configured ``gamma`` differs from the algorithm's
     """
-    wrap = load_env_wrapper(algo, env_id)
-    return env_id if wrap is None else wrap(Monitor(gym.make(env_id)))
+    wrappers = load_env_wrappers(algo, env_id)
+    if not wrappers:
+        return env_id
+    env: gym.Env = Monitor(gym.make(env_id))
+    for wrapper_class, kwargs in wrappers:
+        if gamma is not None and "gamma" in inspect.signature(wrapper_class).parameters:
+            if kwargs.setdefault("gamma", gamma) != gamma:
+                raise ValueError(
+                    f"{wrapper_class.__name__} in {algo}.yml's {env_id} entry has gamma={kwargs['gamma']}, but the "
+                    f"algorithm's gamma is {gamma}: shaping must use the learner's discount"
+                )
+        env = wrapper_class(env, **kwargs)
+    return env
 
 
 def make_model(
@@ -134,7 +143,8 @@ def make_model(
     A model of one of :data:`VARIANTS` with its zoo-config hyperparameters for the env.
 
     :param variant: ``"HDCQ"``, ``"HDCQ-uniform"`` or ``"DQN"``
-    :param env: env id (or env; its spec id picks the config entry)
+    :param env: env id (the config's ``env_wrapper``, if any, is applied: :func:`make_training_env`),
+        or an env, used as given (its spec id picks the config entry)
     :param overrides: constructor arguments that replace the config's
     """
     if variant not in VARIANTS:
@@ -146,7 +156,8 @@ def make_model(
     hyperparameters.update(overrides)
     policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
     if isinstance(env, str):
-        env = make_training_env(algo, env)
+        gamma = hyperparameters.get("gamma", inspect.signature(ALGORITHMS[algo]).parameters["gamma"].default)
+        env = make_training_env(algo, env, gamma)
     return ALGORITHMS[algo](policy, env, seed=seed, tensorboard_log=tensorboard_log, **hyperparameters)
 
 

@@ -139,23 +139,30 @@ def test_encoder_arguments_an_encoder_does_not_take_are_refused():
 
 def test_navigation_configs_train_through_progress_shaping():
     from envs.shaping import ProgressShaping
-    from sb3_hdc.experiment import load_env_wrapper, make_model
+    from sb3_hdc.experiment import load_env_wrappers, make_model
 
-    assert load_env_wrapper("hdcq", "LidarAvoid-v0") is None
+    assert load_env_wrappers("hdcq", "LidarAvoid-v0") == []
     for variant in ("HDCQ", "DQN"):
         model = make_model(variant, "LidarNav1-v0", seed=0, learning_starts=10, buffer_size=100)
         env = model.get_env().envs[0]
         assert isinstance(env, ProgressShaping) and env.gamma == model.gamma
         assert isinstance(env.env, Monitor)  # Monitor inside: logged returns are the task's
+    with pytest.raises(ValueError, match="learner's discount"):
+        make_model("HDCQ", "LidarNav1-v0", gamma=0.9)  # the config's shaping discounts with 0.99
 
 
 def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
-    from sb3_hdc.experiment import load_env_wrapper
+    from envs.shaping import ProgressShaping
+    from sb3_hdc.experiment import load_env_wrappers, make_model
 
     (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  env_wrapper: envs.shaping.NoSuchWrapper\n")
     monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))
     with pytest.raises(ValueError, match="NoSuchWrapper"):
-        load_env_wrapper("hdcq", "LidarNav1-v0")
+        load_env_wrappers("hdcq", "LidarNav1-v0")
+    # a wrapper without a gamma of its own discounts as the algorithm does
+    (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  gamma: 0.95\n  env_wrapper: envs.shaping.ProgressShaping\n")
+    env = make_model("HDCQ", "LidarNav1-v0", learning_starts=10, buffer_size=100, policy_kwargs=dict(dim=256)).get_env()
+    assert isinstance(env.envs[0], ProgressShaping) and env.envs[0].gamma == 0.95
 
 
 def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):

@@ -292,8 +292,8 @@ def test_render_human_on_a_dummy_display():
     env.close()
 
 
-@pytest.mark.parametrize("env_id", ["LidarNav1-v0", "LidarNav2-v0"])
-def test_progress_shaping_adds_the_potential_difference(env_id):
+@pytest.mark.parametrize("env_id", ["LidarNav1-v0", "LidarNav2Fixed-v0"])
+def test_progress_shaping_is_potential_based_across_checkpoints(env_id):
     from envs.shaping import ProgressShaping
 
     gamma, coef = 0.9, 2.0
@@ -301,15 +301,22 @@ def test_progress_shaping_adds_the_potential_difference(env_id):
     shaped.reset(seed=3)
     task = shaped.unwrapped
     expert = make_expert(shaped, seed=0)
-    for _ in range(60):
-        target = np.array(task.checkpoints[min(task.next_checkpoint, len(task.checkpoints) - 1)])
-        before = -coef * np.hypot(*(np.asarray(task.robot.position) - target))
+    start_potential, added, passes = shaped.potential(), 0.0, []
+    for t in range(150):
+        passed = task.next_checkpoint
         _, reward, terminated, truncated, info = shaped.step(expert.act())
-        after = -coef * np.hypot(*(np.asarray(task.robot.position) - target))
-        assert reward == pytest.approx(info["task_reward"] + gamma * after - before)
+        term = reward - info["task_reward"]
+        added += gamma**t * term
+        if task.next_checkpoint > passed:
+            passes.append(term)
         if terminated or truncated:
             break
-    assert task.next_checkpoint >= 1  # the expert got to a checkpoint, and was rewarded for closing in on it
+    # the discounted added terms telescope: a function of the state, also across checkpoint passes
+    assert added == pytest.approx(gamma ** (t + 1) * shaped.potential() - start_potential)
+    assert passes, "the expert passed no checkpoint"
+    # at a pass Phi moves by at most twice the checkpoint radius (0.45 m), not by a leg's length
+    step_length = 0.35 * CONTROL_DT  # the robot's speed times one control step
+    assert all(abs(term) < coef * (2 * 0.45 + step_length) + (1 - gamma) * abs(start_potential) for term in passes)
 
 
 def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
@@ -340,3 +347,19 @@ def test_nav2_fixed_map_is_the_same_every_episode():
     assert not (layouts[0].shape == layouts[1].shape and np.array_equal(*layouts))  # v0: a new map per episode
     with pytest.raises(ValueError, match="layout_seed"):
         gym.make("LidarNav2-v0", layout_seed=-1)
+
+
+def test_nav2_fixed_map_rebuilds_the_draw_its_path_belongs_to():
+    from envs.nav2 import LidarNav2Env
+
+    env = LidarNav2Env(n_beams=16, layout_seed=12)  # seed 12: the first draw has no path, the second has
+    env.reset(seed=0)
+    first = env._fixed_layout
+    assert first is not None and first[0] == 1
+    checkpoints = env.checkpoints.copy()
+    env.reset(seed=1)
+    assert np.array_equal(env.checkpoints, checkpoints)
+    replanned = env._plan(np.array([0.6, 0.6]), env.goal)  # the path is valid on the map actually rebuilt
+    assert replanned is not None and np.array_equal(replanned, first[1])
+    with pytest.raises(ValueError, match="layout_seed"):
+        LidarNav2Env(layout_seed=True)

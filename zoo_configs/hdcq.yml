@@ -7,17 +7,19 @@
 #   is the DQN entry's, so the two differ only in the Q-function. gamma 0.98 for the survival tasks,
 #   0.99 for navigation. Not swept per task (too costly on our 2-core CI machine).
 # - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps.
-# - Acrobot-v1: bandwidth from a hand sweep at its 100k steps, seed 0, mean of 10 episodes:
-#   0.5: -170, 1: -82 (seed 1: -93), 2: -133 (the report's earlier 3-seed mean), 4: -238;
-#   gradient_steps 4 (rl-zoo's) at bandwidth 2: -100 in 2.8x the time.
+# - Acrobot-v1: bandwidth 1 from a hand sweep at its 100k steps (mean return of 10 episodes, seed 0):
+#   bandwidth 0.5: -170, 1: -82 (seed 1: -93), 4: -238; bandwidth 2, the earlier value, scored
+#   -133 +- 21 over 3 seeds in the previous report, and -100 (seed 0) with 4 gradient steps per
+#   4 env steps (rl-zoo's) in 2.8x the time.
 # - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
-#   env (GridNav: the LiDAR one, shorter; Acrobot: one update per 4 steps, not rl-zoo's 4) with
-#   HDCQ's step and CartPole's encoder settings at dim 4096 (MountainCar: bandwidth 4, a finer
-#   kernel over its two bounded, range-scaled features, since its value function changes over
-#   small velocity differences).
+#   env (GridNav: the LiDAR one, shorter; Acrobot: 1 gradient step per 4 env steps, where rl-zoo's
+#   DQN takes 4) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's (Acrobot: 1, above;
+#   MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled features, since
+#   its value function changes over small velocity differences).
 # - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
-#   (potential-based, 5 per metre towards the next checkpoint; 0.5 and 2 were too weak in a
-#   20k-step probe on NAV1), in both files; the experiments score on the task's own reward.
+#   (potential-based, 5 per metre of progress along the checkpoints; in 20k-step NAV1 probes of an
+#   earlier form of it, 0.5 and 2 were too weak), in both files; the experiments score on the
+#   task's own reward.
 # `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
 
 CartPole-v1:

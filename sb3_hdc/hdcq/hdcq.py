@@ -255,9 +255,12 @@ class HDCQ(OffPolicyAlgorithm):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         """
-        Epsilon-greedy action for the rollout, as :meth:`predict` gives it, but the greedy action
-        comes from the encoding the HDC buffer has just made of ``self._last_obs`` (it was the
-        next observation of the transition stored last), so the scans are not encoded twice.
+        Epsilon-greedy action for the rollout, as :meth:`predict` gives it (the same random draws),
+        but the greedy action comes from the encoding the HDC buffer has just made of
+        ``self._last_obs`` (it was the next observation of the transition stored last), so the
+        scans are not encoded twice. That encoding is bundled from frames encoded one scan at a
+        time; batched matmuls may round differently, so in rare ties a sign bit, and then an
+        action, can differ from ``predict``'s.
         """
         if self.num_timesteps < learning_starts or not isinstance(self.replay_buffer, HDCReplayBuffer):
             return super()._sample_action(learning_starts, action_noise, n_envs)
