@@ -1,24 +1,27 @@
 """
-Potential-based progress shaping for the checkpoint tasks (NAV1, NAV2): a training aid, not a task.
+Progress shaping for the checkpoint tasks (NAV1, NAV2): a training aid, not a task.
 
 The navigation rewards are sparse (a reward at each checkpoint, the first one about 40 steps of
 straight driving from the start), and with 4 cm per step an epsilon-greedy random walk rarely gets
 there: on our step budgets neither HDCQ nor DQN saw enough checkpoint rewards to learn. The
-wrapper adds the shaping term of Ng, Harada and Russell (1999)::
+wrapper adds, at every step, the progress made towards the checkpoint ``c_k`` the robot is heading
+for when it acts, as a potential difference (Ng, Harada and Russell, 1999)::
 
-    r'_t = r_t + gamma * Phi(s_(t+1)) - Phi(s_t)
-    Phi(s) = -coef * (|robot - c_k| + |c_(k+1) - c_k| + ... + |c_last - c_(last-1)|)
+    r'_t = r_t + gamma * Phi_k(s_(t+1)) - Phi_k(s_t),        Phi_k(s) = -coef * |robot(s) - c_k|
 
-with ``k`` the next checkpoint in state ``s``: ``-Phi / coef`` is the distance still to go along
-the checkpoints. ``Phi`` is a function of the state (position and ``k``), so passing a checkpoint
-does not make it jump (by at most twice the checkpoint radius), and the discounted sum of the added
-terms over an episode telescopes to ``gamma^T Phi(s_T) - Phi(s_0)``.
+``k`` is read before the step and kept for it. Within a leg the added terms telescope. When a
+checkpoint is passed the next step measures from the next one, so the potential is re-based: that
+amounts to a bonus of about ``coef`` times the next leg's length at each pass, in the spirit of the
+paper's rewards "when passing each corner of major objects to help navigation". It is therefore a
+progress reward, not an exactly policy-invariant potential: the shaped return of an episode is the
+task's plus the progress made on each leg it started. It cannot be farmed (checkpoints are passed
+in order, once each) and it keeps the potential at termination, so a collision pays for the
+distance it left.
 
-Ng et al. also set ``Phi = 0`` in terminal states, which makes the optimal policies exactly those
-of the task. We keep ``Phi`` there: with ``Phi = 0`` a collision far from the goal pays
-``coef * distance to go`` at once, and in a probe on NAV2 HDCQ learned to crash. So an episode
-that ends by a collision also pays for the distance it left, which the task does not ask; the
-learner is otherwise told, every step, whether it got closer.
+Two alternatives lost in 20k-step HDCQ probes on NAV1 and the fixed NAV2 map: a true potential
+(``-coef`` times the distance still to go along all checkpoints; coef 1 and 5) drove faster but
+crashed after the second checkpoint (task return 0 on NAV2 against 0.5-1.0 with this one), and
+``Phi = 0`` at termination paid ``coef * distance`` for an early crash, which HDCQ learned to seek.
 
 The task's own reward stays in ``info["task_reward"]``. Put
 :class:`~stable_baselines3.common.monitor.Monitor` inside this wrapper (as SB3's ``make_vec_env``,
@@ -43,7 +46,7 @@ class ProgressShaping(gym.Wrapper):
     """
     :param env: a checkpoint task (``LidarNav1-v0``, ``LidarNav2-v0``, ``LidarNav2Fixed-v0``: an env
         whose ``unwrapped`` has ``checkpoints``, ``next_checkpoint`` and ``robot`` after reset)
-    :param coef: reward per metre of progress along the checkpoints (default 5.0)
+    :param coef: reward per metre of progress towards the next checkpoint (default 5.0)
     :param gamma: the learner's discount factor (default 0.99)
     """
 
@@ -59,7 +62,6 @@ class ProgressShaping(gym.Wrapper):
         if not 0 < gamma <= 1:
             raise ValueError(f"gamma must be in (0, 1], got {gamma}")
         self.coef, self.gamma = float(coef), float(gamma)
-        self._to_go = np.zeros(1)  # per checkpoint: the path length from it to the last one
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         observation, info = self.env.reset(**kwargs)
@@ -68,20 +70,21 @@ class ProgressShaping(gym.Wrapper):
                 "ProgressShaping needs a checkpoint task (LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0); "
                 f"{type(self.env.unwrapped).__name__} has no checkpoints"
             )
-        checkpoints = np.asarray(self.env.unwrapped.checkpoints, dtype=np.float64)
-        legs = np.hypot(*np.diff(checkpoints, axis=0).T)
-        self._to_go = np.concatenate([np.cumsum(legs[::-1])[::-1], [0.0]])
         return observation, info
 
-    def potential(self) -> float:
-        """``Phi`` of the current state: ``-coef`` times the distance still to go along the checkpoints."""
+    def heading_for(self) -> int:
+        """Index ``k`` of the checkpoint the robot is heading for (the last one once all are passed)."""
         task = self.env.unwrapped
-        k = min(task.next_checkpoint, len(task.checkpoints) - 1)
-        distance = float(np.hypot(*(np.asarray(task.robot.position) - task.checkpoints[k])))
-        return -self.coef * (distance + float(self._to_go[k]))
+        return min(task.next_checkpoint, len(task.checkpoints) - 1)
+
+    def potential(self, k: int) -> float:
+        """``Phi_k``: ``-coef`` times the distance from the robot to checkpoint ``k``."""
+        task = self.env.unwrapped
+        return -self.coef * float(np.hypot(*(np.asarray(task.robot.position) - task.checkpoints[k])))
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        before = self.potential()
+        k = self.heading_for()
+        before = self.potential(k)
         observation, reward, terminated, truncated, info = self.env.step(action)
         info["task_reward"] = reward
-        return observation, float(reward) + self.gamma * self.potential() - before, terminated, truncated, info
+        return observation, float(reward) + self.gamma * self.potential(k) - before, terminated, truncated, info

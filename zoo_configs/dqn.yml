@@ -87,7 +87,7 @@ LidarNav1-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:
         coef: 5.0
@@ -97,7 +97,7 @@ LidarNav2-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:
         coef: 5.0
@@ -108,7 +108,7 @@ LidarNav2Fixed-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:
         coef: 5.0

@@ -17,9 +17,9 @@
 #   MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled features, since
 #   its value function changes over small velocity differences).
 # - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
-#   (potential-based, 5 per metre of progress along the checkpoints; in 20k-step NAV1 probes of an
-#   earlier form of it, 0.5 and 2 were too weak), in both files; the experiments score on the
-#   task's own reward.
+#   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
+#   NAV1 probes, and a true distance-to-go potential crashed more: see its docstring), in both
+#   files; the experiments score on the task's own reward.
 # `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
 
 CartPole-v1:
@@ -97,7 +97,7 @@ LidarNav1-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:
         coef: 5.0
@@ -107,7 +107,7 @@ LidarNav2-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:
         coef: 5.0
@@ -118,7 +118,7 @@ LidarNav2Fixed-v0:
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  # potential-based progress shaping (envs/shaping.py), the same for HDCQ and DQN
+  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:
         coef: 5.0
