@@ -59,6 +59,14 @@ def config_dir() -> Path:
     return path
 
 
+def _zoo_entry(algo: str, env_id: str) -> tuple[Path, dict[str, Any]]:
+    """``zoo_configs/ALGO.yml`` and its entry for an env id (empty if it has none)."""
+    path = config_dir() / f"{algo}.yml"
+    if not path.exists():
+        raise FileNotFoundError(f"No config {path}: the algorithms with configs are {sorted(ALGORITHMS)}")
+    return path, dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
+
+
 def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None, dict[str, Any]]:
     """
     The entry of ``zoo_configs/ALGO.yml`` for an env id, as rl-zoo reads it.
@@ -68,10 +76,7 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
     :return: ``(n_timesteps or None, policy or None, constructor arguments)``; ``policy_kwargs``
         given as a string (rl-zoo's convention) is evaluated
     """
-    path = config_dir() / f"{algo}.yml"
-    if not path.exists():
-        raise FileNotFoundError(f"No config {path}: the algorithms with configs are {sorted(ALGORITHMS)}")
-    entry = dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
+    path, entry = _zoo_entry(algo, env_id)
     n_timesteps = entry.pop("n_timesteps", None)
     policy = entry.pop("policy", None)
     entry.pop("env_wrapper", None)  # see load_env_wrappers
@@ -94,8 +99,7 @@ def load_env_wrappers(algo: str, env_id: str) -> list[tuple[type[gym.Wrapper], d
     ``"module.Class"`` string, or a list of them or of ``{"module.Class": kwargs}``), as
     ``(wrapper class, kwargs)`` pairs, innermost first (as rl-zoo applies them); empty without one.
     """
-    path = config_dir() / f"{algo}.yml"
-    entry = (yaml.safe_load(path.read_text()) or {}).get(env_id, {}) if path.exists() else {}
+    path, entry = _zoo_entry(algo, env_id)
     spec = entry.get("env_wrapper")
     wrappers = []
     for item in [] if spec is None else spec if isinstance(spec, list) else [spec]:
