@@ -26,8 +26,9 @@ ALGOS = {"hdcq": HDCQ}
 
 def sample_hdcq_params(trial: Any, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
     """
-    rl-zoo3's sampler for HDCQ (``-optimize``): the closed-form step, the hypervector dimension
-    and encoder bandwidth, the priority exponent, and DQN's schedule parameters.
+    rl-zoo3's sampler for HDCQ (``-optimize``): the closed-form step and how it is averaged
+    (``average_per_action``), the hypervector dimension and encoder bandwidth, the priority
+    exponent, and DQN's schedule parameters.
 
     It samples a bandwidth, which the RFF and circular encoders take: use it on ``Box``
     observations (LiDAR tasks, classic control). rl-zoo3 replaces the config's ``policy_kwargs``
@@ -47,6 +48,7 @@ def sample_hdcq_params(trial: Any, n_actions: int, n_envs: int, additional_args:
         "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.5),
         "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.1),
         "alpha": trial.suggest_float("alpha", 0.0, 1.0),
+        "average_per_action": trial.suggest_categorical("average_per_action", [False, True]),
     }
     return convert_hdcq_params(params)
 
@@ -55,7 +57,14 @@ def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
     """The optuna parameters of :func:`sample_hdcq_params` as HDCQ constructor arguments."""
     hyperparameters = {
         key: params[key]
-        for key in ("learning_rate", "train_freq", "target_update_interval", "exploration_fraction", "exploration_final_eps")
+        for key in (
+            "learning_rate",
+            "train_freq",
+            "target_update_interval",
+            "exploration_fraction",
+            "exploration_final_eps",
+            "average_per_action",
+        )
         if key in params
     }
     if "one_minus_gamma" in params:

@@ -37,12 +37,13 @@ def test_hdcq_sampler_gives_constructor_arguments():
             "exploration_fraction": 0.2,
             "exploration_final_eps": 0.05,
             "alpha": 0.5,
+            "average_per_action": True,
         }
     )
     kwargs = sample_hdcq_params(trial, 2, 1, {})
     assert kwargs["gamma"] == pytest.approx(0.99) and kwargs["batch_size"] == 64 and kwargs["gradient_steps"] == 4
     model = HDCQ("HDCPolicy", "CartPole-v1", **kwargs)
-    assert model.policy.encoder.dim == 2048 and model.replay_buffer.alpha == 0.5
+    assert model.policy.encoder.dim == 2048 and model.replay_buffer.alpha == 0.5 and model.average_per_action
 
 
 def test_zoo_optimize_shares_a_study_through_storage(tmp_path):

@@ -116,6 +116,37 @@ def test_update_rule_matches_the_paper_equation():
     assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
 
 
+@pytest.mark.parametrize("average_per_action", [False, True])
+def test_batch_update_averages_over_the_batch_or_each_action(average_per_action):
+    model = small_model(
+        learning_starts=0,
+        batch_size=16,
+        replay_buffer_class=HDCReplayBuffer,
+        average_per_action=average_per_action,
+        exploration_final_eps=1.0,  # random actions: several in every mini-batch
+    )
+    model.learn(40)
+    policy = model.policy
+    policy.action_hypervectors.normal_()
+    policy.target_action_hypervectors.normal_()
+    before = policy.action_hypervectors.clone()
+    np.random.seed(1)
+    batch = model.replay_buffer.sample(16)
+    np.random.seed(1)
+    model.train(gradient_steps=1, batch_size=16)
+    actions = batch.actions.long().reshape(-1)
+    q_pred = (before[actions] * batch.observations).sum(dim=1)
+    next_q = (batch.next_observations @ policy.target_action_hypervectors.T).max(dim=1).values
+    q_true = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q
+    expected = before.clone()
+    for a in actions.unique():
+        mine = actions == a
+        divisor = int(mine.sum()) if average_per_action else len(actions)
+        expected[a] += model.learning_rate * ((q_true - q_pred)[mine, None] * batch.observations[mine]).sum(0) / divisor
+    assert len(actions.unique()) > 1  # the two rules differ only if some action is drawn less than 16 times
+    assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
+
+
 def test_predict_shapes_and_epsilon_greedy():
     model = small_model()
     model.learn(30)

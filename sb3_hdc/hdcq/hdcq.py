@@ -33,7 +33,11 @@ class HDCQ(OffPolicyAlgorithm):
 
     with ``beta`` the learning rate and ``w`` the importance-sampling weight. Averaging over the
     mini-batch makes this SGD on ``mean(w * (q_true - q_pred)^2) / 2``; with ``batch_size=1`` it
-    is exactly the paper's per-sample rule. ``E`` is scaled to unit norm (see
+    is exactly the paper's per-sample rule. With ``average_per_action=True`` each ``A_a`` takes
+    the mean over the samples of action ``a`` instead: an action drawn once in the mini-batch
+    moves by the paper's full per-sample step rather than ``1 / batch_size`` of it, so the
+    actions that epsilon-greedy seldom takes learn as fast as the greedy one (what Adam's
+    per-weight scaling gives DQN's output layer). ``E`` is scaled to unit norm (see
     :mod:`sb3_hdc.encoders`), so ``learning_rate`` does not depend on ``D``.
 
     ``HDCQ("LidarEnv")`` builds the default policy for a registered env id; ``HDCQ("HDCPolicy", env)``
@@ -57,6 +61,8 @@ class HDCQ(OffPolicyAlgorithm):
         SB3's ``ReplayBuffer`` also works (uniform, raw observations re-encoded at every step: slower).
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
         (e.g. ``alpha``, ``importance_exponent`` of the prioritized buffer).
+    :param average_per_action: average each action's update over its own samples in the mini-batch
+        (True) instead of over the whole mini-batch (False, the default)
     :param target_update_interval: update the target hypervectors ``A' <- A`` every
         ``target_update_interval`` environment steps.
     :param exploration_fraction: fraction of entire training period over which the exploration rate is reduced
@@ -92,6 +98,7 @@ class HDCQ(OffPolicyAlgorithm):
         gradient_steps: int = 1,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
+        average_per_action: bool = False,
         target_update_interval: int = 500,
         exploration_fraction: float = 0.1,
         exploration_initial_eps: float = 1.0,
@@ -145,6 +152,7 @@ class HDCQ(OffPolicyAlgorithm):
         self.exploration_final_eps = exploration_final_eps
         self.exploration_fraction = exploration_fraction
         self.target_update_interval = target_update_interval
+        self.average_per_action = average_per_action
         # For updating the target hypervectors with multiple envs:
         self._n_calls = 0
         # "epsilon" for the epsilon-greedy exploration
@@ -229,11 +237,16 @@ class HDCQ(OffPolicyAlgorithm):
             )
             weights = getattr(replay_data, "weights", None)
             step = td_errors if weights is None else td_errors * weights.reshape(-1)
-            # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch:
-            # as one matmul, (n_actions, B) step per action and sample @ (B, D) encodings
+            # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch (or over
+            # each action's samples): one matmul, (n_actions, B) step per action and sample @ (B, D)
+            actions = replay_data.actions.long().reshape(-1)
             per_action = th.zeros(action_hypervectors.shape[0], len(step), device=step.device)
-            per_action[replay_data.actions.long().reshape(-1), th.arange(len(step), device=step.device)] = step
-            action_hypervectors.addmm_(per_action, encodings, alpha=learning_rate / len(step))
+            per_action[actions, th.arange(len(step), device=step.device)] = step
+            if self.average_per_action:
+                per_action /= th.bincount(actions, minlength=per_action.shape[0]).clamp_(min=1)[:, None]
+            action_hypervectors.addmm_(
+                per_action, encodings, alpha=learning_rate if self.average_per_action else learning_rate / len(step)
+            )
             if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
                 self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
             losses.append(0.5 * float((td_errors**2).mean()))
