@@ -177,7 +177,7 @@ def test_streaming_actor_matches_predict():
 
 
 def test_save_load_restores_model_exactly(tmp_path):
-    model = small_model(seed=1, learning_rate=lambda progress: 0.1 * progress)
+    model = small_model(seed=1, learning_rate=lambda progress: 0.1 * progress, average_per_action=True)
     model.learn(80)
     obs = np.stack([StubLidarEnv().reset(seed=s)[0] for s in range(6)])
     model.save(tmp_path / "hdcq")
@@ -187,7 +187,7 @@ def test_save_load_restores_model_exactly(tmp_path):
     assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
     assert loaded.lr_schedule(0.5) == pytest.approx(0.05)
     assert loaded.exploration_schedule(0.5) == model.exploration_schedule(0.5)
-    assert loaded.num_timesteps == 80 and loaded.policy.device.type == "cpu"
+    assert loaded.num_timesteps == 80 and loaded.policy.device.type == "cpu" and loaded.average_per_action
     loaded.learn(20, reset_num_timesteps=False)
 
 

@@ -36,8 +36,8 @@ class HDCQ(OffPolicyAlgorithm):
     is exactly the paper's per-sample rule. With ``average_per_action=True`` each ``A_a`` takes
     the mean over the samples of action ``a`` instead: an action drawn once in the mini-batch
     moves by the paper's full per-sample step rather than ``1 / batch_size`` of it, so the
-    actions that epsilon-greedy seldom takes learn as fast as the greedy one (what Adam's
-    per-weight scaling gives DQN's output layer). ``E`` is scaled to unit norm (see
+    actions that epsilon-greedy seldom takes learn as fast as the greedy one (a role Adam's
+    per-weight step sizes play for DQN's output layer). ``E`` is scaled to unit norm (see
     :mod:`sb3_hdc.encoders`), so ``learning_rate`` does not depend on ``D``.
 
     ``HDCQ("LidarEnv")`` builds the default policy for a registered env id; ``HDCQ("HDCPolicy", env)``
@@ -61,13 +61,13 @@ class HDCQ(OffPolicyAlgorithm):
         SB3's ``ReplayBuffer`` also works (uniform, raw observations re-encoded at every step: slower).
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
         (e.g. ``alpha``, ``importance_exponent`` of the prioritized buffer).
-    :param average_per_action: average each action's update over its own samples in the mini-batch
-        (True) instead of over the whole mini-batch (False, the default)
     :param target_update_interval: update the target hypervectors ``A' <- A`` every
         ``target_update_interval`` environment steps.
     :param exploration_fraction: fraction of entire training period over which the exploration rate is reduced
     :param exploration_initial_eps: initial value of random action probability
     :param exploration_final_eps: final value of random action probability
+    :param average_per_action: average each action's update over its own samples in the mini-batch
+        (True) instead of over the whole mini-batch (False, the default)
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -98,11 +98,11 @@ class HDCQ(OffPolicyAlgorithm):
         gradient_steps: int = 1,
         replay_buffer_class: type[ReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
-        average_per_action: bool = False,
         target_update_interval: int = 500,
         exploration_fraction: float = 0.1,
         exploration_initial_eps: float = 1.0,
         exploration_final_eps: float = 0.05,
+        average_per_action: bool = False,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
