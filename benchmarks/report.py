@@ -389,7 +389,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
             "`envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
             "all three) and are scored on the task's own reward; their HDCQ entries average the step per action "
-            "(`average_per_action`, learning rate 0.5). `LidarNav2Fixed-v0` drives one map every episode, as the "
+            "(`average_per_action`, see `zoo_configs/hdcq.yml`). `LidarNav2Fixed-v0` drives one map every episode, as the "
             "paper's robot did; `LidarNav2-v0` a new map each episode. Lines: mean over seeds; bands: min-max.",
             "",
             "![Fig. 5b](figures/fig5b_rl.png)",
