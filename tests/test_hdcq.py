@@ -96,17 +96,23 @@ def test_multi_env_update_counts_and_target_copies(vec_env_cls):
     assert target_copies == [8, 16, 24, 32, 40]
 
 
+def one_gradient_step(model, batch_size):
+    """Random A and A', then one train() step; returns A before it and the mini-batch it drew."""
+    model.policy.action_hypervectors.normal_()
+    model.policy.target_action_hypervectors.normal_()
+    before = model.policy.action_hypervectors.clone()
+    np.random.seed(0)
+    batch = model.replay_buffer.sample(batch_size)
+    np.random.seed(0)  # train() draws the same mini-batch
+    model.train(gradient_steps=1, batch_size=batch_size)
+    return before, batch
+
+
 def test_update_rule_matches_the_paper_equation():
     model = small_model(learning_starts=0, batch_size=1, replay_buffer_class=HDCReplayBuffer, learning_rate=0.3)
     model.learn(5)
     policy = model.policy
-    policy.action_hypervectors.normal_()
-    policy.target_action_hypervectors.normal_()
-    before = policy.action_hypervectors.clone()
-    np.random.seed(0)
-    batch = model.replay_buffer.sample(1)
-    np.random.seed(0)
-    model.train(gradient_steps=1, batch_size=1)
+    before, batch = one_gradient_step(model, batch_size=1)
     e_t, e_next = batch.observations[0], batch.next_observations[0]
     a, r, done = int(batch.actions), float(batch.rewards), float(batch.dones)
     q_pred = before[a] @ e_t
@@ -127,13 +133,7 @@ def test_batch_update_averages_over_the_batch_or_each_action(average_per_action)
     )
     model.learn(40)
     policy = model.policy
-    policy.action_hypervectors.normal_()
-    policy.target_action_hypervectors.normal_()
-    before = policy.action_hypervectors.clone()
-    np.random.seed(1)
-    batch = model.replay_buffer.sample(16)
-    np.random.seed(1)
-    model.train(gradient_steps=1, batch_size=16)
+    before, batch = one_gradient_step(model, batch_size=16)
     actions = batch.actions.long().reshape(-1)
     q_pred = (before[actions] * batch.observations).sum(dim=1)
     next_q = (batch.next_observations @ policy.target_action_hypervectors.T).max(dim=1).values
