@@ -160,7 +160,7 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: fl
         twice_count += twice_count
     # sum of L bipolar values = 2 * (number of +1) - L
     offset = th.tensor(-n_vectors * scale, dtype=th.float32)
-    return th.add(offset, th.from_numpy(twice_count).float(), alpha=scale)
+    return th.add(offset, th.from_numpy(twice_count), alpha=scale)  # uint8 counts cast to float in the same pass
 
 
 def _count_planes(vectors: list[np.ndarray]) -> list[np.ndarray]:
