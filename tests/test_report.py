@@ -46,3 +46,22 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     (tmp_path / "figures" / "fig6be_policy_maps.png").unlink()
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "maps", "--resume"])
     assert "Fig. 5b" in (tmp_path / "RESULTS.md").read_text() and (tmp_path / "figures" / "fig6be_policy_maps.png").exists()
+
+
+def test_sweep_grid_and_dotted_overrides(monkeypatch):
+    import pytest
+
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    sys.modules.pop("sweep", None)
+    import sweep
+
+    assert sweep.parse_grid(["learning_rate=0.2,0.5", "average_per_action=True"]) == {
+        "learning_rate": [0.2, 0.5],
+        "average_per_action": [True],
+    }
+    with pytest.raises(SystemExit, match="key=v1,v2"):
+        sweep.parse_grid(["learning_rate"])
+    overrides = sweep.overrides_for("HDCQ", "LidarNav1-v0", {"policy_kwargs.encoder_kwargs.bandwidth": 0.5, "gamma": 0.9})
+    # the entry's other policy_kwargs are kept; the config itself is not changed
+    assert overrides == {"policy_kwargs": {"dim": 10000, "kappa": 10, "encoder_kwargs": {"bandwidth": 0.5}}, "gamma": 0.9}
+    assert "encoder_kwargs" not in sweep.load_hyperparameters("hdcq", "LidarNav1-v0")[2]["policy_kwargs"]
