@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from sb3_hdc.experiment import policy_map
 
@@ -49,8 +50,6 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
 
 
 def test_sweep_grid_and_dotted_overrides(monkeypatch):
-    import pytest
-
     monkeypatch.syspath_prepend(str(BENCHMARKS))
     sys.modules.pop("sweep", None)
     import sweep

@@ -83,7 +83,8 @@ LidarAvoid-v0:
 LidarTrack-v0:
   <<: *lidar
 
-LidarNav1-v0:
+# navigation: the tasks below share this entry
+LidarNav1-v0: &nav
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
@@ -94,22 +95,8 @@ LidarNav1-v0:
         gamma: 0.99
 
 LidarNav2-v0:
-  <<: *lidar
-  n_timesteps: !!float 5e4
-  gamma: 0.99
-  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
-  env_wrapper:
-    - envs.shaping.ProgressShaping:
-        coef: 5.0
-        gamma: 0.99
+  <<: *nav
 
 # NAV2 on one fixed map, as the paper's robot in its room (the RL benchmark's NAV2)
 LidarNav2Fixed-v0:
-  <<: *lidar
-  n_timesteps: !!float 5e4
-  gamma: 0.99
-  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
-  env_wrapper:
-    - envs.shaping.ProgressShaping:
-        coef: 5.0
-        gamma: 0.99
+  <<: *nav

@@ -23,8 +23,8 @@
 #   (average_per_action) at learning_rate 0.5, from hand probes (20k steps, benchmarks/sweep.py
 #   or its rule, seeds 0 and 1, final score): on LidarNav2Fixed-v0 the batch mean scored 0.33 at
 #   lr 0.2 (0.5 with bandwidth 0.5, 0.33 at 1.0, 0.5 at lr 0.5, 0.0 with target interval 250),
-#   the per-action mean 0.5 at lr 0.1, 2.33 at 0.2 and 3.67 at 0.5; on LidarNav1-v0 it scored 2.0 at lr 0.2 and
-#   2.83 at 0.5. With the batch mean the greedy action's hypervector took almost every update and
+#   the per-action mean 0.5 at lr 0.1, 2.33 at 0.2 and 3.67 at 0.5; on LidarNav1-v0 it scored
+#   2.0 at lr 0.2 and 2.83 at 0.5. With the batch mean the greedy action's hypervector took almost every update and
 #   the others stayed near their start, so the policy drove one direction into an obstacle. On
 #   LidarTrack-v0 the per-action mean was not better (90-103 vs 171 over the same seeds, noisy),
 #   and D=4096 trained only 1.35x faster (the simulator dominates), so AVO/TRA keep the defaults.
@@ -101,7 +101,8 @@ LidarAvoid-v0:
 LidarTrack-v0:
   <<: *lidar
 
-LidarNav1-v0:
+# navigation: the tasks below share this entry
+LidarNav1-v0: &nav
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
@@ -114,26 +115,8 @@ LidarNav1-v0:
         gamma: 0.99
 
 LidarNav2-v0:
-  <<: *lidar
-  n_timesteps: !!float 5e4
-  gamma: 0.99
-  learning_rate: 0.5
-  average_per_action: True
-  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
-  env_wrapper:
-    - envs.shaping.ProgressShaping:
-        coef: 5.0
-        gamma: 0.99
+  <<: *nav
 
 # NAV2 on one fixed map, as the paper's robot in its room (the RL benchmark's NAV2)
 LidarNav2Fixed-v0:
-  <<: *lidar
-  n_timesteps: !!float 5e4
-  gamma: 0.99
-  learning_rate: 0.5
-  average_per_action: True
-  # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
-  env_wrapper:
-    - envs.shaping.ProgressShaping:
-        coef: 5.0
-        gamma: 0.99
+  <<: *nav
