@@ -159,8 +159,9 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: fl
         twice_count += bits_of_weight
         twice_count += twice_count
     # sum of L bipolar values = 2 * (number of +1) - L
-    offset = th.tensor(-n_vectors * scale, dtype=th.float32)
-    return th.add(offset, th.from_numpy(twice_count), alpha=scale)  # uint8 counts cast to float in the same pass
+    # cast first, then scale and shift in place: torch's mixed uint8/float add takes a path 2-4x slower
+    total = th.from_numpy(twice_count).to(th.float32)
+    return th.add(th.tensor(-n_vectors * scale, dtype=th.float32), total, alpha=scale, out=total)
 
 
 def _count_planes(vectors: list[np.ndarray]) -> list[np.ndarray]:
