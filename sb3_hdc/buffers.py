@@ -9,7 +9,8 @@ instead of two raw ``L x F`` float stacks, and ``sample`` rebuilds ``E_t`` and `
 the packed frames without re-encoding any scan.
 
 :class:`PrioritizedHDCReplayBuffer` adds the paper's prioritized replay by *surprise*
-``|q_true - q_pred|``, computed when a transition is stored, with a vectorized sum-tree.
+``|q_true - q_pred|`` of each transition under the action hypervectors of the moment it was
+stored, with a vectorized sum-tree.
 """
 
 from typing import Any, NamedTuple
@@ -355,9 +356,12 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
     The paper's prioritized replay by *surprise* (IV-C, last paragraph), on top of
     :class:`HDCReplayBuffer`.
 
-    - When a transition is stored, its surprise ``|q_true - q_pred|`` under the current action
-      hypervectors is computed (HDCQ attaches the function) and sets its priority
-      ``p = (surprise + epsilon) ** alpha``.
+    - A stored transition's priority is ``p = (surprise + epsilon) ** alpha``, with its surprise
+      ``|q_true - q_pred|`` under the action hypervectors of the moment it was stored (HDCQ
+      attaches the function). The surprises of the transitions stored since the last draw are
+      computed together, in one batch, when :meth:`flush_surprise` runs: before every draw, and
+      from HDCQ before the target hypervectors change. Nothing else changes the hypervectors in
+      between, so the priorities are those of insertion, at a fraction of the per-step cost.
     - ``sample`` draws transitions with probability ``P(i) = p_i / sum_k p_k`` from a vectorized
       sum-tree and returns importance-sampling weights ``w_i = (N * P(i)) ** -beta / max_batch(w)``;
       HDCQ multiplies its learning rate by ``w`` (the paper multiplies the weights with ``beta``).
@@ -404,6 +408,8 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         self.epsilon = epsilon
         self.tree = SumTree(self.buffer_size * self.n_envs)
         self.surprise_fn: Any = None
+        # transitions whose surprise is still to be computed: (pos, encodings, next_encodings)
+        self._pending: list[tuple[int, th.Tensor, th.Tensor]] = []
 
     def attach(self, encoder: HDEncoder, surprise_fn: Any = None) -> None:  # type: ignore[override]
         """
@@ -416,9 +422,15 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         self.surprise_fn = surprise_fn
 
     def __getstate__(self) -> dict[str, Any]:
+        self.flush_surprise()
         state = super().__getstate__()
         state["surprise_fn"] = None
+        state["_pending"] = []
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state.setdefault("_pending", [])  # buffers pickled before the batched surprise
+        self.__dict__.update(state)
 
     def priority(self, surprise: np.ndarray | th.Tensor) -> np.ndarray:
         """``(surprise + epsilon) ** alpha``."""
@@ -427,22 +439,39 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         return (np.abs(np.asarray(surprise, dtype=np.float64)) + self.epsilon) ** self.alpha
 
     def _on_add(self, pos: int, encodings: th.Tensor, next_encodings: th.Tensor) -> None:
-        flat = pos * self.n_envs + np.arange(self.n_envs)
         if self.surprise_fn is None:
+            flat = pos * self.n_envs + np.arange(self.n_envs)
             live = self.tree[np.arange(self.size() * self.n_envs)] if self.size() else np.ones(1)
-            priorities = np.full(self.n_envs, max(float(live.max()), self.priority(np.zeros(1))[0]))
-        else:
-            dones = self.dones[pos] * (1 - self.timeouts[pos])
-            device = encodings.device
-            surprise = self.surprise_fn(
-                encodings,
-                th.as_tensor(self.actions[pos], device=device),
-                th.as_tensor(self.rewards[pos].reshape(-1, 1), device=device),
-                th.as_tensor(dones.reshape(-1, 1), device=device),
-                next_encodings,
-            )
-            priorities = self.priority(surprise.reshape(-1))
-        self.tree.update(flat, priorities)
+            self.tree.update(flat, np.full(self.n_envs, max(float(live.max()), self.priority(np.zeros(1))[0])))
+            return
+        self._pending.append((pos, encodings, next_encodings))
+        # the ring must not overwrite a position whose surprise is still to be computed
+        if len(self._pending) >= min(self.buffer_size, 256):
+            self.flush_surprise()
+
+    def flush_surprise(self) -> None:
+        """
+        Compute the surprise of the transitions stored since the last call, in one batch, and set
+        their priorities. Run it before anything that changes the action or target hypervectors
+        (:meth:`sample` runs it itself), so that each priority is the surprise at insertion.
+        """
+        if not self._pending:
+            return
+        positions = np.array([pos for pos, _, _ in self._pending])
+        encodings = th.cat([e for _, e, _ in self._pending])
+        next_encodings = th.cat([e for _, _, e in self._pending])
+        self._pending = []
+        device = encodings.device
+        dones = self.dones[positions] * (1 - self.timeouts[positions])
+        surprise = self.surprise_fn(
+            encodings,
+            th.as_tensor(self.actions[positions].reshape(-1, self.action_dim), device=device),
+            th.as_tensor(self.rewards[positions].reshape(-1, 1), device=device),
+            th.as_tensor(dones.reshape(-1, 1), device=device),
+            next_encodings,
+        )
+        flat = (positions[:, None] * self.n_envs + np.arange(self.n_envs)).reshape(-1)
+        self.tree.update(flat, self.priority(surprise.reshape(-1)))
 
     def anneal(self, progress_remaining: float) -> None:
         """Set ``beta`` for the training progress (``progress_remaining`` goes from 1 to 0)."""
@@ -471,6 +500,7 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         The prioritization alone: flat indices drawn proportionally to priority, and their
         importance-sampling weights ``(N * P(i)) ** -beta``, normalised by the batch maximum.
         """
+        self.flush_surprise()
         flat = self.tree.sample(batch_size)
         probabilities = self.tree[flat] / self.tree.total
         weights = (self.size() * self.n_envs * probabilities) ** -self.importance_exponent
@@ -483,12 +513,14 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         :param indices: the ``indices`` field of the sampled batch
         :param surprise: new surprise per sampled transition
         """
+        self.flush_surprise()
         self.tree.update(np.asarray(indices), self.priority(np.asarray(surprise).reshape(-1)))
 
     def reset(self) -> None:
         super().reset()
         if hasattr(self, "tree"):
             self.tree = SumTree(self.buffer_size * self.n_envs)
+        self._pending = []
 
 
 def encoder_fingerprint(encoder: HDEncoder) -> str:

@@ -178,9 +178,30 @@ def test_surprise_at_insertion_uses_the_exact_encodings():
     stream = list(stacked_stream(rng, 30, 2, (5, 2)))
     for obs, next_obs, dones in stream:
         buffer.add(obs, next_obs, np.zeros((2, 1)), np.zeros(2), dones, [{}, {}])
-    for (obs, next_obs, _), (encodings, next_encodings) in zip(stream, seen):
-        assert th.allclose(encodings, encoder(th.as_tensor(obs)), atol=1e-6)
-        assert th.allclose(next_encodings, encoder(th.as_tensor(next_obs)), atol=1e-6)
+    assert not seen  # computed in one batch, when needed
+    buffer.flush_surprise()
+    ((encodings, next_encodings),) = seen
+    assert th.allclose(encodings, encoder(th.as_tensor(np.concatenate([s[0] for s in stream]))), atol=1e-6)
+    assert th.allclose(next_encodings, encoder(th.as_tensor(np.concatenate([s[1] for s in stream]))), atol=1e-6)
+
+
+def test_batched_surprise_sets_the_priorities_of_insertion(lidar_env):
+    # reference: the surprise computed at every add, under the hypervectors of that moment
+    class SurpriseAtEveryAdd(PrioritizedHDCReplayBuffer):
+        def _on_add(self, pos, encodings, next_encodings):
+            super()._on_add(pos, encodings, next_encodings)
+            self.flush_surprise()
+
+    kwargs = dict(learning_starts=50, train_freq=4, target_update_interval=30, buffer_size=500, seed=3)
+    models = []
+    for buffer_class in (PrioritizedHDCReplayBuffer, SurpriseAtEveryAdd):
+        model = HDCQ("HDCPolicy", lidar_env, replay_buffer_class=buffer_class, policy_kwargs=dict(dim=512), **kwargs)
+        models.append(model.learn(400))
+    batched, reference = models
+    batched.replay_buffer.flush_surprise()
+    n = batched.replay_buffer.size()
+    assert np.allclose(batched.replay_buffer.tree[np.arange(n)], reference.replay_buffer.tree[np.arange(n)], rtol=1e-4)
+    assert th.allclose(batched.policy.action_hypervectors, reference.policy.action_hypervectors, atol=1e-5)
 
 
 def test_last_encoding_is_that_of_the_last_next_observation():

@@ -210,6 +210,8 @@ class HDCQ(OffPolicyAlgorithm):
         self._n_calls += 1
         # Account for multiple environments: each call to step() corresponds to n_envs transitions
         if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
+                self.replay_buffer.flush_surprise()  # pending priorities use the target they were stored under
             self.policy.update_target()
 
         self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
