@@ -143,16 +143,25 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: fl
     byte_shift, bit_shift = np.divmod(shifts_arr, 8)
     if byte_shift.any():
         packed = np.stack([np.roll(packed[:, i], byte_shift[i], axis=-1) for i in range(n_vectors)], axis=1)
-    # the remaining bit shift of every vector at once: (x >> r) | (previous byte << (8 - r))
-    rolled = th.from_numpy(np.ascontiguousarray(packed))
-    carried = th.from_numpy(np.roll(packed, 1, axis=-1))
-    bits = th.from_numpy(bit_shift.astype(np.uint8))[None, :, None]
-    n_words = -(-n_bytes // 8)  # padded to whole 64-bit words; the padding is dropped after unpacking
-    permuted = np.zeros((batch, n_vectors, n_words * 8), dtype=np.uint8)
-    permuted[:, :, :n_bytes] = ((rolled >> bits) | (carried << (8 - bits))).numpy()
-    words = permuted.view(np.uint64)
-    planes = _count_planes([words[:, i] for i in range(n_vectors)])
-    plane_bits = np.unpackbits(np.stack(planes).view(np.uint8)[:, :, :n_bytes], axis=-1)
+    # Vector-major, padded to whole 64-bit words (the padding is dropped after unpacking) and read
+    # as big-endian words: component j is then bit 63 - j % 64 of word j // 64, and the remaining
+    # bit shift of each vector is a shift across words, with one word's low bits entering the next.
+    n_words = -(-n_bytes // 8)
+    padded = np.zeros((n_vectors, batch, n_words * 8), dtype=np.uint8)
+    padded[:, :, :n_bytes] = packed.transpose(1, 0, 2)
+    words = padded.view(">u8").astype(np.uint64)
+    permuted = []
+    for i, bits in enumerate(bit_shift.tolist()):  # one vector at a time: scalar shifts are much faster
+        vector = words[i]
+        if bits:
+            shifted = vector >> np.uint64(bits)
+            shifted[:, 1:] |= vector[:, :-1] << np.uint64(64 - bits)
+            # the last `bits` components (low bits of the last real byte) wrap around to the front
+            shifted[:, 0] |= packed[:, i, n_bytes - 1].astype(np.uint64) << np.uint64(64 - bits)
+            vector = shifted
+        permuted.append(vector)
+    planes = _count_planes(permuted)
+    plane_bits = np.unpackbits(np.stack(planes).astype(">u8").view(np.uint8)[:, :, :n_bytes], axis=-1)
     # twice the count of +1 components, by Horner's rule with additions (numpy's uint8 shifts are slow)
     twice_count = plane_bits[-1] + plane_bits[-1]
     for bits_of_weight in plane_bits[-2::-1]:

@@ -56,3 +56,11 @@ def test_bundle_packed_matches_unpacked_bundling(n_vectors):
     h = random_bipolar(6 * n_vectors, 200).reshape(6, n_vectors, 200)
     expected = sum(permute(h[:, lag], lag) for lag in range(n_vectors))
     assert th.equal(bundle_packed(pack_bipolar(h)), expected)
+
+
+@pytest.mark.parametrize("dim", [8, 64, 200, 512, 10000])  # whole 64-bit words or not, one byte
+def test_bundle_packed_with_any_shifts_and_scale(dim):
+    shifts = [0, 1, 7, 8, 13, 70, -5, 1000, dim - 1]
+    h = random_bipolar(4 * len(shifts), dim).reshape(4, len(shifts), dim)
+    expected = sum(permute(h[:, i], shift) for i, shift in enumerate(shifts)) * 0.25
+    assert th.equal(bundle_packed(pack_bipolar(h), shifts, scale=0.25), expected)
