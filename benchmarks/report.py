@@ -10,8 +10,9 @@ Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ, HDCQ wit
 replay, DQN with the paper's 3x512 MLP on AVO, TRA, NAV1, NAV2 on a fixed map and on a new map
 each episode), ``efficiency`` (Fig. 5c: IL training time, RL minibatch update time, decision
 latency), ``maps`` (Fig. 6b-e: NAV1 and fixed-map NAV2 policy maps of HDCQ with and without PER
-after several budgets; needs ``rl``), ``classic``
-(CartPole-v1, Acrobot-v1, MountainCar-v0 at rl-zoo's step budgets). Each part's raw results go to
+after several budgets; needs ``rl``), ``per`` (Fig. 6: prioritized against uniform replay on the
+fixed-map NAV2 at a longer budget), ``classic`` (CartPole-v1, Acrobot-v1, MountainCar-v0 at
+rl-zoo's step budgets). Each part's raw results go to
 ``OUT/results/report/PART.json`` (``--resume`` reuses them).
 """
 
@@ -58,6 +59,7 @@ BUDGETS = {
         map_tasks=["LidarNav1-v0"],
         map_budgets=[150, 300],
         map_resolution=1.0,
+        per_steps={"LidarNav1-v0": 300},
         classic={"CartPole-v1": 300},
         classic_eval_episodes=1,
         latency_repeats=50,
@@ -81,6 +83,8 @@ BUDGETS = {
         map_tasks=["LidarNav1-v0", "LidarNav2Fixed-v0"],
         map_budgets=[5000, 10_000, 20_000],
         map_resolution=0.25,
+        # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
+        per_steps={"LidarNav2Fixed-v0": 50_000},
         classic=ZOO_BUDGETS,
         classic_eval_episodes=5,
         latency_repeats=500,
@@ -91,7 +95,11 @@ BUDGETS["full"] = {
     **BUDGETS["short"],
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "map_budgets": [10_000, 25_000, 50_000],
+    "per_steps": {"LidarNav2Fixed-v0": 100_000},
 }
+PARTS = ("il", "rl", "efficiency", "maps", "per", "classic")
+PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
+PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
 
 
 # --- running ----------------------------------------------------------------------------------
@@ -172,6 +180,26 @@ def part_classic(budget: dict, out: Path, workers: int) -> dict:
         for seed in range(budget["seeds"])
     ]
     return {"runs": run_pool(jobs, workers), "budgets": budget["classic"]}
+
+
+def part_per(budget: dict, out: Path, workers: int) -> dict:
+    jobs = [
+        dict(
+            variant=variant,
+            env_id=task,
+            timesteps=steps,
+            seed=seed,
+            eval_freq=max(steps // RL_EVALUATIONS, 1),
+            eval_episodes=budget["rl_eval_episodes"],
+        )
+        for task, steps in budget["per_steps"].items()
+        for variant in ("HDCQ", "HDCQ-uniform")
+        for seed in range(budget["seeds"])
+    ]
+    runs = run_pool(jobs, workers)
+    for run in runs:
+        run.pop("model", None)
+    return {"runs": runs}
 
 
 def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
@@ -255,7 +283,7 @@ def rl_checks(grouped: dict) -> list[str]:
         lines.append(
             f"{task}: HDCQ final {hdcq_final:.2f} vs DQN {dqn_final:.2f} ({ahead}); "
             f"HDCQ's mean curve reaches DQN's final score {steps} (of {hdcq[0]['steps'][-1]:,}); "
-            f"training wall-clock DQN / HDCQ = {clock:.1f}x (target: final >= DQN and >= 5x: {verdict})"
+            f"training wall-clock DQN / HDCQ = {clock:.2f}x (target: final >= DQN and >= 5x: {verdict})"
         )
         if "HDCQ-uniform" in variants:
             uniform = variants["HDCQ-uniform"]
@@ -265,6 +293,32 @@ def rl_checks(grouped: dict) -> list[str]:
                 f"{task}: prioritized vs uniform replay: mean score over training {area[0]:.2f} vs {area[1]:.2f}, "
                 f"final {hdcq_final:.2f} vs {final_uniform:.2f} ({'PER ahead' if area[0] > area[1] else 'PER not ahead'})"
             )
+    return lines
+
+
+def per_checks(grouped: dict) -> list[str]:
+    """The issue's PER target per task: prioritized replay gets there where uniform is clearly slower or fails."""
+    lines = []
+    for task, variants in grouped.items():
+        if not {"HDCQ", "HDCQ-uniform"} <= set(variants):
+            continue
+        steps = variants["HDCQ"][0]["steps"]
+        curves = {name: np.mean([r["scores"] for r in variants[name]], axis=0) for name in ("HDCQ", "HDCQ-uniform")}
+        level = PER_REACHED * max(float(curve.max()) for curve in curves.values())
+        reached = {}
+        for name, curve in curves.items():
+            hits = np.flatnonzero(curve >= level)
+            reached[name] = int(steps[hits[0]]) if hits.size else None
+        per, uniform = reached["HDCQ"], reached["HDCQ-uniform"]
+        met = per is not None and (uniform is None or per <= PER_CLEARLY_FASTER * uniform)
+        at = {name: f"{value:,} steps" if value is not None else "never" for name, value in reached.items()}
+        lines.append(
+            f"{task}: mean curve first at {level:.2f} ({PER_REACHED:.0%} of the best mean-curve value): "
+            f"PER {at['HDCQ']}, uniform {at['HDCQ-uniform']}; mean score over training "
+            f"{np.mean(curves['HDCQ']):.2f} vs {np.mean(curves['HDCQ-uniform']):.2f}; final "
+            f"{mean_of(variants['HDCQ'], 'final_score'):.2f} vs {mean_of(variants['HDCQ-uniform'], 'final_score'):.2f} "
+            f"(target: PER gets there, uniform fails or needs 1.5x the steps: {'met' if met else 'MISSED'})"
+        )
     return lines
 
 
@@ -439,6 +493,27 @@ def write_report(parts: dict, out: Path) -> Path:
             "![Fig. 6b-e](figures/fig6be_policy_maps.png)",
             "",
         ]
+    if "per" in parts:
+        grouped = group(parts["per"]["runs"])
+        budget = budget_of(parts["per"])
+        fig_rl(grouped, figures, "fig6_per.png")
+        text += [
+            "## Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
+            "",
+            provenance(parts["per"]),
+            "",
+            "HDCQ with the paper's prioritized replay by surprise and with uniform replay (otherwise the same "
+            "`zoo_configs/hdcq.yml` entry), "
+            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
+            + f", scored at every tenth of the budget by the mean over {budget['rl_eval_episodes']} deterministic "
+            "episodes of the task's own reward. Lines: mean over seeds; bands: min-max.",
+            "",
+            "![Fig. 6](figures/fig6_per.png)",
+            "",
+        ]
+        for task, variants in grouped.items():
+            text += [summary_table(variants, task)]
+        text += [*[f"- {c}" for c in per_checks(grouped)], ""]
     if "classic" in parts:
         grouped = group(parts["classic"]["runs"])
         budget = budget_of(parts["classic"])
@@ -475,7 +550,7 @@ def write_report(parts: dict, out: Path) -> Path:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--budget", choices=sorted(BUDGETS), default="short")
-    parser.add_argument("--parts", default="il,rl,efficiency,maps,classic")
+    parser.add_argument("--parts", default=",".join(PARTS))
     parser.add_argument("--workers", type=int, default=2, help="training processes at a time (one thread each)")
     parser.add_argument("--out", default=str(ROOT / "benchmarks"), help="where RESULTS.md and figures/ go")
     parser.add_argument("--resume", action="store_true", help="reuse the saved results of parts not asked for again")
@@ -484,13 +559,13 @@ def main(argv: list[str] | None = None) -> None:
     store = out / "results" / "report"
     store.mkdir(parents=True, exist_ok=True)
     wanted = [part for part in args.parts.split(",") if part]  # "" with --resume: rewrite the text only
-    unknown = set(wanted) - {"il", "rl", "efficiency", "maps", "classic"}
+    unknown = set(wanted) - set(PARTS)
     if unknown:
-        raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from il, rl, efficiency, maps, classic")
+        raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
     command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
     commit = git_commit()
     parts: dict = {}
-    for name in ("il", "rl", "efficiency", "maps", "classic"):
+    for name in PARTS:
         saved = store / f"{name}.json"
         if name not in wanted:
             if args.resume and saved.exists():
@@ -508,6 +583,8 @@ def main(argv: list[str] | None = None) -> None:
             if "rl" not in parts:
                 raise SystemExit("The maps part needs the rl part's checkpoints: add rl to --parts, or --resume")
             parts[name] = part_maps(budget, out, parts["rl"])
+        elif name == "per":
+            parts[name] = part_per(budget, out, args.workers)
         else:
             parts[name] = part_classic(budget, out, args.workers)
         parts[name]["made_by"] = {

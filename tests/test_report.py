@@ -31,7 +31,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
 
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--workers", "1"])
     text = (tmp_path / "RESULTS.md").read_text()
-    for heading in ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "Classic control"):
+    for heading in ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "uniform replay on NAV2", "Classic control"):
         assert heading in text
     assert "torch 2.13" in text and "seeds [0]" in text and "budget `tiny`" in text and "--budget tiny" in text
     for figure in (
@@ -40,6 +40,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
         "fig5c_efficiency",
         "fig6a_ablations",
         "fig6be_policy_maps",
+        "fig6_per",
         "classic_control",
     ):
         assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 10_000
@@ -47,6 +48,24 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     (tmp_path / "figures" / "fig6be_policy_maps.png").unlink()
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "maps", "--resume"])
     assert "Fig. 5b" in (tmp_path / "RESULTS.md").read_text() and (tmp_path / "figures" / "fig6be_policy_maps.png").exists()
+
+
+def test_per_check_needs_uniform_to_fail_or_be_clearly_slower(monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    sys.modules.pop("report", None)
+    import report
+
+    def runs(scores):
+        return [dict(steps=[1000, 2000, 3000, 4000], scores=scores, final_score=scores[-1])]
+
+    def verdict(per, uniform):
+        (line,) = report.per_checks({"Nav": {"HDCQ": runs(per), "HDCQ-uniform": runs(uniform)}})
+        return line
+
+    assert verdict([0, 5, 5, 5], [0, 0, 0, 1]).endswith("met)") and "uniform never" in verdict([0, 5, 5, 5], [0, 0, 0, 1])
+    assert verdict([0, 4, 5, 5], [0, 0, 0, 4]).endswith("met)")  # 2,000 against 4,000 steps
+    assert verdict([0, 0, 5, 5], [0, 0, 0, 4.5]).endswith("MISSED)")  # 3,000 against 4,000: not clearly faster
+    assert verdict([0, 0, 1, 1], [5, 5, 5, 5]).endswith("MISSED)")
 
 
 def test_sweep_grid_and_dotted_overrides(monkeypatch):
