@@ -158,7 +158,10 @@ def part_rl(budget: dict, out: Path, workers: int) -> dict:
                         checkpoint_dir=checkpoint_root / f"{task}_{variant}" if wants_map else None,
                     )
                 )
-    jobs.sort(key=lambda job: job["variant"] != "DQN")  # the slowest first, for a balanced pool
+    # task by task, DQN's (slow) runs first: a task's HDCQ runs share the other core with its DQN runs,
+    # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
+    tasks = list(budget["rl_steps"])
+    jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
     runs = run_pool(jobs, workers)
     for run in runs:
         run.pop("model", None)
