@@ -23,6 +23,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
@@ -139,70 +140,45 @@ def part_il(budget: dict, out: Path) -> dict:
     return {k: result[k] for k in ("runs", "mean", "checks", "table")}
 
 
-def part_rl(budget: dict, out: Path, workers: int) -> dict:
-    checkpoint_root = out / "results" / "report" / "checkpoints"
-    jobs = []
-    for task, steps in budget["rl_steps"].items():
-        for variant in RL_VARIANTS:
-            for seed in range(budget["seeds"]):
-                wants_map = task in budget["map_tasks"] and variant != "DQN" and seed == 0
-                jobs.append(
-                    dict(
-                        variant=variant,
-                        env_id=task,
-                        timesteps=steps,
-                        seed=seed,
-                        eval_freq=max(steps // RL_EVALUATIONS, 1),
-                        eval_episodes=budget["rl_eval_episodes"],
-                        checkpoints=tuple(budget["map_budgets"]) if wants_map else (),
-                        checkpoint_dir=checkpoint_root / f"{task}_{variant}" if wants_map else None,
-                    )
-                )
-    # task by task, DQN's (slow) runs first: a task's HDCQ runs share the other core with its DQN runs,
-    # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
-    tasks = list(budget["rl_steps"])
-    jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
-    runs = run_pool(jobs, workers)
-    for run in runs:
-        run.pop("model", None)
-    return {"runs": runs, "checkpoints": str(checkpoint_root)}
-
-
-def part_classic(budget: dict, out: Path, workers: int) -> dict:
-    jobs = [
-        dict(
-            variant=variant,
-            env_id=env_id,
-            timesteps=steps,
-            seed=seed,
-            eval_freq=max(steps // 10, 1),
-            eval_episodes=budget["classic_eval_episodes"],
-        )
-        for env_id, steps in budget["classic"].items()
-        for variant in ("HDCQ", "DQN")
-        for seed in range(budget["seeds"])
-    ]
-    return {"runs": run_pool(jobs, workers), "budgets": budget["classic"]}
-
-
-def part_per(budget: dict, out: Path, workers: int) -> dict:
-    jobs = [
+def training_jobs(steps_by_task: dict[str, int], variants: list[str], seeds: int, eval_episodes: int) -> list[dict]:
+    """Jobs for :func:`run_pool`: every task, variant and seed, scored at every tenth of the budget."""
+    return [
         dict(
             variant=variant,
             env_id=task,
             timesteps=steps,
             seed=seed,
             eval_freq=max(steps // RL_EVALUATIONS, 1),
-            eval_episodes=budget["rl_eval_episodes"],
+            eval_episodes=eval_episodes,
         )
-        for task, steps in budget["per_steps"].items()
-        for variant in ("HDCQ", "HDCQ-uniform")
-        for seed in range(budget["seeds"])
+        for task, steps in steps_by_task.items()
+        for variant in variants
+        for seed in range(seeds)
     ]
-    runs = run_pool(jobs, workers)
-    for run in runs:
-        run.pop("model", None)
-    return {"runs": runs}
+
+
+def part_rl(budget: dict, out: Path, workers: int) -> dict:
+    checkpoint_root = out / "results" / "report" / "checkpoints"
+    jobs = training_jobs(budget["rl_steps"], RL_VARIANTS, budget["seeds"], budget["rl_eval_episodes"])
+    for job in jobs:
+        if job["env_id"] in budget["map_tasks"] and job["variant"] != "DQN" and job["seed"] == 0:
+            job["checkpoints"] = tuple(budget["map_budgets"])
+            job["checkpoint_dir"] = checkpoint_root / f"{job['env_id']}_{job['variant']}"
+    # task by task, DQN's (slow) runs first: a task's HDCQ runs share the other core with its DQN runs,
+    # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
+    tasks = list(budget["rl_steps"])
+    jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
+    return {"runs": run_pool(jobs, workers), "checkpoints": str(checkpoint_root)}
+
+
+def part_classic(budget: dict, out: Path, workers: int) -> dict:
+    jobs = training_jobs(budget["classic"], ["HDCQ", "DQN"], budget["seeds"], budget["classic_eval_episodes"])
+    return {"runs": run_pool(jobs, workers), "budgets": budget["classic"]}
+
+
+def part_per(budget: dict, out: Path, workers: int) -> dict:
+    jobs = training_jobs(budget["per_steps"], ["HDCQ", "HDCQ-uniform"], budget["seeds"], budget["rl_eval_episodes"])
+    return {"runs": run_pool(jobs, workers)}
 
 
 def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
@@ -325,6 +301,42 @@ def per_checks(grouped: dict) -> list[str]:
     return lines
 
 
+def classic_checks(grouped: dict) -> list[str]:
+    """HDCQ against rl-zoo's tuned DQN per classic-control task: final return and wall-clock."""
+    lines = []
+    for task, variants in grouped.items():
+        if {"HDCQ", "DQN"} <= set(variants):
+            h, d = mean_of(variants["HDCQ"], "final_score"), mean_of(variants["DQN"], "final_score")
+            clock = mean_of(variants["DQN"], "train_seconds_total") / mean_of(variants["HDCQ"], "train_seconds_total")
+            lines.append(
+                f"{task}: HDCQ {h:.1f} vs DQN {d:.1f} ({'HDCQ ahead or level' if h >= d else 'HDCQ behind'}), "
+                f"wall-clock DQN / HDCQ = {clock:.2f}x"
+            )
+    return lines
+
+
+def curves_section(
+    part: dict, figures: Path, heading: str, figure: str, alt: str, description: str, checks: Callable[[dict], list[str]]
+) -> list[str]:
+    """A report section of learning curves: figure, the method's description, one table per task, check lines."""
+    grouped = group(part["runs"])
+    fig_rl(grouped, figures, figure)
+    tables = [summary_table(variants, task) for task, variants in grouped.items()]
+    return [
+        f"## {heading}",
+        "",
+        provenance(part),
+        "",
+        description,
+        "",
+        f"![{alt}](figures/{figure})",
+        "",
+        *tables,
+        *[f"- {line}" for line in checks(grouped)],
+        "",
+    ]
+
+
 def fig_efficiency(efficiency: dict, figures: Path) -> None:
     labels, ours, paper = [], [], []
     if "il_time_ratio" in efficiency:
@@ -431,14 +443,13 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
         ]
     if "rl" in parts:
-        grouped = group(parts["rl"]["runs"])
         budget = budget_of(parts["rl"])
-        fig_rl(grouped, figures, "fig5b_rl.png")
-        text += [
-            "## Reinforcement learning on the LiDAR tasks (Fig. 5b)",
-            "",
-            provenance(parts["rl"]),
-            "",
+        text += curves_section(
+            parts["rl"],
+            figures,
+            "Reinforcement learning on the LiDAR tasks (Fig. 5b)",
+            "fig5b_rl.png",
+            "Fig. 5b",
             "HDCQ (prioritized replay by surprise), HDCQ-uniform (the same with uniform replay) and SB3's DQN with the "
             "paper's 3x512 MLP, hyperparameters from `zoo_configs/`, "
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["rl_steps"].items())
@@ -448,13 +459,8 @@ def write_report(parts: dict, out: Path) -> Path:
             "all three) and are scored on the task's own reward; their HDCQ entries average the step per action "
             "(`average_per_action`, see `zoo_configs/hdcq.yml`). `LidarNav2Fixed-v0` drives one map every episode, as the "
             "paper's robot did; `LidarNav2-v0` a new map each episode. Lines: mean over seeds; bands: min-max.",
-            "",
-            "![Fig. 5b](figures/fig5b_rl.png)",
-            "",
-        ]
-        for task, variants in grouped.items():
-            text += [summary_table(variants, task)]
-        text += [*[f"- {c}" for c in rl_checks(grouped)], ""]
+            rl_checks,
+        )
     if "efficiency" in parts:
         efficiency = parts["efficiency"]
         fig_efficiency(efficiency, figures)
@@ -497,54 +503,34 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
         ]
     if "per" in parts:
-        grouped = group(parts["per"]["runs"])
         budget = budget_of(parts["per"])
-        fig_rl(grouped, figures, "fig6_per.png")
-        text += [
-            "## Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
-            "",
-            provenance(parts["per"]),
-            "",
+        text += curves_section(
+            parts["per"],
+            figures,
+            "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
+            "fig6_per.png",
+            "Fig. 6",
             "HDCQ with the paper's prioritized replay by surprise and with uniform replay (otherwise the same "
             "`zoo_configs/hdcq.yml` entry), "
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
             + f", scored at every tenth of the budget by the mean over {budget['rl_eval_episodes']} deterministic "
             "episodes of the task's own reward. Lines: mean over seeds; bands: min-max.",
-            "",
-            "![Fig. 6](figures/fig6_per.png)",
-            "",
-        ]
-        for task, variants in grouped.items():
-            text += [summary_table(variants, task)]
-        text += [*[f"- {c}" for c in per_checks(grouped)], ""]
+            per_checks,
+        )
     if "classic" in parts:
-        grouped = group(parts["classic"]["runs"])
         budget = budget_of(parts["classic"])
-        fig_rl(grouped, figures, "classic_control.png")
-        text += [
-            "## Classic control",
-            "",
-            provenance(parts["classic"]),
-            "",
+        text += curves_section(
+            parts["classic"],
+            figures,
+            "Classic control",
+            "classic_control.png",
+            "classic control",
             "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`) at rl-zoo's step budgets, scored every "
             f"tenth of the budget by the mean return of {budget['classic_eval_episodes']} deterministic episodes; "
             "final and best: mean ± std over seeds. rl-zoo's DQN benchmark: CartPole-v1 500.0, Acrobot-v1 -76.6 ± 11.8, "
             "MountainCar-v0 -100.8 ± 9.9.",
-            "",
-            "![classic control](figures/classic_control.png)",
-            "",
-        ]
-        for task, variants in grouped.items():
-            text += [summary_table(variants, task)]
-        for task, variants in grouped.items():
-            if {"HDCQ", "DQN"} <= set(variants):
-                h, d = mean_of(variants["HDCQ"], "final_score"), mean_of(variants["DQN"], "final_score")
-                clock = mean_of(variants["DQN"], "train_seconds_total") / mean_of(variants["HDCQ"], "train_seconds_total")
-                text.append(
-                    f"- {task}: HDCQ {h:.1f} vs DQN {d:.1f} ({'HDCQ ahead or level' if h >= d else 'HDCQ behind'}), "
-                    f"wall-clock DQN / HDCQ = {clock:.2f}x"
-                )
-        text.append("")
+            classic_checks,
+        )
     path = out / "RESULTS.md"
     path.write_text("\n".join(text))
     return path
