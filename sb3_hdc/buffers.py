@@ -22,7 +22,7 @@ from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_hdc.encoders import HDEncoder
-from sb3_hdc.hypervectors import bundle_packed, pack_bipolar
+from sb3_hdc.hypervectors import bipolar_sums, pack_bipolar, slide_twice_counts, twice_positive_counts
 from sb3_hdc.sum_tree import SumTree
 
 
@@ -43,12 +43,13 @@ class HDCReplayBufferSamples(NamedTuple):
 
 
 class _EnvCache(NamedTuple):
-    """The last next-observation stored for one env: its frames, their serials and hypervectors, and its unscaled bundle."""
+    """The last next-observation stored for one env: frames, their serials and hypervectors, unscaled bundle, encoding."""
 
     next_frames_raw: np.ndarray
     next_serials: np.ndarray
-    next_frame_hvs: th.Tensor
+    next_frame_hvs: list[th.Tensor]
     next_sum: th.Tensor
+    next_encoding: th.Tensor
 
 
 class HDCReplayBuffer(ReplayBuffer):
@@ -236,12 +237,11 @@ class HDCReplayBuffer(ReplayBuffer):
             new_serials = self._reserve_frames(len(to_encode))
             self.frames[new_serials % len(self.frames)] = pack_bipolar(new_hvs)
 
-        def resolve(slots: list) -> tuple[np.ndarray, th.Tensor]:
+        def resolve(slots: list) -> tuple[np.ndarray, list[th.Tensor]]:
             serials = np.array([s[1] if s[0] == "old" else new_serials[s[1]] for s in slots], dtype=np.int64)
-            hvs = th.stack([s[2] if s[0] == "old" else new_hvs[s[1]] for s in slots])
-            return serials, hvs
+            return serials, [s[2] if s[0] == "old" else new_hvs[s[1]] for s in slots]
 
-        obs_sums, next_sums = [], []
+        obs_sums, next_encodings = [], []
         for env in range(self.n_envs):
             obs_serials, obs_hv = resolve(obs_slots[env])
             next_serials, next_hv = resolve(next_slots[env])
@@ -250,23 +250,24 @@ class HDCReplayBuffer(ReplayBuffer):
             if cache is not None and np.array_equal(obs_serials, cache.next_serials):
                 obs_sum = cache.next_sum
             else:
-                obs_sum = encoder.temporal_sum(obs_hv[None])[0]
+                obs_sum = encoder.temporal_sum(th.stack(obs_hv)[None])[0]
             if encoder.history > 1 and np.array_equal(next_serials[1:], obs_serials[:-1]):
-                next_sum = encoder.slide(obs_sum[None], next_hv[:1], obs_hv[-1:])[0]
+                next_sum = encoder.slide(obs_sum[None], next_hv[0][None], obs_hv[-1][None])[0]
             else:
-                next_sum = encoder.temporal_sum(next_hv[None])[0]
+                next_sum = encoder.temporal_sum(th.stack(next_hv)[None])[0]
             self.obs_serials[self.pos, env] = obs_serials
             self.next_serials[self.pos, env] = next_serials
-            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_serials, next_hv, next_sum)
+            next_encoding = next_sum * encoder.scale
+            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_serials, next_hv, next_sum, next_encoding)
             obs_sums.append(obs_sum)
-            next_sums.append(next_sum)
+            next_encodings.append(next_encoding)
 
         self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
         self.rewards[self.pos] = np.asarray(reward)
         self.dones[self.pos] = np.asarray(done)
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        self._on_add(self.pos, th.stack(obs_sums) * encoder.scale, th.stack(next_sums) * encoder.scale)
+        self._on_add(self.pos, th.stack(obs_sums) * encoder.scale, th.stack(next_encodings))
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True
@@ -295,20 +296,34 @@ class HDCReplayBuffer(ReplayBuffer):
         frames = self._frames_of(np.asarray(observation).reshape(1, *self.obs_shape))[0]
         if not np.array_equal(frames, cache.next_frames_raw):
             return None
-        return cache.next_sum * self.encoder.scale
+        return cache.next_encoding
 
     # --- sampling ------------------------------------------------------------------------------
 
     def encodings(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[th.Tensor, th.Tensor]:
         """
         Rebuild ``E_t`` and ``E_(t+1)`` of stored transitions from their packed frames
-        (:func:`~sb3_hdc.hypervectors.bundle_packed`), without re-encoding any scan.
+        (:func:`~sb3_hdc.hypervectors.bundle_packed`), without re-encoding any scan. Within an
+        episode ``E_(t+1)`` slides from ``E_t`` (one frame in, one out), exactly, in integers.
 
         :return: two float tensors ``(B, D)`` on the buffer's device
         """
         encoder = self._require_encoder()
-        serials = np.concatenate([self.obs_serials[batch_inds, env_indices], self.next_serials[batch_inds, env_indices]])
-        both = bundle_packed(self.frames[serials % len(self.frames)], scale=encoder.scale).to(self.device)
+        obs_serials = self.obs_serials[batch_inds, env_indices] % len(self.frames)
+        next_serials = self.next_serials[batch_inds, env_indices] % len(self.frames)
+        history = obs_serials.shape[1]
+        counts = twice_positive_counts(self.frames[obs_serials])
+        next_counts = np.empty_like(counts)
+        # the next observation shares all but its newest frame with the observation, except at resets
+        slides = np.all(next_serials[:, 1:] == obs_serials[:, :-1], axis=1) if history > 1 else np.zeros(len(counts), bool)
+        if slides.any():
+            rows = np.flatnonzero(slides)
+            newest, oldest = self.frames[next_serials[rows, 0]], self.frames[obs_serials[rows, -1]]
+            next_counts[rows] = slide_twice_counts(counts[rows], newest, oldest, history)
+        if not slides.all():
+            rows = np.flatnonzero(~slides)
+            next_counts[rows] = twice_positive_counts(self.frames[next_serials[rows]])
+        both = bipolar_sums(np.concatenate([counts, next_counts]), history, encoder.scale).to(self.device)
         return both[: len(batch_inds)], both[len(batch_inds) :]
 
     def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> HDCReplayBufferSamples:  # type: ignore[override]

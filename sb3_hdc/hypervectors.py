@@ -138,6 +138,19 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: fl
     :param scale: factor applied to the sum (folded into the conversion to float)
     :return: float32 tensor ``(B, D)``: ``scale`` times integers in ``[-L, L]``
     """
+    return bipolar_sums(twice_positive_counts(packed, shifts), packed.shape[1], scale)
+
+
+def twice_positive_counts(packed: np.ndarray, shifts: list[int] | None = None) -> np.ndarray:
+    """
+    Twice the number of ``+1`` components among ``rho^(shifts[l])(H_l)``, per component: the
+    integer form of :func:`bundle_packed` (see :func:`bipolar_sums`), in which a bundle can be
+    slid along a stream exactly (:func:`slide_twice_counts`).
+
+    :param packed: ``uint8`` array ``(B, L, D // 8)`` with ``L <= 127``
+    :param shifts: permutation applied to each of the ``L`` vectors (default ``0, 1, ..., L - 1``)
+    :return: ``uint8`` array ``(B, D)`` of even values in ``[0, 2L]``
+    """
     batch, n_vectors, n_bytes = packed.shape
     shifts_arr = (np.arange(n_vectors) if shifts is None else np.asarray(shifts)) % (n_bytes * 8)
     byte_shift, bit_shift = np.divmod(shifts_arr, 8)
@@ -167,9 +180,40 @@ def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: fl
     for bits_of_weight in plane_bits[-2::-1]:
         twice_count += bits_of_weight
         twice_count += twice_count
-    # sum of L bipolar values = 2 * (number of +1) - L
+    return twice_count
+
+
+def slide_twice_counts(twice_counts: np.ndarray, newest: np.ndarray, oldest: np.ndarray, window: int) -> np.ndarray:
+    """
+    The streaming update ``E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))`` (temporal bundling
+    with permutation) on :func:`twice_positive_counts`, exact in integers.
+
+    :param twice_counts: of ``E_t``, ``uint8`` ``(B, D)``
+    :param newest: ``H_(t+1)`` bit-packed, ``(B, D // 8)``
+    :param oldest: ``H_(t-L+1)``, the oldest frame of ``E_t``, bit-packed, ``(B, D // 8)``
+    :param window: ``L``, the number of frames in the bundle
+    :return: of ``E_(t+1)``, ``uint8`` ``(B, D)``
+    """
+    newest_bits, oldest_bits = np.unpackbits(newest, axis=-1), np.unpackbits(oldest, axis=-1)
+    slid = np.roll(twice_counts, 1, axis=-1)
+    # rho(E_t) holds rho^L(H_(t-L+1)), so the count never goes below zero
+    leaving = np.roll(oldest_bits, window, axis=-1)
+    slid -= leaving
+    slid -= leaving
+    slid += newest_bits
+    slid += newest_bits
+    return slid
+
+
+def bipolar_sums(twice_counts: np.ndarray, n_vectors: int, scale: float = 1.0) -> th.Tensor:
+    """
+    ``scale`` times the sums of ``n_vectors`` bipolar values from :func:`twice_positive_counts`:
+    a sum of ``L`` values of +-1 is twice the number of +1 minus ``L``.
+
+    :return: float32 tensor of the counts' shape
+    """
     # cast first, then scale and shift in place: torch's mixed uint8/float add takes a path 2-4x slower
-    total = th.from_numpy(twice_count).to(th.float32)
+    total = th.from_numpy(twice_counts).to(th.float32)
     return th.add(th.tensor(-n_vectors * scale, dtype=th.float32), total, alpha=scale, out=total)
 
 

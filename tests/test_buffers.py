@@ -5,6 +5,7 @@ from gymnasium import spaces
 
 from sb3_hdc import HDCQ, HDCReplayBuffer, PrioritizedHDCReplayBuffer
 from sb3_hdc.encoders import CircularEncoder
+from sb3_hdc.hypervectors import bundle_packed
 from sb3_hdc.sum_tree import SumTree
 
 N_BEAMS, HISTORY, DIM = 24, 3, 256
@@ -58,6 +59,28 @@ def test_stored_encodings_equal_encoding_the_raw_observations():
     next_obs = np.stack([raw[s][1][e] for s, e in zip(steps, env_indices)])
     assert th.allclose(encodings, encoder(th.as_tensor(obs)), atol=1e-5)
     assert th.allclose(next_encodings, encoder(th.as_tensor(next_obs)), atol=1e-5)
+
+
+def test_next_encodings_slide_exactly_and_rebuild_where_frames_do_not_shift():
+    # next observations are the shifted stack except at every third step, where they are unrelated
+    th.manual_seed(0)
+    encoder = CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0)
+    buffer = HDCReplayBuffer(60, OBS_SPACE, spaces.Discrete(9), device="cpu")
+    buffer.attach(encoder)
+    rng = np.random.default_rng(1)
+    for step, (obs, next_obs, dones) in enumerate(stacked_stream(rng, 50, 1, (9,))):
+        if step % 3 == 0:
+            next_obs = rng.uniform(0, 3, next_obs.shape).astype(np.float32)
+        buffer.add(obs, next_obs, np.zeros((1, 1)), np.ones(1), dones, [{}])
+    inds, envs = np.arange(50), np.zeros(50, dtype=np.int64)
+    slides = np.all(buffer.next_serials[inds, 0, 1:] == buffer.obs_serials[inds, 0, :-1], axis=1)
+    assert 0 < slides.sum() < len(slides)
+    encodings, next_encodings = buffer.encodings(inds, envs)
+    frames = buffer.frames[buffer.next_serials[inds, 0] % len(buffer.frames)]
+    assert th.equal(next_encodings, bundle_packed(frames, scale=encoder.scale))
+    assert th.equal(
+        encodings, bundle_packed(buffer.frames[buffer.obs_serials[inds, 0] % len(buffer.frames)], scale=encoder.scale)
+    )
 
 
 def test_frames_are_shared_between_transitions():
