@@ -152,7 +152,7 @@ class HDCReplayBuffer(ReplayBuffer):
     def _frames_of(self, obs: np.ndarray) -> np.ndarray:
         """``(n_envs, L, *frame_shape)`` frames of a batch of observations, newest first."""
         encoder = self._require_encoder()
-        return encoder.frames(th.as_tensor(obs)).numpy()
+        return encoder.frames(obs)
 
     def _reserve_frames(self, n_new: int) -> np.ndarray:
         """Serials for ``n_new`` frames, growing the ring rather than overwriting live frames."""

@@ -26,7 +26,7 @@ updates ``E`` incrementally when one new scan arrives (the robot's inference pat
 
 import inspect
 import math
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import torch as th
@@ -34,6 +34,8 @@ from gymnasium import spaces
 from torch import nn
 
 from sb3_hdc.hypervectors import bipolarize, check_packable, permute, random_bipolar
+
+FrameArray = TypeVar("FrameArray", th.Tensor, np.ndarray)
 
 
 def _check_finite(x: th.Tensor, what: str) -> None:
@@ -68,9 +70,10 @@ class HDEncoder(nn.Module):
         """Factor applied to the bundled encoding so that ``<E, E>`` is about 1."""
         return 1.0 / math.sqrt(self.history * self.dim)
 
-    def frames(self, obs: th.Tensor) -> th.Tensor:
+    def frames(self, obs: FrameArray) -> FrameArray:
         """
-        Split a batch of observations into frames, newest first.
+        Split a batch of observations into frames, newest first (a view: only reshaping and
+        slicing, so it takes a numpy array as well as a tensor and returns the same kind).
 
         :param obs: batch of observations ``(B, *obs_shape)``
         :return: ``(B, L, *frame_shape)``
@@ -247,10 +250,10 @@ class CircularEncoder(HDEncoder):
         positions = [(kappa - 1 - k) * self._block_length + i for k in reversed(range(kappa)) for i in range(lengths[k])]
         self._component_index = None if len(set(lengths)) == 1 else th.tensor(positions)
 
-    def frames(self, obs: th.Tensor) -> th.Tensor:
-        if obs.dim() == 2:  # (B, F): one scan per observation
+    def frames(self, obs: FrameArray) -> FrameArray:
+        if obs.ndim == 2:  # (B, F): one scan per observation
             obs = obs[:, None]
-        if obs.dim() != 3 or obs.shape[-1] != self.n_features or obs.shape[1] < self.history:
+        if obs.ndim != 3 or obs.shape[-1] != self.n_features or obs.shape[1] < self.history:
             raise ValueError(
                 f"CircularEncoder expects scans of shape (B, F={self.n_features}) or stacks "
                 f"(B, rows>={self.history}, F={self.n_features}), got {tuple(obs.shape)}"
@@ -350,7 +353,7 @@ class RFFEncoder(HDEncoder):
         self.register_buffer("projection_matrix", th.randn(n_features, dim))
         self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
 
-    def frames(self, obs: th.Tensor) -> th.Tensor:
+    def frames(self, obs: FrameArray) -> FrameArray:
         return obs.reshape(obs.shape[0], 1, self.n_features)
 
     def encode_frames(self, frames: th.Tensor) -> th.Tensor:
@@ -425,10 +428,10 @@ class LevelEncoder(HDEncoder):
         self.register_buffer("level_hypervectors", random_bipolar(levels, dim))
         self.register_buffer("position_hypervectors", random_bipolar(n_features, dim))
 
-    def frames(self, obs: th.Tensor) -> th.Tensor:
-        if obs.dim() == 3 and obs.shape[-1] == self.n_features and obs.shape[1] >= self.history:
+    def frames(self, obs: FrameArray) -> FrameArray:
+        if obs.ndim == 3 and obs.shape[-1] == self.n_features and obs.shape[1] >= self.history:
             return obs[:, : self.history]
-        if self.history == 1 and obs[0].numel() == self.n_features:
+        if self.history == 1 and math.prod(obs.shape[1:]) == self.n_features:
             return obs.reshape(obs.shape[0], 1, self.n_features)
         raise ValueError(
             f"LevelEncoder expects (B, {self.n_features}) or (B, rows>={self.history}, {self.n_features}), "
