@@ -374,12 +374,22 @@ def fig_maps(maps: dict, budget: dict, figures: Path) -> None:
     plt.close(figure)
 
 
+REPORT_OUTPUTS = (":(exclude)benchmarks/RESULTS.md", ":(exclude)benchmarks/figures")
+
+
 def git_commit() -> str:
-    """The checkout's commit (with ``+changes`` when tracked files differ from it)."""
+    """The checkout's commit (with ``+changes`` when tracked files other than the report's own outputs differ from it).
+
+    RESULTS.md and its figures are left out: a part redone with ``--resume`` rewrites them, so the next part would
+    otherwise be marked as made from changed code.
+    """
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True, text=True
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", *REPORT_OUTPUTS],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
         )
     except OSError:
         return "unknown"
