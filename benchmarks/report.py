@@ -374,19 +374,19 @@ def fig_maps(maps: dict, budget: dict, figures: Path) -> None:
     plt.close(figure)
 
 
-REPORT_OUTPUTS = (":(exclude)benchmarks/RESULTS.md", ":(exclude)benchmarks/figures")
-
-
-def git_commit() -> str:
+def git_commit(out: Path) -> str:
     """The checkout's commit (with ``+changes`` when tracked files other than the report's own outputs differ from it).
 
-    RESULTS.md and its figures are left out: a part redone with ``--resume`` rewrites them, so the next part would
+    ``out``/RESULTS.md and ``out``/figures are left out: a part redone with ``--resume`` rewrites them, so the next part would
     otherwise be marked as made from changed code.
     """
+    root = ROOT.resolve()
+    paths = [(out / name).resolve() for name in ("RESULTS.md", "figures")]
+    outputs = [f":(exclude){path.relative_to(root)}" for path in paths if path.is_relative_to(root)]
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", *REPORT_OUTPUTS],
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", *outputs],
             cwd=ROOT,
             capture_output=True,
             text=True,
@@ -562,7 +562,7 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
     command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    commit = git_commit()
+    commit = git_commit(out)
     parts: dict = {}
     for name in PARTS:
         saved = store / f"{name}.json"
