@@ -4,21 +4,28 @@ robot work, with the paper's ablations (no circular encoding: kappa=1, independe
 hypervectors; no hard-negative mining), on all five tasks and several seeds, with the same
 demonstrations, split and seeds for every method.
 
-Every method is scored on the held-out episodes (negative-aware and plain accuracy) and in closed
-loop. "HDC-IL stop margin" is HDC-IL acting by ``stop_when_unsure`` (stop unless the best action wins
-by a margin), one margin for every task.
+Data that chose nothing: each learner trains on the training episodes and selects its model (best
+epoch, early stopping) on a validation split of them; every reported accuracy is on separate test
+episodes recorded from other seeds, and the closed-loop episodes use seeds of their own. Reference
+rows, scored on the same test episodes and closed-loop seeds: 'majority class' (the training
+labels' most frequent action everywhere), 'always stop' (LiDAR tasks) and 'random'. Values are the
+mean over seeds with a 95% bootstrap interval; "ahead"/"behind" only where intervals separate.
+"HDC-IL stop margin" is HDC-IL acting by ``stop_when_unsure`` (stop unless the best action wins by a
+margin), one margin for every task.
 
 Targets: on each LiDAR task HDC-IL's negative-aware accuracy >= BC's - 2 points, and on average
 >= single-pass HDC's + 20 points (the paper: +24.3); training time (encoding included) to each
 method's final validation accuracy, HDC-IL against BC (the paper: 14.2x).
 
-    python benchmarks/imitation.py [--seeds 3] [--tasks LidarAvoid-v0,...] [--epochs 20]
+    python benchmarks/imitation.py [--seeds 5] [--tasks LidarAvoid-v0,...] [--epochs 20] [--workers 2]
 
 Writes benchmarks/results/imitation.json, imitation.md (the table) and imitation.png.
 """
 
 import argparse
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 
 import matplotlib
 import numpy as np
@@ -27,12 +34,15 @@ from common import RESULTS, save_result
 
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
-from sb3_hdc.imitation import held_out_scores
+from sb3_hdc import evaluation as protocol
+from sb3_hdc.imitation import majority_action, test_scores
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 TASKS = {"LidarAvoid-v0": 20, "LidarTrack-v0": 20, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 60}
+#: test episodes per task (recorded from other seeds than the training ones): 3,000-6,400 samples on the LiDAR tasks
+TEST_EPISODES = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 40}
 LIDAR = [t for t in TASKS if t != "GridNav-v0"]
 STOP_MARGIN = 0.3  # one value for every task, not tuned per task
 METHODS = [
@@ -43,9 +53,16 @@ METHODS = [
     "BC (3x512)",
     "single-pass HDC",
 ]
+REFERENCES = ["majority class", "always stop", "random"]
 
 
-def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int, closed_loop_episodes: int = 3) -> dict:
+def seeds_for(seed: int) -> dict[str, int]:
+    """Disjoint seeds of one run: training demonstrations, test demonstrations, closed-loop episodes."""
+    return {"train": 1000 * seed, "test": 1000 * seed + 500, "closed_loop": 1_000_000 + 1000 * seed}
+
+
+def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> tuple[object, float, float]:
+    """Train one method on the training demonstrations; returns the model, train seconds and seconds to final val acc."""
     negative = None if env_id == "GridNav-v0" else 0
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
@@ -66,37 +83,90 @@ def run_method(method: str, env_id: str, data: dict, seed: int, epochs: int, clo
     else:
         model = SinglePassHDC(env_id, seed=seed).learn(data, seed=seed)
         time_to_final = time.perf_counter() - start
-    train_seconds = time.perf_counter() - start
-    return {
-        **held_out_scores(model, data, env_id, seed, negative, closed_loop_episodes),
-        "train_seconds": train_seconds,
-        "seconds_to_final_validation_accuracy": time_to_final,
-    }
+    return model, time.perf_counter() - start, time_to_final
+
+
+def reference_policy(name: str, env_id: str, data: dict, seed: int) -> protocol.ReferencePolicy | None:
+    """A reference row's policy (None where the task has no such policy, e.g. 'always stop' on GridNav)."""
+    policies = protocol.reference_policies(env_id, seed)
+    if name == "majority class":
+        random = policies["random"]
+        return protocol.ConstantPolicy(random.observation_space, random.action_space, majority_action(data["actions"]))
+    return policies.get(name)
+
+
+def run_task_seed(job: dict) -> dict[str, dict]:
+    """Every method and reference row on one task and seed (a process-pool job: one thread)."""
+    th.set_num_threads(1)  # same thread count for every method
+    task, seed, epochs, closed_loop_episodes = job["task"], job["seed"], job["epochs"], job["closed_loop_episodes"]
+    seeds = seeds_for(seed)
+    data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
+    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
+    negative = None if task == "GridNav-v0" else 0
+    results: dict[str, dict] = {}
+    for method in METHODS:
+        model, train_seconds, time_to_final = train_method(method, task, data, seed, epochs)
+        results[method] = {
+            **test_scores(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"]),
+            "train_seconds": train_seconds,
+            "seconds_to_final_validation_accuracy": time_to_final,
+        }
+    for name in REFERENCES:
+        policy = reference_policy(name, task, data, seed)
+        if policy is not None:
+            scored = test_scores(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"])
+            results[name] = {**scored, "train_seconds": 0.0, "seconds_to_final_validation_accuracy": 0.0}
+    for method, r in results.items():
+        print(
+            f"{task:14} seed {seed} {method:22} NA-acc {r['negative_aware_accuracy']:.3f} acc {r['accuracy']:.3f} "
+            f"closed-loop {r['closed_loop_score']:7.2f} train {r['train_seconds']:6.1f}s",
+            flush=True,
+        )
+    return results
 
 
 def run(
-    tasks: list[str], seeds: int, epochs: int, episodes: dict[str, int] | None = None, closed_loop_episodes: int = 3
+    tasks: list[str],
+    seeds: list[int],
+    epochs: int,
+    episodes: dict[str, int] | None = None,
+    closed_loop_episodes: int = 10,
+    test_episodes: dict[str, int] | None = None,
+    workers: int = 1,
 ) -> dict:
     """
-    Every method on every task and seed (same demonstrations, split and seeds for all methods).
+    Every method and reference row on every task and seed (same demonstrations, split and seeds for all methods).
 
-    :param episodes: demonstration episodes per task (default :data:`TASKS`)
-    :return: ``runs`` (per seed), ``mean`` (over seeds), ``checks`` (the targets, as text), ``table`` (markdown)
+    :param seeds: the runs' seeds (each gives disjoint training, test and closed-loop seeds: :func:`seeds_for`)
+    :param episodes: training demonstration episodes per task (default :data:`TASKS`)
+    :param test_episodes: test episodes per task (default :data:`TEST_EPISODES`)
+    :param workers: processes at a time, one thread each (one job per task and seed)
+    :return: ``runs`` (per seed), ``mean`` (over seeds), ``checks`` (the targets, as text), ``table`` (markdown),
+        ``protocol`` (episodes, test episodes, closed-loop episodes, seeds)
     """
-    th.set_num_threads(1)  # same thread count for every method
     episodes = {**TASKS, **(episodes or {})}
-    results: dict = {task: {method: [] for method in METHODS} for task in tasks}
-    for task in tasks:
-        for seed in range(seeds):
-            data = demonstrations.record(task, episodes[task], seed=100 * seed)
-            for method in METHODS:
-                results[task][method].append(run_method(method, task, data, seed, epochs, closed_loop_episodes))
-                r = results[task][method][-1]
-                print(
-                    f"{task:14} seed {seed} {method:20} NA-acc {r['negative_aware_accuracy']:.3f} acc {r['accuracy']:.3f} "
-                    f"closed-loop {r['closed_loop_score']:7.2f} train {r['train_seconds']:6.1f}s",
-                    flush=True,
-                )
+    test_episodes = {**TEST_EPISODES, **(test_episodes or {})}
+    jobs = [
+        dict(
+            task=task,
+            seed=seed,
+            epochs=epochs,
+            episodes=episodes[task],
+            test_episodes=test_episodes[task],
+            closed_loop_episodes=closed_loop_episodes,
+        )
+        for task in tasks
+        for seed in seeds
+    ]
+    if workers <= 1:
+        outcomes = [run_task_seed(job) for job in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            outcomes = list(pool.map(run_task_seed, jobs))
+    results: dict = {task: {} for task in tasks}
+    for job, outcome in zip(jobs, outcomes):
+        for method, r in outcome.items():
+            results[job["task"]].setdefault(method, []).append(r)
     mean = {
         t: {m: {k: float(np.mean([r[k] for r in rs])) for k in rs[0]} for m, rs in ms.items()} for t, ms in results.items()
     }
@@ -104,66 +174,126 @@ def run(
         "| task | method | negative-aware acc | accuracy | closed-loop score | train s | s to final val acc |",
         "|---|---|---|---|---|---|---|",
     ]
-    for task, methods in mean.items():
-        for method, r in methods.items():
-            lines.append(
-                f"| {task} | {method} | {100 * r['negative_aware_accuracy']:.1f} | {100 * r['accuracy']:.1f} | "
-                f"{r['closed_loop_score']:.2f} | {r['train_seconds']:.1f} | {r['seconds_to_final_validation_accuracy']:.1f} |"
+    for task, methods in results.items():
+        for method, rs in methods.items():
+
+            def cell(key: str, scale: float = 1.0, digits: int = 1, rs: list = rs) -> str:
+                return protocol.format_interval([scale * r[key] for r in rs], digits)
+
+            timing = (
+                f"{mean[task][method]['train_seconds']:.1f} | {mean[task][method]['seconds_to_final_validation_accuracy']:.1f}"
+                if method in METHODS
+                else "- | -"
             )
-    return {"runs": results, "mean": mean, "checks": checks(mean, tasks), "table": "\n".join(lines) + "\n"}
+            lines.append(
+                f"| {task} | {method} | {cell('negative_aware_accuracy', 100)} | {cell('accuracy', 100)} | "
+                f"{cell('closed_loop_score', digits=2)} | {timing} |"
+            )
+    return {
+        "runs": results,
+        "mean": mean,
+        "checks": checks(results, tasks),
+        "table": "\n".join(lines) + "\n",
+        "protocol": {
+            "episodes": {t: episodes[t] for t in tasks},
+            "test_episodes": {t: test_episodes[t] for t in tasks},
+            "closed_loop_episodes": closed_loop_episodes,
+            "seeds": list(seeds),
+        },
+    }
 
 
-def checks(mean: dict, tasks: list[str]) -> list[str]:
-    """The issue's targets, met or missed, as lines of text."""
+def values(results: dict, task: str, method: str, key: str, scale: float = 100.0) -> list[float]:
+    return [scale * r[key] for r in results[task][method]]
+
+
+def checks(results: dict, tasks: list[str]) -> list[str]:
+    """The issue's targets and each method against doing nothing, as lines of text (one metric per line)."""
     lidar = [t for t in tasks if t in LIDAR]
     lines = []
+    for task in tasks:
+        baseline = "always stop" if "always stop" in results[task] else "majority class"
+        for method in ("HDC-IL", "BC (3x512)"):
+            accuracy = protocol.verdict(
+                values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
+            )
+            ours_closed = values(results, task, method, "closed_loop_score", 1.0)
+            theirs_closed = values(results, task, baseline, "closed_loop_score", 1.0)
+            closed = protocol.verdict(ours_closed, theirs_closed)
+            lines.append(
+                f"{task}: {method} plain accuracy vs majority class: **{accuracy}** "
+                f"({protocol.format_interval(values(results, task, method, 'accuracy'))} vs "
+                f"{protocol.format_interval(values(results, task, 'majority class', 'accuracy'))}); closed-loop score vs "
+                f"{baseline}: **{closed}** ({protocol.format_interval(ours_closed, 2)} vs "
+                f"{protocol.format_interval(theirs_closed, 2)})"
+            )
     for task in lidar:
         for hdc in METHODS[:2]:
-            gap = 100 * (mean[task][hdc]["negative_aware_accuracy"] - mean[task]["BC (3x512)"]["negative_aware_accuracy"])
-            lines.append(f"{task}: {hdc} - BC = {gap:+.1f} points (target >= -2: {'met' if gap >= -2 else 'MISSED'})")
+            gaps = np.subtract(
+                values(results, task, hdc, "negative_aware_accuracy"),
+                values(results, task, "BC (3x512)", "negative_aware_accuracy"),
+            )
+            gap = float(np.mean(gaps))
+            lines.append(
+                f"{task}: {hdc} - BC negative-aware accuracy = {gap:+.1f} points, per-seed interval "
+                f"{protocol.format_interval(gaps)} (target >= -2: {'met' if gap >= -2 else 'MISSED'})"
+            )
     if lidar:
 
         def mean_gap(method: str) -> float:
-            return 100 * float(
+            return float(
                 np.mean(
-                    [mean[t]["HDC-IL"]["negative_aware_accuracy"] - mean[t][method]["negative_aware_accuracy"] for t in lidar]
+                    [
+                        np.mean(values(results, t, "HDC-IL", "negative_aware_accuracy"))
+                        - np.mean(values(results, t, method, "negative_aware_accuracy"))
+                        for t in lidar
+                    ]
                 )
             )
 
         lines.append(
-            f"HDC-IL - single-pass HDC, LiDAR mean = {mean_gap('single-pass HDC'):+.1f} points (target >= +20; paper +24.3)"
+            f"HDC-IL - single-pass HDC negative-aware accuracy, LiDAR mean = {mean_gap('single-pass HDC'):+.1f} points "
+            "(target >= +20; paper +24.3)"
         )
         lines.append(f"HDC-IL - no circular encoding, LiDAR mean = {mean_gap('HDC-IL no circular'):+.1f} points (paper +12.5)")
-    if "LidarTrack-v0" in mean:
-        mining = 100 * (
-            mean["LidarTrack-v0"]["HDC-IL"]["negative_aware_accuracy"]
-            - mean["LidarTrack-v0"]["HDC-IL no mining"]["negative_aware_accuracy"]
+    if "LidarTrack-v0" in results:
+        mining = np.mean(values(results, "LidarTrack-v0", "HDC-IL", "negative_aware_accuracy")) - np.mean(
+            values(results, "LidarTrack-v0", "HDC-IL no mining", "negative_aware_accuracy")
         )
         lines.append(f"hard-negative mining on TRA = {mining:+.1f} points (paper +5.8)")
     speed = [
-        mean[t]["BC (3x512)"]["seconds_to_final_validation_accuracy"]
-        / mean[t]["HDC-IL"]["seconds_to_final_validation_accuracy"]
+        np.mean(values(results, t, "BC (3x512)", "seconds_to_final_validation_accuracy", 1.0))
+        / np.mean(values(results, t, "HDC-IL", "seconds_to_final_validation_accuracy", 1.0))
         for t in tasks
     ]
     lines.append(f"time to final validation accuracy, BC / HDC-IL, mean over tasks = {np.mean(speed):.1f}x (paper 14.2x)")
     return lines
 
 
-def plot(mean: dict, tasks: list[str], seeds: int, path, methods: list[str] | None = None) -> None:
-    """Bars of negative-aware and plain accuracy per task and method."""
-    methods = methods or METHODS
-    figure, axes = plt.subplots(1, 2, figsize=(15, 4.5))
+def plot(runs: dict, tasks: list[str], seeds: int, path, methods: list[str] | None = None) -> None:
+    """Bars of negative-aware and plain accuracy on the test episodes per task and method, with the reference rows;
+    error bars: 95% bootstrap intervals over seeds."""
+    methods = (methods or METHODS) + [r for r in REFERENCES if any(r in runs[t] for t in tasks)]
+    figure, axes = plt.subplots(1, 2, figsize=(16, 4.8))
     width = 0.8 / len(methods)
     for axis, metric, label in zip(
         axes, ["negative_aware_accuracy", "accuracy"], ["negative-aware accuracy (%)", "plain accuracy (%)"], strict=True
     ):
         for i, method in enumerate(methods):
-            values = [100 * mean[t][method][metric] for t in tasks]
-            axis.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * width, values, width, label=method)
+            x = np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * width
+            intervals = np.array(
+                [
+                    protocol.bootstrap_interval(values(runs, t, method, metric)) if method in runs[t] else (np.nan,) * 3
+                    for t in tasks
+                ]
+            )
+            errors = np.abs(intervals[:, 1:].T - intervals[:, 0])
+            hatch = "//" if method in REFERENCES else None
+            axis.bar(x, intervals[:, 0], width, yerr=errors, capsize=2, label=method, hatch=hatch, alpha=0.9)
         axis.set_xticks(np.arange(len(tasks)), [t.removesuffix("-v0") for t in tasks])
         axis.set_ylabel(label)
-        axis.set_title(f"Imitation on held-out episodes ({seeds} seeds)")
-    axes[0].legend(fontsize=7)
+        axis.set_title(f"Imitation on test episodes ({seeds} seeds; hatched: reference policies)", fontsize=9)
+    axes[0].legend(fontsize=7, ncol=2)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
@@ -171,18 +301,19 @@ def plot(mean: dict, tasks: list[str], seeds: int, path, methods: list[str] | No
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=5, help="runs, with seeds 100, 101, ... (as the report's)")
     parser.add_argument("--tasks", default=",".join(TASKS))
     parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=2, help="processes at a time (one thread each)")
     args = parser.parse_args()
     tasks = args.tasks.split(",")
-    result = run(tasks, args.seeds, args.epochs)
+    result = run(tasks, [100 + i for i in range(args.seeds)], args.epochs, workers=args.workers)
     table = result["table"] + "\n" + "\n".join(f"- {c}" for c in result["checks"]) + "\n"
     print("\n" + table)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "imitation.md").write_text(table)
-    plot(result["mean"], tasks, args.seeds, RESULTS / "imitation.png")
-    print(f"written to {save_result('imitation', {k: result[k] for k in ('runs', 'mean', 'checks')})}")
+    plot(result["runs"], tasks, args.seeds, RESULTS / "imitation.png")
+    print(f"written to {save_result('imitation', {k: result[k] for k in ('runs', 'mean', 'checks', 'protocol')})}")
 
 
 if __name__ == "__main__":

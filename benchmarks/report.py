@@ -2,18 +2,20 @@
 The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
 figures, every number from runs made by this script.
 
-    python benchmarks/report.py                       # the "short" budget, 2 worker processes
+    python benchmarks/report.py                       # the "short" budget (about 110 min), 2 worker processes
     python benchmarks/report.py --budget tiny --out /tmp/report   # a smoke run (the tests use it)
-    sb3-hdc bench report --parts rl,maps --resume     # redo some parts, reuse the others' results
+    sb3-hdc bench report --parts per,maps --resume    # redo some parts, reuse the others' results
 
-Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ, HDCQ without prioritized
-replay, DQN with the paper's 3x512 MLP on AVO, TRA, NAV1, NAV2 on a fixed map and on a new map
-each episode), ``efficiency`` (Fig. 5c: IL training time, RL minibatch update time, decision
-latency), ``maps`` (Fig. 6b-e: NAV1 and fixed-map NAV2 policy maps of HDCQ with and without PER
-after several budgets; needs ``rl``), ``per`` (Fig. 6: prioritized against uniform replay on the
-fixed-map NAV2 at a longer budget), ``classic`` (CartPole-v1, Acrobot-v1, MountainCar-v0 at
-rl-zoo's step budgets). Each part's raw results go to
-``OUT/results/report/PART.json`` (``--resume`` reuses them).
+Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
+3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
+replay and NAV2 on a new map each episode), ``efficiency`` (Fig. 5c: IL training time, RL
+minibatch update time, decision latency), ``per`` (Fig. 6: prioritized against uniform replay on
+the fixed-map NAV2 at a longer budget), ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
+with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
+MountainCar-v0 at rl-zoo's step budgets; not in the short budget). Every part follows the
+protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
+``FIRST_SEED`` (never used for tuning), 95% bootstrap intervals over seeds. Each part's raw
+results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them).
 """
 
 import argparse
@@ -37,8 +39,15 @@ import train_step as train_step_bench
 from common import ROOT
 from tqdm import tqdm
 
-from sb3_hdc import HDCQ
-from sb3_hdc.experiment import plot_learning_curves, plot_policy_map, policy_map, run_job, summary_table
+from sb3_hdc import HDCQ, evaluation
+from sb3_hdc.experiment import (
+    plot_learning_curves,
+    plot_policy_map,
+    policy_map,
+    reference_runs,
+    run_job,
+    summary_table,
+)
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -46,61 +55,93 @@ import matplotlib.pyplot as plt  # noqa: E402
 # NAV2 twice: on one fixed map (the paper's robot had one room) and on a new map each episode
 LIDAR_RL_TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2Fixed-v0", "LidarNav2-v0"]
 RL_VARIANTS = ["HDCQ", "HDCQ-uniform", "DQN"]
-RL_EVALUATIONS = 10  # points per learning curve
 ZOO_BUDGETS = {"CartPole-v1": 50_000, "Acrobot-v1": 100_000, "MountainCar-v0": 120_000}  # rl-zoo's n_timesteps
+#: The report's seeds start here: no hyperparameter of zoo_configs/ was chosen on them (the hand probes used 0 and 1).
+FIRST_SEED = 100
+#: Steps-to-score thresholds, fixed before the runs: the first evaluation at or above one (per seed) is "steps to score".
+#: Survival tasks: steps survived of 300; navigation: the task's return (checkpoints); classic control: gymnasium's
+#: reward_threshold.
+THRESHOLDS = {
+    "LidarAvoid-v0": 200.0,
+    "LidarTrack-v0": 150.0,
+    "LidarNav1-v0": 2.0,
+    "LidarNav2Fixed-v0": 4.0,
+    "LidarNav2-v0": 1.0,
+    "CartPole-v1": 475.0,
+    "Acrobot-v1": -100.0,
+    "MountainCar-v0": -110.0,
+}
 BUDGETS = {
     "tiny": dict(
         seeds=1,
+        parts=["il", "rl", "efficiency", "per", "maps", "classic"],
         il_tasks=["GridNav-v0"],
         il_episodes={"GridNav-v0": 6},
+        il_test_episodes={"GridNav-v0": 4},
         il_epochs=2,
         il_closed_loop=1,
-        rl_steps={"LidarNav1-v0": 300},
+        rl_variants=RL_VARIANTS,
+        rl_steps={"LidarNav1-v0": 1_200},
+        rl_evaluations={"LidarNav1-v0": 2},
         rl_eval_episodes=1,
-        map_tasks=["LidarNav1-v0"],
-        map_budgets=[150, 300],
+        map_budgets=[600, 1_200],
         map_resolution=1.0,
-        per_steps={"LidarNav1-v0": 300},
-        classic={"CartPole-v1": 300},
+        per_steps={"LidarNav1-v0": 1_200},
+        classic={"CartPole-v1": 1_200},
         classic_eval_episodes=1,
         latency_repeats=50,
         train_step_fill=500,
     ),
     "short": dict(
-        seeds=3,
+        seeds=5,
+        # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
+        parts=["il", "rl", "efficiency", "per", "maps"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
+        il_test_episodes=None,
         il_epochs=20,
-        il_closed_loop=3,
-        # the navigation tasks get twice the steps: their episodes are 2-2.7x longer (600 and 800 steps)
+        il_closed_loop=10,
+        # PER against uniform replay is the per part's question (at 2.5x the budget): the rl part runs HDCQ and DQN
+        rl_variants=["HDCQ", "DQN"],
+        # the navigation tasks get twice the steps: their episodes are 2-2.7x longer (600 and 800 steps); drawn-map
+        # NAV2 (every method near zero at this budget) only in --budget full
         rl_steps={
             "LidarAvoid-v0": 10_000,
             "LidarTrack-v0": 10_000,
             "LidarNav1-v0": 20_000,
             "LidarNav2Fixed-v0": 20_000,
-            "LidarNav2-v0": 20_000,
         },
-        rl_eval_episodes=3,
-        map_tasks=["LidarNav1-v0", "LidarNav2Fixed-v0"],
-        map_budgets=[5000, 10_000, 20_000],
+        # points per learning curve; the navigation tasks' 10-episode evaluations cost up to 8,000 steps each
+        rl_evaluations={"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 5, "LidarNav2Fixed-v0": 5},
+        rl_eval_episodes=10,
+        map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
         # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
         per_steps={"LidarNav2Fixed-v0": 50_000},
         classic=ZOO_BUDGETS,
-        classic_eval_episodes=5,
+        classic_eval_episodes=10,
         latency_repeats=500,
         train_step_fill=train_step_bench.FILL,
     ),
 }
 BUDGETS["full"] = {
     **BUDGETS["short"],
+    "parts": ["il", "rl", "efficiency", "per", "maps", "classic"],
+    "rl_variants": RL_VARIANTS,
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
-    "map_budgets": [10_000, 25_000, 50_000],
+    "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
+    "map_budgets": [25_000, 50_000, 100_000],
 }
-PARTS = ("il", "rl", "efficiency", "maps", "per", "classic")
+PARTS = ("il", "rl", "efficiency", "per", "maps", "classic")
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
+DEFAULT_EVALUATIONS = 10  # points per learning curve where a budget does not say
+
+
+def seeds_of(budget: dict) -> list[int]:
+    """The report's seeds for a budget: ``FIRST_SEED``, ``FIRST_SEED + 1``, ..."""
+    return [FIRST_SEED + i for i in range(budget["seeds"])]
 
 
 # --- running ----------------------------------------------------------------------------------
@@ -133,52 +174,76 @@ def group(runs: list[dict]) -> dict[str, dict[str, list[dict]]]:
     return grouped
 
 
-def part_il(budget: dict, out: Path) -> dict:
+def part_il(budget: dict, out: Path, workers: int) -> dict:
     result = il_bench.run(
-        budget["il_tasks"], budget["seeds"], budget["il_epochs"], budget["il_episodes"], budget["il_closed_loop"]
+        budget["il_tasks"],
+        seeds_of(budget),
+        budget["il_epochs"],
+        budget["il_episodes"],
+        budget["il_closed_loop"],
+        test_episodes=budget["il_test_episodes"],
+        workers=workers,
     )
-    return {k: result[k] for k in ("runs", "mean", "checks", "table")}
+    return {k: result[k] for k in ("runs", "mean", "checks", "table", "protocol")}
 
 
-def training_jobs(steps_by_task: dict[str, int], variants: list[str], seeds: int, eval_episodes: int) -> list[dict]:
-    """Jobs for :func:`run_pool`: every task, variant and seed, scored at every tenth of the budget."""
+def training_jobs(
+    steps_by_task: dict[str, int], variants: list[str], seeds: list[int], eval_episodes: int, evaluations: dict[str, int]
+) -> list[dict]:
+    """Jobs for :func:`run_pool`: every task, variant and seed, scored ``evaluations[task]`` times over the budget."""
     return [
         dict(
             variant=variant,
             env_id=task,
             timesteps=steps,
             seed=seed,
-            eval_freq=max(steps // RL_EVALUATIONS, 1),
+            eval_freq=max(steps // evaluations.get(task, DEFAULT_EVALUATIONS), 1),
             eval_episodes=eval_episodes,
+            threshold=THRESHOLDS.get(task),
         )
         for task, steps in steps_by_task.items()
         for variant in variants
-        for seed in range(seeds)
+        for seed in seeds
     ]
 
 
+def references_of(tasks: list[str], seeds: list[int], eval_episodes: int) -> dict[str, dict[str, list[dict]]]:
+    """The do-nothing and random policies on each task, on every run's evaluation episodes."""
+    return {task: reference_runs(task, seeds, eval_episodes) for task in tasks}
+
+
 def part_rl(budget: dict, out: Path, workers: int) -> dict:
-    checkpoint_root = out / "results" / "report" / "checkpoints"
-    jobs = training_jobs(budget["rl_steps"], RL_VARIANTS, budget["seeds"], budget["rl_eval_episodes"])
-    for job in jobs:
-        if job["env_id"] in budget["map_tasks"] and job["variant"] != "DQN" and job["seed"] == 0:
-            job["checkpoints"] = tuple(budget["map_budgets"])
-            job["checkpoint_dir"] = checkpoint_root / f"{job['env_id']}_{job['variant']}"
+    seeds = seeds_of(budget)
+    jobs = training_jobs(
+        budget["rl_steps"], budget["rl_variants"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
+    )
     # task by task, DQN's (slow) runs first: a task's HDCQ runs share the other core with its DQN runs,
     # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
     tasks = list(budget["rl_steps"])
     jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
-    return {"runs": run_pool(jobs, workers), "checkpoints": str(checkpoint_root)}
+    return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
 
 
 def part_classic(budget: dict, out: Path, workers: int) -> dict:
-    jobs = training_jobs(budget["classic"], ["HDCQ", "DQN"], budget["seeds"], budget["classic_eval_episodes"])
-    return {"runs": run_pool(jobs, workers), "budgets": budget["classic"]}
+    seeds = seeds_of(budget)
+    jobs = training_jobs(budget["classic"], ["HDCQ", "DQN"], seeds, budget["classic_eval_episodes"], {})
+    references = references_of(list(budget["classic"]), seeds, budget["classic_eval_episodes"])
+    return {"runs": run_pool(jobs, workers), "budgets": budget["classic"], "references": references}
 
 
 def part_per(budget: dict, out: Path, workers: int) -> dict:
-    jobs = training_jobs(budget["per_steps"], ["HDCQ", "HDCQ-uniform"], budget["seeds"], budget["rl_eval_episodes"])
-    return {"runs": run_pool(jobs, workers)}
+    """PER against uniform replay; the first seed's runs keep checkpoints for the policy maps (Fig. 6b-e)."""
+    checkpoint_root = out / "results" / "report" / "checkpoints"
+    seeds = seeds_of(budget)
+    jobs = training_jobs(
+        budget["per_steps"], ["HDCQ", "HDCQ-uniform"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
+    )
+    for job in jobs:
+        if job["seed"] == seeds[0]:
+            job["checkpoints"] = tuple(budget["map_budgets"])
+            job["checkpoint_dir"] = checkpoint_root / f"{job['env_id']}_{job['variant']}"
+    references = references_of(list(budget["per_steps"]), seeds, budget["rl_eval_episodes"])
+    return {"runs": run_pool(jobs, workers), "checkpoints": str(checkpoint_root), "references": references}
 
 
 def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
@@ -196,14 +261,14 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
     return result
 
 
-def part_maps(budget: dict, out: Path, rl: dict) -> dict:
+def part_maps(budget: dict, out: Path, per: dict) -> dict:
     maps = {}
-    for task in budget["map_tasks"]:
+    for task in budget["per_steps"]:
         for variant in ("HDCQ", "HDCQ-uniform"):
             for steps in budget["map_budgets"]:
-                path = Path(rl["checkpoints"]) / f"{task}_{variant}" / f"steps_{steps}.zip"
+                path = Path(per["checkpoints"]) / f"{task}_{variant}" / f"steps_{steps}.zip"
                 if not path.exists():
-                    raise FileNotFoundError(f"No checkpoint {path}: run the rl part with this budget first")
+                    raise FileNotFoundError(f"No checkpoint {path}: run the per part with this budget first")
                 grid = policy_map(HDCQ.load(path, device="cpu"), task, seed=0, resolution=budget["map_resolution"])
                 maps[f"{task}|{variant}|{steps}"] = {
                     k: np.asarray(v).tolist() if k != "obstacles" else v for k, v in grid.items()
@@ -217,18 +282,20 @@ def part_maps(budget: dict, out: Path, rl: dict) -> dict:
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
-    il_bench.plot(il["mean"], tasks, seeds, figures / "fig5a_imitation.png", ["HDC-IL", "BC (3x512)", "single-pass HDC"])
+    il_bench.plot(il["runs"], tasks, seeds, figures / "fig5a_imitation.png", ["HDC-IL", "BC (3x512)", "single-pass HDC"])
     il_bench.plot(
-        il["mean"], tasks, seeds, figures / "fig6a_ablations.png", ["HDC-IL", "HDC-IL no circular", "HDC-IL no mining"]
+        il["runs"], tasks, seeds, figures / "fig6a_ablations.png", ["HDC-IL", "HDC-IL no circular", "HDC-IL no mining"]
     )
     return ["fig5a_imitation.png", "fig6a_ablations.png"]
 
 
-def fig_rl(grouped: dict, figures: Path, name: str) -> None:
+def fig_rl(grouped: dict, references: dict, figures: Path, name: str) -> None:
     tasks = list(grouped)
     figure, axes = plt.subplots(2, len(tasks), figsize=(4.6 * len(tasks), 7.5), squeeze=False)
     for i, task in enumerate(tasks):
-        plot_learning_curves(grouped[task], task, figures / name, axes=(axes[0, i], axes[1, i]))
+        plot_learning_curves(
+            grouped[task], task, figures / name, axes=(axes[0, i], axes[1, i]), references=references.get(task)
+        )
     figure.tight_layout()
     figure.savefig(figures / name, dpi=100)
     plt.close(figure)
@@ -244,84 +311,123 @@ def mean_of(runs: list[dict], key: str) -> float:
     return float(np.mean([run[key] for run in runs]))
 
 
-def rl_checks(grouped: dict) -> list[str]:
-    """The issue's RL targets per task, met or missed."""
+def finals(runs: list[dict]) -> list[float]:
+    return [run["final_score"] for run in runs]
+
+
+def against_do_nothing(name: str, runs: list[dict], references: dict[str, list[dict]]) -> str:
+    """The claim against doing nothing: ``NAME learned: ahead of always stop (x [lo, hi] vs y [lo, hi])``, or not."""
+    if not references:
+        return f"{name}: no do-nothing reference"
+    reference, reference_runs_ = next(iter(references.items()))
+    said = evaluation.verdict(finals(runs), finals(reference_runs_))
+    claim = "learned" if said == "ahead" else "did not beat doing nothing"
+    return (
+        f"{name} {claim}: {said} of {reference} ({evaluation.format_interval(finals(runs))} vs "
+        f"{evaluation.format_interval(finals(reference_runs_))})"
+    )
+
+
+def steps_to_threshold(runs: list[dict], threshold: float) -> str:
+    reached = [evaluation.first_step_at(r["steps"], r["scores"], threshold) for r in runs]
+    hit = [step for step in reached if step is not None]
+    return f"{np.median(hit):,.0f} steps (median of {len(hit)}/{len(runs)} seeds)" if hit else f"never (0/{len(runs)} seeds)"
+
+
+def updates_per_step(runs: list[dict]) -> float:
+    return float(np.mean([r["updates_total"] / r["steps"][-1] for r in runs]))
+
+
+def rl_checks(grouped: dict, references: dict) -> list[str]:
+    """Per task: each method against doing nothing; HDCQ against DQN on final score (intervals), steps to the fixed
+    threshold, updates per env step and wall-clock; PER against uniform where both ran. The metric of each claim is the
+    final score, stated before the runs."""
     lines = []
     for task, variants in grouped.items():
-        if "HDCQ" not in variants or "DQN" not in variants:
-            continue
-        hdcq, dqn = variants["HDCQ"], variants["DQN"]
-        hdcq_final, dqn_final = mean_of(hdcq, "final_score"), mean_of(dqn, "final_score")
-        n = min(len(r["scores"]) for r in hdcq)  # runs of one budget have equal curves; mixed --resume runs may not
-        curve = np.mean([r["scores"][:n] for r in hdcq], axis=0)
-        reached = np.flatnonzero(curve >= dqn_final)
-        steps = f"after {hdcq[0]['steps'][reached[0]]:,} steps" if reached.size else "never"
-        clock = mean_of(dqn, "train_seconds_total") / mean_of(hdcq, "train_seconds_total")
-        verdict = "met" if hdcq_final >= dqn_final and clock >= 5 else "MISSED"
-        ahead = "HDCQ ahead" if hdcq_final > dqn_final else "level" if hdcq_final == dqn_final else "HDCQ behind"
-        lines.append(
-            f"{task}: HDCQ final {hdcq_final:.2f} vs DQN {dqn_final:.2f} ({ahead}); "
-            f"HDCQ's mean curve reaches DQN's final score {steps} (of {hdcq[0]['steps'][-1]:,}); "
-            f"training wall-clock DQN / HDCQ = {clock:.2f}x (target: final >= DQN and >= 5x: {verdict})"
-        )
-        if "HDCQ-uniform" in variants:
-            uniform = variants["HDCQ-uniform"]
-            area = np.mean([np.mean(r["scores"]) for r in hdcq]), np.mean([np.mean(r["scores"]) for r in uniform])
-            final_uniform = mean_of(uniform, "final_score")
+        refs = references.get(task, {})
+        for name, runs in variants.items():
+            lines.append(f"{task}: {against_do_nothing(name, runs, refs)}")
+        if "HDCQ" in variants and "DQN" in variants:
+            hdcq, dqn = variants["HDCQ"], variants["DQN"]
+            said = evaluation.verdict(finals(hdcq), finals(dqn))
+            clock = mean_of(dqn, "train_seconds_total") / mean_of(hdcq, "train_seconds_total")
+            threshold = THRESHOLDS.get(task)
+            reach = (
+                f"; first evaluation at >= {threshold:g}: HDCQ {steps_to_threshold(hdcq, threshold)}, "
+                f"DQN {steps_to_threshold(dqn, threshold)}"
+                if threshold is not None
+                else ""
+            )
             lines.append(
-                f"{task}: prioritized vs uniform replay: mean score over training {area[0]:.2f} vs {area[1]:.2f}, "
-                f"final {hdcq_final:.2f} vs {final_uniform:.2f} ({'PER ahead' if area[0] > area[1] else 'PER not ahead'})"
+                f"{task}: HDCQ vs DQN, final score: **{said}** ({evaluation.format_interval(finals(hdcq))} vs "
+                f"{evaluation.format_interval(finals(dqn))}){reach}; gradient steps per env step HDCQ "
+                f"{updates_per_step(hdcq):.2f}, DQN {updates_per_step(dqn):.2f}; training wall-clock DQN / HDCQ = {clock:.2f}x"
+            )
+        if "HDCQ" in variants and "HDCQ-uniform" in variants:
+            said = evaluation.verdict(finals(variants["HDCQ"]), finals(variants["HDCQ-uniform"]))
+            lines.append(
+                f"{task}: prioritized vs uniform replay, final score: **{said}** "
+                f"({evaluation.format_interval(finals(variants['HDCQ']))} vs "
+                f"{evaluation.format_interval(finals(variants['HDCQ-uniform']))})"
             )
     return lines
 
 
-def per_checks(grouped: dict) -> list[str]:
-    """The issue's PER target per task: prioritized replay gets there where uniform is clearly slower or fails."""
+def per_checks(grouped: dict, references: dict) -> list[str]:
+    """The PER target per task: prioritized replay gets there where uniform is clearly slower or fails (mean curves),
+    and the final scores with their intervals."""
     lines = []
     for task, variants in grouped.items():
         if not {"HDCQ", "HDCQ-uniform"} <= set(variants):
             continue
+        refs = references.get(task, {})
+        for name in ("HDCQ", "HDCQ-uniform"):
+            lines.append(f"{task}: {against_do_nothing(name, variants[name], refs)}")
         steps = variants["HDCQ"][0]["steps"]
         curves = {name: np.mean([r["scores"] for r in variants[name]], axis=0) for name in ("HDCQ", "HDCQ-uniform")}
         level = PER_REACHED * max(float(curve.max()) for curve in curves.values())
-        reached = {}
-        for name, curve in curves.items():
-            hits = np.flatnonzero(curve >= level)
-            reached[name] = int(steps[hits[0]]) if hits.size else None
+        reached = {name: evaluation.first_step_at(steps, curve, level) for name, curve in curves.items()}
         per, uniform = reached["HDCQ"], reached["HDCQ-uniform"]
         met = per is not None and (uniform is None or per <= PER_CLEARLY_FASTER * uniform)
         at = {name: f"{value:,} steps" if value is not None else "never" for name, value in reached.items()}
+        said = evaluation.verdict(finals(variants["HDCQ"]), finals(variants["HDCQ-uniform"]))
         lines.append(
             f"{task}: mean curve first at {level:.2f} ({PER_REACHED:.0%} of the best mean-curve value): "
-            f"PER {at['HDCQ']}, uniform {at['HDCQ-uniform']}; mean score over training "
-            f"{np.mean(curves['HDCQ']):.2f} vs {np.mean(curves['HDCQ-uniform']):.2f}; final "
-            f"{mean_of(variants['HDCQ'], 'final_score'):.2f} vs {mean_of(variants['HDCQ-uniform'], 'final_score'):.2f} "
-            f"(target: PER gets there, uniform fails or needs 1.5x the steps: {'met' if met else 'MISSED'})"
+            f"PER {at['HDCQ']}, uniform {at['HDCQ-uniform']} (target: PER gets there, uniform fails or needs 1.5x the "
+            f"steps: {'met' if met else 'MISSED'}); final score PER vs uniform: **{said}** "
+            f"({evaluation.format_interval(finals(variants['HDCQ']))} vs "
+            f"{evaluation.format_interval(finals(variants['HDCQ-uniform']))})"
         )
     return lines
 
 
-def classic_checks(grouped: dict) -> list[str]:
-    """HDCQ against rl-zoo's tuned DQN per classic-control task: final return and wall-clock."""
+def classic_checks(grouped: dict, references: dict) -> list[str]:
+    """HDCQ against rl-zoo's tuned DQN per classic-control task: final return (intervals), updates, wall-clock."""
     lines = []
     for task, variants in grouped.items():
+        for name, runs in variants.items():
+            lines.append(f"{task}: {against_do_nothing(name, runs, references.get(task, {}))}")
         if {"HDCQ", "DQN"} <= set(variants):
-            h, d = mean_of(variants["HDCQ"], "final_score"), mean_of(variants["DQN"], "final_score")
-            clock = mean_of(variants["DQN"], "train_seconds_total") / mean_of(variants["HDCQ"], "train_seconds_total")
+            hdcq, dqn = variants["HDCQ"], variants["DQN"]
+            clock = mean_of(dqn, "train_seconds_total") / mean_of(hdcq, "train_seconds_total")
             lines.append(
-                f"{task}: HDCQ {h:.1f} vs DQN {d:.1f} ({'HDCQ ahead or level' if h >= d else 'HDCQ behind'}), "
-                f"wall-clock DQN / HDCQ = {clock:.2f}x"
+                f"{task}: HDCQ vs DQN, final return: **{evaluation.verdict(finals(hdcq), finals(dqn))}** "
+                f"({evaluation.format_interval(finals(hdcq))} vs {evaluation.format_interval(finals(dqn))}); first "
+                f"evaluation at >= {THRESHOLDS[task]:g}: HDCQ {steps_to_threshold(hdcq, THRESHOLDS[task])}, DQN "
+                f"{steps_to_threshold(dqn, THRESHOLDS[task])}; gradient steps per env step HDCQ {updates_per_step(hdcq):.2f}, "
+                f"DQN {updates_per_step(dqn):.2f}; wall-clock DQN / HDCQ = {clock:.2f}x"
             )
     return lines
 
 
 def curves_section(
-    part: dict, figures: Path, heading: str, figure: str, alt: str, description: str, checks: Callable[[dict], list[str]]
+    part: dict, figures: Path, heading: str, figure: str, alt: str, description: str, checks: Callable[[dict, dict], list[str]]
 ) -> list[str]:
     """A report section of learning curves: figure, the method's description, one table per task, check lines."""
     grouped = group(part["runs"])
-    fig_rl(grouped, figures, figure)
-    tables = [summary_table(variants, task) for task, variants in grouped.items()]
+    references = part.get("references", {})
+    fig_rl(grouped, references, figures, figure)
+    tables = [summary_table(variants, task, references.get(task), THRESHOLDS.get(task)) for task, variants in grouped.items()]
     return [
         f"## {heading}",
         "",
@@ -332,7 +438,7 @@ def curves_section(
         f"![{alt}](figures/{figure})",
         "",
         *tables,
-        *[f"- {line}" for line in checks(grouped)],
+        *[f"- {line}" for line in checks(grouped, references)],
         "",
     ]
 
@@ -362,7 +468,7 @@ def fig_efficiency(efficiency: dict, figures: Path) -> None:
 
 
 def fig_maps(maps: dict, budget: dict, figures: Path) -> None:
-    rows = [(t, v) for t in budget["map_tasks"] for v in ("HDCQ", "HDCQ-uniform")]
+    rows = [(t, v) for t in budget["per_steps"] for v in ("HDCQ", "HDCQ-uniform")]
     columns = budget["map_budgets"]
     figure, axes = plt.subplots(len(rows), len(columns), figsize=(3.6 * len(columns), 2.9 * len(rows)), squeeze=False)
     for i, (task, variant) in enumerate(rows):
@@ -429,20 +535,42 @@ def write_report(parts: dict, out: Path) -> Path:
         "wall-clock figures compare runs on one core each. Every number below comes from the runs named under each "
         "section; where HDC loses, the text says so.",
         "",
+        "**Protocol.** Seeds from "
+        f"{FIRST_SEED} on, never used to choose a hyperparameter. Every table and plot has a do-nothing row ('always stop': "
+        "the robot's stop action held for ever; 'do nothing': the no-op action of classic control, where it has one) and a "
+        "random policy, scored on the same evaluation episodes; a method is said to have learned only when its interval "
+        "lies above the do-nothing row's. Intervals are 95% percentile bootstraps of the mean over seeds; 'ahead' and "
+        "'behind' are said only when two intervals do not overlap, otherwise 'level'. One metric per claim, fixed before "
+        "the runs: the final score (the last evaluation, 10 deterministic episodes) for every RL comparison, and the first "
+        "evaluation at a fixed threshold (`THRESHOLDS` in `benchmarks/report.py`) for steps-to-score. No evaluation is taken "
+        "before a model's first update. Both RL learners see LiDAR ranges divided by the max range, take one gradient step "
+        "per 4 env steps on the LiDAR tasks (the tables show each side's) and have their libraries' default learning "
+        "rates there (`zoo_configs/`). Imitation: model selection (best epoch, early stopping) sees only the validation "
+        "episodes split from the training demonstrations; every accuracy and closed-loop score is on test episodes "
+        "recorded from other seeds, next to the majority-class accuracy.",
+        "",
     ]
     if "il" in parts:
         il = parts["il"]
         fig_il(il, figures)
+        protocol = il.get("protocol", {})
         text += [
             "## Imitation (Fig. 5a) and its ablations (Fig. 6a)",
             "",
             provenance(il),
             "",
-            "Scripted experts' demonstrations (`envs.experts`), the same episodes, split (10% of the episodes held out) "
-            "and seeds for every method; accuracies on the held-out episodes; closed-loop score: the learned policy "
-            "driving its env (steps survived on AVO/TRA, return on the others). Negative-aware accuracy counts 'stop' as "
-            "correct for any label, so a policy that always stops scores 100%: read it next to plain accuracy and "
-            "the closed-loop score.",
+            "Scripted experts' demonstrations (`envs.experts`): the same training episodes, validation split (10% of them) "
+            "and seeds for every method, and separate test episodes from other seeds ("
+            + ", ".join(
+                f"{task} {n} training / {protocol.get('test_episodes', {}).get(task, '?')} test"
+                for task, n in protocol.get("episodes", {}).items()
+            )
+            + f" episodes). Accuracies on the test episodes; closed-loop score: the learned policy driving its env for "
+            f"{protocol.get('closed_loop_episodes', '?')} episodes (steps survived on AVO/TRA, return on the others). "
+            "'majority class' predicts the training demonstrations' most frequent action everywhere, 'always stop' the "
+            "stop action, 'random' a uniform draw. Negative-aware accuracy counts 'stop' as correct for any label, so "
+            "always-stop scores 100% on it: read it next to plain accuracy and the closed-loop score. Values: mean over "
+            "seeds [95% bootstrap interval].",
             "",
             "![Fig. 5a](figures/fig5a_imitation.png)",
             "",
@@ -460,15 +588,17 @@ def write_report(parts: dict, out: Path) -> Path:
             "Reinforcement learning on the LiDAR tasks (Fig. 5b)",
             "fig5b_rl.png",
             "Fig. 5b",
-            "HDCQ (prioritized replay by surprise), HDCQ-uniform (the same with uniform replay) and SB3's DQN with the "
-            "paper's 3x512 MLP, hyperparameters from `zoo_configs/`, "
-            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["rl_steps"].items())
-            + f", scored at every tenth of the budget by the mean over {budget['rl_eval_episodes']} deterministic episodes "
+            f"{', '.join(budget['rl_variants'])} (HDCQ: prioritized replay by surprise; HDCQ-uniform: uniform replay; DQN: "
+            "SB3's with the paper's 3x512 MLP), hyperparameters from `zoo_configs/`, "
+            + ", ".join(
+                f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
+                for task, steps in budget["rl_steps"].items()
+            )
+            + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes "
             "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
             "`envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
-            "all three) and are scored on the task's own reward; their HDCQ entries average the step per action "
-            "(`average_per_action`, see `zoo_configs/hdcq.yml`). `LidarNav2Fixed-v0` drives one map every episode, as the "
-            "paper's robot did; `LidarNav2-v0` a new map each episode. Lines: mean over seeds; bands: min-max.",
+            "both learners) and are scored on the task's own reward. `LidarNav2Fixed-v0` drives one map every episode, as "
+            "the paper's robot did. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
             rl_checks,
         )
     if "efficiency" in parts:
@@ -497,21 +627,6 @@ def write_report(parts: dict, out: Path) -> Path:
             f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio']:.1f}x | 14.2x |",
             "",
         ]
-    if "maps" in parts:
-        budget = budget_of(parts["maps"])
-        fig_maps(parts["maps"]["maps"], budget, figures)
-        text += [
-            "## Policy maps on NAV1 and fixed-map NAV2 (Fig. 6b-e)",
-            "",
-            provenance(parts["maps"]),
-            "",
-            "The greedy action at each point of a grid over the map (seed-0 layout), for HDCQ with and without prioritized "
-            f"replay (seed 0) after {', '.join(f'{b:,}' for b in budget['map_budgets'])} steps. The robot is placed at "
-            "each point with `reset(options={'robot_pose': ...})` and acts on what its LiDAR sees there.",
-            "",
-            "![Fig. 6b-e](figures/fig6be_policy_maps.png)",
-            "",
-        ]
     if "per" in parts:
         budget = budget_of(parts["per"])
         text += curves_section(
@@ -522,11 +637,30 @@ def write_report(parts: dict, out: Path) -> Path:
             "Fig. 6",
             "HDCQ with the paper's prioritized replay by surprise and with uniform replay (otherwise the same "
             "`zoo_configs/hdcq.yml` entry), "
-            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
-            + f", scored at every tenth of the budget by the mean over {budget['rl_eval_episodes']} deterministic "
-            "episodes of the task's own reward. Lines: mean over seeds; bands: min-max.",
+            + ", ".join(
+                f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
+                for task, steps in budget["per_steps"].items()
+            )
+            + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's own "
+            "reward. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
             per_checks,
         )
+    if "maps" in parts:
+        budget = budget_of(parts["maps"])
+        fig_maps(parts["maps"]["maps"], budget, figures)
+        text += [
+            "## Policy maps on fixed-map NAV2 (Fig. 6b-e)",
+            "",
+            provenance(parts["maps"]),
+            "",
+            "The greedy action at each point of a grid over the map (seed-0 layout), for HDCQ with and without prioritized "
+            f"replay (the per part's first seed, {FIRST_SEED}) after {', '.join(f'{b:,}' for b in budget['map_budgets'])} "
+            "steps. The robot is placed at each point with `reset(options={'robot_pose': ...})` and acts on what its LiDAR "
+            "sees there.",
+            "",
+            "![Fig. 6b-e](figures/fig6be_policy_maps.png)",
+            "",
+        ]
     if "classic" in parts:
         budget = budget_of(parts["classic"])
         text += curves_section(
@@ -535,10 +669,10 @@ def write_report(parts: dict, out: Path) -> Path:
             "Classic control",
             "classic_control.png",
             "classic control",
-            "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`) at rl-zoo's step budgets, scored every "
-            f"tenth of the budget by the mean return of {budget['classic_eval_episodes']} deterministic episodes; "
-            "final and best: mean ± std over seeds. rl-zoo's DQN benchmark: CartPole-v1 500.0, Acrobot-v1 -76.6 ± 11.8, "
-            "MountainCar-v0 -100.8 ± 9.9.",
+            "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per env "
+            "step as DQN's entry) at rl-zoo's step budgets, scored every tenth of the budget by the mean return of "
+            f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: CartPole-v1 500.0, "
+            "Acrobot-v1 -76.6 ± 11.8, MountainCar-v0 -100.8 ± 9.9.",
             classic_checks,
         )
     path = out / "RESULTS.md"
@@ -549,7 +683,7 @@ def write_report(parts: dict, out: Path) -> Path:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--budget", choices=sorted(BUDGETS), default="short")
-    parser.add_argument("--parts", default=",".join(PARTS))
+    parser.add_argument("--parts", default=None, help=f"comma-separated, of {', '.join(PARTS)} (default: the budget's)")
     parser.add_argument("--workers", type=int, default=2, help="training processes at a time (one thread each)")
     parser.add_argument("--out", default=str(ROOT / "benchmarks"), help="where RESULTS.md and figures/ go")
     parser.add_argument("--resume", action="store_true", help="reuse the saved results of parts not asked for again")
@@ -557,7 +691,8 @@ def main(argv: list[str] | None = None) -> None:
     budget, out = BUDGETS[args.budget], Path(args.out)
     store = out / "results" / "report"
     store.mkdir(parents=True, exist_ok=True)
-    wanted = [part for part in args.parts.split(",") if part]  # "" with --resume: rewrite the text only
+    requested = ",".join(budget["parts"]) if args.parts is None else args.parts
+    wanted = [part for part in requested.split(",") if part]  # "" with --resume: rewrite the text only
     unknown = set(wanted) - set(PARTS)
     if unknown:
         raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
@@ -573,15 +708,15 @@ def main(argv: list[str] | None = None) -> None:
         print(f"== {name} ({args.budget})", flush=True)
         start = time.perf_counter()
         if name == "il":
-            parts[name] = part_il(budget, out)
+            parts[name] = part_il(budget, out, args.workers)
         elif name == "rl":
             parts[name] = part_rl(budget, out, args.workers)
         elif name == "efficiency":
             parts[name] = part_efficiency(budget, out, parts.get("il"))
         elif name == "maps":
-            if "rl" not in parts:
-                raise SystemExit("The maps part needs the rl part's checkpoints: add rl to --parts, or --resume")
-            parts[name] = part_maps(budget, out, parts["rl"])
+            if "per" not in parts:
+                raise SystemExit("The maps part needs the per part's checkpoints: add per to --parts, or --resume")
+            parts[name] = part_maps(budget, out, parts["per"])
         elif name == "per":
             parts[name] = part_per(budget, out, args.workers)
         else:
@@ -589,7 +724,7 @@ def main(argv: list[str] | None = None) -> None:
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,
-            "seeds": list(range(budget["seeds"])),
+            "seeds": seeds_of(budget),
             "workers": args.workers,
             "commit": commit,
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

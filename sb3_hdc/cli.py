@@ -45,19 +45,25 @@ def _train(args: argparse.Namespace) -> None:
 
 def _imitate(args: argparse.Namespace) -> None:
     from envs import demonstrations
-    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, held_out_scores
+    from sb3_hdc import evaluation
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, test_scores
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     data = demonstrations.record(args.env, args.episodes, seed=args.seed)
     demo_path = demonstrations.save(out / f"demos_{args.env}.npz", data)
     print(f"recorded {args.episodes} expert episodes ({len(data['actions'])} samples) -> {demo_path}")
+    # test episodes and closed-loop episodes from seeds of their own: neither training nor model selection saw them
+    test = demonstrations.record(args.env, args.test_episodes, seed=args.seed + 100_000)
+    print(f"recorded {args.test_episodes} test episodes ({len(test['actions'])} samples)")
     negative = None if args.env == "GridNav-v0" else 0
     learners = {
         "HDC-IL": HDCImitation(args.env, seed=args.seed, negative_action=negative, stop_margin=args.stop_margin),
         "BC (3x512)": BehaviorCloning(args.env, seed=args.seed, negative_action=negative),
     }
-    print(f"| {args.env} | negative-aware acc | accuracy | closed-loop score | train s |\n|---|---|---|---|---|")
+    print(
+        f"| {args.env} (test episodes) | negative-aware acc | accuracy | closed-loop score | train s |\n|---|---|---|---|---|"
+    )
     for name, learner in learners.items():
         if isinstance(learner, HDCImitation):
             learner.learn(demo_path, epochs=args.epochs, progress_bar=True)
@@ -65,10 +71,17 @@ def _imitate(args: argparse.Namespace) -> None:
         else:
             learner.learn(demo_path, progress_bar=True)
             learner.policy.save(str(out / f"bc_{args.env}.zip"))
-        scores = held_out_scores(learner, data, args.env, args.seed, negative, args.eval_episodes)
+        scores = test_scores(learner, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
         print(
             f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "
             f"{scores['closed_loop_score']:.1f} | {learner.train_seconds:.1f} |",
+            flush=True,
+        )
+    for name, policy in evaluation.reference_policies(args.env, args.seed).items():  # what doing nothing scores
+        scores = test_scores(policy, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
+        print(
+            f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "
+            f"{scores['closed_loop_score']:.1f} | - |",
             flush=True,
         )
     print(f"models saved in {out}/ (HDC-IL: HDCImitation.load; BC: BCPolicy.load)")
@@ -250,7 +263,8 @@ def build_parser() -> argparse.ArgumentParser:
     imitate.add_argument("--episodes", type=int, default=20)
     imitate.add_argument("--epochs", type=int, default=20)
     imitate.add_argument("--stop-margin", type=float, default=0.0, help="HDC-IL's stop-when-unsure margin (0: argmax)")
-    imitate.add_argument("--eval-episodes", type=int, default=3)
+    imitate.add_argument("--test-episodes", type=int, default=5, help="expert episodes recorded for testing only")
+    imitate.add_argument("--eval-episodes", type=int, default=10, help="closed-loop episodes")
     imitate.add_argument("--seed", type=int, default=0)
     imitate.add_argument("--out", default="runs/imitate")
 

@@ -23,6 +23,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
+from sb3_hdc import evaluation
 from sb3_hdc.buffers import HDCReplayBuffer
 from sb3_hdc.hdcq import HDCQ
 from sb3_hdc.imitation import metrics
@@ -140,6 +141,19 @@ def make_training_env(algo: str, env_id: str, gamma: float | None = None) -> gym
     return env
 
 
+def make_eval_env(algo: str, env_id: str) -> gym.Env:
+    """
+    The env a model of ``algo`` is scored on: ``Monitor(gym.make(env_id))`` with the config's
+    observation wrappers on top (the model must see what it trained on, e.g. ranges scaled by
+    ``envs.scaling.ScaleRanges``), but none of its reward wrappers: the score is the task's.
+    """
+    env: gym.Env = Monitor(gym.make(env_id))
+    for wrapper_class, kwargs in load_env_wrappers(algo, env_id):
+        if issubclass(wrapper_class, gym.ObservationWrapper):
+            env = wrapper_class(env, **kwargs)
+    return env
+
+
 def make_model(
     variant: str, env: gym.Env | str, seed: int | None = None, tensorboard_log: str | None = None, **overrides: Any
 ) -> BaseAlgorithm:
@@ -178,12 +192,16 @@ class LearningCurve(BaseCallback):
     Every ``eval_freq`` steps: the mean deterministic score, with the training wall-clock so far
     (evaluations excluded); optionally saves the model at given step counts (for policy maps).
 
+    An evaluation due before the model's first update is not taken: it would score the untrained
+    model (for HDCQ, whose action hypervectors start at zero, the tie-breaking action 'stop').
+
     :param env_id: the env to evaluate on
     :param eval_freq: steps between evaluations
     :param n_eval_episodes: episodes per evaluation
     :param seed: evaluation episodes use seeds from ``seed + 1000``
     :param checkpoints: step counts at which to save the model into ``checkpoint_dir``
     :param checkpoint_dir: where checkpoints go (``steps_N.zip``)
+    :param eval_env: the env to score on (default ``Monitor(gym.make(env_id))``; see :func:`make_eval_env`)
     """
 
     def __init__(
@@ -194,22 +212,23 @@ class LearningCurve(BaseCallback):
         seed: int,
         checkpoints: tuple[int, ...] = (),
         checkpoint_dir: Path | None = None,
+        eval_env: gym.Env | None = None,
     ) -> None:
         super().__init__()
         if eval_freq <= 0 or n_eval_episodes <= 0:
             raise ValueError(f"eval_freq and n_eval_episodes must be positive, got {eval_freq}, {n_eval_episodes}")
         self.env_id, self.seed = env_id, seed
-        self.eval_env = Monitor(gym.make(env_id))
+        self.eval_env = eval_env if eval_env is not None else Monitor(gym.make(env_id))
         self.eval_freq, self.n_eval_episodes = eval_freq, n_eval_episodes
         self.checkpoints, self.checkpoint_dir = set(checkpoints), checkpoint_dir
-        self.points: list[tuple[int, float, float]] = []  # (steps, train seconds, mean score)
+        self.points: list[tuple[int, float, float, int, list[float]]] = []  # (steps, train s, mean score, updates, scores)
         self.eval_seconds = 0.0
 
     def _on_training_start(self) -> None:
         self.start = time.perf_counter()
 
     def _on_step(self) -> bool:
-        if self.num_timesteps % self.eval_freq == 0:
+        if self.num_timesteps % self.eval_freq == 0 and self.model._n_updates > 0:
             self.evaluate()
         if self.num_timesteps in self.checkpoints and self.checkpoint_dir is not None:
             self.model.save(self.checkpoint_dir / f"steps_{self.num_timesteps}")
@@ -220,7 +239,7 @@ class LearningCurve(BaseCallback):
         scores = episode_scores(self.model, self.env_id, self.n_eval_episodes, self.seed + 1000, self.eval_env)
         train_seconds = started - self.start - self.eval_seconds  # earlier evaluations excluded
         self.eval_seconds += time.perf_counter() - started
-        self.points.append((self.num_timesteps, train_seconds, float(scores.mean())))
+        self.points.append((self.num_timesteps, train_seconds, float(scores.mean()), self.model._n_updates, scores.tolist()))
         self.logger.record("eval/mean_score", float(scores.mean()))
         self.logger.dump(self.num_timesteps)  # as SB3's EvalCallback: one point per evaluation, at its step
 
@@ -237,50 +256,89 @@ def train_and_evaluate(
     checkpoint_dir: Path | None = None,
     progress_bar: bool = False,
     tb_log_name: str | None = None,
+    threshold: float | None = None,
     **overrides: Any,
 ) -> dict[str, Any]:
     """
     Train one variant with its config, scoring it every ``eval_freq`` steps.
 
     :param tb_log_name: tensorboard run name (default: the variant's name)
+    :param threshold: the score whose first crossing gives ``steps_to_threshold`` (default: the env
+        spec's ``reward_threshold``; none on the survival tasks)
 
-    :return: the learning curve (``steps``, ``train_seconds``, ``scores``) and summary figures
+    :return: the learning curve (``steps``, ``train_seconds``, ``scores``, ``updates``: gradient
+        steps so far, ``episode_scores``: each evaluation's episodes) and summary figures
     """
     model = make_model(variant, env_id, seed=seed, tensorboard_log=None if log_dir is None else str(log_dir), **overrides)
     if checkpoint_dir is not None:
         Path(checkpoint_dir).mkdir(parents=True, exist_ok=True)
-    curve = LearningCurve(env_id, eval_freq, eval_episodes, seed, checkpoints, checkpoint_dir)
+    eval_env = make_eval_env(VARIANTS[variant][0], env_id)
+    curve = LearningCurve(env_id, eval_freq, eval_episodes, seed, checkpoints, checkpoint_dir, eval_env)
     model.learn(timesteps, callback=curve, tb_log_name=tb_log_name or variant, progress_bar=progress_bar)
     if not curve.points or curve.points[-1][0] != model.num_timesteps:
         curve.evaluate()  # the budget is not a multiple of eval_freq: score the final model too
-    steps, seconds, scores = (np.asarray(v) for v in zip(*curve.points))
-    threshold = (
-        None if env_id in SURVIVAL_TASKS or gym.spec(env_id).reward_threshold is None else gym.spec(env_id).reward_threshold
-    )
-    solved = np.flatnonzero(scores >= threshold) if threshold is not None else np.zeros(0, dtype=int)
+    steps, seconds, scores, updates, per_episode = (list(v) for v in zip(*curve.points))
+    if threshold is None and env_id not in SURVIVAL_TASKS:
+        threshold = gym.spec(env_id).reward_threshold
+    first = evaluation.first_step_at(steps, scores, threshold) if threshold is not None else None
     return {
         "variant": variant,
         "env_id": env_id,
         "seed": seed,
-        "steps": steps.tolist(),
-        "train_seconds": seconds.tolist(),
-        "scores": scores.tolist(),
+        "steps": [int(s) for s in steps],
+        "train_seconds": [float(s) for s in seconds],
+        "scores": [float(s) for s in scores],
+        "updates": [int(u) for u in updates],
+        "episode_scores": per_episode,
         "final_score": float(scores[-1]),
-        "best_score": float(scores.max()),
+        "best_score": float(max(scores)),
         "train_seconds_total": float(seconds[-1]),
+        "updates_total": int(model._n_updates),
         "reward_threshold": threshold,
-        "steps_to_threshold": int(steps[solved[0]]) if solved.size else None,
-        "seconds_to_threshold": float(seconds[solved[0]]) if solved.size else None,
+        "steps_to_threshold": first,
+        "seconds_to_threshold": float(seconds[steps.index(first)]) if first is not None else None,
         "model": model,
     }
+
+
+def reference_runs(env_id: str, seeds: list[int] | tuple[int, ...], eval_episodes: int) -> dict[str, list[dict[str, Any]]]:
+    """
+    The do-nothing and random policies (:func:`sb3_hdc.evaluation.reference_policies`) scored as
+    :class:`LearningCurve` scores a run of each seed: the same episodes (seeds from ``seed + 1000``).
+
+    :return: runs shaped like :func:`train_and_evaluate`'s (``final_score``, ``episode_scores``), by policy name
+    """
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for seed in seeds:
+        for name, policy in evaluation.reference_policies(env_id, seed).items():
+            scores = episode_scores(policy, env_id, eval_episodes, seed + 1000)
+            runs.setdefault(name, []).append(
+                {
+                    "variant": name,
+                    "env_id": env_id,
+                    "seed": seed,
+                    "final_score": float(scores.mean()),
+                    "episode_scores": [scores.tolist()],
+                }
+            )
+    return runs
 
 
 def score_name(env_id: str) -> str:
     return "steps survived" if env_id in SURVIVAL_TASKS else "return"
 
 
-def plot_learning_curves(runs: dict[str, list[dict[str, Any]]], env_id: str, path: Path, axes: Any = None) -> None:
-    """Mean and min-max spread over seeds of each variant's score, against steps and wall-clock."""
+def plot_learning_curves(
+    runs: dict[str, list[dict[str, Any]]],
+    env_id: str,
+    path: Path,
+    axes: Any = None,
+    references: dict[str, list[dict[str, Any]]] | None = None,
+) -> None:
+    """
+    Mean over seeds of each variant's score, with its 95% bootstrap interval over seeds as a band,
+    against steps and wall-clock; the reference policies (:func:`reference_runs`) as dashed lines.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -295,43 +353,64 @@ def plot_learning_curves(runs: dict[str, list[dict[str, Any]]], env_id: str, pat
         scores = np.array([r["scores"][:n] for r in seeds])
         steps = np.asarray(seeds[0]["steps"][:n])
         seconds = np.mean([r["train_seconds"][:n] for r in seeds], axis=0)
+        intervals = np.array([evaluation.bootstrap_interval(scores[:, i]) for i in range(n)])
         for axis, x in ((by_steps, steps), (by_time, seconds)):
-            (line,) = axis.plot(x, scores.mean(axis=0), marker="o", markersize=3, label=f"{variant} ({len(seeds)} seeds)")
+            (line,) = axis.plot(x, intervals[:, 0], marker="o", markersize=3, label=f"{variant} ({len(seeds)} seeds)")
             if len(seeds) > 1:
-                axis.fill_between(x, scores.min(axis=0), scores.max(axis=0), color=line.get_color(), alpha=0.2)
+                axis.fill_between(x, intervals[:, 1], intervals[:, 2], color=line.get_color(), alpha=0.2)
+    for (name, seeds), color in zip((references or {}).items(), ("tab:red", "0.4", "tab:brown")):
+        mean, low, high = evaluation.bootstrap_interval([r["final_score"] for r in seeds])
+        for axis in (by_steps, by_time):
+            axis.axhline(mean, color=color, ls="--", lw=1, label=f"{name} ({len(seeds)} seeds)")
+            axis.axhspan(low, high, color=color, alpha=0.08)
     for axis, label in ((by_steps, "environment steps"), (by_time, "training wall-clock (s)")):
         axis.set_xlabel(label)
         axis.set_ylabel(f"mean {score_name(env_id)}")
         axis.grid(alpha=0.3)
-        axis.legend(fontsize=8)
-    by_steps.set_title(env_id)
+        axis.legend(fontsize=7)
+    by_steps.set_title(f"{env_id} (bands: 95% bootstrap interval over seeds)", fontsize=9)
     if own_figure:
         figure.tight_layout()
         figure.savefig(path, dpi=110)
         plt.close(figure)
 
 
-def summary_table(runs: dict[str, list[dict[str, Any]]], env_id: str) -> str:
-    """A markdown table: final and best score (mean +- std over seeds), steps and seconds to solve, wall-clock."""
+def summary_table(
+    runs: dict[str, list[dict[str, Any]]],
+    env_id: str,
+    references: dict[str, list[dict[str, Any]]] | None = None,
+    threshold: float | None = None,
+) -> str:
+    """
+    A markdown table: the final score (mean over seeds and its 95% bootstrap interval), the verdict
+    against doing nothing (:func:`sb3_hdc.evaluation.verdict` against the first reference policy),
+    the first step at ``threshold`` (median over the seeds that reach it, and how many do), gradient
+    steps per env step, and training wall-clock; then the reference policies' rows.
+    """
+    references = references or {}
+    do_nothing = next(iter(references.values()), None)
+    versus = next(iter(references), "do nothing")
 
-    def mean_std(values: list[float]) -> str:
-        return f"{np.mean(values):.1f} ± {np.std(values):.1f}"
+    def solved(run: dict[str, Any]) -> int | None:
+        return evaluation.first_step_at(run["steps"], run["scores"], threshold) if threshold is not None else None
 
-    def solved(values: list[Any], fmt: str) -> str:
-        done = [v for v in values if v is not None]
-        return f"{fmt.format(np.mean(done))} ({len(done)}/{len(values)})" if done else "-"
-
+    heading = f"steps to {threshold:g}" if threshold is not None else "steps to threshold"
     lines = [
-        f"| {env_id} | final {score_name(env_id)} | best | steps to threshold | train s to threshold | train s total |",
+        f"| {env_id} | final {score_name(env_id)} [95% CI] | vs {versus} | {heading} | updates / env step | train s total |",
         "|---|---|---|---|---|---|",
     ]
     for variant, seeds in runs.items():
+        finals = [r["final_score"] for r in seeds]
+        against = evaluation.verdict(finals, [r["final_score"] for r in do_nothing]) if do_nothing else "-"
+        reached = [step for step in (solved(r) for r in seeds) if step is not None]
+        steps = f"{np.median(reached):,.0f} ({len(reached)}/{len(seeds)})" if reached else f"never (0/{len(seeds)})"
+        per_step = np.mean([r["updates_total"] / r["steps"][-1] for r in seeds]) if "updates_total" in seeds[0] else np.nan
         lines.append(
-            f"| {variant} | {mean_std([r['final_score'] for r in seeds])} | {mean_std([r['best_score'] for r in seeds])} | "
-            f"{solved([r['steps_to_threshold'] for r in seeds], '{:,.0f}')} | "
-            f"{solved([r['seconds_to_threshold'] for r in seeds], '{:.1f}')} | "
-            f"{mean_std([r['train_seconds_total'] for r in seeds])} |"
+            f"| {variant} | {evaluation.format_interval(finals)} | {against} | {steps if threshold is not None else '-'} | "
+            f"{per_step:.2f} | {np.mean([r['train_seconds_total'] for r in seeds]):.1f} |"
         )
+    for name, seeds in references.items():
+        lines.append(f"| {name} | {evaluation.format_interval([r['final_score'] for r in seeds])} | | | 0 | 0 |")
     return "\n".join(lines) + "\n"
 
 
@@ -350,7 +429,8 @@ def compare(
     Train each variant on the same env, step budget and seeds; log them into one tensorboard folder
     (``log_dir/ENV``, runs named after the variant, ``HDCQ_1`` and ``DQN_1``, or with several seeds
     after variant and seed, ``HDCQ_seed0_1``, ...), then write
-    ``out_dir/compare_ENV.png`` (learning curves) and ``out_dir/compare_ENV.md`` (the table).
+    ``out_dir/compare_ENV.png`` (learning curves) and ``out_dir/compare_ENV.md`` (the table), both
+    with the do-nothing and random policies scored on the same evaluation episodes.
 
     :return: the runs of each variant (without the models)
     """
@@ -373,12 +453,14 @@ def compare(
             )
             run.pop("model")
             runs.setdefault(variant, []).append(run)
-    plot_learning_curves(runs, env_id, out_path / f"compare_{env_id}.png")
+    references = reference_runs(env_id, seeds, eval_episodes)
+    plot_learning_curves(runs, env_id, out_path / f"compare_{env_id}.png", references=references)
+    threshold = None if env_id in SURVIVAL_TASKS else gym.spec(env_id).reward_threshold
     header = (
         f"{env_id}: {timesteps:,} steps, seeds {list(seeds)}, score = mean {score_name(env_id)} over "
-        f"{eval_episodes} deterministic episodes every {eval_freq:,} steps\n\n"
+        f"{eval_episodes} deterministic episodes every {eval_freq:,} steps (none before the first update)\n\n"
     )
-    (out_path / f"compare_{env_id}.md").write_text(header + summary_table(runs, env_id))
+    (out_path / f"compare_{env_id}.md").write_text(header + summary_table(runs, env_id, references, threshold))
     return runs
 
 

@@ -1,9 +1,13 @@
 # SB3 DQN baselines, one entry per env id (rl-zoo3 format, read by sb3-hdc compare / train).
 # - classic control: rl-zoo3's tuned hyperparameters (its hyperparams/dqn.yml), copied unchanged.
 # - LiDAR tasks and GridNav: DQN with the paper's DNN (3 fully connected layers of 512) on the same
-#   schedule as zoo_configs/hdcq.yml, so the comparison changes only the Q-function; lr 1e-4 is
-#   SB3's DQN default (not swept). The navigation entries train through the same progress shaping
-#   wrapper as hdcq.yml's.
+#   schedule as zoo_configs/hdcq.yml (one gradient step per 4 env steps on both sides), so the
+#   comparison changes only the Q-function; lr 1e-4 is SB3's DQN default, not swept, as HDCQ's
+#   LiDAR entries keep HDCQ's defaults. The navigation entries train through the same progress
+#   shaping wrapper as hdcq.yml's.
+# - Input scaling: the LiDAR entries put envs.scaling.ScaleRanges on DQN's env (training and the
+#   report's evaluation): ranges divided by the max range (12 m), to [0, 1], the scale the HDC
+#   encoder applies inside HDCQ. Before it DQN saw raw metres.
 
 CartPole-v1:
   n_timesteps: !!float 5e4
@@ -76,6 +80,8 @@ LidarEnv: &lidar
   exploration_fraction: 0.3
   gamma: 0.98
   policy_kwargs: "dict(net_arch=[512, 512, 512])"
+  env_wrapper:
+    - envs.scaling.ScaleRanges
 
 LidarAvoid-v0:
   <<: *lidar
@@ -90,6 +96,7 @@ LidarNav1-v0: &nav
   gamma: 0.99
   # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
+    - envs.scaling.ScaleRanges
     - envs.shaping.ProgressShaping:
         coef: 5.0
         gamma: 0.99

@@ -1,12 +1,33 @@
 # rl-zoo3 hyperparameters for HDCQ, one entry per env id.
 #   python -m sb3_hdc.zoo train --algo hdcq --env ENV          (this file is the default -conf)
 #   sb3-hdc train hdcq ENV / sb3-hdc compare ENV               (read the same entries)
-# How they were set:
-# - LiDAR tasks: the paper's D = 10000 and L = 7 (the env's history), kappa = 10, HDCQ's default
-#   step learning_rate = 0.2; the schedule (buffer, batch, train_freq, target interval, exploration)
-#   is the DQN entry's, so the two differ only in the Q-function. gamma 0.98 for the survival tasks,
-#   0.99 for navigation. Not swept per task (too costly on our 2-core CI machine).
-# - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps.
+# How they were set (the report's seeds, 100-104, were never used to set any of them):
+# - LiDAR tasks (all five, navigation included): the paper's D = 10000 and L = 7 (the env's
+#   history), kappa = 10, HDCQ's default step learning_rate = 0.2 and its default batch-mean
+#   update; the schedule (buffer, batch, one gradient step per 4 env steps, target interval,
+#   exploration) is the DQN entry's, so the two differ only in the Q-function. gamma 0.98 for the
+#   survival tasks, 0.99 for navigation. Not swept, as DQN's LiDAR entries are not: equal tuning.
+#   (Earlier navigation entries used average_per_action at lr 0.5, picked by hand probes on seeds
+#   0 and 1 with no matching sweep for DQN; they were dropped for that reason. The probes, 20k
+#   steps, final score on LidarNav2Fixed-v0: batch mean 0.33 at lr 0.2, per-action mean 3.67 at
+#   lr 0.5; LidarNav1-v0 2.0 and 2.83 per-action at 0.2 / 0.5. average_per_action stays an option.)
+# - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps, seeds 0-1;
+#   one gradient step per 2 env steps, as rl-zoo's DQN entry (128 per 256).
+# - Acrobot-v1: bandwidth 1 from a hand sweep at its 100k steps (mean return of 10 episodes, seed 0):
+#   bandwidth 0.5: -170, 1: -82 (seed 1: -93), 4: -238. One gradient step per env step (4 per 4,
+#   gradient_steps -1), as rl-zoo's DQN entry.
+# - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
+#   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
+#   (Acrobot: 1, above; MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
+#   features, since its value function changes over small velocity differences).
+# - Classic control's DQN entries are rl-zoo's tuned ones: there DQN had the larger tuning budget.
+# - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
+#   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
+#   NAV1 probes, and a true distance-to-go potential crashed more: see its docstring), in both
+#   files; the experiments score on the task's own reward.
+# `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
+
+CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps.
 # - Acrobot-v1: bandwidth 1 from a hand sweep at its 100k steps (mean return of 10 episodes, seed 0):
 #   bandwidth 0.5: -170, 1: -82 (seed 1: -93), 4: -238; bandwidth 2, the earlier value, scored
 #   -133 +- 21 over 3 seeds in the previous report, and -100 (seed 0) with 4 gradient steps per
@@ -34,6 +55,8 @@ CartPole-v1:
   n_timesteps: !!float 5e4
   policy: 'HDCPolicy'
   learning_rate: 0.2
+  train_freq: 2
+  gradient_steps: 1
   policy_kwargs: "dict(dim=2048, encoder_kwargs=dict(bandwidth=2.0))"
 
 Acrobot-v1:
@@ -46,7 +69,7 @@ Acrobot-v1:
   gamma: 0.99
   target_update_interval: 250
   train_freq: 4
-  gradient_steps: 1
+  gradient_steps: -1
   exploration_fraction: 0.12
   exploration_final_eps: 0.1
   policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=1.0))"
@@ -106,8 +129,6 @@ LidarNav1-v0: &nav
   <<: *lidar
   n_timesteps: !!float 5e4
   gamma: 0.99
-  learning_rate: 0.5
-  average_per_action: True
   # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
     - envs.shaping.ProgressShaping:

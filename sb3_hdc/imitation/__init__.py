@@ -11,8 +11,9 @@ from sb3_hdc.imitation.metrics import (
     accuracy,
     closed_loop_score,
     confusion_matrix,
-    held_out_scores,
+    majority_action,
     negative_aware_accuracy,
+    test_scores,
 )
 
 __all__ = [
@@ -27,7 +28,8 @@ __all__ = [
     "confusion_matrix",
     "hard_negative_weights",
     "hard_negatives",
-    "held_out_scores",
+    "majority_action",
     "negative_aware_accuracy",
     "stop_when_unsure",
+    "test_scores",
 ]

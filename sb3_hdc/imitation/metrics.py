@@ -48,36 +48,46 @@ def confusion_matrix(labels: np.ndarray, predictions: np.ndarray, n_actions: int
 SURVIVAL_TASKS = ("LidarAvoid-v0", "LidarTrack-v0")
 
 
-def held_out_scores(
+def test_scores(
     model: Any,
-    demonstrations: Any,
+    test_demonstrations: Any,
     env_id: str,
-    seed: int,
     negative: int | None = 0,
-    closed_loop_episodes: int = 3,
-    validation_fraction: float = 0.1,
+    closed_loop_episodes: int = 10,
+    closed_loop_seed: int = 10_000,
 ) -> dict[str, float]:
     """
-    What the imitation comparisons report for a trained learner: negative-aware and plain accuracy on
-    the episodes its seed held out (the learners' own split), and the closed-loop score.
+    What the imitation comparisons report for a trained learner, on data that chose nothing: the
+    negative-aware and plain accuracy on test demonstrations (episodes recorded apart from the
+    training ones, so that neither training nor model selection saw them), and the closed-loop score.
 
-    :param model: a trained learner (``observation_space``, ``action_space``, ``predict``)
-    :param demonstrations: what the learner was trained on (as :func:`~sb3_hdc.imitation.data.as_demonstrations` takes)
-    :param env_id: the env for the closed-loop episodes (seeds from ``10_000 + seed``)
-    :param seed: the learner's seed (gives its split)
+    :param model: a trained learner, or any policy with SB3's ``predict`` and ``observation_space``
+        / ``action_space``
+    :param test_demonstrations: the test episodes (as :func:`~sb3_hdc.imitation.data.as_demonstrations` takes)
+    :param env_id: the env for the closed-loop episodes
+    :param negative: the 'stop' action for the negative-aware accuracy (None: plain accuracy)
+    :param closed_loop_episodes: closed-loop episodes (seeds ``closed_loop_seed``, ``closed_loop_seed + 1``, ...)
     """
-    from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+    from sb3_hdc.imitation.data import as_demonstrations
 
-    data = as_demonstrations(demonstrations, model.observation_space, model.action_space)
-    _, val = split_episodes(data, validation_fraction, np.random.default_rng(seed))
-    predicted = model.predict(data.observations[val])[0]
-    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=10_000 + seed)
+    data = as_demonstrations(test_demonstrations, model.observation_space, model.action_space)
+    predicted = np.asarray(model.predict(data.observations)[0]).reshape(-1)
+    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=closed_loop_seed)
     return {
-        "negative_aware_accuracy": negative_aware_accuracy(data.actions[val], predicted, negative),
-        "accuracy": accuracy(data.actions[val], predicted),
+        "negative_aware_accuracy": negative_aware_accuracy(data.actions, predicted, negative),
+        "accuracy": accuracy(data.actions, predicted),
         "closed_loop_score": closed["score"],
         "closed_loop_success": closed["success_rate"],
+        "test_samples": int(len(data.actions)),
     }
+
+
+def majority_action(actions: np.ndarray) -> int:
+    """The most frequent action of a set of labels (the lowest one on a tie)."""
+    actions = np.asarray(actions, dtype=np.int64).reshape(-1)
+    if actions.size == 0:
+        raise ValueError("No labels to take a majority of")
+    return int(np.bincount(actions).argmax())
 
 
 def closed_loop_score(

@@ -1,0 +1,172 @@
+"""
+The evaluation protocol every comparison of sb3-hdc is judged by (RL curves, imitation tables, the
+report): do-nothing reference policies, a bootstrap interval over seeds, one verdict rule, and the
+first step at which a learning curve reaches a fixed threshold.
+
+- A claim that a method learned is made against **doing nothing**: :func:`reference_policies`
+  gives an env's do-nothing policy (its 'stop' / no-op action held for ever, where it has one) and
+  a uniformly random policy, each with SB3's ``predict``.
+- "Ahead" or "behind" is said only when the 95% bootstrap intervals of the two sides' means over
+  seeds do not overlap (:func:`verdict`); otherwise the two are "level".
+"""
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+#: The action that does nothing, for envs that have one: 'stop' on the LiDAR robot (``envs.robot``),
+#: zero torque on Acrobot, no push on MountainCar. CartPole and GridNav have no such action.
+DO_NOTHING_ACTIONS: dict[str, int] = {
+    "LidarEnv": 0,
+    "LidarAvoid-v0": 0,
+    "LidarTrack-v0": 0,
+    "LidarNav1-v0": 0,
+    "LidarNav2-v0": 0,
+    "LidarNav2Fixed-v0": 0,
+    "Acrobot-v1": 1,
+    "MountainCar-v0": 1,
+}
+CONFIDENCE = 0.95
+BOOTSTRAP_RESAMPLES = 10_000
+
+
+class ReferencePolicy:
+    """
+    What the reference policies share: SB3's ``predict`` on one observation or a batch of them, and
+    the env's spaces (as a learner has them, so that its scoring code takes a reference policy too).
+    """
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Space) -> None:
+        if not isinstance(action_space, spaces.Discrete):
+            raise ValueError(f"The reference policies take a Discrete action space, got {action_space}")
+        self.observation_space, self.action_space = observation_space, action_space
+
+    def _batch_size(self, observation: Any) -> int | None:
+        shape = np.shape(observation)
+        return shape[0] if len(shape) > len(self.observation_space.shape or ()) else None
+
+    def _actions(self, batch: int | None) -> np.ndarray:
+        raise NotImplementedError
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[np.ndarray, None]:
+        return self._actions(self._batch_size(observation)), None
+
+
+class ConstantPolicy(ReferencePolicy):
+    """
+    Always the same action: the do-nothing reference.
+
+    :param observation_space: the env's observation space (tells one observation from a batch)
+    :param action_space: the env's ``Discrete`` action space
+    :param action: the action to take
+    """
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Space, action: int) -> None:
+        super().__init__(observation_space, action_space)
+        if not action_space.contains(int(action)):
+            raise ValueError(f"Action {action} is not in the action space {action_space}")
+        self.action = int(action)
+
+    def _actions(self, batch: int | None) -> np.ndarray:
+        return np.full(() if batch is None else batch, self.action, dtype=np.int64)
+
+
+class RandomPolicy(ReferencePolicy):
+    """
+    Uniformly random actions from a seeded generator (``deterministic`` is ignored).
+
+    :param observation_space: the env's observation space
+    :param action_space: a ``Discrete`` space
+    :param seed: seed of the generator
+    """
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Space, seed: int = 0) -> None:
+        super().__init__(observation_space, action_space)
+        self.n, self.start = int(action_space.n), int(action_space.start)
+        self.rng = np.random.default_rng(seed)
+
+    def _actions(self, batch: int | None) -> np.ndarray:
+        return np.asarray(self.start + self.rng.integers(0, self.n, size=batch), dtype=np.int64)
+
+
+def do_nothing_action(env_id: str) -> int | None:
+    """The env's do-nothing action (:data:`DO_NOTHING_ACTIONS`), or None where it has none."""
+    return DO_NOTHING_ACTIONS.get(env_id)
+
+
+def reference_policies(env_id: str, seed: int = 0) -> dict[str, ReferencePolicy]:
+    """
+    The reference rows of every table: ``"always stop"`` on the LiDAR tasks (``"do nothing"`` on
+    classic control) where the env has such an action, and ``"random"``.
+
+    :param env_id: a registered env id
+    :param seed: seed of the random policy's generator
+    """
+    env = gym.make(env_id)
+    policies: dict[str, ReferencePolicy] = {}
+    action = do_nothing_action(env_id)
+    if action is not None:
+        name = "always stop" if env_id.startswith("Lidar") else "do nothing"
+        policies[name] = ConstantPolicy(env.observation_space, env.action_space, action)
+    policies["random"] = RandomPolicy(env.observation_space, env.action_space, seed)
+    env.close()
+    return policies
+
+
+def bootstrap_interval(
+    values: Any, confidence: float = CONFIDENCE, n_resamples: int = BOOTSTRAP_RESAMPLES, seed: int = 0
+) -> tuple[float, float, float]:
+    """
+    The mean of per-seed values and its percentile bootstrap interval (resampling seeds with replacement).
+
+    :param values: one value per seed
+    :param confidence: coverage of the interval (default 0.95)
+    :param n_resamples: bootstrap resamples (default 10000)
+    :param seed: seed of the resampling (the same values always give the same interval)
+    :return: ``(mean, low, high)``; a single value gives ``(v, v, v)``
+    """
+    values = np.asarray(values, dtype=np.float64).reshape(-1)
+    if values.size == 0:
+        raise ValueError("bootstrap_interval needs at least one value")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"bootstrap_interval needs finite values, got {values.tolist()}")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, values.size, size=(n_resamples, values.size))].mean(axis=1)
+    tail = 100 * (1 - confidence) / 2
+    low, high = np.percentile(means, [tail, 100 - tail])
+    return float(values.mean()), float(low), float(high)
+
+
+def verdict(ours: Any, theirs: Any, **interval_kwargs: Any) -> str:
+    """
+    ``"ahead"`` when the interval of ``ours`` lies wholly above that of ``theirs``, ``"behind"`` when
+    wholly below, ``"level"`` when they overlap (:func:`bootstrap_interval` of each side's per-seed values).
+    """
+    _, low_ours, high_ours = bootstrap_interval(ours, **interval_kwargs)
+    _, low_theirs, high_theirs = bootstrap_interval(theirs, **interval_kwargs)
+    if low_ours > high_theirs:
+        return "ahead"
+    if high_ours < low_theirs:
+        return "behind"
+    return "level"
+
+
+def format_interval(values: Any, digits: int = 1) -> str:
+    """``mean [low, high]`` of :func:`bootstrap_interval`, for tables."""
+    mean, low, high = bootstrap_interval(values)
+    return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def first_step_at(steps: Any, scores: Any, threshold: float) -> int | None:
+    """The first step of a learning curve whose score is at least ``threshold`` (None if it never is)."""
+    steps, scores = np.asarray(steps), np.asarray(scores, dtype=np.float64)
+    if steps.shape != scores.shape:
+        raise ValueError(f"steps {steps.shape} and scores {scores.shape} differ in shape")
+    hits = np.flatnonzero(scores >= threshold)
+    return int(steps[hits[0]]) if hits.size else None
