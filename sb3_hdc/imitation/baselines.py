@@ -112,7 +112,7 @@ class BehaviorCloning(PolicyLearner):
         labels = th.as_tensor(data.actions, device=self.device)
         optimizer = th.optim.Adam(self.policy.parameters(), lr=self.learning_rate)
         best_loss, best_state, waited = float("inf"), None, 0
-        self.history = []
+        self.history, self.best_epoch = [], 1
         for epoch in tqdm(range(self.max_epochs), desc="behaviour cloning epochs", disable=not progress_bar):
             self.policy.train()
             for batch in np.array_split(rng.permutation(train_idx), max(1, len(train_idx) // self.batch_size)):
@@ -137,15 +137,14 @@ class BehaviorCloning(PolicyLearner):
                 }
             )
             if val_loss < best_loss - 1e-4:
-                best_loss, waited = val_loss, 0
+                best_loss, waited, self.best_epoch = val_loss, 0, epoch + 1
                 best_state = {k: v.clone() for k, v in self.policy.state_dict().items()}
             else:
                 waited += 1
                 if waited >= self.patience:
                     break
-        if best_state is not None:
+        if best_state is not None:  # the epoch kept is the last one that improved by more than the tolerance
             self.policy.load_state_dict(best_state)
-        self.best_epoch = int(np.argmin([h["val_loss"] for h in self.history])) + 1
         self.train_seconds = time.perf_counter() - start
         self.validation_indices = val_idx
         return self
@@ -161,7 +160,7 @@ class SinglePassHDC(PolicyLearner):
     :param action_space: the Discrete action space, when no env is given
     :param dim: hypervector dimension
     :param levels: quantisation levels of the value hypervectors
-    :param seed: seed of the random hypervectors
+    :param seed: seed of the random hypervectors and of the validation split
     :param device: torch device
     """
 
@@ -175,6 +174,7 @@ class SinglePassHDC(PolicyLearner):
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
+        self.seed = seed
         self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
         self._setup_device(device, seed)
         history = 1 if len(self.observation_space.shape) == 2 else None
@@ -191,8 +191,13 @@ class SinglePassHDC(PolicyLearner):
 
     @th.no_grad()
     def learn(self, demonstrations: Any, validation_fraction: float = 0.1, seed: int | None = None) -> "SinglePassHDC":
-        """One pass: ``A_a = normalise(sum of the encodings labelled a)`` over the training split."""
+        """
+        One pass: ``A_a = normalise(sum of the encodings labelled a)`` over the training split.
+
+        :param seed: seed of the split (default: the constructor's, so every learner of one seed holds out the same episodes)
+        """
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
+        seed = self.seed if seed is None else seed
         train_idx, _ = split_episodes(data, validation_fraction, np.random.default_rng(seed))
         start = time.perf_counter()
         action_hvs = self.policy.action_hypervectors

@@ -48,7 +48,7 @@ def confusion_matrix(labels: np.ndarray, predictions: np.ndarray, n_actions: int
 SURVIVAL_TASKS = ("LidarAvoid-v0", "LidarTrack-v0")
 
 
-def test_scores(
+def scores_on_test_episodes(
     model: Any,
     test_demonstrations: Any,
     env_id: str,
@@ -66,7 +66,7 @@ def test_scores(
     :param test_demonstrations: the test episodes (as :func:`~sb3_hdc.imitation.data.as_demonstrations` takes)
     :param env_id: the env for the closed-loop episodes
     :param negative: the 'stop' action for the negative-aware accuracy (None: plain accuracy)
-    :param closed_loop_episodes: closed-loop episodes (seeds ``closed_loop_seed``, ``closed_loop_seed + 1``, ...)
+    :param closed_loop_episodes: closed-loop episodes (the env seeded once, with ``closed_loop_seed``)
     """
     from sb3_hdc.imitation.data import as_demonstrations
 
@@ -99,7 +99,9 @@ def closed_loop_score(
 
     :param model: anything with SB3's ``predict(obs, deterministic=True)``
     :param env_id: the env id the demonstrations came from
-    :param n_episodes: evaluation episodes (seeds ``seed``, ``seed + 1``, ...)
+    :param n_episodes: evaluation episodes: the env is seeded once with ``seed`` and the episodes follow from its
+        generator (as :func:`stable_baselines3.common.evaluation.evaluate_policy` resets it), so a seed always
+        gives the same episodes, to every policy
     """
     env = Monitor(gym.make(env_id, **(env_kwargs or {})))
     successes: list[bool] = []
