@@ -35,7 +35,7 @@ from common import RESULTS, save_result
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc import evaluation as protocol
-from sb3_hdc.imitation import majority_action, test_scores
+from sb3_hdc.imitation import majority_action, scores_on_test_episodes
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -107,14 +107,14 @@ def run_task_seed(job: dict) -> dict[str, dict]:
     for method in METHODS:
         model, train_seconds, time_to_final = train_method(method, task, data, seed, epochs)
         results[method] = {
-            **test_scores(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"]),
+            **scores_on_test_episodes(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"]),
             "train_seconds": train_seconds,
             "seconds_to_final_validation_accuracy": time_to_final,
         }
     for name in REFERENCES:
         policy = reference_policy(name, task, data, seed)
         if policy is not None:
-            scored = test_scores(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"])
+            scored = scores_on_test_episodes(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"])
             results[name] = {**scored, "train_seconds": 0.0, "seconds_to_final_validation_accuracy": 0.0}
     for method, r in results.items():
         print(

@@ -46,7 +46,7 @@ def _train(args: argparse.Namespace) -> None:
 def _imitate(args: argparse.Namespace) -> None:
     from envs import demonstrations
     from sb3_hdc import evaluation
-    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, test_scores
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, scores_on_test_episodes
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -71,14 +71,14 @@ def _imitate(args: argparse.Namespace) -> None:
         else:
             learner.learn(demo_path, progress_bar=True)
             learner.policy.save(str(out / f"bc_{args.env}.zip"))
-        scores = test_scores(learner, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
+        scores = scores_on_test_episodes(learner, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
         print(
             f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "
             f"{scores['closed_loop_score']:.1f} | {learner.train_seconds:.1f} |",
             flush=True,
         )
     for name, policy in evaluation.reference_policies(args.env, args.seed).items():  # what doing nothing scores
-        scores = test_scores(policy, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
+        scores = scores_on_test_episodes(policy, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
         print(
             f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "
             f"{scores['closed_loop_score']:.1f} | - |",
@@ -127,9 +127,10 @@ def load_model(path: str, device: str = "auto") -> Any:
 
 
 def _evaluate(args: argparse.Namespace) -> None:
+    from stable_baselines3 import DQN
     from stable_baselines3.common.monitor import Monitor
 
-    from sb3_hdc.experiment import SURVIVAL_TASKS, episode_scores
+    from sb3_hdc.experiment import SURVIVAL_TASKS, add_observation_wrappers, episode_scores
 
     model = load_model(args.model)
     env_id = args.env or _env_id_of(args.model)
@@ -138,7 +139,9 @@ def _evaluate(args: argparse.Namespace) -> None:
     frames: list[np.ndarray] = []
     if recording:
         env = FrameRecorder(env, frames)
-    scores = episode_scores(model, env_id, args.episodes, args.seed, Monitor(env))
+    # DQN trained on its config's observation wrappers (ranges scaled to [0, 1]): it is scored on what it saw
+    scored_env = add_observation_wrappers("dqn", env_id, Monitor(env)) if isinstance(model, DQN) else Monitor(env)
+    scores = episode_scores(model, env_id, args.episodes, args.seed, scored_env)
     what = "steps survived" if env_id in SURVIVAL_TASKS else "return"
     print(f"{env_id}: mean {what} {scores.mean():.2f} ± {scores.std():.2f} over {args.episodes} episodes ({scores.tolist()})")
     if args.gif:
@@ -282,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--seeds", type=_seeds, default=(0,), help="comma-separated, e.g. 0,1,2")
     comp.add_argument("--variants", default="HDCQ,DQN", help="from HDCQ, HDCQ-uniform, DQN")
     comp.add_argument("--eval-freq", type=int, default=4000)
-    comp.add_argument("--eval-episodes", type=int, default=5)
+    comp.add_argument("--eval-episodes", type=int, default=10, help="deterministic episodes per evaluation")
     comp.add_argument("--log-dir", default="runs/compare", help="tensorboard folder (runs go to LOG_DIR/ENV)")
     comp.add_argument("--out", default="runs/compare", help="where compare_ENV.png and .md go")
     comp.add_argument("--no-progress-bar", action="store_true")

@@ -29,6 +29,7 @@ DO_NOTHING_ACTIONS: dict[str, int] = {
     "MountainCar-v0": 1,
 }
 CONFIDENCE = 0.95
+MIN_SEEDS = 2  # a verdict needs at least this many seeds a side
 BOOTSTRAP_RESAMPLES = 10_000
 
 
@@ -146,8 +147,11 @@ def bootstrap_interval(
 def verdict(ours: Any, theirs: Any, **interval_kwargs: Any) -> str:
     """
     ``"ahead"`` when the interval of ``ours`` lies wholly above that of ``theirs``, ``"behind"`` when
-    wholly below, ``"level"`` when they overlap (:func:`bootstrap_interval` of each side's per-seed values).
+    wholly below, ``"level"`` when they overlap (:func:`bootstrap_interval` of each side's per-seed values),
+    and ``"level"`` when either side has fewer than :data:`MIN_SEEDS` values: one seed resolves nothing.
     """
+    if min(len(np.atleast_1d(ours)), len(np.atleast_1d(theirs))) < MIN_SEEDS:
+        return "level"
     _, low_ours, high_ours = bootstrap_interval(ours, **interval_kwargs)
     _, low_theirs, high_theirs = bootstrap_interval(theirs, **interval_kwargs)
     if low_ours > high_theirs:

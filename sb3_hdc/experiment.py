@@ -141,17 +141,21 @@ def make_training_env(algo: str, env_id: str, gamma: float | None = None) -> gym
     return env
 
 
+def add_observation_wrappers(algo: str, env_id: str, env: gym.Env) -> gym.Env:
+    """``env`` inside the config's observation wrappers (e.g. ``envs.scaling.ScaleRanges``), none of its reward wrappers."""
+    for wrapper_class, kwargs in load_env_wrappers(algo, env_id):
+        if issubclass(wrapper_class, gym.ObservationWrapper):
+            env = wrapper_class(env, **kwargs)
+    return env
+
+
 def make_eval_env(algo: str, env_id: str) -> gym.Env:
     """
     The env a model of ``algo`` is scored on: ``Monitor(gym.make(env_id))`` with the config's
     observation wrappers on top (the model must see what it trained on, e.g. ranges scaled by
     ``envs.scaling.ScaleRanges``), but none of its reward wrappers: the score is the task's.
     """
-    env: gym.Env = Monitor(gym.make(env_id))
-    for wrapper_class, kwargs in load_env_wrappers(algo, env_id):
-        if issubclass(wrapper_class, gym.ObservationWrapper):
-            env = wrapper_class(env, **kwargs)
-    return env
+    return add_observation_wrappers(algo, env_id, Monitor(gym.make(env_id)))
 
 
 def make_model(
@@ -250,7 +254,7 @@ def train_and_evaluate(
     timesteps: int,
     seed: int = 0,
     eval_freq: int = 4000,
-    eval_episodes: int = 5,
+    eval_episodes: int = 10,
     log_dir: str | Path | None = None,
     checkpoints: tuple[int, ...] = (),
     checkpoint_dir: Path | None = None,
@@ -420,7 +424,7 @@ def compare(
     seeds: tuple[int, ...] = (0,),
     variants: tuple[str, ...] = ("HDCQ", "DQN"),
     eval_freq: int = 4000,
-    eval_episodes: int = 5,
+    eval_episodes: int = 10,
     log_dir: str | Path = "runs/compare",
     out_dir: str | Path = "runs/compare",
     progress_bar: bool = True,

@@ -13,7 +13,7 @@ from sb3_hdc.imitation.metrics import (
     confusion_matrix,
     majority_action,
     negative_aware_accuracy,
-    test_scores,
+    scores_on_test_episodes,
 )
 
 __all__ = [
@@ -31,5 +31,5 @@ __all__ = [
     "majority_action",
     "negative_aware_accuracy",
     "stop_when_unsure",
-    "test_scores",
+    "scores_on_test_episodes",
 ]
