@@ -1,12 +1,15 @@
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_hdc import HDCQ, HDCReplayBuffer, PrioritizedHDCReplayBuffer
 from sb3_hdc.encoders import CircularEncoder
 from sb3_hdc.hypervectors import bundle_packed
 from sb3_hdc.sum_tree import SumTree
+from tests.lidar_stub import StubLidarEnv
 
 N_BEAMS, HISTORY, DIM = 24, 3, 256
 OBS_SPACE = spaces.Box(0.0, 3.0, (HISTORY, N_BEAMS), np.float32)
@@ -208,23 +211,122 @@ def test_surprise_at_insertion_uses_the_exact_encodings():
     assert th.allclose(next_encodings, encoder(th.as_tensor(np.concatenate([s[1] for s in stream]))), atol=1e-6)
 
 
-def test_batched_surprise_sets_the_priorities_of_insertion(lidar_env):
-    # reference: the surprise computed at every add, under the hypervectors of that moment
-    class SurpriseAtEveryAdd(PrioritizedHDCReplayBuffer):
-        def _on_add(self, pos, encodings, next_encodings):
-            super()._on_add(pos, encodings, next_encodings)
-            self.flush_surprise()
+class _RecordTransitions(gym.Wrapper):
+    """Keeps every (obs, action, reward, next_obs, terminated, truncated) the env steps through."""
 
-    kwargs = dict(learning_starts=50, train_freq=4, target_update_interval=30, buffer_size=500, seed=3)
-    models = []
-    for buffer_class in (PrioritizedHDCReplayBuffer, SurpriseAtEveryAdd):
-        model = HDCQ("HDCPolicy", lidar_env, replay_buffer_class=buffer_class, policy_kwargs=dict(dim=512), **kwargs)
-        models.append(model.learn(400))
-    batched, reference = models
-    batched.replay_buffer.flush_surprise()
-    n = batched.replay_buffer.size()
-    assert np.allclose(batched.replay_buffer.tree[np.arange(n)], reference.replay_buffer.tree[np.arange(n)], rtol=1e-4)
-    assert th.allclose(batched.policy.action_hypervectors, reference.policy.action_hypervectors, atol=1e-5)
+    def __init__(self, env):
+        super().__init__(env)
+        self.transitions = []
+
+    def reset(self, **kwargs):
+        self._obs, info = self.env.reset(**kwargs)
+        return self._obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.transitions.append((self._obs, int(action), reward, obs, terminated, truncated))
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
+
+
+class _WindyStub(StubLidarEnv):
+    """The stub robot, blown 0.1 towards +x at every step: episodes end in crashes as well as timeouts."""
+
+    def step(self, action):
+        self.pos = self.pos + np.array([0.1, 0.0])
+        return super().step(action)
+
+
+def test_priorities_of_real_transitions_are_their_surprise_at_insertion():
+    # one env, random actions (learning_starts not reached: A never changes), episodes ended by a
+    # crash (no bootstrap) or the 8-step limit (a timeout: bootstrap); the target A' <- A every 25 steps
+    env = _RecordTransitions(gym.wrappers.TimeLimit(_WindyStub(), max_episode_steps=8))
+    model = HDCQ(
+        "HDCPolicy",
+        env,
+        learning_starts=1000,
+        buffer_size=500,
+        target_update_interval=25,
+        gamma=0.9,
+        seed=3,
+        policy_kwargs=dict(dim=512),
+        replay_buffer_kwargs=dict(alpha=0.7, epsilon=0.05),
+    )
+    th.manual_seed(0)
+    model.policy.action_hypervectors.normal_()
+    model.policy.target_action_hypervectors.normal_()
+    A, first_target = model.policy.action_hypervectors.clone(), model.policy.target_action_hypervectors.clone()
+    model.learn(60)
+    buffer = model.replay_buffer
+    assert buffer.size() == 60 and len(env.transitions) == 60
+    assert th.equal(model.policy.action_hypervectors, A) and th.equal(model.policy.target_action_hypervectors, A)
+    obs, actions, rewards, next_obs, terminated, truncated = (np.array(column) for column in zip(*env.transitions))
+    assert terminated.any() and truncated.any()
+    # stored since the last target update (after step 50): not computed yet; then in one batch
+    assert np.all(buffer.tree[np.arange(50, 60)] == 0) and np.all(buffer.tree[np.arange(50)] > 0)
+    buffer.flush_surprise()
+
+    # independently: (|r + gamma * max_a <A'_a, E'> * (1 - terminated) - <A_a, E>| + epsilon) ** alpha,
+    # with E, E' encoded from the raw observations and A' the target of the moment each was stored
+    encoder = model.policy.encoder
+    E, E_next = (encoder(th.as_tensor(o)).double().numpy() for o in (obs, next_obs))
+    A_np, first_np = A.double().numpy(), first_target.double().numpy()
+
+    def priorities(targets):
+        q_pred = (E * A_np[actions]).sum(axis=1)
+        next_q = np.einsum("nad,nd->na", targets, E_next).max(axis=1)
+        return (np.abs(rewards + 0.9 * next_q * (1 - terminated) - q_pred) + 0.05) ** 0.7
+
+    stored_under = np.where((np.arange(60) < 25)[:, None, None], first_np[None], A_np[None])
+    assert np.allclose(buffer.tree[np.arange(60)], priorities(stored_under), rtol=1e-4)
+    # the timing matters: under the target of the flush (A' = A by then), the first 25 would differ
+    flushed_late = priorities(np.broadcast_to(A_np, stored_under.shape))
+    assert not np.allclose(buffer.tree[np.arange(25)], flushed_late[:25], rtol=1e-2)
+
+
+def test_priorities_set_while_training_are_those_of_insertion():
+    # training every 4 steps changes A (and A' every 12): a transition never drawn since keeps the
+    # priority of the hypervectors of the step it was stored at, though computed only at the next draw
+    snapshots, drawn = [], set()
+
+    class Snapshot(BaseCallback):
+        def _on_step(self):  # after the env step, before the transition is stored
+            policy = self.model.policy
+            snapshots.append((policy.action_hypervectors.clone(), policy.target_action_hypervectors.clone()))
+            return True
+
+    env = _RecordTransitions(gym.wrappers.TimeLimit(_WindyStub(), max_episode_steps=8))
+    model = HDCQ(
+        "HDCPolicy",
+        env,
+        learning_starts=8,
+        train_freq=4,
+        batch_size=4,
+        buffer_size=500,
+        target_update_interval=12,
+        seed=3,
+        policy_kwargs=dict(dim=512),
+    )
+    update_priorities = model.replay_buffer.update_priorities
+
+    def record_draws(indices, surprise):
+        drawn.update(np.asarray(indices).tolist())
+        update_priorities(indices, surprise)
+
+    model.replay_buffer.update_priorities = record_draws
+    model.learn(60, callback=Snapshot())
+    buffer = model.replay_buffer
+    buffer.flush_surprise()
+    assert len(snapshots) == 60 and not th.equal(snapshots[20][0], snapshots[40][0])  # A did change
+    never_drawn = np.array(sorted(set(range(60)) - drawn))
+    assert 5 <= len(never_drawn) < 55
+    encoder = model.policy.encoder
+    for i in never_drawn:
+        obs, action, reward, next_obs, terminated, _ = env.transitions[i]
+        A, target = (hv.double() for hv in snapshots[i])
+        E, E_next = (encoder(th.as_tensor(o[None]))[0].double() for o in (obs, next_obs))
+        surprise = abs(reward + model.gamma * float((target @ E_next).max()) * (1 - terminated) - float(A[action] @ E))
+        assert buffer.tree[np.array([i])][0] == pytest.approx((surprise + buffer.epsilon) ** buffer.alpha, rel=1e-4), i
 
 
 def test_last_encoding_is_that_of_the_last_next_observation():

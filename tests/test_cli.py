@@ -1,5 +1,6 @@
 """The command line: rl-zoo3 wrapper (train, enjoy, optimize), and the sb3-hdc subcommands."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3.common.monitor import Monitor
@@ -8,6 +9,13 @@ from sb3_hdc import HDCQ
 from sb3_hdc.cli import load_model, main
 
 pytest.importorskip("rl_zoo3")
+
+
+@pytest.fixture(autouse=True)
+def _work_in_tmp_path(tmp_path, monkeypatch):
+    """Run every command in the test's own folder, so that an output left at its default (runs/...,
+    logs/...) lands there, never in the checkout."""
+    monkeypatch.chdir(tmp_path)
 
 
 def test_zoo_trains_from_our_config_and_enjoy_loads_it(tmp_path):
@@ -75,13 +83,19 @@ def test_compare_writes_both_tensorboard_runs_a_png_and_a_table(tmp_path, capsys
     assert (tmp_path / "out" / "compare_CartPole-v1.png").stat().st_size > 0
     table = (tmp_path / "out" / "compare_CartPole-v1.md").read_text()
     assert "| HDCQ |" in table and "| DQN |" in table
+    assert "| random |" in table and "[95% CI]" in table  # CartPole has no do-nothing action: random is the reference
     assert "compare_CartPole-v1.png" in capsys.readouterr().out
 
 
 def test_train_then_evaluate_with_a_gif(tmp_path, capsys):
     path = tmp_path / "hdcq_GridNav-v0"
-    main(["train", "hdcq", "GridNav-v0", "--timesteps", "300", "--save-path", str(path), "--no-progress-bar"])
+    tensorboard = tmp_path / "tb"
+    main(
+        ["train", "hdcq", "GridNav-v0", "--timesteps", "300", "--save-path", str(path), "--no-progress-bar"]
+        + ["--tensorboard-log", str(tensorboard)]
+    )
     assert isinstance(load_model(str(path)), HDCQ)
+    assert [run.name for run in tensorboard.iterdir()] == ["HDCQ_1"]
     gif = tmp_path / "grid.gif"
     main(["evaluate", str(path) + ".zip", "--episodes", "2", "--gif", str(gif)])  # env read from the file name
     out = capsys.readouterr().out
@@ -147,7 +161,10 @@ def test_navigation_configs_train_through_progress_shaping():
         model = make_model(variant, "LidarNav1-v0", seed=0, learning_starts=10, buffer_size=100)
         env = model.get_env().envs[0]
         assert isinstance(env, ProgressShaping) and env.gamma == model.gamma
-        assert isinstance(env.env, Monitor)  # Monitor inside: logged returns are the task's
+        inner = env.env
+        while not isinstance(inner, Monitor):  # DQN's: ScaleRanges between them
+            assert isinstance(inner, gym.ObservationWrapper)
+            inner = inner.env  # Monitor inside: logged returns are the task's
     with pytest.raises(ValueError, match="learner's discount"):
         make_model("HDCQ", "LidarNav1-v0", gamma=0.9)  # the config's shaping discounts with 0.99
 

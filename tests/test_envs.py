@@ -281,15 +281,40 @@ def test_demonstration_command(tmp_path, capsys):
 
 def test_control_rate_is_the_lidar_scan_rate():
     assert 1 / CONTROL_DT == pytest.approx(8.5)
+    # one step is one scan period: one new scan enters the stack, and a robot driving at full speed
+    # (after the wheels' ramp-up) covers speed / 8.5 m
+    env = gym.make("LidarAvoid-v0")
+    stack, info = env.reset(seed=0)
+    speed = env.unwrapped.robot.speed
+    for _ in range(6):
+        position = np.array(info["robot_pose"][:2])
+        obs, _, terminated, _, info = env.step(1)
+        assert not terminated and np.array_equal(obs[1:], stack[:-1]) and not np.array_equal(obs[0], stack[0])
+        stack = obs
+    assert np.hypot(*(np.array(info["robot_pose"][:2]) - position)) == pytest.approx(speed / 8.5, rel=1e-6)
 
 
 def test_render_human_on_a_dummy_display():
-    pytest.importorskip("pygame")
-    env = gym.make("LidarAvoid-v0", render_mode="human")
-    env.reset(seed=0)
-    assert env.render() is None
-    env.step(0)
-    env.close()
+    pygame = pytest.importorskip("pygame")
+    human = gym.make("LidarAvoid-v0", render_mode="human")
+    frames = gym.make("LidarAvoid-v0", render_mode="rgb_array")  # the same scene, drawn off-screen
+    for env in (human, frames):
+        env.reset(seed=0)
+    assert human.render() is None  # human mode draws into the window and returns nothing
+    window = pygame.display.get_surface()
+    assert window is not None and window.get_size() == (480, 480)  # the 6 m arena at 80 pixels per metre
+
+    def shown():
+        return np.transpose(pygame.surfarray.array3d(window), (1, 0, 2))
+
+    at_reset = shown()
+    assert np.array_equal(at_reset, frames.render()) and len(np.unique(at_reset.reshape(-1, 3), axis=0)) > 3
+    for env in (human, frames):
+        env.step(1)  # in human mode the step draws the new frame by itself
+    assert np.array_equal(shown(), frames.render()) and not np.array_equal(shown(), at_reset)
+    human.close()
+    assert not pygame.display.get_init()  # closing the env closes its window
+    frames.close()
 
 
 @pytest.mark.parametrize("env_id", ["LidarNav1-v0", "LidarNav2Fixed-v0"])

@@ -9,6 +9,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_hdc import HDCQ, CircularEncoder, HDCPolicy, HDCReplayBuffer, PrioritizedHDCReplayBuffer, RFFEncoder
+from sb3_hdc.encoders import DiscreteEncoder
 from tests.lidar_stub import StubLidarEnv
 
 SMALL = dict(dim=256)
@@ -98,6 +99,9 @@ def test_multi_env_update_counts_and_target_copies(vec_env_cls):
 
 def one_gradient_step(model, batch_size):
     """Random A and A', then one train() step; returns A before it and the mini-batch it drew."""
+    if isinstance(model.replay_buffer, PrioritizedHDCReplayBuffer):
+        model.replay_buffer.flush_surprise()  # pending priorities: under the hypervectors they were stored with
+        model.replay_buffer.anneal(model._current_progress_remaining)  # the importance exponent train() uses
     model.policy.action_hypervectors.normal_()
     model.policy.target_action_hypervectors.normal_()
     before = model.policy.action_hypervectors.clone()
@@ -145,6 +149,47 @@ def test_batch_update_averages_over_the_batch_or_each_action(average_per_action)
         expected[a] += model.learning_rate * ((q_true - q_pred)[mine, None] * batch.observations[mine]).sum(0) / divisor
     assert len(actions.unique()) > 1  # the two rules differ only if some action is drawn less than 16 times
     assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
+
+
+@pytest.mark.parametrize("average_per_action", [False, True])
+def test_prioritized_update_weights_each_sample_by_its_importance(average_per_action):
+    model = small_model(
+        learning_starts=0,
+        batch_size=16,
+        average_per_action=average_per_action,
+        exploration_final_eps=1.0,  # random actions: several in every mini-batch
+        replay_buffer_kwargs=dict(alpha=1.0),
+    )
+    assert type(model.replay_buffer) is PrioritizedHDCReplayBuffer
+    model.learn(40)
+    buffer, policy = model.replay_buffer, model.policy
+    buffer.flush_surprise()
+    n = buffer.size()
+    priorities = buffer.tree[np.arange(n)].copy()
+    before, batch = one_gradient_step(model, batch_size=16)
+    # the importance weights, from the stored priorities: (N * P(i)) ** -beta over their batch maximum
+    beta = buffer.importance_exponent
+    assert beta == pytest.approx(1.0)  # annealed to the end of training
+    weights = (n * priorities[batch.indices] / priorities.sum()) ** -beta
+    weights /= weights.max()
+    assert np.allclose(batch.weights.numpy().ravel(), weights, rtol=1e-5)
+    assert weights.min() < 0.9  # they differ, so a step that ignored them would be caught
+    # A_(a_t) += lr * w * (q_true - q_pred) * E_t, mean over the mini-batch (or over each action's samples)
+    actions = batch.actions.long().reshape(-1)
+    q_pred = (before[actions] * batch.observations).sum(dim=1)
+    next_q = (batch.next_observations @ policy.target_action_hypervectors.T).max(dim=1).values
+    q_true = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q
+    step = th.as_tensor(weights, dtype=th.float32) * (q_true - q_pred)
+    expected = before.clone()
+    for a in actions.unique():
+        mine = actions == a
+        divisor = int(mine.sum()) if average_per_action else len(actions)
+        expected[a] += model.learning_rate * (step[mine, None] * batch.observations[mine]).sum(0) / divisor
+    assert len(actions.unique()) > 1
+    assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
+    # and the sampled transitions' priorities become (|q_true - q_pred| + epsilon) ** alpha
+    surprise = (q_true - q_pred).abs().double().numpy()
+    assert np.allclose(buffer.tree[batch.indices], (surprise + buffer.epsilon) ** buffer.alpha, rtol=1e-5)
 
 
 def test_predict_shapes_and_epsilon_greedy():
@@ -227,9 +272,35 @@ def test_uniform_buffers_for_the_ablation():
 
 
 def test_discrete_observations_and_replay_buffer_kwargs():
-    model = HDCQ("HDCPolicy", "FrozenLake-v1", policy_kwargs=SMALL, learning_starts=10, replay_buffer_kwargs=dict(alpha=0.3))
+    model = HDCQ(
+        "HDCPolicy", "FrozenLake-v1", policy_kwargs=SMALL, learning_starts=10, replay_buffer_kwargs=dict(alpha=0.3), seed=0
+    )
     assert model.replay_buffer.alpha == 0.3
+    encoder = model.policy.encoder
+    assert isinstance(encoder, DiscreteEncoder) and encoder.n_values == 16
     model.learn(40)
+    assert model._n_updates == 30
+    # each state is one codebook row: distinct states get nearly orthogonal unit encodings, and the
+    # buffer's encodings are exactly those of states the agent saw
+    states = encoder(th.arange(16))
+    assert th.allclose(states.norm(dim=1), th.ones(16)) and (states @ states.T - th.eye(16)).abs().max() < 0.3
+    buffer = model.replay_buffer
+    encodings, next_encodings = buffer.encodings(np.arange(buffer.size()), np.zeros(buffer.size(), dtype=np.int64))
+    for stored in (encodings, next_encodings):
+        assert th.allclose((stored @ states.T).max(dim=1).values, th.ones(len(stored)), atol=1e-5)
+    # alpha reaches the priorities: after a train step, those of the sampled transitions are
+    # (|q_true - q_pred| + epsilon) ** 0.3
+    before, batch = one_gradient_step(model, batch_size=model.batch_size)
+    q_pred = (before[batch.actions.long().reshape(-1)] * batch.observations).sum(dim=1)
+    next_q = (batch.next_observations @ model.policy.target_action_hypervectors.T).max(dim=1).values
+    q_true = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q
+    expected = ((q_true - q_pred).abs().double().numpy() + buffer.epsilon) ** 0.3
+    assert np.allclose(buffer.tree[batch.indices], expected, rtol=1e-5)
+    assert not np.allclose(buffer.tree[batch.indices], expected**2, rtol=1e-2)  # not the default alpha=0.6
+    # a state's greedy action is the one of highest <A_a, E(state)>
+    q_values = states @ model.policy.action_hypervectors.T
+    assert len(set(q_values.argmax(dim=1).tolist())) > 1
+    assert np.array_equal(model.predict(np.arange(16), deterministic=True)[0], q_values.argmax(dim=1).numpy())
 
 
 class _BoxActionEnv(StubLidarEnv):

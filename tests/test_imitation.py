@@ -15,6 +15,7 @@ from sb3_hdc.imitation import (
     stop_when_unsure,
 )
 from sb3_hdc.imitation.baselines import BCPolicy
+from sb3_hdc.imitation.data import as_demonstrations, split_episodes
 
 
 def test_negative_aware_accuracy_on_hand_made_labels():
@@ -49,23 +50,51 @@ def _two_class_toy(n=200, seed=0):
     return features.astype(np.float32), labels
 
 
+def _nuisance_toy(n=200, seed=0):
+    """
+    Two classes told apart by feature 0 alone (class 1 iff x0 > 0); feature 1 is a nuisance that
+    is the same level (0 <= x1 < 0.375, one of 16 levels over [-3, 3]) for every class-1 sample and
+    that level or the next for class 0. Bundling gives the concentrated class-1 feature 1 far more
+    weight than class 0's spread feature 0, so a class-0 sample at that level looks like class 1.
+    """
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(0, 2, n)
+    x0 = np.where(labels == 1, rng.uniform(0, 3, n), rng.uniform(-3, 0, n))
+    x1 = np.where(labels == 1, rng.uniform(0, 0.375, n), rng.uniform(0, 0.75, n))
+    return np.stack([x0, x1], axis=1).astype(np.float32), labels
+
+
 def test_retraining_fixes_what_single_pass_bundling_gets_wrong():
-    features, labels = _two_class_toy()
-    space = spaces.Box(-3, 3, (2,), np.float32)
+    features, labels = _nuisance_toy()
+    test_features, test_labels = _nuisance_toy(seed=1)
+    space, actions = spaces.Box(-3, 3, (2,), np.float32), spaces.Discrete(2)
+    single = SinglePassHDC(observation_space=space, action_space=actions, dim=512, seed=0)
+    single.learn((features, labels), validation_fraction=0.0)
     model = HDCImitation(
         observation_space=space,
-        action_space=spaces.Discrete(2),
+        action_space=actions,
         negative_action=None,
         validation_fraction=0.0,
         seed=0,
-        policy_kwargs=dict(dim=512, encoder_kwargs=dict(bandwidth=1.0)),
+        policy_kwargs=dict(encoder="level", dim=512),
     )
+    # the same encoder and bases: the two differ only in how the action hypervectors are learned
+    for name, basis in single.policy.encoder.state_dict().items():
+        assert th.equal(basis, model.policy.encoder.state_dict()[name]), name
     model.learn((features, labels), epochs=10)
+
+    single_wrong = single.predict(test_features)[0] != test_labels
+    # single-pass misses a clear share of the (separable) test set, and only in the way bundling
+    # predicts: class-0 samples at class 1's nuisance level taken for class 1
+    assert single_wrong.mean() > 0.1
+    assert np.all(test_labels[single_wrong] == 0) and np.all(test_features[single_wrong, 1] < 0.375)
+    # retraining fixes those: every one of them, and nearly all of the test set
+    retrained = model.predict(test_features)[0]
+    assert np.all(retrained[single_wrong] == test_labels[single_wrong])
+    assert (retrained == test_labels).mean() >= 0.98
     history = model.history
-    assert history[-1]["train_accuracy"] >= 0.97
-    assert history[-1]["corrections"] <= history[0]["corrections"]
-    test_features, test_labels = _two_class_toy(seed=1)
-    assert (model.predict(test_features)[0] == test_labels).mean() > 0.9
+    assert history[0]["corrections"] > 0 and history[-1]["corrections"] == 0
+    assert history[-1]["train_accuracy"] == 1.0
 
 
 def test_retraining_update_rule_on_one_sample():
@@ -87,6 +116,14 @@ def test_retraining_update_rule_on_one_sample():
     assert th.allclose(model.policy.action_hypervectors[1], before[1] + 0.5 * query[0])
 
 
+class _AlwaysStop:
+    """A policy that never moves (action 0, 'stop'), with SB3's predict."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        observation = np.asarray(observation)
+        return np.zeros(observation.shape[:-2], dtype=np.int64), None
+
+
 @pytest.fixture(scope="module")
 def avoid_demos(tmp_path_factory):
     data = demonstrations.record("LidarAvoid-v0", n_episodes=3, seed=0, env_kwargs=dict(n_beams=72, history=3))
@@ -105,8 +142,15 @@ def test_learn_from_a_file_with_mining_and_log(avoid_demos, tmp_path):
     assert (tmp_path / "HDCImitation_1").is_dir()
     report = model.evaluate(avoid_demos)
     assert report["confusion_matrix"].shape == (9, 9) and report["confusion_matrix"].sum() > 0
-    score = closed_loop_score(model, "LidarAvoid-v0", n_episodes=1, env_kwargs=dict(n_beams=72, history=3))
-    assert score["score"] >= 1 and score["mean_length"] == score["score"]
+    env_kwargs = dict(n_beams=72, history=3)
+    score = closed_loop_score(model, "LidarAvoid-v0", n_episodes=2, env_kwargs=env_kwargs)
+    assert score["mean_length"] == score["score"]  # AVO's score is the steps survived
+    # the expert stops unless an obstacle comes near: its imitation survives at least as long as
+    # standing still does, scored the same way on the same episodes (a model that drove into the
+    # obstacles would fall short)
+    standing = closed_loop_score(_AlwaysStop(), "LidarAvoid-v0", n_episodes=2, env_kwargs=env_kwargs)
+    assert 1 < standing["score"] < 300  # steps, not the return (0 or -1): caught within the 300-step limit
+    assert score["score"] >= standing["score"]
 
 
 def test_stop_when_unsure_on_hand_built_similarities():
@@ -187,7 +231,65 @@ def test_baselines_learn_and_predict_like_sb3_policies(avoid_demos, tmp_path):
     bc.policy.save(str(tmp_path / "bc.zip"))  # SB3's BasePolicy.save / load
     loaded = BCPolicy.load(str(tmp_path / "bc.zip"))
     assert loaded.net_arch == (64, 64) and np.array_equal(loaded.predict(obs)[0], bc.predict(obs)[0])
-    single = SinglePassHDC(env, dim=512, seed=0).learn(avoid_demos)
+    single = SinglePassHDC(env, dim=512, seed=0).learn(avoid_demos, seed=0)
     norms = single.policy.action_hypervectors.norm(dim=1)
     assert th.allclose(norms[norms > 0], th.ones_like(norms[norms > 0]))
     assert single.predict(obs)[0].shape == (10,)
+
+
+def _flip_labels(labels, fraction, seed):
+    flipped = labels.copy()
+    flip = np.random.default_rng(seed).random(len(labels)) < fraction
+    flipped[flip] = 1 - flipped[flip]
+    return flipped
+
+
+def test_behavior_cloning_learns_a_toy_problem_and_keeps_its_best_epoch():
+    features, labels = _two_class_toy()
+    test_features, test_labels = _two_class_toy(seed=1)
+    noisy = _flip_labels(labels, 0.2, seed=5)  # noisy training labels: the validation loss soon rises
+    bc = BehaviorCloning(
+        observation_space=spaces.Box(-3, 3, (2,), np.float32),
+        action_space=spaces.Discrete(2),
+        net_arch=(64, 64),
+        learning_rate=1e-2,
+        batch_size=32,
+        max_epochs=60,
+        patience=3,
+        validation_fraction=0.25,
+        negative_action=None,
+        seed=0,
+        device="cpu",
+    ).learn((features, noisy))
+    majority = max(test_labels.mean(), 1 - test_labels.mean())
+    assert majority < 0.6 and (bc.predict(test_features)[0] == test_labels).mean() >= 0.97
+    # early stopping: it stopped `patience` epochs after the best one, and kept that epoch's weights
+    val_losses = [record["val_loss"] for record in bc.history]
+    assert len(val_losses) < 60 and bc.best_epoch == len(val_losses) - 3
+    assert min(val_losses) == val_losses[bc.best_epoch - 1] < val_losses[-1] - 1e-3
+    val = bc.validation_indices
+    assert 0 < len(val) < len(labels)
+    with th.no_grad():
+        logits = bc.policy(th.as_tensor(features[val]))
+        kept_loss = float(th.nn.functional.cross_entropy(logits, th.as_tensor(noisy[val])))
+    assert kept_loss == pytest.approx(val_losses[bc.best_epoch - 1], rel=1e-5)
+
+
+def test_single_pass_hdc_learns_a_toy_problem():
+    features, labels = _two_class_toy()
+    test_features, test_labels = _two_class_toy(seed=1)
+    single = SinglePassHDC(
+        observation_space=spaces.Box(-3, 3, (2,), np.float32), action_space=spaces.Discrete(2), dim=512, seed=0
+    )
+    single.learn((features, labels), seed=0)
+    majority = max(test_labels.mean(), 1 - test_labels.mean())
+    assert majority < 0.6 and (single.predict(test_features)[0] == test_labels).mean() >= 0.97
+    # each action hypervector is the normalised bundle of the encodings of its training samples
+    train, _ = split_episodes(
+        as_demonstrations((features, labels), single.observation_space, single.action_space), 0.1, np.random.default_rng(0)
+    )
+    assert 0 < len(train) < len(labels)
+    encodings = single.policy.encoder(th.as_tensor(features[train]))
+    for action in (0, 1):
+        bundle = encodings[th.as_tensor(labels[train] == action)].sum(dim=0)
+        assert th.allclose(single.policy.action_hypervectors[action], bundle / bundle.norm(), atol=1e-5)

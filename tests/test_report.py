@@ -33,7 +33,10 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     text = (tmp_path / "RESULTS.md").read_text()
     for heading in ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "uniform replay on NAV2", "Classic control"):
         assert heading in text
-    assert "torch 2.13" in text and "seeds [0]" in text and "budget `tiny`" in text and "--budget tiny" in text
+    assert "torch 2.13" in text and "seeds [100]" in text and "budget `tiny`" in text and "--budget tiny" in text
+    # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
+    assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
+    assert "95% CI" in text and "did not beat doing nothing" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
@@ -44,7 +47,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
         "classic_control",
     ):
         assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 10_000
-    # --resume redoes one part from the others' saved results (the maps from the saved rl checkpoints)
+    # --resume redoes one part from the others' saved results (the maps from the saved per checkpoints)
     (tmp_path / "figures" / "fig6be_policy_maps.png").unlink()
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "maps", "--resume"])
     assert "Fig. 5b" in (tmp_path / "RESULTS.md").read_text() and (tmp_path / "figures" / "fig6be_policy_maps.png").exists()
@@ -59,8 +62,9 @@ def test_per_check_needs_uniform_to_fail_or_be_clearly_slower(monkeypatch):
         return [dict(steps=[1000, 2000, 3000, 4000], scores=scores, final_score=scores[-1])]
 
     def verdict(per, uniform):
-        (line,) = report.per_checks({"Nav": {"HDCQ": runs(per), "HDCQ-uniform": runs(uniform)}})
-        return line
+        lines = report.per_checks({"Nav": {"HDCQ": runs(per), "HDCQ-uniform": runs(uniform)}}, {})
+        assert lines[0] == "Nav: HDCQ: no do-nothing reference" and len(lines) == 3
+        return lines[-1].split("; final score")[0]
 
     assert verdict([0, 5, 5, 5], [0, 0, 0, 1]).endswith("met)") and "uniform never" in verdict([0, 5, 5, 5], [0, 0, 0, 1])
     assert verdict([0, 4, 5, 5], [0, 0, 0, 4]).endswith("met)")  # 2,000 against 4,000 steps

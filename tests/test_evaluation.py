@@ -1,0 +1,111 @@
+"""The evaluation protocol (sb3_hdc.evaluation): reference policies, intervals, verdicts, and how experiments use them."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from envs.scaling import ScaleRanges
+from sb3_hdc import evaluation
+from sb3_hdc.experiment import LearningCurve, make_eval_env, make_model, reference_runs, summary_table
+from sb3_hdc.imitation import majority_action, scores_on_test_episodes
+
+
+def test_reference_policies_do_nothing_or_act_at_random():
+    policies = evaluation.reference_policies("LidarAvoid-v0", seed=3)
+    assert list(policies) == ["always stop", "random"]
+    stack = np.zeros((7, 720), np.float32)
+    assert policies["always stop"].predict(stack)[0] == 0 and policies["always stop"].predict(stack)[0].shape == ()
+    assert policies["always stop"].predict(np.zeros((4, 7, 720)))[0].tolist() == [0, 0, 0, 0]
+    draws = policies["random"].predict(np.zeros((2000, 7, 720)))[0]
+    assert draws.shape == (2000,) and set(np.unique(draws)) == set(range(9))
+    again = evaluation.reference_policies("LidarAvoid-v0", seed=3)["random"].predict(np.zeros((2000, 7, 720)))[0]
+    assert np.array_equal(draws, again)  # seeded
+    assert list(evaluation.reference_policies("CartPole-v1")) == ["random"]  # no action does nothing there
+    assert list(evaluation.reference_policies("MountainCar-v0")) == ["do nothing", "random"]
+    with pytest.raises(ValueError, match="not in the action space"):
+        evaluation.ConstantPolicy(gym.spaces.Box(0, 1, (2,)), gym.spaces.Discrete(3), 5)
+
+
+def test_bootstrap_interval_and_verdict():
+    mean, low, high = evaluation.bootstrap_interval([1.0, 2.0, 3.0, 4.0, 5.0])
+    assert mean == 3.0 and 1.0 <= low < 3.0 < high <= 5.0
+    assert evaluation.bootstrap_interval([1.0, 2.0, 3.0, 4.0, 5.0]) == (mean, low, high)  # same values, same interval
+    assert evaluation.bootstrap_interval([7.0]) == (7.0, 7.0, 7.0)
+    wide = evaluation.bootstrap_interval([0.0, 10.0, 0.0, 10.0, 5.0])
+    assert wide[2] - wide[1] > high - low
+    assert evaluation.verdict([10, 11, 12, 11, 10], [1, 2, 3, 2, 1]) == "ahead"
+    assert evaluation.verdict([1, 2, 3, 2, 1], [10, 11, 12, 11, 10]) == "behind"
+    # a higher mean is not "ahead" while the intervals overlap (TRA's 149 +- 110 against 122 +- 15)
+    assert evaluation.verdict([40, 300, 60, 250, 100], [110, 120, 130, 125, 127]) == "level"
+    with pytest.raises(ValueError, match="finite"):
+        evaluation.bootstrap_interval([1.0, float("nan")])
+    with pytest.raises(ValueError, match="at least one"):
+        evaluation.bootstrap_interval([])
+
+
+def test_first_step_at_a_fixed_threshold():
+    assert evaluation.first_step_at([1000, 2000, 3000], [1.0, 5.0, 4.0], 4.0) == 2000
+    assert evaluation.first_step_at([1000, 2000, 3000], [1.0, 2.0, 3.0], 4.0) is None
+    with pytest.raises(ValueError, match="differ in shape"):
+        evaluation.first_step_at([1000, 2000], [1.0], 1.0)
+
+
+def test_scale_ranges_gives_dqn_the_encoders_scale():
+    env = ScaleRanges(gym.make("LidarAvoid-v0"))
+    obs, _ = env.reset(seed=0)
+    raw = env.unwrapped.lidar.max_range
+    assert np.all(env.scale == np.float32(1 / raw))
+    assert env.observation_space.high.max() == 1.0 and obs.dtype == np.float32
+    assert 0.0 <= obs.min() and obs.max() <= 1.0 and obs.max() > 0.05
+    raw_obs, _ = gym.make("LidarAvoid-v0").reset(seed=0)
+    assert np.allclose(obs * raw, raw_obs, atol=1e-5)
+    with pytest.raises(ValueError, match="Box"):
+        ScaleRanges(gym.make("FrozenLake-v1"))
+    with pytest.raises(ValueError, match="finite, positive upper bound"):
+        ScaleRanges(gym.make("CartPole-v1"))
+    # DQN's LiDAR entries train and are scored on scaled ranges; HDCQ's encoder scales by itself
+    dqn = make_model("DQN", "LidarAvoid-v0", seed=0, learning_starts=10, buffer_size=100)
+    assert dqn.observation_space.high.max() == 1.0
+    assert isinstance(make_eval_env("dqn", "LidarAvoid-v0"), ScaleRanges)
+    assert not isinstance(make_eval_env("hdcq", "LidarAvoid-v0"), ScaleRanges)
+    # the evaluation env keeps the observation wrappers, not the reward shaping: the score is the task's
+    from envs.shaping import ProgressShaping
+
+    nav, chain = make_eval_env("dqn", "LidarNav1-v0"), []
+    while isinstance(nav, gym.Wrapper):
+        chain.append(type(nav))
+        nav = nav.env
+    assert chain[0] is ScaleRanges and ProgressShaping not in chain
+
+
+def test_no_evaluation_before_the_first_update():
+    model = make_model("HDCQ", "CartPole-v1", seed=0, learning_starts=200, policy_kwargs=dict(dim=256))
+    curve = LearningCurve("CartPole-v1", eval_freq=100, n_eval_episodes=1, seed=0)
+    model.learn(400, callback=curve)
+    steps = [point[0] for point in curve.points]
+    updates = [point[3] for point in curve.points]
+    assert steps == [300, 400] and all(u > 0 for u in updates)  # 100 and 200 came before any update
+    assert updates == sorted(updates) and len(curve.points[0][4]) == 1
+
+
+def test_reference_runs_use_each_runs_evaluation_episodes():
+    refs = reference_runs("LidarAvoid-v0", [100, 101], eval_episodes=2)
+    stop = refs["always stop"]
+    assert [r["seed"] for r in stop] == [100, 101] and all(len(r["episode_scores"][0]) == 2 for r in stop)
+    # doing nothing survives until an obstacle arrives: more than a step, less than the whole episode
+    assert all(1 < r["final_score"] < 300 for r in stop)
+    table = summary_table({}, "LidarAvoid-v0", refs)
+    assert "| always stop |" in table and "| random |" in table
+
+
+def test_imitation_is_scored_on_test_data_against_the_majority_class():
+    assert majority_action(np.array([2, 0, 2, 1])) == 2
+    with pytest.raises(ValueError, match="No labels"):
+        majority_action(np.array([], dtype=np.int64))
+    env = gym.make("GridNav-v0")
+    test = {"observations": np.stack([env.observation_space.sample() for _ in range(20)]), "actions": np.full(20, 3)}
+    always_three = evaluation.ConstantPolicy(env.observation_space, env.action_space, 3)
+    scores = scores_on_test_episodes(always_three, test, "GridNav-v0", negative=None, closed_loop_episodes=1)
+    assert scores["accuracy"] == 1.0 and scores["test_samples"] == 20
+    never_three = evaluation.ConstantPolicy(env.observation_space, env.action_space, 1)
+    assert scores_on_test_episodes(never_three, test, "GridNav-v0", negative=None, closed_loop_episodes=1)["accuracy"] == 0.0
