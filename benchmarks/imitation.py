@@ -233,10 +233,11 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
                 values(results, task, hdc, "negative_aware_accuracy"),
                 values(results, task, "BC (3x512)", "negative_aware_accuracy"),
             )
-            gap = float(np.mean(gaps))
+            gap, low, high = protocol.bootstrap_interval(gaps)
+            target = "met" if low >= -2 else "MISSED" if high < -2 else "undecided: the interval spans -2"
             lines.append(
-                f"{task}: {hdc} - BC negative-aware accuracy = {gap:+.1f} points, per-seed interval "
-                f"{protocol.format_interval(gaps)} (target >= -2: {'met' if gap >= -2 else 'MISSED'})"
+                f"{task}: {hdc} - BC negative-aware accuracy = {gap:+.1f} points [{low:+.1f}, {high:+.1f}] over seeds "
+                f"(target >= -2 for the whole interval: {target})"
             )
     if lidar:
 

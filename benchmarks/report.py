@@ -137,6 +137,24 @@ PARTS = ("il", "rl", "efficiency", "per", "maps", "classic")
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
 DEFAULT_EVALUATIONS = 10  # points per learning curve where a budget does not say
+#: The evaluation protocol a saved part was made under (2: sb3_hdc.evaluation, reference rows, seeds from FIRST_SEED,
+#: episode i of an evaluation from seed + i); --resume refuses parts of another one.
+PROTOCOL = 2
+
+
+def left_out(budget: dict) -> str:
+    """What a budget leaves out of the rl part that ``--budget full`` runs, said where it is left out."""
+    missing_tasks = [task for task in LIDAR_RL_TASKS if task not in budget["rl_steps"]]
+    missing_variants = [variant for variant in RL_VARIANTS if variant not in budget["rl_variants"]]
+    if not (missing_tasks or missing_variants or "classic" not in budget["parts"]):
+        return ""
+    return (
+        f" **Left out of this budget** (in `--budget full`): {', '.join(missing_tasks + missing_variants) or 'nothing'} here"
+        + (", and the classic-control part" if "classic" not in budget["parts"] else "")
+        + ". Under the old protocol (3 seeds, seeds 0-2) HDCQ was behind DQN on drawn-map NAV2 (0.11 vs 0.28, both near "
+        "zero) and on Acrobot-v1 (-97.8 vs -79.6), level on CartPole-v1, ahead on MountainCar-v0; those figures are "
+        "withdrawn until rerun under this protocol."
+    )
 
 
 def seeds_of(budget: dict) -> list[int]:
@@ -316,16 +334,17 @@ def finals(runs: list[dict]) -> list[float]:
 
 
 def against_do_nothing(name: str, runs: list[dict], references: dict[str, list[dict]]) -> str:
-    """The claim against doing nothing: ``NAME learned: ahead of always stop (x [lo, hi] vs y [lo, hi])``, or not."""
+    """The claim against the reference policies: ``learned`` only when ahead of every one of them (final scores)."""
     if not references:
-        return f"{name}: no do-nothing reference"
-    reference, reference_runs_ = next(iter(references.items()))
-    said = evaluation.verdict(finals(runs), finals(reference_runs_))
-    claim = "learned" if said == "ahead" else "did not beat doing nothing"
-    return (
-        f"{name} {claim}: {said} of {reference} ({evaluation.format_interval(finals(runs))} vs "
-        f"{evaluation.format_interval(finals(reference_runs_))})"
+        return f"{name}: no reference policy"
+    said = {reference: evaluation.verdict(finals(runs), finals(ref_runs)) for reference, ref_runs in references.items()}
+    claim = "learned" if all(v == "ahead" for v in said.values()) else f"did not beat {' and '.join(references)}"
+    detail = "; ".join(
+        f"{said[reference]} of {reference} ({evaluation.format_interval(finals(runs))} vs "
+        f"{evaluation.format_interval(finals(ref_runs))})"
+        for reference, ref_runs in references.items()
     )
+    return f"{name} {claim}: {detail}"
 
 
 def steps_to_threshold(runs: list[dict], threshold: float) -> str:
@@ -598,7 +617,8 @@ def write_report(parts: dict, out: Path) -> Path:
             "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
             "`envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
             "both learners) and are scored on the task's own reward. `LidarNav2Fixed-v0` drives one map every episode, as "
-            "the paper's robot did. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
+            "the paper's robot did. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies."
+            + left_out(budget),
             rl_checks,
         )
     if "efficiency" in parts:
@@ -704,6 +724,12 @@ def main(argv: list[str] | None = None) -> None:
         if name not in wanted:
             if args.resume and saved.exists():
                 parts[name] = json.loads(saved.read_text())
+                made_under = parts[name].get("made_by", {}).get("protocol", 1)
+                if made_under != PROTOCOL:
+                    raise SystemExit(
+                        f"{saved} was made under evaluation protocol {made_under}, this report is protocol {PROTOCOL}: "
+                        f"redo it (--parts {name}) or delete it"
+                    )
             continue
         print(f"== {name} ({args.budget})", flush=True)
         start = time.perf_counter()
@@ -729,6 +755,7 @@ def main(argv: list[str] | None = None) -> None:
             "commit": commit,
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "minutes": (time.perf_counter() - start) / 60,
+            "protocol": PROTOCOL,
         }
         saved.write_text(json.dumps(parts[name], default=float))
     path = write_report(parts, out)

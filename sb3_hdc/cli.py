@@ -46,7 +46,7 @@ def _train(args: argparse.Namespace) -> None:
 def _imitate(args: argparse.Namespace) -> None:
     from envs import demonstrations
     from sb3_hdc import evaluation
-    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, scores_on_test_episodes
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, majority_action, scores_on_test_episodes
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -77,7 +77,11 @@ def _imitate(args: argparse.Namespace) -> None:
             f"{scores['closed_loop_score']:.1f} | {learner.train_seconds:.1f} |",
             flush=True,
         )
-    for name, policy in evaluation.reference_policies(args.env, args.seed).items():  # what doing nothing scores
+    references = evaluation.reference_policies(args.env, args.seed)
+    random = references["random"]
+    majority = majority_action(data["actions"])  # the training labels' most frequent action
+    references["majority class"] = evaluation.ConstantPolicy(random.observation_space, random.action_space, majority)
+    for name, policy in references.items():  # what doing nothing, or guessing, scores
         scores = scores_on_test_episodes(policy, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
         print(
             f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "
@@ -139,8 +143,15 @@ def _evaluate(args: argparse.Namespace) -> None:
     frames: list[np.ndarray] = []
     if recording:
         env = FrameRecorder(env, frames)
-    # DQN trained on its config's observation wrappers (ranges scaled to [0, 1]): it is scored on what it saw
-    scored_env = add_observation_wrappers("dqn", env_id, Monitor(env)) if isinstance(model, DQN) else Monitor(env)
+    scored_env: gym.Env = Monitor(env)
+    if isinstance(model, DQN) and scored_env.observation_space != model.observation_space:
+        # a DQN trained through its config's observation wrappers (ranges scaled to [0, 1]) is scored on what it saw
+        scored_env = add_observation_wrappers("dqn", env_id, scored_env)
+        if scored_env.observation_space != model.observation_space:
+            raise SystemExit(
+                f"{args.model} expects observations {model.observation_space}; {env_id} gives "
+                f"{env.observation_space} (and {scored_env.observation_space} through dqn.yml's wrappers)"
+            )
     scores = episode_scores(model, env_id, args.episodes, args.seed, scored_env)
     what = "steps survived" if env_id in SURVIVAL_TASKS else "return"
     print(f"{env_id}: mean {what} {scores.mean():.2f} ± {scores.std():.2f} over {args.episodes} episodes ({scores.tolist()})")
@@ -177,11 +188,11 @@ def _env_id_of(path: str) -> str:
 
 class FrameRecorder(gym.Wrapper):
     """
-    Keeps the ``rgb_array`` frames of one episode: the first one played after ``skip_resets``
-    resets (``episode_scores`` seeds the env with a reset of its own before playing).
+    Keeps the ``rgb_array`` frames of one episode: the first one played after ``skip_resets`` resets
+    (default 0: the first episode ``episode_scores`` plays).
     """
 
-    def __init__(self, env: gym.Env, frames: list[np.ndarray], skip_resets: int = 1) -> None:
+    def __init__(self, env: gym.Env, frames: list[np.ndarray], skip_resets: int = 0) -> None:
         super().__init__(env)
         self.frames, self.resets_to_skip = frames, skip_resets
         self.recording = self.recorded = False
@@ -282,7 +293,9 @@ def build_parser() -> argparse.ArgumentParser:
     comp = commands.add_parser("compare", help="HDCQ and DQN on one env, seeds and budget: tensorboard, PNG, table")
     comp.add_argument("env", nargs="?", default="LidarEnv")
     comp.add_argument("--timesteps", type=int, default=20_000)
-    comp.add_argument("--seeds", type=_seeds, default=(0,), help="comma-separated, e.g. 0,1,2")
+    comp.add_argument(
+        "--seeds", type=_seeds, default=(100,), help="comma-separated, e.g. 100,101,102 (0 and 1 were tuning seeds)"
+    )
     comp.add_argument("--variants", default="HDCQ,DQN", help="from HDCQ, HDCQ-uniform, DQN")
     comp.add_argument("--eval-freq", type=int, default=4000)
     comp.add_argument("--eval-episodes", type=int, default=10, help="deterministic episodes per evaluation")

@@ -118,6 +118,35 @@ def reference_policies(env_id: str, seed: int = 0) -> dict[str, ReferencePolicy]
     return policies
 
 
+def run_episodes(policy: Any, env: gym.Env, n_episodes: int, seed: int, deterministic: bool = True) -> dict[str, np.ndarray]:
+    """
+    Play ``n_episodes`` episodes, episode ``i`` from ``env.reset(seed=seed + i)``: every policy scored
+    with one ``seed`` meets the same episodes (the same start, layout and, while its actions agree,
+    the same noise), which pairs the comparison. (SB3's ``evaluate_policy`` seeds only the first
+    reset; later episodes then start wherever the env's generator has got to, which depends on what
+    the policy did before.)
+
+    :param policy: anything with SB3's ``predict``
+    :param env: a gymnasium env (not vectorized); put :class:`~stable_baselines3.common.monitor.Monitor`
+        or any reward wrapper around it as the score needs
+    :return: ``returns``, ``lengths`` and ``successes`` (``info["success"]``, else "not terminated") per episode
+    """
+    if n_episodes <= 0:
+        raise ValueError(f"n_episodes must be positive, got {n_episodes}")
+    returns, lengths, successes = [], [], []
+    for episode in range(n_episodes):
+        observation, _ = env.reset(seed=seed + episode)
+        total, length, done = 0.0, 0, False
+        while not done:
+            action, _ = policy.predict(observation, deterministic=deterministic)
+            observation, reward, terminated, truncated, info = env.step(np.asarray(action).item())
+            total, length, done = total + float(reward), length + 1, terminated or truncated
+        returns.append(total)
+        lengths.append(length)
+        successes.append(bool(info.get("success", truncated and not terminated)))
+    return {"returns": np.asarray(returns), "lengths": np.asarray(lengths), "successes": np.asarray(successes)}
+
+
 def bootstrap_interval(
     values: Any, confidence: float = CONFIDENCE, n_resamples: int = BOOTSTRAP_RESAMPLES, seed: int = 0
 ) -> tuple[float, float, float]:

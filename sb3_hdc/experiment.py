@@ -20,7 +20,6 @@ import yaml
 from stable_baselines3 import DQN
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import evaluation
@@ -184,11 +183,14 @@ def make_model(
 
 
 def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym.Env | None = None) -> np.ndarray:
-    """Scores of ``n_episodes`` deterministic episodes (steps survived, or returns)."""
+    """
+    Scores of ``n_episodes`` deterministic episodes (steps survived, or returns), episode ``i`` from
+    seed ``seed + i`` (:func:`sb3_hdc.evaluation.run_episodes`): every model scored with a seed meets
+    the same episodes.
+    """
     env = env if env is not None else Monitor(gym.make(env_id))
-    env.reset(seed=seed)
-    returns, lengths = evaluate_policy(model, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True)
-    return np.asarray(lengths if env_id in SURVIVAL_TASKS else returns, dtype=np.float64)
+    played = evaluation.run_episodes(model, env, n_episodes, seed)
+    return np.asarray(played["lengths"] if env_id in SURVIVAL_TASKS else played["returns"], dtype=np.float64)
 
 
 class LearningCurve(BaseCallback):

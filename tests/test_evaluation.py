@@ -37,10 +37,36 @@ def test_bootstrap_interval_and_verdict():
     assert evaluation.verdict([1, 2, 3, 2, 1], [10, 11, 12, 11, 10]) == "behind"
     # a higher mean is not "ahead" while the intervals overlap (TRA's 149 +- 110 against 122 +- 15)
     assert evaluation.verdict([40, 300, 60, 250, 100], [110, 120, 130, 125, 127]) == "level"
+    assert evaluation.verdict([100.0], [1.0]) == "level"  # one seed resolves nothing
     with pytest.raises(ValueError, match="finite"):
         evaluation.bootstrap_interval([1.0, float("nan")])
     with pytest.raises(ValueError, match="at least one"):
         evaluation.bootstrap_interval([])
+
+
+def test_every_policy_meets_the_same_episodes():
+    # episode i starts from seed + i, whatever the policy did in episode i - 1
+    class Starts(gym.Wrapper):
+        def __init__(self, env):
+            super().__init__(env)
+            self.recorded = []
+
+        def reset(self, **kwargs):
+            observation, info = self.env.reset(**kwargs)
+            self.recorded.append(np.asarray(self.env.unwrapped.robot.position).copy())
+            return observation, info
+
+    env = gym.make("LidarAvoid-v0")
+    starts = {}
+    for name, policy in evaluation.reference_policies("LidarAvoid-v0", seed=0).items():
+        recording = Starts(env)
+        played = evaluation.run_episodes(policy, recording, 3, seed=50)
+        assert played["lengths"].shape == (3,) and np.all(played["lengths"] >= 1)
+        starts[name] = np.array(recording.recorded)
+    assert np.allclose(starts["always stop"], starts["random"])
+    assert not np.allclose(starts["always stop"][0], starts["always stop"][1])  # and the episodes differ
+    with pytest.raises(ValueError, match="positive"):
+        evaluation.run_episodes(evaluation.reference_policies("LidarAvoid-v0")["random"], env, 0, seed=0)
 
 
 def test_first_step_at_a_fixed_threshold():

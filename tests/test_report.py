@@ -36,7 +36,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     assert "torch 2.13" in text and "seeds [100]" in text and "budget `tiny`" in text and "--budget tiny" in text
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
-    assert "95% CI" in text and "did not beat doing nothing" in text
+    assert "95% CI" in text and "did not beat always stop and random" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
@@ -63,7 +63,7 @@ def test_per_check_needs_uniform_to_fail_or_be_clearly_slower(monkeypatch):
 
     def verdict(per, uniform):
         lines = report.per_checks({"Nav": {"HDCQ": runs(per), "HDCQ-uniform": runs(uniform)}}, {})
-        assert lines[0] == "Nav: HDCQ: no do-nothing reference" and len(lines) == 3
+        assert lines[0] == "Nav: HDCQ: no reference policy" and len(lines) == 3
         return lines[-1].split("; final score")[0]
 
     assert verdict([0, 5, 5, 5], [0, 0, 0, 1]).endswith("met)") and "uniform never" in verdict([0, 5, 5, 5], [0, 0, 0, 1])

@@ -27,30 +27,6 @@
 #   files; the experiments score on the task's own reward.
 # `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
 
-CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps.
-# - Acrobot-v1: bandwidth 1 from a hand sweep at its 100k steps (mean return of 10 episodes, seed 0):
-#   bandwidth 0.5: -170, 1: -82 (seed 1: -93), 4: -238; bandwidth 2, the earlier value, scored
-#   -133 +- 21 over 3 seeds in the previous report, and -100 (seed 0) with 4 gradient steps per
-#   4 env steps (rl-zoo's) in 2.8x the time.
-# - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
-#   env (GridNav: the LiDAR one, shorter; Acrobot: 1 gradient step per 4 env steps, where rl-zoo's
-#   DQN takes 4) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's (Acrobot: 1, above;
-#   MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled features, since
-#   its value function changes over small velocity differences).
-# - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
-#   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
-#   NAV1 probes, and a true distance-to-go potential crashed more: see its docstring), in both
-#   files; the experiments score on the task's own reward. Their step is averaged per action
-#   (average_per_action) at learning_rate 0.5, from hand probes (20k steps, benchmarks/sweep.py
-#   or its rule, seeds 0 and 1, final score): on LidarNav2Fixed-v0 the batch mean scored 0.33 at
-#   lr 0.2 (0.5 with bandwidth 0.5, 0.33 at 1.0, 0.5 at lr 0.5, 0.0 with target interval 250),
-#   the per-action mean 0.5 at lr 0.1, 2.33 at 0.2 and 3.67 at 0.5; on LidarNav1-v0 it scored
-#   2.0 at lr 0.2 and 2.83 at 0.5. With the batch mean the greedy action's hypervector took almost every update and
-#   the others stayed near their start, so the policy drove one direction into an obstacle. On
-#   LidarTrack-v0 the per-action mean was not better (90-103 vs 171 over the same seeds, noisy),
-#   and D=4096 trained only 1.35x faster (the simulator dominates), so AVO/TRA keep the defaults.
-# `-optimize` (HDCQ's optuna sampler in sb3_hdc/zoo.py) re-tunes any entry.
-
 CartPole-v1:
   n_timesteps: !!float 5e4
   policy: 'HDCPolicy'

@@ -4,7 +4,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 
@@ -66,7 +65,7 @@ def scores_on_test_episodes(
     :param test_demonstrations: the test episodes (as :func:`~sb3_hdc.imitation.data.as_demonstrations` takes)
     :param env_id: the env for the closed-loop episodes
     :param negative: the 'stop' action for the negative-aware accuracy (None: plain accuracy)
-    :param closed_loop_episodes: closed-loop episodes (the env seeded once, with ``closed_loop_seed``)
+    :param closed_loop_episodes: closed-loop episodes (seeds ``closed_loop_seed``, ``closed_loop_seed + 1``, ...)
     """
     from sb3_hdc.imitation.data import as_demonstrations
 
@@ -99,26 +98,17 @@ def closed_loop_score(
 
     :param model: anything with SB3's ``predict(obs, deterministic=True)``
     :param env_id: the env id the demonstrations came from
-    :param n_episodes: evaluation episodes: the env is seeded once with ``seed`` and the episodes follow from its
-        generator (as :func:`stable_baselines3.common.evaluation.evaluate_policy` resets it), so a seed always
-        gives the same episodes, to every policy
+    :param n_episodes: evaluation episodes, episode ``i`` from seed ``seed + i``: every policy scored with a seed
+        meets the same episodes
     """
-    env = Monitor(gym.make(env_id, **(env_kwargs or {})))
-    successes: list[bool] = []
+    from sb3_hdc.evaluation import run_episodes
 
-    def record_success(locals_: dict, globals_: dict) -> None:
-        if locals_["done"]:
-            info = locals_["info"]
-            successes.append(bool(info.get("success", info.get("TimeLimit.truncated", False))))
-
-    env.reset(seed=seed)
-    returns, lengths = evaluate_policy(
-        model, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True, callback=record_success
-    )
+    played = run_episodes(model, Monitor(gym.make(env_id, **(env_kwargs or {}))), n_episodes, seed)
+    returns, lengths = played["returns"], played["lengths"]
     score = float(np.mean(lengths)) if env_id in SURVIVAL_TASKS else float(np.mean(returns))
     return {
         "score": score,
         "mean_return": float(np.mean(returns)),
         "mean_length": float(np.mean(lengths)),
-        "success_rate": float(np.mean(successes)) if successes else float("nan"),
+        "success_rate": float(np.mean(played["successes"])),
     }
