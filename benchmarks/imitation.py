@@ -167,6 +167,21 @@ def run(
     for job, outcome in zip(jobs, outcomes):
         for method, r in outcome.items():
             results[job["task"]].setdefault(method, []).append(r)
+    return {
+        "runs": results,
+        **summarize(results),
+        "protocol": {
+            "episodes": {t: episodes[t] for t in tasks},
+            "test_episodes": {t: test_episodes[t] for t in tasks},
+            "closed_loop_episodes": closed_loop_episodes,
+            "seeds": list(seeds),
+        },
+    }
+
+
+def summarize(results: dict) -> dict:
+    """``mean`` (over seeds), ``checks`` and ``table`` (markdown) of the per-seed results of :func:`run`."""
+    tasks = list(results)
     mean = {
         t: {m: {k: float(np.mean([r[k] for r in rs])) for k in rs[0]} for m, rs in ms.items()} for t, ms in results.items()
     }
@@ -189,18 +204,7 @@ def run(
                 f"| {task} | {method} | {cell('negative_aware_accuracy', 100)} | {cell('accuracy', 100)} | "
                 f"{cell('closed_loop_score', digits=2)} | {timing} |"
             )
-    return {
-        "runs": results,
-        "mean": mean,
-        "checks": checks(results, tasks),
-        "table": "\n".join(lines) + "\n",
-        "protocol": {
-            "episodes": {t: episodes[t] for t in tasks},
-            "test_episodes": {t: test_episodes[t] for t in tasks},
-            "closed_loop_episodes": closed_loop_episodes,
-            "seeds": list(seeds),
-        },
-    }
+    return {"mean": mean, "checks": checks(results, tasks), "table": "\n".join(lines) + "\n"}
 
 
 def values(results: dict, task: str, method: str, key: str, scale: float = 100.0) -> list[float]:
@@ -212,20 +216,29 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
     lidar = [t for t in tasks if t in LIDAR]
     lines = []
     for task in tasks:
-        baseline = "always stop" if "always stop" in results[task] else "majority class"
+        # closed loop: "learned" only when ahead of every reference that drives (always stop, or the majority
+        # class where there is no stop action, and random); accuracy: against the majority class
+        drivers = (
+            [r for r in ("always stop", "random") if r in results[task]]
+            if "always stop" in results[task]
+            else [r for r in ("majority class", "random") if r in results[task]]
+        )
         for method in ("HDC-IL", "BC (3x512)"):
             accuracy = protocol.verdict(
                 values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
             )
             ours_closed = values(results, task, method, "closed_loop_score", 1.0)
-            theirs_closed = values(results, task, baseline, "closed_loop_score", 1.0)
-            closed = protocol.verdict(ours_closed, theirs_closed)
+            said = {r: protocol.verdict(ours_closed, values(results, task, r, "closed_loop_score", 1.0)) for r in drivers}
+            claim = "learned" if all(v == "ahead" for v in said.values()) else "not shown to have learned"
+            against = "; ".join(
+                f"{said[r]} of {r} {protocol.format_interval(values(results, task, r, 'closed_loop_score', 1.0), 2)}"
+                for r in drivers
+            )
             lines.append(
                 f"{task}: {method} plain accuracy vs majority class: **{accuracy}** "
                 f"({protocol.format_interval(values(results, task, method, 'accuracy'))} vs "
-                f"{protocol.format_interval(values(results, task, 'majority class', 'accuracy'))}); closed-loop score vs "
-                f"{baseline}: **{closed}** ({protocol.format_interval(ours_closed, 2)} vs "
-                f"{protocol.format_interval(theirs_closed, 2)})"
+                f"{protocol.format_interval(values(results, task, 'majority class', 'accuracy'))}); closed loop: "
+                f"**{claim}** ({protocol.format_interval(ours_closed, 2)}: {against})"
             )
     for task in lidar:
         for hdc in METHODS[:2]:

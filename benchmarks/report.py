@@ -338,7 +338,7 @@ def against_do_nothing(name: str, runs: list[dict], references: dict[str, list[d
     if not references:
         return f"{name}: no reference policy"
     said = {reference: evaluation.verdict(finals(runs), finals(ref_runs)) for reference, ref_runs in references.items()}
-    claim = "learned" if all(v == "ahead" for v in said.values()) else f"did not beat {' and '.join(references)}"
+    claim = "learned" if all(v == "ahead" for v in said.values()) else "not shown to have learned"
     detail = "; ".join(
         f"{said[reference]} of {reference} ({evaluation.format_interval(finals(runs))} vs "
         f"{evaluation.format_interval(finals(ref_runs))})"
@@ -570,7 +570,7 @@ def write_report(parts: dict, out: Path) -> Path:
         "",
     ]
     if "il" in parts:
-        il = parts["il"]
+        il = {**parts["il"], **il_bench.summarize(parts["il"]["runs"])}  # the text of today's checks, from the saved runs
         fig_il(il, figures)
         protocol = il.get("protocol", {})
         text += [

@@ -97,12 +97,14 @@ def test_train_then_evaluate_with_a_gif(tmp_path, capsys):
     assert isinstance(load_model(str(path)), HDCQ)
     assert [run.name for run in tensorboard.iterdir()] == ["HDCQ_1"]
     gif = tmp_path / "grid.gif"
-    main(["evaluate", str(path) + ".zip", "--episodes", "2", "--gif", str(gif)])  # env read from the file name
+    main(["evaluate", str(path) + ".zip", "--episodes", "2", "--seed", "3", "--gif", str(gif)])  # env from the file name
     out = capsys.readouterr().out
     assert "GridNav-v0: mean return" in out and gif.stat().st_size > 0
-    from PIL import Image
+    # the GIF is the first episode played (seed 3): its reset frame and one frame per step
+    from sb3_hdc.evaluation import run_episodes
 
-    assert Image.open(gif).n_frames >= 3
+    first = run_episodes(load_model(str(path)), gym.make("GridNav-v0"), 1, seed=3)["lengths"][0]
+    assert f"GIF of {first + 1} frames" in out
 
 
 def test_imitate_records_trains_and_saves_both_learners(tmp_path, capsys):

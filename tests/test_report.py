@@ -36,7 +36,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     assert "torch 2.13" in text and "seeds [100]" in text and "budget `tiny`" in text and "--budget tiny" in text
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
-    assert "95% CI" in text and "did not beat always stop and random" in text
+    assert "95% CI" in text and "not shown to have learned" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
