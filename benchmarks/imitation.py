@@ -86,15 +86,6 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
     return model, time.perf_counter() - start, time_to_final
 
 
-def reference_policy(name: str, env_id: str, data: dict, seed: int) -> protocol.ReferencePolicy | None:
-    """A reference row's policy (None where the task has no such policy, e.g. 'always stop' on GridNav)."""
-    policies = protocol.reference_policies(env_id, seed)
-    if name == "majority class":
-        random = policies["random"]
-        return protocol.ConstantPolicy(random.observation_space, random.action_space, majority_action(data["actions"]))
-    return policies.get(name)
-
-
 def run_task_seed(job: dict) -> dict[str, dict]:
     """Every method and reference row on one task and seed (a process-pool job: one thread)."""
     th.set_num_threads(1)  # same thread count for every method
@@ -111,11 +102,9 @@ def run_task_seed(job: dict) -> dict[str, dict]:
             "train_seconds": train_seconds,
             "seconds_to_final_validation_accuracy": time_to_final,
         }
-    for name in REFERENCES:
-        policy = reference_policy(name, task, data, seed)
-        if policy is not None:
-            scored = scores_on_test_episodes(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"])
-            results[name] = {**scored, "train_seconds": 0.0, "seconds_to_final_validation_accuracy": 0.0}
+    for name, policy in protocol.reference_policies(task, seed, majority_action(data["actions"])).items():
+        scored = scores_on_test_episodes(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"])
+        results[name] = {**scored, "train_seconds": 0.0, "seconds_to_final_validation_accuracy": 0.0}
     for method, r in results.items():
         print(
             f"{task:14} seed {seed} {method:22} NA-acc {r['negative_aware_accuracy']:.3f} acc {r['accuracy']:.3f} "

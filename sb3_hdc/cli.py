@@ -77,11 +77,8 @@ def _imitate(args: argparse.Namespace) -> None:
             f"{scores['closed_loop_score']:.1f} | {learner.train_seconds:.1f} |",
             flush=True,
         )
-    references = evaluation.reference_policies(args.env, args.seed)
-    random = references["random"]
-    majority = majority_action(data["actions"])  # the training labels' most frequent action
-    references["majority class"] = evaluation.ConstantPolicy(random.observation_space, random.action_space, majority)
-    for name, policy in references.items():  # what doing nothing, or guessing, scores
+    references = evaluation.reference_policies(args.env, args.seed, majority_action(data["actions"]))
+    for name, policy in references.items():  # what guessing the majority, doing nothing, or chance scores
         scores = scores_on_test_episodes(policy, test, args.env, negative, args.eval_episodes, args.seed + 200_000)
         print(
             f"| {name} | {100 * scores['negative_aware_accuracy']:.1f} | {100 * scores['accuracy']:.1f} | "

@@ -99,16 +99,19 @@ def do_nothing_action(env_id: str) -> int | None:
     return DO_NOTHING_ACTIONS.get(env_id)
 
 
-def reference_policies(env_id: str, seed: int = 0) -> dict[str, ReferencePolicy]:
+def reference_policies(env_id: str, seed: int = 0, majority: int | None = None) -> dict[str, ReferencePolicy]:
     """
-    The reference rows of every table: ``"always stop"`` on the LiDAR tasks (``"do nothing"`` on
-    classic control) where the env has such an action, and ``"random"``.
+    The reference rows of every table: ``"majority class"`` where given (imitation), ``"always stop"``
+    on the LiDAR tasks (``"do nothing"`` on classic control) where the env has such an action, and ``"random"``.
 
     :param env_id: a registered env id
     :param seed: seed of the random policy's generator
+    :param majority: the training labels' most frequent action, for a ``"majority class"`` row
     """
     env = gym.make(env_id)
     policies: dict[str, ReferencePolicy] = {}
+    if majority is not None:
+        policies["majority class"] = ConstantPolicy(env.observation_space, env.action_space, majority)
     action = do_nothing_action(env_id)
     if action is not None:
         name = "always stop" if env_id.startswith("Lidar") else "do nothing"
