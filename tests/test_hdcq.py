@@ -371,3 +371,31 @@ def test_rollout_actions_from_the_buffer_cache_equal_predict():
     # an observation the buffer has not seen is encoded in full
     other = np.stack([StubLidarEnv().reset(seed=9)[0]])
     assert np.array_equal(model._greedy_rollout_actions(other), model.predict(other, deterministic=True)[0])
+
+
+@pytest.mark.parametrize("n_threads", [1, 2, None])
+def test_learn_and_predict_run_on_the_models_threads_and_restore_the_callers(n_threads):
+    seen = []
+
+    class Threads(BaseCallback):
+        def _on_step(self) -> bool:
+            seen.append(th.get_num_threads())
+            return True
+
+    callers = th.get_num_threads()
+    th.set_num_threads(3)
+    try:
+        model = small_model(n_threads=n_threads)
+        model.learn(30, callback=Threads())
+        assert set(seen) == {3 if n_threads is None else n_threads}
+        assert th.get_num_threads() == 3
+        model.predict(model.observation_space.sample(), deterministic=True)
+        assert th.get_num_threads() == 3
+    finally:
+        th.set_num_threads(callers)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, "2", True])
+def test_bad_thread_counts_are_refused(bad):
+    with pytest.raises(ValueError, match="n_threads"):
+        small_model(n_threads=bad)

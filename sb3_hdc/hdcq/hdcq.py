@@ -14,6 +14,7 @@ from stable_baselines3.common.utils import LinearSchedule
 from sb3_hdc.buffers import HDCReplayBuffer, PrioritizedHDCReplayBuffer
 from sb3_hdc.encoders import check_observation_space
 from sb3_hdc.hdcq.policies import HDCPolicy
+from sb3_hdc.threads import check_n_threads, with_own_threads
 
 SelfHDCQ = TypeVar("SelfHDCQ", bound="HDCQ")
 
@@ -68,6 +69,9 @@ class HDCQ(OffPolicyAlgorithm):
     :param exploration_final_eps: final value of random action probability
     :param average_per_action: average each action's update over its own samples in the mini-batch
         (True) instead of over the whole mini-batch (False, the default)
+    :param n_threads: torch intra-op threads while the model learns and predicts (default 1: HDC's
+        operations are small, extra threads only wait, and on a loaded machine they wait for a core).
+        The caller's setting is restored afterwards; None leaves torch's setting alone
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
         the reported success rate, mean episode length, and mean reward over
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -103,6 +107,7 @@ class HDCQ(OffPolicyAlgorithm):
         exploration_initial_eps: float = 1.0,
         exploration_final_eps: float = 0.05,
         average_per_action: bool = False,
+        n_threads: int | None = 1,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -153,6 +158,7 @@ class HDCQ(OffPolicyAlgorithm):
         self.exploration_fraction = exploration_fraction
         self.target_update_interval = target_update_interval
         self.average_per_action = average_per_action
+        self.n_threads = check_n_threads(n_threads)
         # For updating the target hypervectors with multiple envs:
         self._n_calls = 0
         # "epsilon" for the epsilon-greedy exploration
@@ -298,6 +304,7 @@ class HDCQ(OffPolicyAlgorithm):
                 cached[env] = encoding
         return self.policy.q_values(th.stack(cached)).argmax(dim=1).cpu().numpy()  # type: ignore[arg-type]
 
+    @with_own_threads
     def predict(
         self,
         observation: np.ndarray | dict[str, np.ndarray],
@@ -325,6 +332,7 @@ class HDCQ(OffPolicyAlgorithm):
             action, state = self.policy.predict(observation, state, episode_start, deterministic)
         return action, state
 
+    @with_own_threads
     def learn(
         self: SelfHDCQ,
         total_timesteps: int,

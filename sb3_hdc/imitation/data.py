@@ -9,6 +9,8 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.utils import get_device, set_random_seed
 
+from sb3_hdc.threads import with_own_threads
+
 
 class Demonstrations(NamedTuple):
     observations: np.ndarray  # (N, *obs_shape) float32
@@ -116,6 +118,7 @@ class PolicyLearner:
         if seed is not None:
             set_random_seed(seed, using_cuda=self.device.type == "cuda")
 
+    @with_own_threads
     def predict(
         self,
         observation: np.ndarray,
@@ -123,5 +126,5 @@ class PolicyLearner:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """SB3's ``predict``: the policy's action for one observation or a batch."""
+        """SB3's ``predict``: the policy's action for one observation or a batch (on the learner's ``n_threads``)."""
         return self.policy.predict(observation, state, episode_start, deterministic)

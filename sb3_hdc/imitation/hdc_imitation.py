@@ -22,6 +22,7 @@ from tqdm import tqdm
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.imitation.data import PolicyLearner, as_demonstrations, resolve_spaces, split_episodes
 from sb3_hdc.imitation.metrics import accuracy, confusion_matrix, negative_aware_accuracy
+from sb3_hdc.threads import check_n_threads, with_own_threads
 
 
 def hard_negative_weights(similarities: th.Tensor, negative: int) -> th.Tensor:
@@ -138,6 +139,8 @@ class HDCImitation(PolicyLearner):
     :param batch_size: samples classified before their corrections are applied
     :param validation_fraction: fraction of the episodes held out for validation
     :param policy_kwargs: encoder settings as for HDCQ (``encoder``, ``dim``, ``kappa``, ``history``, ``encoder_kwargs``)
+    :param n_threads: torch intra-op threads while the model learns and predicts (default 1, as
+        :class:`~sb3_hdc.HDCQ`; the caller's setting is restored afterwards; None leaves it alone)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param verbose: 0 quiet, 1 per-epoch accuracies
     :param seed: seed of the encoder bases, the split and the sampling
@@ -158,6 +161,7 @@ class HDCImitation(PolicyLearner):
         batch_size: int = 32,
         validation_fraction: float = 0.1,
         policy_kwargs: dict[str, Any] | None = None,
+        n_threads: int | None = 1,
         tensorboard_log: str | None = None,
         verbose: int = 0,
         seed: int | None = None,
@@ -174,6 +178,7 @@ class HDCImitation(PolicyLearner):
         self.hard_negative_ratio, self.similarity_weighted = hard_negative_ratio, similarity_weighted
         self.batch_size, self.validation_fraction = batch_size, validation_fraction
         self.policy_kwargs = dict(policy_kwargs or {})
+        self.n_threads = check_n_threads(n_threads)
         self.tensorboard_log, self.verbose, self.seed = tensorboard_log, verbose, seed
         self._setup_device(device, seed)
         self.policy = HDCImitationPolicy(
@@ -253,6 +258,7 @@ class HDCImitation(PolicyLearner):
             "accuracy": accuracy(truth, predicted),
         }
 
+    @with_own_threads
     def learn(
         self,
         demonstrations: Any,
@@ -378,6 +384,7 @@ class HDCImitation(PolicyLearner):
         "batch_size",
         "validation_fraction",
         "policy_kwargs",
+        "n_threads",
         "seed",
         "history",
         "n_epochs",
