@@ -146,7 +146,7 @@ class HDEncoder(nn.Module):
         usual case within an episode), only its newest scan is encoded. Equal to :meth:`forward`.
 
         :param observations: ``(N, *obs_shape)``, in time order
-        :param batch_size: frames (and then observations) processed at a time
+        :param batch_size: frames encoded at a time
         :return: ``(N, D)``
         """
         device = next(iter(self.buffers())).device
@@ -155,24 +155,38 @@ class HDEncoder(nn.Module):
         shifted = np.zeros(n, dtype=bool)
         if history > 1 and n > 1:
             shifted[1:] = (frames[1:, 1:] == frames[:-1, :-1]).reshape(n - 1, -1).all(dim=1).numpy()
-        # index of each observation's frames in the list of distinct frames
-        index = np.empty((n, history), dtype=np.int64)
-        rows: list[th.Tensor] = []
-        for i in range(n):
-            if shifted[i]:
-                index[i, 1:] = index[i - 1, :-1]
-                index[i, 0] = len(rows)
-                rows.append(frames[i, 0])
-            else:
-                index[i] = np.arange(len(rows), len(rows) + history)
-                rows.extend(frames[i])
-        distinct = th.stack(rows)
+        # Observation i adds its newest frame to the list of distinct frames when it is the previous
+        # one shifted (1 new row), else all its frames (L new rows), at rows [first[i], first[i] + new[i]).
+        new = np.where(shifted, 1, history)
+        first = np.concatenate([[0], np.cumsum(new)[:-1]])
+        obs_of_row = np.repeat(np.arange(n), new)
+        lag_of_row = np.arange(len(obs_of_row)) - first[obs_of_row]
+        distinct = frames[th.as_tensor(obs_of_row), th.as_tensor(lag_of_row)]
+        # frame l of observation i: the newest frame of observation i - l while inside i's shifted run
+        # (which starts at observation start[i], p[i] = i - start[i] steps in), else frame l - p[i] of the start
+        start = np.maximum.accumulate(np.where(shifted, 0, np.arange(n)))
+        p = np.arange(n) - start
+        lags = np.arange(history)
+        inside = lags[None, :] <= p[:, None]
+        index = np.where(
+            inside,
+            first[np.maximum(np.arange(n)[:, None] - lags[None, :], 0)],
+            first[start][:, None] + lags[None, :] - p[:, None],
+        )
         frame_hvs = th.cat(
             [self.encode_frames(distinct[i : i + batch_size].to(device)) for i in range(0, len(distinct), batch_size)]
         )
+        # Bundle: a shifted observation slides the previous sum (one frame in, one out: O(D), exact in
+        # integers), any other is summed from its L frames.
+        sums = frame_hvs.new_empty(n, self.dim)
         index_t = th.as_tensor(index, device=device)
-        step = max(1, batch_size // history)
-        return th.cat([self.bundle(frame_hvs[index_t[i : i + step]]) for i in range(0, n, step)])
+        for i in range(n):
+            if shifted[i]:
+                oldest = frame_hvs[index_t[i - 1, -1]]
+                sums[i] = self.slide(sums[i - 1 : i], frame_hvs[index_t[i, :1]], oldest[None])[0]
+            else:
+                sums[i] = self.temporal_sum(frame_hvs[index_t[i]][None])[0]
+        return sums.mul_(self.scale)
 
     def stream(self) -> "TemporalWindow":
         """A :class:`TemporalWindow` for encoding one new frame at a time."""

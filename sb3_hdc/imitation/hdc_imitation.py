@@ -199,8 +199,12 @@ class HDCImitation(PolicyLearner):
         return self.policy.encode_batches(observations)
 
     @th.no_grad()
-    def _epoch_indices(self, encodings: th.Tensor, labels: th.Tensor, rng: np.random.Generator) -> np.ndarray:
-        """The samples of one epoch: every sample, or with mining the non-negatives plus hard negatives."""
+    def _epoch_indices(self, similarities: th.Tensor, labels: th.Tensor, rng: np.random.Generator) -> np.ndarray:
+        """
+        The samples of one epoch: every sample, or with mining the non-negatives plus hard negatives.
+
+        :param similarities: ``(N, A)`` similarities of the training samples to the current action hypervectors
+        """
         all_indices = np.arange(len(labels))
         if not self.hard_negative_mining:
             return rng.permutation(all_indices)
@@ -211,8 +215,8 @@ class HDCImitation(PolicyLearner):
             return rng.permutation(all_indices)
         counts = np.bincount(labels_np[others], minlength=self.action_space.n)
         n_tilde = counts[counts > 0].mean()
-        similarities = self.policy.q_values(encodings[th.as_tensor(negatives, device=encodings.device)])
-        weights = hard_negative_weights(similarities, self.negative_action).cpu().numpy().astype(np.float64)
+        negative_similarities = similarities[th.as_tensor(negatives, device=similarities.device)]
+        weights = hard_negative_weights(negative_similarities, self.negative_action).cpu().numpy().astype(np.float64)
         drawn = negatives[hard_negatives(weights, int(round(self.hard_negative_ratio * n_tilde)), rng)]
         return rng.permutation(np.concatenate([others, drawn]))
 
@@ -250,8 +254,8 @@ class HDCImitation(PolicyLearner):
             raise ValueError(f"stop_margin must be a finite number >= 0, got {margin}")
         self.policy.stop_margin = float(margin)
 
-    def _scores(self, encodings: th.Tensor, labels: th.Tensor) -> dict[str, float]:
-        predicted = self.policy.decide(encodings).cpu().numpy()
+    def _scores(self, similarities: th.Tensor, labels: th.Tensor) -> dict[str, float]:
+        predicted = stop_when_unsure(similarities, self.negative_action, self.policy.stop_margin).cpu().numpy()
         truth = labels.cpu().numpy()
         return {
             "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self.negative_action),
@@ -296,11 +300,16 @@ class HDCImitation(PolicyLearner):
             action_hvs.index_add_(0, train_lab, train_enc)
             self.history, self.n_epochs = [], 0
         best = (-1.0, action_hvs.clone())
+        # similarities of the training samples to the current model: the hard negatives of the next
+        # epoch are mined from the same ones that score this epoch (one matmul per epoch, not two)
+        train_similarities = self.policy.q_values(train_enc)
         for _ in tqdm(range(epochs), desc="HDCImitation epochs", disable=not progress_bar):
-            order = self._epoch_indices(train_enc, train_lab, rng)
+            order = self._epoch_indices(train_similarities, train_lab, rng)
             corrections = self._retrain(train_enc, train_lab, order)
             self.n_epochs += 1
-            train_scores, val_scores = self._scores(train_enc, train_lab), self._scores(val_enc, val_lab)
+            train_similarities = self.policy.q_values(train_enc)
+            val_similarities = self.policy.q_values(val_enc)
+            train_scores, val_scores = self._scores(train_similarities, train_lab), self._scores(val_similarities, val_lab)
             record = {
                 "epoch": self.n_epochs,
                 "seconds": time.perf_counter() - start,
