@@ -1,7 +1,8 @@
 """
 Env steps per second on one core for LidarNav2-v0 with 720 beams and history 7, render off
 (target >= 1500), with the vectorized numpy LiDAR beside the same env using pymunk's per-ray
-segment queries. Only ``step`` is timed (resets, which plan the checkpoint path, are not).
+segment queries. Random actions; the time counts the resets (each one draws a map and plans its
+checkpoint path), as a user's training loop meets them; steps/s without them is printed beside.
 
     python benchmarks/env_speed.py [--steps 3000] [--env LidarNav2-v0]
 """
@@ -17,19 +18,23 @@ from common import save_result
 import envs  # noqa: F401
 
 
-def steps_per_second(env_id: str, steps: int, caster: str) -> float:
+def steps_per_second(env_id: str, steps: int, caster: str) -> tuple[float, float, int]:
+    """Steps/s counting resets, steps/s of ``step`` alone, and the number of resets."""
     env = gym.make(env_id, lidar_caster=caster)
-    env.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.integers(0, 9, steps)
     stepping = 0.0
+    start = time.perf_counter()
+    env.reset(seed=0)
+    resets = 1
     for action in actions:
-        start = time.perf_counter()
+        step_start = time.perf_counter()
         _, _, terminated, truncated, _ = env.step(int(action))
-        stepping += time.perf_counter() - start
+        stepping += time.perf_counter() - step_start
         if terminated or truncated:
             env.reset()
-    return steps / stepping
+            resets += 1
+    return steps / (time.perf_counter() - start), steps / stepping, resets
 
 
 def main() -> None:
@@ -38,21 +43,25 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3000)
     args = parser.parse_args()
     th.set_num_threads(1)
-    numpy_rate = steps_per_second(args.env, args.steps, "numpy")
-    pymunk_rate = steps_per_second(args.env, max(args.steps // 5, 200), "pymunk")
+    numpy_rate, numpy_step_rate, resets = steps_per_second(args.env, args.steps, "numpy")
+    pymunk_rate, _, _ = steps_per_second(args.env, max(args.steps // 5, 200), "pymunk")
     result = {
         "env": args.env,
         "beams": 720,
         "history": 7,
+        "steps": args.steps,
+        "resets": resets,
         "numpy_lidar_steps_per_s": numpy_rate,
+        "numpy_lidar_steps_per_s_without_resets": numpy_step_rate,
         "pymunk_per_ray_steps_per_s": pymunk_rate,
         "speedup": numpy_rate / pymunk_rate,
         "target_steps_per_s": 1500,
     }
-    print(f"{args.env}, 720 beams, history 7, render off, one core")
+    print(f"{args.env}, 720 beams, history 7, render off, one core, random actions, {resets} resets in {args.steps} steps")
     verdict = "met" if numpy_rate >= 1500 else "MISSED"
-    print(f"  vectorized numpy LiDAR:    {numpy_rate:7.0f} steps/s (target >= 1500: {verdict})")
-    print(f"  pymunk per-ray queries:    {pymunk_rate:7.0f} steps/s ({numpy_rate / pymunk_rate:.1f}x slower)")
+    print(f"  vectorized numpy LiDAR:    {numpy_rate:7.0f} steps/s counting resets (target >= 1500: {verdict})")
+    print(f"                             {numpy_step_rate:7.0f} steps/s of step() alone")
+    print(f"  pymunk per-ray queries:    {pymunk_rate:7.0f} steps/s counting resets ({numpy_rate / pymunk_rate:.1f}x slower)")
     print(f"  written to {save_result('env_speed', result)}")
 
 

@@ -111,6 +111,8 @@ class Lidar:
         """
         ox, oy = origin
         ranges = np.full(self.n_beams, np.inf)
+        theta = self.angles + heading
+        directions = (np.cos(theta), np.sin(theta))  # of every beam, once per scan
         if len(segments):
             # thick segments: cast against the two offset edges and the two end caps
             a, b = segments[:, 0] - (ox, oy), segments[:, 1] - (ox, oy)
@@ -121,16 +123,18 @@ class Lidar:
             offset = normal[thick] * segment_radii[thick, None]
             lines_a = np.concatenate([a, a[thick] + offset, a[thick] - offset])
             lines_b = np.concatenate([b, b[thick] + offset, b[thick] - offset])
-            self._cast_segments(lines_a, lines_b, heading, ranges)
+            self._cast_segments(lines_a, lines_b, heading, directions, ranges)
             if thick.any():
                 caps = np.concatenate([a[thick], b[thick]])
                 cap_radii = np.concatenate([segment_radii[thick]] * 2)
-                self._cast_circles(caps, cap_radii, heading, ranges)
+                self._cast_circles(caps, cap_radii, heading, directions, ranges)
         if len(circles):
-            self._cast_circles(circles[:, :2] - (ox, oy), circles[:, 2], heading, ranges)
+            self._cast_circles(circles[:, :2] - (ox, oy), circles[:, 2], heading, directions, ranges)
         return ranges
 
-    def _cast_segments(self, a: np.ndarray, b: np.ndarray, heading: float, ranges: np.ndarray) -> None:
+    def _cast_segments(
+        self, a: np.ndarray, b: np.ndarray, heading: float, directions: tuple[np.ndarray, np.ndarray], ranges: np.ndarray
+    ) -> None:
         angle_a, angle_b = np.arctan2(a[:, 1], a[:, 0]), np.arctan2(b[:, 1], b[:, 0])
         span = np.angle(np.exp(1j * (angle_b - angle_a)))  # signed angle from a to b, in (-pi, pi]
         centre = angle_a + span / 2
@@ -138,8 +142,7 @@ class Lidar:
         touching = _point_segment_distance(a, b) < 1e-9
         half = np.where(touching, np.pi, np.abs(span) / 2)
         owner, beam = self._beams_in(centre, half, heading)
-        theta = self.angles[beam] + heading
-        dx, dy = np.cos(theta), np.sin(theta)
+        dx, dy = directions[0][beam], directions[1][beam]
         ax, ay = a[owner, 0], a[owner, 1]
         ex, ey = b[owner, 0] - ax, b[owner, 1] - ay
         # solve t * d = a + u * e: t = (a x e) / (d x e), u = (a x d) / (d x e)
@@ -150,14 +153,20 @@ class Lidar:
         hit = (np.abs(denom) > 1e-12) & (t >= 0) & (u >= 0) & (u <= 1)
         np.minimum.at(ranges, beam[hit], t[hit])
 
-    def _cast_circles(self, centres: np.ndarray, radii: np.ndarray, heading: float, ranges: np.ndarray) -> None:
+    def _cast_circles(
+        self,
+        centres: np.ndarray,
+        radii: np.ndarray,
+        heading: float,
+        directions: tuple[np.ndarray, np.ndarray],
+        ranges: np.ndarray,
+    ) -> None:
         distance = np.hypot(centres[:, 0], centres[:, 1])
         inside = distance <= radii
         half = np.where(inside, np.pi, np.arcsin(np.clip(radii / np.maximum(distance, 1e-12), 0, 1)))
         owner, beam = self._beams_in(np.arctan2(centres[:, 1], centres[:, 0]), half, heading)
-        theta = self.angles[beam] + heading
         cx, cy, r = centres[owner, 0], centres[owner, 1], radii[owner]
-        along = cx * np.cos(theta) + cy * np.sin(theta)
+        along = cx * directions[0][beam] + cy * directions[1][beam]
         perpendicular_sq = cx * cx + cy * cy - along * along
         chord = r * r - perpendicular_sq
         root = np.sqrt(np.maximum(chord, 0))

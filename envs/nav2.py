@@ -96,7 +96,8 @@ class LidarNav2Env(LidarWorldEnv):
             placed += 1
 
     def _plan(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
-        grid = free_grid(self.clearance, self.width, self.height, GRID_RESOLUTION, PATH_CLEARANCE)
+        clearances = lambda points: self.clearances(points, near=PATH_CLEARANCE)  # noqa: E731
+        grid = free_grid(clearances, self.width, self.height, GRID_RESOLUTION, PATH_CLEARANCE)
         cell = lambda p: (int(p[0] / GRID_RESOLUTION), int(p[1] / GRID_RESOLUTION))  # noqa: E731
         cells = astar(grid, cell(start), cell(goal))
         if cells is None:

@@ -8,14 +8,16 @@ SQRT2 = float(np.sqrt(2))
 MOVES = [(1, 0, 1.0), (-1, 0, 1.0), (0, 1, 1.0), (0, -1, 1.0), (1, 1, SQRT2), (1, -1, SQRT2), (-1, 1, SQRT2), (-1, -1, SQRT2)]
 
 
-def free_grid(clearance_at, width: float, height: float, resolution: float, margin: float) -> np.ndarray:
-    """Boolean grid ``[ix, iy]`` of cell centres whose clearance exceeds ``margin``."""
+def free_grid(clearances, width: float, height: float, resolution: float, margin: float) -> np.ndarray:
+    """
+    Boolean grid ``[ix, iy]`` of cell centres whose clearance exceeds ``margin``.
+
+    :param clearances: ``f(points (N, 2)) -> (N,)`` distances to the nearest obstacle
+    """
     nx, ny = int(round(width / resolution)), int(round(height / resolution))
-    grid = np.zeros((nx, ny), dtype=bool)
-    for ix in range(nx):
-        for iy in range(ny):
-            grid[ix, iy] = clearance_at(((ix + 0.5) * resolution, (iy + 0.5) * resolution)) > margin
-    return grid
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    centres = np.stack([(ix.reshape(-1) + 0.5) * resolution, (iy.reshape(-1) + 0.5) * resolution], axis=1)
+    return (np.asarray(clearances(centres)) > margin).reshape(nx, ny)
 
 
 def astar(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> list[tuple[int, int]] | None:

@@ -58,7 +58,7 @@ def inverse_kinematics(vx: float, vy: float, wz: float = 0.0) -> np.ndarray:
     return np.array([vx - vy - k * wz, vx + vy + k * wz, vx + vy - k * wz, vx - vy + k * wz]) / WHEEL_RADIUS
 
 
-def forward_kinematics(wheels: np.ndarray) -> tuple[float, float, float]:
+def forward_kinematics(wheels: np.ndarray | list[float]) -> tuple[float, float, float]:
     """Body velocity (vx, vy, wz) in the robot frame from wheel speeds (FL, FR, RL, RR)."""
     fl, fr, rl, rr = wheels
     k = HALF_TRACK + HALF_WHEELBASE
@@ -93,8 +93,9 @@ class MecanumRobot:
         self.max_wheel_speed = max_wheel_speed
         self.max_wheel_acceleration = max_wheel_acceleration
         self.heading = heading
-        self.wheels = np.zeros(4)
-        self.command = np.zeros(4)
+        # wheel speeds and their command, as plain floats: the ramp runs at every physics substep
+        self.wheels = [0.0] * 4
+        self.command = [0.0] * 4
         self.body = pymunk.Body(mass=1.5, moment=float("inf"))
         self.body.position = position
         self.body.angle = heading
@@ -120,11 +121,11 @@ class MecanumRobot:
         peak = np.abs(command).max()
         if peak > self.max_wheel_speed:  # scale down, keeping the direction
             command *= self.max_wheel_speed / peak
-        self.command = command
+        self.command = command.tolist()
 
     def _velocity_func(self, body: pymunk.Body, gravity: tuple[float, float], damping: float, dt: float) -> None:
         step = self.max_wheel_acceleration * dt
-        self.wheels += np.clip(self.command - self.wheels, -step, step)
+        self.wheels = [wheel + min(max(command - wheel, -step), step) for wheel, command in zip(self.wheels, self.command)]
         vx, vy, _ = forward_kinematics(self.wheels)
         cos, sin = math.cos(self.heading), math.sin(self.heading)
         body.velocity = (vx * cos - vy * sin, vx * sin + vy * cos)

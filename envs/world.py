@@ -176,6 +176,26 @@ class LidarWorldEnv(gym.Env):
         nearest = self.space.point_query_nearest(tuple(point), self.lidar.max_range, OBSTACLE_FILTER)
         return float(nearest.distance) if nearest is not None else self.lidar.max_range
 
+    def clearances(self, points: np.ndarray, near: float | None = None) -> np.ndarray:
+        """
+        :meth:`clearance` of many points at once (e.g. a planning grid), equal to it point by point:
+        the distances are computed in numpy, and the points whose distance lies within ``1e-6`` m of
+        ``near`` (the threshold the caller compares with) are asked of pymunk, so a comparison with
+        ``near`` decides as :meth:`clearance` would.
+
+        :param points: ``(N, 2)`` positions (m)
+        :param near: the caller's threshold, or None to ask pymunk nothing
+        :return: ``(N,)`` distances to the nearest obstacle surface, at most the LiDAR's range
+        """
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        distance = np.full(len(points), self.lidar.max_range)
+        for shape in self.obstacle_shapes():
+            distance = np.minimum(distance, _surface_distance(shape, points))
+        if near is not None:
+            for i in np.flatnonzero(np.abs(distance - near) < 1e-6):
+                distance[i] = self.clearance(points[i])
+        return distance
+
     def _scan(self) -> np.ndarray:
         rng = self.np_random if (self.lidar.noise_floor > 0 or self.lidar.dropout > 0) else None
         shapes = self.obstacle_shapes()
@@ -303,3 +323,31 @@ class LidarWorldEnv(gym.Env):
                 pygame.display.quit()
             pygame.quit()
             self._screen = None
+
+
+def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from each point to the segment ``a-b``."""
+    edge = b - a
+    u = np.clip(((points - a) @ edge) / max(float(edge @ edge), 1e-24), 0.0, 1.0)
+    return np.hypot(*(points - a - u[:, None] * edge).T)
+
+
+def _surface_distance(shape: pymunk.Shape, points: np.ndarray) -> np.ndarray:
+    """Distance from each point to a shape's surface (negative inside), as pymunk's point queries measure it."""
+    if isinstance(shape, pymunk.Circle):
+        centre = np.array(shape.body.local_to_world(shape.offset))
+        return np.hypot(*(points - centre).T) - shape.radius
+    if isinstance(shape, pymunk.Segment):
+        a, b = (np.array(shape.body.local_to_world(v)) for v in (shape.a, shape.b))
+        return _segment_distance(points, a, b) - shape.radius
+    if isinstance(shape, pymunk.Poly):
+        vertices = np.array([shape.body.local_to_world(v) for v in shape.get_vertices()])
+        edges = [_segment_distance(points, vertices[i], vertices[(i + 1) % len(vertices)]) for i in range(len(vertices))]
+        outside = np.min(edges, axis=0)
+        # convex polygon, counter-clockwise: inside where every edge has the point on its left
+        edge_vectors = np.roll(vertices, -1, axis=0) - vertices
+        to_point = points[:, None, :] - vertices[None]
+        left = edge_vectors[None, :, 0] * to_point[..., 1] - edge_vectors[None, :, 1] * to_point[..., 0]
+        inside = np.all(left >= 0, axis=1) | np.all(left <= 0, axis=1)
+        return np.where(inside, -outside, outside) - shape.radius
+    raise TypeError(f"No distance for {type(shape).__name__} shapes")
