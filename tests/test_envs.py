@@ -390,3 +390,15 @@ def test_nav2_fixed_map_rebuilds_the_draw_its_path_belongs_to():
     assert replanned is not None and np.array_equal(replanned, first[1])
     with pytest.raises(ValueError, match="layout_seed"):
         LidarNav2Env(layout_seed=True)
+
+
+def test_vectorized_clearances_equal_pymunk_point_queries():
+    env = gym.make("LidarNav2-v0").unwrapped
+    env.reset(seed=5)
+    points = np.random.default_rng(0).uniform((0, 0), (env.width, env.height), size=(300, 2))
+    expected = np.array([env.clearance(p) for p in points])
+    assert np.allclose(env.clearances(points), expected, atol=1e-9)
+    assert (expected < 0).any()  # some points lie inside boxes: negative, as pymunk measures
+    # at a threshold the caller names, the comparison decides exactly as pymunk's would
+    threshold = float(expected[0])
+    assert ((env.clearances(points, near=threshold) > threshold) == (expected > threshold)).all()
