@@ -1,0 +1,10 @@
+"""
+The robot's runtime: a trained HDC policy acting on one LiDAR scan at a time, in numpy only.
+
+Importing this package imports numpy and nothing else of the training stack (no torch,
+stable-baselines3, gymnasium or pymunk), so it runs where only numpy is installed.
+"""
+
+from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor
+
+__all__ = ["NumpyCircularEncoder", "NumpyStreamingActor"]

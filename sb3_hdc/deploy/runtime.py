@@ -1,0 +1,214 @@
+"""
+One decision per scan in numpy: the circular encoding of the newest scan, the temporal window and
+the argmax over the action hypervectors, equal to the torch model's (:class:`~sb3_hdc.HDCPolicy`)
+up to float rounding.
+
+The single-scan path is the one a robot runs, so it is written for it:
+
+- the projection uses the pivots cut into their ``kappa`` component intervals, one small
+  matrix-vector product each (``C * D`` multiply-adds, as in
+  :meth:`sb3_hdc.encoders.CircularEncoder.projection`), into preallocated arrays;
+- the window keeps the count of ``+1`` components of ``E = sum_l rho^l(H_l)`` in a rotating
+  frame: a permutation of the whole bundle is a change of offset, not a copy, so a new scan costs
+  two slice additions and two slice subtractions of ``D`` booleans;
+- the scores ``<A_a, E>`` come from one matrix-vector product with a view of the action
+  hypervectors written twice side by side (the offset picks the view, nothing is rolled).
+"""
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+def _as_array(tensor: Any, dtype: type = np.float32) -> np.ndarray:
+    """A numpy copy of a numpy array or of a torch tensor (read through ``.detach().cpu()``; torch is not imported)."""
+    if hasattr(tensor, "detach"):
+        tensor = tensor.detach().cpu().numpy()
+    return np.array(tensor, dtype=dtype, copy=True)
+
+
+class NumpyCircularEncoder:
+    """
+    The circular encoding of one scan (paper IV-A), as :class:`sb3_hdc.encoders.CircularEncoder`
+    computes it: ``H = sign(cos(bandwidth * sum_i (f_i / max_range) B_i + b))``, with the base
+    hypervectors ``B_i`` interpolated between pivots every ``kappa`` beams and wrapped around.
+
+    :param pivots: ``(C, D)`` pivot hypervectors, ``C = ceil(F / kappa)``
+    :param phase: ``(D,)`` phase offsets ``b``
+    :param n_features: beams per scan ``F``
+    :param kappa: beams per pivot segment
+    :param bandwidth: multiplies the projection
+    :param max_range: range that maps to 1 before projecting
+    """
+
+    def __init__(
+        self,
+        pivots: np.ndarray,
+        phase: np.ndarray,
+        n_features: int,
+        kappa: int,
+        bandwidth: float,
+        max_range: float,
+    ) -> None:
+        pivots, phase = np.asarray(pivots, dtype=np.float32), np.asarray(phase, dtype=np.float32)
+        n_pivots, dim = pivots.shape
+        if n_pivots != math.ceil(n_features / kappa) or phase.shape != (dim,):
+            raise ValueError(
+                f"pivots {pivots.shape} and phase {phase.shape} do not fit n_features={n_features}, kappa={kappa}: "
+                f"expected ({math.ceil(n_features / kappa)}, D) and (D,)"
+            )
+        self.n_features, self.kappa, self.n_pivots, self.dim = int(n_features), int(kappa), n_pivots, dim
+        self.bandwidth, self.max_range = float(bandwidth), float(max_range)
+        self.phase = phase
+        # component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda]: interval k is
+        # [cuts[k+1], cuts[k]), where pivot j has one weight; block q = kappa-1-k in component order
+        cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
+        self._intervals = [(cuts[k + 1], cuts[k]) for k in reversed(range(kappa))]
+        self._blocks = [np.ascontiguousarray(pivots[:, lo:hi]) for lo, hi in self._intervals]  # (C, length) each
+        # equal intervals (kappa divides D, as by default): one batched product into the output
+        lengths = {hi - lo for lo, hi in self._intervals}
+        self._stacked = np.stack(self._blocks) if len(lengths) == 1 else None  # (kappa, C, length)
+        self._padded = np.zeros(n_pivots * kappa, dtype=np.float32)
+        self._projection = np.empty(dim, dtype=np.float32)
+
+    @classmethod
+    def from_encoder(cls, encoder: Any) -> "NumpyCircularEncoder":
+        """The numpy twin of a trained :class:`sb3_hdc.encoders.CircularEncoder`."""
+        if type(encoder).__name__ != "CircularEncoder":
+            raise ValueError(f"The numpy runtime encodes LiDAR scans with the circular encoder; got {type(encoder).__name__}")
+        return cls(
+            _as_array(encoder.pivots),
+            _as_array(encoder.phase),
+            encoder.n_features,
+            encoder.kappa,
+            encoder.bandwidth,
+            encoder.max_range,
+        )
+
+    def weights(self, scan: np.ndarray) -> np.ndarray:
+        """``W[j, k]``: weight of pivot ``j`` on the components of interval ``k`` (sums of scaled beams)."""
+        padded = self._padded
+        np.divide(scan, self.max_range, out=padded[: self.n_features], casting="unsafe")
+        prefix = padded.reshape(self.n_pivots, self.kappa).cumsum(axis=1)  # beams lambda <= k of segment j
+        rest = prefix[:, -1:] - prefix  # beams lambda > k of segment j - 1 use pivot j as their next pivot
+        prefix[1:] += rest[:-1]
+        prefix[0] += rest[-1]  # wrap-around: the last segment interpolates to pivot 0
+        return prefix
+
+    def projection(self, scan: np.ndarray) -> np.ndarray:
+        """``sum_i (f_i / max_range) B_i``, ``(D,)`` (a view of a buffer reused by the next call)."""
+        per_block = self.weights(scan).T[::-1].copy()  # (kappa, C), in component order
+        out = self._projection
+        if self._stacked is not None:
+            np.matmul(per_block[:, None, :], self._stacked, out=out.reshape(self.kappa, 1, -1))
+            return out
+        for weights, (lo, hi), block in zip(per_block, self._intervals, self._blocks):
+            np.matmul(weights, block, out=out[lo:hi])
+        return out
+
+    def encode(self, scan: np.ndarray) -> np.ndarray:
+        """
+        The frame hypervector of one scan as booleans, ``H > 0`` (``sign(0) = +1``).
+
+        :param scan: ``(F,)`` ranges in metres, finite
+        :return: ``(D,)`` bool
+        """
+        scan = np.asarray(scan)
+        if scan.shape != (self.n_features,):
+            raise ValueError(f"Expected one scan of {self.n_features} ranges, got shape {scan.shape}")
+        if not np.isfinite(scan).all():
+            raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
+        angle = self.projection(scan)
+        angle *= self.bandwidth
+        angle += self.phase
+        return np.cos(angle, out=angle) >= 0
+
+
+class NumpyStreamingActor:
+    """
+    Greedy decisions for a stream of scans: ``argmax_a <A_a, E_t>`` with
+    ``E_t = sum_(l < L) rho^l(H_(t-l))`` (temporal bundling with permutation, paper IV-A), updated
+    by one new scan per decision. Equal, action for action, to :class:`sb3_hdc.hdcq.policies.StreamingActor`
+    and to the policy's ``predict`` on the stacked observation, except in float-rounding ties.
+
+    .. code-block:: python
+
+        actor = NumpyStreamingActor.from_policy(model.policy)
+        action = actor.reset(first_observation)  # (L, F) stack, newest scan first
+        action = actor.act(new_scan)  # (F,) newest scan only
+
+    :param encoder: the scan encoder
+    :param action_hypervectors: ``(n_actions, D)``
+    :param history: scans ``L`` bundled per decision
+    """
+
+    def __init__(self, encoder: NumpyCircularEncoder, action_hypervectors: np.ndarray, history: int) -> None:
+        action_hypervectors = np.asarray(action_hypervectors, dtype=np.float32)
+        if action_hypervectors.ndim != 2 or action_hypervectors.shape[1] != encoder.dim:
+            raise ValueError(f"action_hypervectors must be (n_actions, D={encoder.dim}), got {action_hypervectors.shape}")
+        self.encoder, self.history, self.dim = encoder, int(history), encoder.dim
+        # <A, E> = <A, 2 * count - L> with count the number of +1 components: 2 <A, count> - L sum(A)
+        self._twice = np.concatenate([action_hypervectors, action_hypervectors], axis=1)
+        self._offset_term = self.history * action_hypervectors.sum(axis=1)
+        self._scale = 1.0 / math.sqrt(self.history * self.dim)
+        self._count = np.zeros(self.dim, dtype=np.float32)  # component d of E's count sits at (d - t) mod D
+        self._ring = np.zeros((self.history, self.dim), dtype=bool)  # the last L frames, oldest at _oldest
+        self._oldest, self._time, self._started = 0, 0, False
+        self._scores = np.zeros(len(action_hypervectors), dtype=np.float32)
+
+    @classmethod
+    def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
+        """The numpy twin of a trained :class:`~sb3_hdc.HDCPolicy` (a snapshot of its action hypervectors)."""
+        encoder = NumpyCircularEncoder.from_encoder(policy.encoder)
+        return cls(encoder, _as_array(policy.action_hypervectors), policy.encoder.history)
+
+    def _rotate_in(self, frame: np.ndarray, lag_time: int, sign: int) -> None:
+        """Add (``sign=1``) or remove (``-1``) ``rho^(t - lag_time)(H)`` of a frame that arrived at ``lag_time``."""
+        shift = -lag_time % self.dim  # rho^m(H)[d] = H[d - m], stored at (d - t): H[i] lands at (i - lag_time)
+        count = self._count
+        if sign > 0:
+            count[shift:] += frame[: self.dim - shift]
+            count[:shift] += frame[self.dim - shift :]
+        else:
+            count[shift:] -= frame[: self.dim - shift]
+            count[:shift] -= frame[self.dim - shift :]
+
+    def reset(self, observation: np.ndarray) -> int:
+        """Start a window from a full ``(L, F)`` observation (newest scan first); returns its action."""
+        observation = np.asarray(observation)
+        if observation.ndim != 2 or observation.shape[0] < self.history:
+            raise ValueError(f"reset expects a stack of at least L={self.history} scans (L, F), got {observation.shape}")
+        self._count[:] = 0
+        self._time = 0
+        for age, scan in enumerate(observation[: self.history][::-1]):  # oldest first
+            self._time = age
+            self._ring[age] = self.encoder.encode(scan)
+            self._rotate_in(self._ring[age], age, 1)
+        self._oldest, self._started = 0, True
+        return self._decide()
+
+    def act(self, scan: np.ndarray) -> int:
+        """Push the newest scan, drop the oldest, and return the greedy action."""
+        if not self._started:
+            raise RuntimeError("Call reset(observation) before act(scan)")
+        frame = self.encoder.encode(scan)
+        self._time += 1
+        self._rotate_in(self._ring[self._oldest], self._time - self.history, -1)
+        self._ring[self._oldest] = frame
+        self._rotate_in(frame, self._time, 1)
+        self._oldest = (self._oldest + 1) % self.history
+        return self._decide()
+
+    def _decide(self) -> int:
+        offset = -self._time % self.dim
+        # sum_d A[d] count[(d - t) mod D] = sum_i A[(i + t) mod D] count[i]: a view of A written twice
+        view = self._twice[:, self.dim - offset : 2 * self.dim - offset] if offset else self._twice[:, : self.dim]
+        np.matmul(view, self._count, out=self._scores)
+        self._scores *= 2.0
+        self._scores -= self._offset_term
+        return int(np.argmax(self._scores))
+
+    def scores(self) -> np.ndarray:
+        """The last decision's similarities ``<A_a, E>`` (``E`` scaled as the torch model's), ``(n_actions,)``."""
+        return self._scores * self._scale

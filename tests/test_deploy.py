@@ -1,0 +1,84 @@
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_hdc import HDCQ, CircularEncoder
+from sb3_hdc.deploy import NumpyCircularEncoder, NumpyStreamingActor
+from tests.lidar_stub import StubLidarEnv
+
+RUNTIME = Path(__file__).resolve().parent.parent / "sb3_hdc" / "deploy" / "runtime.py"
+
+
+@pytest.mark.parametrize("dim, kappa", [(800, 10), (808, 7), (96, 72)])
+def test_numpy_encoder_equals_the_torch_encoder(dim, kappa):
+    th.manual_seed(0)
+    encoder = CircularEncoder(72, dim=dim, kappa=kappa, bandwidth=0.7, max_range=3.0)
+    twin = NumpyCircularEncoder.from_encoder(encoder)
+    scans = th.rand(20, 72) * 3.0
+    assert np.allclose(twin.projection(scans[0].numpy()), encoder.projection(scans[:1])[0].numpy(), atol=1e-4)
+    expected = encoder.encode_frames(scans).numpy() > 0
+    got = np.stack([twin.encode(scan.numpy()) for scan in scans])
+    assert (got != expected).mean() < 1e-3  # float rounding at sign(cos) = 0 only
+
+
+def test_numpy_actor_decides_action_for_action_as_the_torch_model():
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=1000), learning_starts=0, seed=3)
+    model.learn(200)
+    # a learned stub policy nearly always stops; random action hypervectors make every decision count
+    model.policy.action_hypervectors.normal_(generator=th.Generator().manual_seed(0))
+    env = StubLidarEnv()
+    torch_actor, numpy_actor = model.policy.streaming_actor(), NumpyStreamingActor.from_policy(model.policy)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    decisions = []
+    for step in range(150):
+        if step == 0 or step == 75:  # a new episode: the window restarts from a full stack
+            obs, _ = env.reset(seed=step)
+            pair = (torch_actor.reset(obs), numpy_actor.reset(obs))
+        else:
+            obs, _, terminated, _, _ = env.step(int(rng.integers(0, 9)))
+            pair = (torch_actor.act(obs[0]), numpy_actor.act(obs[0]))
+        predicted = int(model.predict(obs, deterministic=True)[0])
+        expected_scores = (model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0]).numpy()
+        assert np.allclose(numpy_actor.scores(), expected_scores, atol=1e-4)
+        decisions.append((*pair, predicted))
+    assert all(a == b == c for a, b, c in decisions)
+    assert len({d[0] for d in decisions}) > 1  # the test sees more than one action
+
+
+def test_numpy_actor_refuses_bad_input():
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=256))
+    actor = NumpyStreamingActor.from_policy(model.policy)
+    scan = np.ones(72, dtype=np.float32)
+    with pytest.raises(RuntimeError, match="reset"):
+        actor.act(scan)
+    with pytest.raises(ValueError, match="stack"):
+        actor.reset(scan)
+    actor.reset(np.ones((3, 72), dtype=np.float32))
+    with pytest.raises(ValueError, match="72 ranges"):
+        actor.act(np.ones(71))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        actor.act(np.full(72, np.nan))
+    rff = HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=dict(dim=256))
+    with pytest.raises(ValueError, match="circular encoder"):
+        NumpyStreamingActor.from_policy(rff.policy)
+
+
+def test_the_runtime_needs_numpy_only():
+    blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "sb3_hdc")
+    code = (
+        "import sys, importlib.util\n"
+        f"for name in {blocked!r}: sys.modules[name] = None  # importing any of them now fails\n"
+        f"spec = importlib.util.spec_from_file_location('runtime', {str(RUNTIME)!r})\n"
+        "runtime = importlib.util.module_from_spec(spec); spec.loader.exec_module(runtime)\n"
+        "import numpy as np\n"
+        "enc = runtime.NumpyCircularEncoder(np.ones((8, 80), np.float32), np.zeros(80, np.float32), 72, 9, 1.0, 3.0)\n"
+        "actor = runtime.NumpyStreamingActor(enc, np.eye(3, 80, dtype=np.float32), 2)\n"
+        "print(actor.reset(np.ones((2, 72))), actor.act(np.ones(72)))\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
