@@ -4,7 +4,8 @@ L = 7, F = 720): encode the new scan, update the temporal window, argmax over th
 hypervectors. HDC's side is the robot's numpy runtime (:class:`sb3_hdc.deploy.NumpyStreamingActor`)
 and, beside it, the torch streaming actor; the DNN's side is SB3 DQN's 3x512 ``q_net`` forward +
 argmax on the (7, 720) stack at batch 1 in torch, and the same MLP written in numpy (the paper
-reports 14.2x). Rounds of every contender alternate, and each takes its best round, so a machine's
+reports 14.2x). The numpy runtime with the encoder option ``pivot_structure="permuted"`` is timed
+beside the default. Rounds of every contender alternate, and each takes its best round, so a machine's
 drift affects all sides alike. numpy's BLAS is held to one thread, as torch is.
 
     python benchmarks/latency.py [--repeats 500]
@@ -71,7 +72,13 @@ def measure(repeats: int = 500) -> dict:
     torch_actor, numpy_actor = hdcq.policy.streaming_actor(), NumpyStreamingActor.from_policy(hdcq.policy)
     torch_actor.reset(obs)
     numpy_actor.reset(obs)
-    torch_scans, numpy_scans = iter(scans * 10_000), iter(scans * 10_000)
+    # the same decision with the encoder option pivot_structure="permuted" (not the default)
+    permuted_kwargs = dict(dim=DIM, encoder_kwargs=dict(pivot_structure="permuted"))
+    permuted = HDCQ("HDCPolicy", env, policy_kwargs=permuted_kwargs, seed=0)
+    permuted.policy.action_hypervectors.normal_()
+    permuted_actor = NumpyStreamingActor.from_policy(permuted.policy)
+    permuted_actor.reset(obs)
+    torch_scans, numpy_scans, permuted_scans = (iter(scans * 10_000) for _ in range(3))
 
     dqn = DQN("MlpPolicy", env, policy_kwargs=dict(net_arch=[512, 512, 512]), seed=0)
     q_net, obs_tensor = dqn.policy.q_net, th.as_tensor(obs)[None]
@@ -86,6 +93,7 @@ def measure(repeats: int = 500) -> dict:
         {
             "hdc_numpy": lambda: numpy_actor.act(next(numpy_scans)),
             "hdc_torch": lambda: torch_actor.act(next(torch_scans)),
+            "hdc_numpy_permuted": lambda: permuted_actor.act(next(permuted_scans)),
             "mlp_torch": mlp_torch,
             "mlp_numpy": lambda: mlp_in_numpy(obs),
         },
@@ -99,11 +107,13 @@ def measure(repeats: int = 500) -> dict:
         "history": HISTORY,
         "hdc_streaming_us": us["hdc_numpy"],
         "hdc_torch_streaming_us": us["hdc_torch"],
+        "hdc_permuted_pivots_us": us["hdc_numpy_permuted"],
         "mlp_3x512_forward_us": us["mlp_torch"],
         "mlp_3x512_numpy_us": us["mlp_numpy"],
         "ratio": us["mlp_torch"] / us["hdc_numpy"],
         "ratio_numpy_mlp": us["mlp_numpy"] / us["hdc_numpy"],
         "ratio_torch_hdc": us["mlp_torch"] / us["hdc_torch"],
+        "ratio_permuted_pivots": us["mlp_torch"] / us["hdc_numpy_permuted"],
         "paper_ratio": 14.2,
     }
 
@@ -117,11 +127,13 @@ def main() -> None:
     print(f"decision for one new 720-beam scan, 1 thread, D={r['dim']}, L={r['history']} (best of alternating rounds)")
     print(f"  HDC, numpy runtime (encode 1 scan + window + argmax): {r['hdc_streaming_us']:7.0f} us")
     print(f"  HDC, torch streaming actor:                          {r['hdc_torch_streaming_us']:7.0f} us")
+    print(f"  HDC, numpy runtime, pivot_structure='permuted':      {r['hdc_permuted_pivots_us']:7.0f} us")
     print(f"  3x512 MLP forward + argmax on the 7x720 stack, torch: {r['mlp_3x512_forward_us']:7.0f} us")
     print(f"  the same MLP in numpy:                               {r['mlp_3x512_numpy_us']:7.0f} us")
     print(f"  MLP (torch) / HDC (numpy) = {r['ratio']:.1f}x (target >= 14.2x: {verdict})")
     print(f"  MLP (numpy) / HDC (numpy) = {r['ratio_numpy_mlp']:.1f}x")
     print(f"  MLP (torch) / HDC (torch) = {r['ratio_torch_hdc']:.1f}x")
+    print(f"  MLP (torch) / HDC (numpy, permuted pivots) = {r['ratio_permuted_pivots']:.1f}x")
     print(f"  written to {save_result('latency', r)}")
 
 

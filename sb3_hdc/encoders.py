@@ -223,6 +223,16 @@ class CircularEncoder(HDEncoder):
     The projection uses the pivot structure (:meth:`projection`): per scan it costs ``C * D + F``
     instead of the ``F * D`` of the dense form (:meth:`reference_projection`).
 
+    ``pivot_structure="permuted"`` draws the pivots with structure, so that the projection reads
+    ``kappa`` times less memory: one Gaussian block ``G`` of ``C x D / kappa`` serves every
+    component interval, each interval ``q`` through its own random signed permutation of the
+    pivots, ``P[j, d] = s_q[j] G[pi_q[j], d - start_q]``. Every pivot column is still exactly
+    ``N(0, I_C)`` and the interpolation and wrap-around are unchanged; columns of different
+    intervals at the same offset are signed permutations of one Gaussian vector instead of
+    independent ones. The projection is then one ``(kappa, C) @ (C, D / kappa)`` product per scan
+    on a block that stays in cache (on this machine's CPU the robot's numpy decision took about
+    half the time). The default ``"dense"`` draws every pivot independently, as the paper does.
+
     :param n_features: beams per scan ``F``
     :param dim: hypervector dimension ``D``
     :param kappa: beams per pivot segment
@@ -231,6 +241,8 @@ class CircularEncoder(HDEncoder):
         The default 0.2 was chosen on imitation of the tracking task: at 1.0 the encodings of nearby
         scans are already nearly orthogonal and the learners memorise instead of generalising.
     :param max_range: range that maps to 1 before projecting
+    :param pivot_structure: ``"dense"`` (independent Gaussian pivots, the paper's) or ``"permuted"``
+        (one Gaussian block shared by the component intervals through signed permutations, see above)
     """
 
     def __init__(
@@ -241,6 +253,7 @@ class CircularEncoder(HDEncoder):
         history: int = 1,
         bandwidth: float = 0.2,
         max_range: float = 1.0,
+        pivot_structure: str = "dense",
     ) -> None:
         super().__init__(dim, history, (n_features,))
         if kappa < 1 or kappa > n_features:
@@ -252,14 +265,24 @@ class CircularEncoder(HDEncoder):
         self.n_pivots = math.ceil(n_features / kappa)
         self.bandwidth = float(bandwidth)
         self.max_range = float(max_range)
-        self.register_buffer("pivots", th.randn(self.n_pivots, dim))
-        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
+        if pivot_structure not in ("dense", "permuted"):
+            raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {pivot_structure!r}")
+        self.pivot_structure = pivot_structure
         # Component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda], so the
         # components fall into kappa intervals [cuts[k+1], cuts[k]) with one weight per pivot each.
         self._cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
         self._block_cache: tuple[tuple, th.Tensor] | None = None
         lengths = [self._cuts[k] - self._cuts[k + 1] for k in range(kappa)]
         self._block_length = max(lengths)
+        if pivot_structure == "dense":
+            self.register_buffer("pivots", th.randn(self.n_pivots, dim))
+        else:
+            # block q (component order) takes pivot j's components from row pi_q[j] of G, signed by s_q[j]
+            self.register_buffer("pivot_block", th.randn(self.n_pivots, self._block_length))
+            self.register_buffer("pivot_signs", random_bipolar(kappa, self.n_pivots))
+            self.register_buffer("pivot_permutations", th.stack([th.randperm(self.n_pivots) for _ in range(kappa)]))
+            self.register_buffer("pivots", self._permuted_pivots())
+        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
         # interval k sits in block kappa-1-k (blocks ordered by component), padded to _block_length
         positions = [(kappa - 1 - k) * self._block_length + i for k in reversed(range(kappa)) for i in range(lengths[k])]
         self._component_index = None if len(set(lengths)) == 1 else th.tensor(positions)
@@ -282,6 +305,14 @@ class CircularEncoder(HDEncoder):
         total = prefix[..., -1:]
         # beams lambda > k of segment j-1 use pivot j as their "next" pivot (wraps: C-1 -> 0)
         return prefix + th.roll(total - prefix, shifts=1, dims=1)
+
+    def _permuted_pivots(self) -> th.Tensor:
+        """The ``(C, D)`` pivots that the permuted structure stands for (kept as a buffer, for the dense code paths)."""
+        pivots = self.pivot_block.new_empty(self.n_pivots, self.dim)
+        for k in range(self.kappa):
+            q, lo, hi = self.kappa - 1 - k, self._cuts[k + 1], self._cuts[k]
+            pivots[:, lo:hi] = self.pivot_signs[q, :, None] * self.pivot_block[self.pivot_permutations[q], : hi - lo]
+        return pivots
 
     def _pivot_blocks(self) -> th.Tensor:
         """
@@ -308,9 +339,15 @@ class CircularEncoder(HDEncoder):
         :return: ``(N, D)``
         """
         weights = self._segment_sums(scans / self.max_range)  # (N, C, kappa)
-        per_block = weights.flip(-1).permute(2, 0, 1).contiguous()  # (kappa, N, C), blocks ordered by component
-        out = th.bmm(per_block, self._pivot_blocks())  # (kappa, N, block_length)
-        out = out.permute(1, 0, 2).reshape(scans.shape[0], -1)
+        if self.pivot_structure == "permuted":
+            # sum_j W[j] s_q[j] G[pi_q[j]] = (signed W scattered to rows pi_q) @ G: one product for all blocks
+            signed = weights.flip(-1).transpose(1, 2) * self.pivot_signs  # (N, kappa, C), blocks ordered by component
+            permuted = th.zeros_like(signed).scatter_(2, self.pivot_permutations.expand_as(signed), signed)
+            out = (permuted.reshape(-1, self.n_pivots) @ self.pivot_block).reshape(scans.shape[0], -1)
+        else:
+            per_block = weights.flip(-1).permute(2, 0, 1).contiguous()  # (kappa, N, C), blocks ordered by component
+            out = th.bmm(per_block, self._pivot_blocks())  # (kappa, N, block_length)
+            out = out.permute(1, 0, 2).reshape(scans.shape[0], -1)
         if self._component_index is not None:
             out = out.index_select(1, self._component_index.to(out.device))
         return out
@@ -335,7 +372,10 @@ class CircularEncoder(HDEncoder):
         return bipolarize(th.add(self.phase, self.projection(frames), alpha=self.bandwidth).cos_())
 
     def extra_repr(self) -> str:
-        return f"{super().extra_repr()}, kappa={self.kappa}, pivots={self.n_pivots}, bandwidth={self.bandwidth}"
+        return (
+            f"{super().extra_repr()}, kappa={self.kappa}, pivots={self.n_pivots}, bandwidth={self.bandwidth}, "
+            f"pivot_structure={self.pivot_structure!r}"
+        )
 
 
 class RFFEncoder(HDEncoder):

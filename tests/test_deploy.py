@@ -13,10 +13,11 @@ from tests.lidar_stub import StubLidarEnv
 RUNTIME = Path(__file__).resolve().parent.parent / "sb3_hdc" / "deploy" / "runtime.py"
 
 
+@pytest.mark.parametrize("structure", ["dense", "permuted"])
 @pytest.mark.parametrize("dim, kappa", [(800, 10), (808, 7), (96, 72)])
-def test_numpy_encoder_equals_the_torch_encoder(dim, kappa):
+def test_numpy_encoder_equals_the_torch_encoder(dim, kappa, structure):
     th.manual_seed(0)
-    encoder = CircularEncoder(72, dim=dim, kappa=kappa, bandwidth=0.7, max_range=3.0)
+    encoder = CircularEncoder(72, dim=dim, kappa=kappa, bandwidth=0.7, max_range=3.0, pivot_structure=structure)
     twin = NumpyCircularEncoder.from_encoder(encoder)
     scans = th.rand(20, 72) * 3.0
     assert np.allclose(twin.projection(scans[0].numpy()), encoder.projection(scans[:1])[0].numpy(), atol=1e-4)
@@ -25,8 +26,10 @@ def test_numpy_encoder_equals_the_torch_encoder(dim, kappa):
     assert (got != expected).mean() < 1e-3  # float rounding at sign(cos) = 0 only
 
 
-def test_numpy_actor_decides_action_for_action_as_the_torch_model():
-    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=1000), learning_starts=0, seed=3)
+@pytest.mark.parametrize("structure", ["dense", "permuted"])
+def test_numpy_actor_decides_action_for_action_as_the_torch_model(structure):
+    policy_kwargs = dict(dim=1000, encoder_kwargs=dict(pivot_structure=structure))
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=policy_kwargs, learning_starts=0, seed=3)
     model.learn(200)
     # a learned stub policy nearly always stops; random action hypervectors make every decision count
     model.policy.action_hypervectors.normal_(generator=th.Generator().manual_seed(0))

@@ -181,3 +181,32 @@ def test_encode_many_encodes_each_scan_once_and_equals_forward():
     fast = encoder.encode_many(stacks.numpy(), batch_size=8)
     assert th.allclose(fast, encoder.forward(stacks), atol=1e-6)
     assert sum(calls[:-1]) <= 30 + 2 * 4  # one frame per step, plus the first stack of each episode
+
+
+@pytest.mark.parametrize("dim, kappa", [(1000, 10), (1008, 7), (96, 72)])
+def test_permuted_pivots_project_like_their_dense_form(dim, kappa):
+    th.manual_seed(0)
+    encoder = CircularEncoder(72, dim, kappa=kappa, max_range=3.0, pivot_structure="permuted")
+    scans = th.rand(6, 72) * 3.0
+    assert th.allclose(encoder.projection(scans), encoder.reference_projection(scans), atol=1e-4)
+    # each interval's pivot components are a signed permutation of the one shared Gaussian block
+    lo, hi = encoder._cuts[1], encoder._cuts[0]  # the last interval in component order
+    block = encoder.pivot_block[:, : hi - lo]
+    signed = encoder.pivots[:, lo:hi] * encoder.pivot_signs[kappa - 1, :, None]
+    assert th.equal(signed, block[encoder.pivot_permutations[kappa - 1]])
+    assert sorted(encoder.pivot_permutations[0].tolist()) == list(range(encoder.n_pivots))
+
+
+def test_pivot_structure_is_checked_and_survives_save_and_load(tmp_path):
+    with pytest.raises(ValueError, match="pivot_structure"):
+        CircularEncoder(72, 800, pivot_structure="fastfood")
+    from sb3_hdc import HDCQ
+    from tests.lidar_stub import StubLidarEnv
+
+    kwargs = dict(dim=800, encoder_kwargs=dict(pivot_structure="permuted"))
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=kwargs, seed=0)
+    model.save(tmp_path / "m.zip")
+    loaded = HDCQ.load(tmp_path / "m.zip")
+    obs = th.rand(4, 3, 72) * 3.0
+    assert loaded.policy.encoder.pivot_structure == "permuted"
+    assert th.equal(loaded.policy.encode(obs), model.policy.encode(obs))

@@ -40,6 +40,9 @@ class NumpyCircularEncoder:
     :param kappa: beams per pivot segment
     :param bandwidth: multiplies the projection
     :param max_range: range that maps to 1 before projecting
+    :param permuted: for pivots of ``pivot_structure="permuted"``: the shared Gaussian block
+        ``(C, D / kappa)``, the signs ``(kappa, C)`` and the permutations ``(kappa, C)``; the
+        projection is then one product with the block (``pivots`` are used for their shape only)
     """
 
     def __init__(
@@ -50,6 +53,7 @@ class NumpyCircularEncoder:
         kappa: int,
         bandwidth: float,
         max_range: float,
+        permuted: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         pivots, phase = np.asarray(pivots, dtype=np.float32), np.asarray(phase, dtype=np.float32)
         n_pivots, dim = pivots.shape
@@ -71,12 +75,30 @@ class NumpyCircularEncoder:
         self._stacked = np.stack(self._blocks) if len(lengths) == 1 else None  # (kappa, C, length)
         self._padded = np.zeros(n_pivots * kappa, dtype=np.float32)
         self._projection = np.empty(dim, dtype=np.float32)
+        self._permuted = None
+        if permuted is not None:
+            block, signs, permutations = (np.asarray(a) for a in permuted)
+            # row pi_q[j] of block q's weights is s_q[j] W_q[j]: gather each row from its source
+            source = np.empty(kappa * n_pivots, dtype=np.int64)
+            rows = (np.arange(kappa)[:, None] * n_pivots + permutations.astype(np.int64)).reshape(-1)
+            source[rows] = np.arange(kappa * n_pivots)
+            gathered_signs = signs.reshape(-1)[source].astype(np.float32)
+            self._permuted = (np.ascontiguousarray(block, dtype=np.float32), source, gathered_signs)
+            self._blocks, self._stacked = [], None
+            self._block_out = np.empty((kappa, block.shape[1]), dtype=np.float32)
 
     @classmethod
     def from_encoder(cls, encoder: Any) -> "NumpyCircularEncoder":
         """The numpy twin of a trained :class:`sb3_hdc.encoders.CircularEncoder`."""
         if type(encoder).__name__ != "CircularEncoder":
             raise ValueError(f"The numpy runtime encodes LiDAR scans with the circular encoder; got {type(encoder).__name__}")
+        permuted = None
+        if getattr(encoder, "pivot_structure", "dense") == "permuted":
+            permuted = (
+                _as_array(encoder.pivot_block),
+                _as_array(encoder.pivot_signs),
+                _as_array(encoder.pivot_permutations, np.int64),
+            )
         return cls(
             _as_array(encoder.pivots),
             _as_array(encoder.phase),
@@ -84,6 +106,7 @@ class NumpyCircularEncoder:
             encoder.kappa,
             encoder.bandwidth,
             encoder.max_range,
+            permuted,
         )
 
     def weights(self, scan: np.ndarray) -> np.ndarray:
@@ -100,6 +123,17 @@ class NumpyCircularEncoder:
         """``sum_i (f_i / max_range) B_i``, ``(D,)`` (a view of a buffer reused by the next call)."""
         per_block = self.weights(scan).T[::-1].copy()  # (kappa, C), in component order
         out = self._projection
+        if self._permuted is not None:
+            block, source, signs = self._permuted
+            permuted = per_block.reshape(-1)[source]
+            permuted *= signs
+            if block.shape[1] * self.kappa == self.dim:
+                np.matmul(permuted.reshape(self.kappa, -1), block, out=out.reshape(self.kappa, -1))
+                return out
+            np.matmul(permuted.reshape(self.kappa, -1), block, out=self._block_out)
+            for q, (lo, hi) in enumerate(self._intervals):
+                out[lo:hi] = self._block_out[q, : hi - lo]
+            return out
         if self._stacked is not None:
             np.matmul(per_block[:, None, :], self._stacked, out=out.reshape(self.kappa, 1, -1))
             return out
