@@ -30,6 +30,8 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
+import busy_machine as busy_bench
+import env_speed as env_speed_bench
 import imitation as il_bench
 import latency as latency_bench
 import matplotlib
@@ -91,6 +93,8 @@ BUDGETS = {
         classic_eval_episodes=1,
         latency_repeats=50,
         train_step_fill=500,
+        busy_steps=200,
+        env_speed_steps=200,
     ),
     "short": dict(
         seeds=5,
@@ -122,6 +126,8 @@ BUDGETS = {
         classic_eval_episodes=10,
         latency_repeats=500,
         train_step_fill=train_step_bench.FILL,
+        busy_steps=3_000,
+        env_speed_steps=3_000,
     ),
 }
 BUDGETS["full"] = {
@@ -268,14 +274,15 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
     result: dict = {
         "train_step": train_step_bench.measure(64, threads=1, fill=budget["train_step_fill"]),
         "latency": latency_bench.measure(budget["latency_repeats"]),
+        "busy_machine": busy_bench.measure(budget["busy_steps"]),
     }
+    with_resets, without_resets, resets = env_speed_bench.steps_per_second("LidarNav2-v0", budget["env_speed_steps"], "numpy")
+    result["env_speed"] = {"steps_per_s": with_resets, "steps_per_s_without_resets": without_resets, "resets": resets}
     if il is not None:
-        ratios = {
-            task: methods["BC (3x512)"]["seconds_to_final_validation_accuracy"]
-            / methods["HDC-IL"]["seconds_to_final_validation_accuracy"]
-            for task, methods in il["mean"].items()
-        }
-        result["il_time_ratio"] = {"per_task": ratios, "mean": float(np.mean(list(ratios.values())))}
+        lidar = [task for task in il["mean"] if task in il_bench.LIDAR]
+        for name, key in (("il_time_ratio", "seconds_to_final_validation_accuracy"), ("il_learn_ratio", "train_seconds")):
+            ratios = {task: il["mean"][task]["BC (3x512)"][key] / il["mean"][task]["HDC-IL"][key] for task in lidar}
+            result[name] = {"per_task": ratios, "mean": float(np.mean(list(ratios.values())))}
     return result
 
 
@@ -635,18 +642,49 @@ def write_report(parts: dict, out: Path) -> Path:
             "| measure (one thread) | HDC | DNN (3x512) | HDC speed-up | paper |",
             "|---|---|---|---|---|",
         ]
+        if "il_learn_ratio" in efficiency:
+            text.append(
+                f"| IL, whole `learn()`, encoding included (BC / HDC-IL, mean over the LiDAR tasks) | | | "
+                f"{efficiency['il_learn_ratio']['mean']:.1f}x | 14.2x |"
+            )
         if "il_time_ratio" in efficiency:
             text.append(
-                f"| IL training time to final validation accuracy, encoding included (mean over tasks) | | | "
+                f"| IL, time to the final validation accuracy (mean over the LiDAR tasks) | | | "
                 f"{efficiency['il_time_ratio']['mean']:.1f}x | 14.2x |"
             )
         text += [
             f"| RL minibatch update (batch 64) | {step['hdcq_ms']:.2f} ms | {step['dqn_3x512_ms']:.2f} ms | "
             f"{step['speedup_vs_3x512']:.1f}x | 5.3x |",
-            f"| decision latency per LiDAR scan | {latency['hdc_streaming_us']:.0f} us | "
+            f"| decision per LiDAR scan: numpy runtime vs SB3's q_net in torch | {latency['hdc_streaming_us']:.0f} us | "
             f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio']:.1f}x | 14.2x |",
-            "",
         ]
+        if "mlp_3x512_numpy_us" in latency:
+            text += [
+                f"| decision: numpy runtime vs the same MLP in numpy | {latency['hdc_streaming_us']:.0f} us | "
+                f"{latency['mlp_3x512_numpy_us']:.0f} us | {latency['ratio_numpy_mlp']:.1f}x | |",
+                f"| decision: torch streaming actor vs q_net in torch | {latency['hdc_torch_streaming_us']:.0f} us | "
+                f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio_torch_hdc']:.1f}x | |",
+                f"| decision: numpy runtime, encoder option `pivot_structure='permuted'` | "
+                f"{latency['hdc_permuted_pivots_us']:.0f} us | {latency['mlp_3x512_forward_us']:.0f} us | "
+                f"{latency['ratio_permuted_pivots']:.1f}x | |",
+            ]
+        text.append("")
+        if "busy_machine" in efficiency:
+            busy = efficiency["busy_machine"]
+            ours, default = busy["n_threads_1"], busy["torch_default"]
+            text += [
+                f"- On a busy machine (one other CPU-bound process on the {busy['cpus']} cores), HDCQ on `LidarEnv` keeps "
+                f"{ours['busy_over_idle']:.0%} of its idle speed ({ours['busy_steps_per_s']:.0f} against "
+                f"{ours['idle_steps_per_s']:.0f} steps/s) with its default `n_threads=1`; with torch's "
+                f"{busy['torch_default_threads']} threads it keeps {default['busy_over_idle']:.0%} (target: within 25%).",
+            ]
+        if "env_speed" in efficiency:
+            speed = efficiency["env_speed"]
+            text += [
+                f"- `LidarNav2-v0` runs {speed['steps_per_s']:.0f} steps/s counting its {speed['resets']} resets "
+                f"({speed['steps_per_s_without_resets']:.0f} without them), random actions, one core (target >= 1500).",
+            ]
+        text.append("")
     if "per" in parts:
         budget = budget_of(parts["per"])
         text += curves_section(

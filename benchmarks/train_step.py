@@ -47,7 +47,7 @@ def measure(batch_size: int = 64, threads: int | None = None, fill: int = FILL) 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--batch-size", type=int, default=64)
-    parser.add_argument("--threads", type=int, default=th.get_num_threads())
+    parser.add_argument("--threads", type=int, default=1, help="torch threads for both (default 1, as the targets are)")
     args = parser.parse_args()
     result = measure(args.batch_size, args.threads)
     hdcq, dqn_paper, dqn_default = result["hdcq_ms"] / 1e3, result["dqn_3x512_ms"] / 1e3, result["dqn_default_64x64_ms"] / 1e3
