@@ -233,13 +233,12 @@ class HDCImitation(PolicyLearner):
             if not bool(missed.any()):
                 continue
             queries, truth, predicted = queries[missed], truth[missed], predicted[missed]
-            step = th.full((len(truth),), self.learning_rate, device=queries.device)
+            # A_true += lr * Q ; A_miss -= lr * Q
             if self.similarity_weighted:
                 cosine = th.nn.functional.cosine_similarity(queries, action_hvs[truth], dim=1)
-                step = step * (1 - cosine)
-            # A_true += lr * Q ; A_miss -= lr * Q
-            action_hvs.index_add_(0, truth, queries * step[:, None])
-            action_hvs.index_add_(0, predicted, -queries * step[:, None])
+                queries = queries * (1 - cosine)[:, None]
+            action_hvs.index_add_(0, truth, queries, alpha=self.learning_rate)
+            action_hvs.index_add_(0, predicted, queries, alpha=-self.learning_rate)
             corrections += len(truth)
         return corrections
 
