@@ -5,9 +5,10 @@ up to float rounding.
 
 The single-scan path is the one a robot runs, so it is written for it:
 
-- the projection uses the pivots cut into their ``kappa`` component intervals, one small
-  matrix-vector product each (``C * D`` multiply-adds, as in
-  :meth:`sb3_hdc.encoders.CircularEncoder.projection`), into preallocated arrays;
+- the pivot weights are window sums of the circular scan (one cumulative sum), and the projection
+  uses the pivots cut into their ``kappa`` component intervals, one small matrix-vector product
+  each (``C * D`` multiply-adds, as in :meth:`sb3_hdc.encoders.CircularEncoder.projection`), with
+  ``bandwidth / max_range`` folded into the stored pivots, into preallocated arrays;
 - the window keeps the count of ``+1`` components of ``E = sum_l rho^l(H_l)`` in a rotating
   frame: a permutation of the whole bundle is a change of offset, not a copy, so a new scan costs
   two slice additions and two slice subtractions of ``D`` booleans;
@@ -69,23 +70,30 @@ class NumpyCircularEncoder:
         # [cuts[k+1], cuts[k]), where pivot j has one weight; block q = kappa-1-k in component order
         cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
         self._intervals = [(cuts[k + 1], cuts[k]) for k in reversed(range(kappa))]
-        self._blocks = [np.ascontiguousarray(pivots[:, lo:hi]) for lo, hi in self._intervals]  # (C, length) each
-        # equal intervals (kappa divides D, as by default): one batched product into the output
-        lengths = {hi - lo for lo, hi in self._intervals}
-        self._stacked = np.stack(self._blocks) if len(lengths) == 1 else None  # (kappa, C, length)
-        self._padded = np.zeros(n_pivots * kappa, dtype=np.float32)
-        self._projection = np.empty(dim, dtype=np.float32)
-        self._permuted = None
+        # the pivots are stored times bandwidth / max_range, so raw ranges project straight to angles
+        factor = np.float32(self.bandwidth / self.max_range)
+        # weight of pivot j in block q: W[j, kappa - 1 - q], read from the flat (C, kappa) weights
+        self._weight_index = (np.arange(n_pivots)[None, :] * kappa + (kappa - 1 - np.arange(kappa))[:, None]).reshape(-1)
+        self._signs: np.ndarray | None = None
         if permuted is not None:
             block, signs, permutations = (np.asarray(a) for a in permuted)
             # row pi_q[j] of block q's weights is s_q[j] W_q[j]: gather each row from its source
             source = np.empty(kappa * n_pivots, dtype=np.int64)
             rows = (np.arange(kappa)[:, None] * n_pivots + permutations.astype(np.int64)).reshape(-1)
             source[rows] = np.arange(kappa * n_pivots)
-            gathered_signs = signs.reshape(-1)[source].astype(np.float32)
-            self._permuted = (np.ascontiguousarray(block, dtype=np.float32), source, gathered_signs)
-            self._blocks, self._stacked = [], None
+            self._weight_index = self._weight_index[source]
+            self._signs = signs.reshape(-1)[source].astype(np.float32).reshape(kappa, n_pivots)
+            self._shared_block = np.ascontiguousarray(block, dtype=np.float32) * factor  # (C, max length)
             self._block_out = np.empty((kappa, block.shape[1]), dtype=np.float32)
+        else:
+            self._blocks = [np.ascontiguousarray(pivots[:, lo:hi]) * factor for lo, hi in self._intervals]  # (C, length)
+        # equal intervals (kappa divides D, as by default): one product straight into the output
+        self._equal = len({hi - lo for lo, hi in self._intervals}) == 1
+        self._stacked = np.stack(self._blocks) if permuted is None and self._equal else None  # (kappa, C, length)
+        # circular window sums of the scan: kappa wrapped beams, then the beams padded to C * kappa
+        self._circular = np.zeros(kappa + n_pivots * kappa)
+        self._cumulative = np.zeros(len(self._circular) + 1)
+        self._angles = np.empty(dim, dtype=np.float32)
 
     @classmethod
     def from_encoder(cls, encoder: Any) -> "NumpyCircularEncoder":
@@ -110,27 +118,28 @@ class NumpyCircularEncoder:
         )
 
     def weights(self, scan: np.ndarray) -> np.ndarray:
-        """``W[j, k]``: weight of pivot ``j`` on the components of interval ``k`` (sums of scaled beams)."""
-        padded = self._padded
-        np.divide(scan, self.max_range, out=padded[: self.n_features], casting="unsafe")
-        prefix = padded.reshape(self.n_pivots, self.kappa).cumsum(axis=1)  # beams lambda <= k of segment j
-        rest = prefix[:, -1:] - prefix  # beams lambda > k of segment j - 1 use pivot j as their next pivot
-        prefix[1:] += rest[:-1]
-        prefix[0] += rest[-1]  # wrap-around: the last segment interpolates to pivot 0
-        return prefix
+        """
+        ``W[j, k]``: weight of pivot ``j`` on the components of interval ``k``, ``(C, kappa)``, in
+        metres: the beams ``lambda <= k`` of segment ``j`` and ``lambda > k`` of segment ``j - 1``
+        (whose next pivot is ``j``; segment ``-1`` is the last, the wrap-around). That is the sum of the
+        ``kappa`` beams ending at beam ``j * kappa + k`` of the circular scan: one cumulative sum.
+        """
+        kappa, circular = self.kappa, self._circular
+        circular[kappa : kappa + self.n_features] = scan
+        circular[:kappa] = circular[-kappa:]
+        np.cumsum(circular, out=self._cumulative[1:])
+        return (self._cumulative[kappa + 1 :] - self._cumulative[1:-kappa]).reshape(self.n_pivots, kappa)
 
-    def projection(self, scan: np.ndarray) -> np.ndarray:
-        """``sum_i (f_i / max_range) B_i``, ``(D,)`` (a view of a buffer reused by the next call)."""
-        per_block = self.weights(scan).T[::-1].copy()  # (kappa, C), in component order
-        out = self._projection
-        if self._permuted is not None:
-            block, source, signs = self._permuted
-            permuted = per_block.reshape(-1)[source]
-            permuted *= signs
-            if block.shape[1] * self.kappa == self.dim:
-                np.matmul(permuted.reshape(self.kappa, -1), block, out=out.reshape(self.kappa, -1))
+    def angles(self, scan: np.ndarray) -> np.ndarray:
+        """``bandwidth * sum_i (f_i / max_range) B_i``, ``(D,)`` (a buffer the next call reuses)."""
+        per_block = self.weights(scan).reshape(-1)[self._weight_index].astype(np.float32).reshape(self.kappa, -1)
+        out = self._angles
+        if self._signs is not None:  # permuted pivots: one product with the shared block
+            per_block *= self._signs
+            if self._equal:
+                np.matmul(per_block, self._shared_block, out=out.reshape(self.kappa, -1))
                 return out
-            np.matmul(permuted.reshape(self.kappa, -1), block, out=self._block_out)
+            np.matmul(per_block, self._shared_block, out=self._block_out)
             for q, (lo, hi) in enumerate(self._intervals):
                 out[lo:hi] = self._block_out[q, : hi - lo]
             return out
@@ -140,6 +149,10 @@ class NumpyCircularEncoder:
         for weights, (lo, hi), block in zip(per_block, self._intervals, self._blocks):
             np.matmul(weights, block, out=out[lo:hi])
         return out
+
+    def projection(self, scan: np.ndarray) -> np.ndarray:
+        """``sum_i (f_i / max_range) B_i``, ``(D,)``, as :meth:`sb3_hdc.encoders.CircularEncoder.projection` (a copy)."""
+        return self.angles(scan) / np.float32(self.bandwidth)
 
     def encode(self, scan: np.ndarray) -> np.ndarray:
         """
@@ -153,8 +166,7 @@ class NumpyCircularEncoder:
             raise ValueError(f"Expected one scan of {self.n_features} ranges, got shape {scan.shape}")
         if not np.isfinite(scan).all():
             raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
-        angle = self.projection(scan)
-        angle *= self.bandwidth
+        angle = self.angles(scan)
         angle += self.phase
         return np.cos(angle, out=angle) >= 0
 
