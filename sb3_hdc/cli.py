@@ -293,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument(
         "--seeds", type=_seeds, default=(100,), help="comma-separated, e.g. 100,101,102 (0 and 1 were tuning seeds)"
     )
-    comp.add_argument("--variants", default="HDCQ,DQN", help="from HDCQ, HDCQ-uniform, DQN")
+    comp.add_argument("--variants", default="HDCQ,DQN", help="from HDCQ, HDCQ-uniform, HDCQ-permuted, DQN")
     comp.add_argument("--eval-freq", type=int, default=4000)
     comp.add_argument("--eval-episodes", type=int, default=10, help="deterministic episodes per evaluation")
     comp.add_argument("--log-dir", default="runs/compare", help="tensorboard folder (runs go to LOG_DIR/ENV)")

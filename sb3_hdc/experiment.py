@@ -47,6 +47,8 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"hdcq": HDCQ, "dqn": DQN}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "HDCQ": ("hdcq", {}),
     "HDCQ-uniform": ("hdcq", {"replay_buffer_class": HDCReplayBuffer}),  # no prioritized replay (paper Fig. 6)
+    # the circular encoder's pivots drawn as one shared block with signed permutations (encoder option)
+    "HDCQ-permuted": ("hdcq", {"encoder_kwargs": {"pivot_structure": "permuted"}}),
     "DQN": ("dqn", {}),
 }
 
@@ -163,7 +165,8 @@ def make_model(
     """
     A model of one of :data:`VARIANTS` with its zoo-config hyperparameters for the env.
 
-    :param variant: ``"HDCQ"``, ``"HDCQ-uniform"`` or ``"DQN"``
+    :param variant: ``"HDCQ"``, ``"HDCQ-uniform"``, ``"HDCQ-permuted"`` or ``"DQN"`` (a variant's
+        ``encoder_kwargs`` are merged into the config's ``policy_kwargs``)
     :param env: env id (the config's ``env_wrapper``, if any, is applied: :func:`make_training_env`),
         or an env, used as given (its spec id picks the config entry)
     :param overrides: constructor arguments that replace the config's
@@ -173,7 +176,13 @@ def make_model(
     algo, extra = VARIANTS[variant]
     env_id = env if isinstance(env, str) else env.spec.id if env.spec else ""
     _, policy, hyperparameters = load_hyperparameters(algo, env_id)
+    extra = dict(extra)
+    encoder_kwargs = extra.pop("encoder_kwargs", None)
     hyperparameters.update(extra)
+    if encoder_kwargs:
+        policy_kwargs = dict(hyperparameters.get("policy_kwargs") or {})
+        policy_kwargs["encoder_kwargs"] = {**policy_kwargs.get("encoder_kwargs", {}), **encoder_kwargs}
+        hyperparameters["policy_kwargs"] = policy_kwargs
     hyperparameters.update(overrides)
     policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
     if isinstance(env, str):

@@ -192,3 +192,15 @@ def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):
     run = tmp_path / "hdcq" / "LidarNav1-v0_1"
     assert (run / "LidarNav1-v0.zip").exists()
     assert "envs.shaping.ProgressShaping" in (run / "LidarNav1-v0" / "config.yml").read_text()
+
+
+def test_permuted_variant_merges_its_encoder_option_into_the_config():
+    from sb3_hdc.experiment import load_hyperparameters, make_model
+
+    _, _, config = load_hyperparameters("hdcq", "LidarTrack-v0")
+    model = make_model("HDCQ-permuted", "LidarTrack-v0", seed=0, buffer_size=100)
+    encoder = model.policy.encoder
+    assert encoder.pivot_structure == "permuted"
+    configured = config.get("policy_kwargs", {}).get("encoder_kwargs", {})
+    assert all(getattr(encoder, key) == value for key, value in configured.items())  # the config's own settings stay
+    assert make_model("HDCQ", "LidarTrack-v0", seed=0, buffer_size=100).policy.encoder.pivot_structure == "dense"
