@@ -33,6 +33,7 @@ from pathlib import Path
 import busy_machine as busy_bench
 import env_speed as env_speed_bench
 import imitation as il_bench
+import imitation_speed as il_speed_bench
 import latency as latency_bench
 import matplotlib
 import numpy as np
@@ -95,6 +96,9 @@ BUDGETS = {
         train_step_fill=500,
         busy_steps=200,
         env_speed_steps=200,
+        il_speed_tasks=["LidarNav2-v0"],
+        il_speed_episodes={"LidarNav2-v0": 1},
+        il_speed_rounds=1,
     ),
     "short": dict(
         seeds=5,
@@ -129,6 +133,9 @@ BUDGETS = {
         train_step_fill=train_step_bench.FILL,
         busy_steps=3_000,
         env_speed_steps=3_000,
+        il_speed_tasks=None,
+        il_speed_episodes=None,
+        il_speed_rounds=2,
     ),
 }
 BUDGETS["full"] = {
@@ -276,6 +283,7 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
         "train_step": train_step_bench.measure(64, threads=1, fill=budget["train_step_fill"]),
         "latency": latency_bench.measure(budget["latency_repeats"]),
         "busy_machine": busy_bench.measure(budget["busy_steps"]),
+        "il_speed": il_speed_bench.measure(budget["il_speed_tasks"], budget["il_speed_episodes"], budget["il_speed_rounds"]),
     }
     with_resets, without_resets, resets = env_speed_bench.steps_per_second("LidarNav2-v0", budget["env_speed_steps"], "numpy")
     result["env_speed"] = {"steps_per_s": with_resets, "steps_per_s_without_resets": without_resets, "resets": resets}
@@ -485,7 +493,11 @@ def curves_section(
 
 def fig_efficiency(efficiency: dict, figures: Path) -> None:
     labels, ours, paper = [], [], []
-    if "il_time_ratio" in efficiency:
+    if "il_speed" in efficiency:
+        labels.append("IL learn(), encoding incl.\n(BC / HDC-IL)")
+        ours.append(efficiency["il_speed"]["learn_ratio_mean"])
+        paper.append(14.2)
+    elif "il_time_ratio" in efficiency:
         labels.append("IL training time\n(BC / HDC-IL)")
         ours.append(efficiency["il_time_ratio"]["mean"])
         paper.append(14.2)
@@ -657,15 +669,19 @@ def write_report(parts: dict, out: Path) -> Path:
             "| measure (one thread) | HDC | DNN (3x512) | HDC speed-up | paper |",
             "|---|---|---|---|---|",
         ]
+        if "il_speed" in efficiency:
+            speed = efficiency["il_speed"]
+            hdc = np.mean([r["hdc_learn_s"] for r in speed["per_task"].values()])
+            bc = np.mean([r["bc_learn_s"] for r in speed["per_task"].values()])
+            text += [
+                f"| IL, whole `learn()`, encoding included (`imitation_speed.py`, mean over {len(speed['per_task'])} "
+                f"LiDAR tasks) | {hdc:.1f} s | {bc:.1f} s | {speed['learn_ratio_mean']:.1f}x | 14.2x |",
+                f"| IL, time to the final validation accuracy (same runs) | | | {speed['to_final_ratio_mean']:.1f}x | 14.2x |",
+            ]
         if "il_learn_ratio" in efficiency:
             text.append(
-                f"| IL, whole `learn()`, encoding included (BC / HDC-IL, mean over the LiDAR tasks) | | | "
+                f"| IL, whole `learn()`, from the imitation part's runs (two at a time; mean over the LiDAR tasks) | | | "
                 f"{efficiency['il_learn_ratio']['mean']:.1f}x | 14.2x |"
-            )
-        if "il_time_ratio" in efficiency:
-            text.append(
-                f"| IL, time to the final validation accuracy (mean over the LiDAR tasks) | | | "
-                f"{efficiency['il_time_ratio']['mean']:.1f}x | 14.2x |"
             )
         text += [
             f"| RL minibatch update (batch 64) | {step['hdcq_ms']:.2f} ms | {step['dqn_3x512_ms']:.2f} ms | "

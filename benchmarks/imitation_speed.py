@@ -1,0 +1,89 @@
+"""
+Imitation training time, one thread: HDCImitation's whole ``learn()`` (encoding included) against
+BehaviorCloning's ``learn()`` (the paper's 3x512 MLP) on the same demonstrations of each LiDAR task
+(the imitation report's training episodes of seed 100), and the time each takes to reach its final
+validation accuracy. The two learners alternate, round by round, and each keeps its best round, so
+a machine's drift affects both alike (target: BC / HDC-IL >= 14.2x, mean over the tasks).
+
+    python benchmarks/imitation_speed.py [--rounds 2]
+"""
+
+import argparse
+import time
+
+import numpy as np
+import torch as th
+from common import save_result
+from imitation import LIDAR, TASKS, seeds_for
+
+from envs import demonstrations
+from sb3_hdc import BehaviorCloning, HDCImitation
+
+SEED = 100
+
+
+def time_learners(task: str, data: dict, rounds: int) -> dict:
+    """Best-round seconds of each learner's learn() and of its time to the final validation accuracy."""
+    best = {"HDC-IL": (np.inf, np.inf), "BC": (np.inf, np.inf)}
+    for _ in range(rounds):
+        start = time.perf_counter()
+        hdc = HDCImitation(task, seed=SEED).learn(data)
+        hdc_seconds = time.perf_counter() - start
+        hdc_final = max(hdc.history, key=lambda r: r["val_accuracy"])["seconds"]
+        start = time.perf_counter()
+        bc = BehaviorCloning(task, seed=SEED, negative_action=0).learn(data)
+        bc_seconds = time.perf_counter() - start
+        bc_final = bc.history[bc.best_epoch - 1]["seconds"]
+        best["HDC-IL"] = tuple(map(min, best["HDC-IL"], (hdc_seconds, hdc_final)))
+        best["BC"] = tuple(map(min, best["BC"], (bc_seconds, bc_final)))
+    return {
+        "samples": int(len(data["actions"])),
+        "hdc_learn_s": best["HDC-IL"][0],
+        "bc_learn_s": best["BC"][0],
+        "hdc_to_final_s": best["HDC-IL"][1],
+        "bc_to_final_s": best["BC"][1],
+        "learn_ratio": best["BC"][0] / best["HDC-IL"][0],
+        "to_final_ratio": best["BC"][1] / best["HDC-IL"][1],
+    }
+
+
+def measure(tasks: list[str] | None = None, episodes: dict[str, int] | None = None, rounds: int = 2) -> dict:
+    previous = th.get_num_threads()
+    th.set_num_threads(1)  # BehaviorCloning runs on torch's setting; HDCImitation on its n_threads=1
+    try:
+        per_task = {}
+        for task in tasks or LIDAR:
+            data = demonstrations.record(task, (episodes or TASKS)[task], seed=seeds_for(SEED)["train"])
+            per_task[task] = time_learners(task, data, rounds)
+    finally:
+        th.set_num_threads(previous)
+    return {
+        "threads": 1,
+        "rounds": rounds,
+        "per_task": per_task,
+        "learn_ratio_mean": float(np.mean([r["learn_ratio"] for r in per_task.values()])),
+        "to_final_ratio_mean": float(np.mean([r["to_final_ratio"] for r in per_task.values()])),
+        "target": 14.2,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--rounds", type=int, default=2)
+    args = parser.parse_args()
+    result = measure(rounds=args.rounds)
+    print(f"imitation learn() time, 1 thread, best of {args.rounds} alternating rounds, training episodes of seed {SEED}")
+    for task, r in result["per_task"].items():
+        print(
+            f"  {task:14} {r['samples']:5d} samples: HDC-IL {r['hdc_learn_s']:5.1f} s, BC {r['bc_learn_s']:5.1f} s "
+            f"-> {r['learn_ratio']:.1f}x; to final validation accuracy {r['hdc_to_final_s']:.1f} s vs "
+            f"{r['bc_to_final_s']:.1f} s -> {r['to_final_ratio']:.1f}x"
+        )
+    verdict = "met" if result["learn_ratio_mean"] >= 14.2 else "MISSED"
+    print(f"  mean BC / HDC-IL, whole learn(): {result['learn_ratio_mean']:.1f}x (target >= 14.2x: {verdict})")
+    print(f"  mean BC / HDC-IL, to final validation accuracy: {result['to_final_ratio_mean']:.1f}x")
+    print(f"  written to {save_result('imitation_speed', result)}")
+
+
+if __name__ == "__main__":
+    main()
