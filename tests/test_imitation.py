@@ -293,3 +293,24 @@ def test_single_pass_hdc_learns_a_toy_problem():
     for action in (0, 1):
         bundle = encodings[th.as_tensor(labels[train] == action)].sum(dim=0)
         assert th.allclose(single.policy.action_hypervectors[action], bundle / bundle.norm(), atol=1e-5)
+
+
+def test_hdc_imitation_learns_on_its_threads_and_restores_the_callers(avoid_demos, monkeypatch):
+    seen = []
+    original = HDCImitation._retrain
+
+    def spy(self, *args, **kwargs):
+        seen.append(th.get_num_threads())
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(HDCImitation, "_retrain", spy)
+    callers = th.get_num_threads()
+    th.set_num_threads(3)
+    try:
+        model = _small_il().learn(avoid_demos, epochs=2)
+        assert seen == [1, 1] and th.get_num_threads() == 3
+        model.predict(demonstrations.load(avoid_demos)["observations"][:2])
+        assert th.get_num_threads() == 3
+        assert _small_il(n_threads=None).n_threads is None
+    finally:
+        th.set_num_threads(callers)
