@@ -706,8 +706,9 @@ def write_report(parts: dict, out: Path) -> Path:
             text += [
                 f"- On a busy machine (one other CPU-bound process on the {busy['cpus']} cores), HDCQ on `LidarEnv` keeps "
                 f"{ours['busy_over_idle']:.0%} of its idle speed ({ours['busy_steps_per_s']:.0f} against "
-                f"{ours['idle_steps_per_s']:.0f} steps/s) with its default `n_threads=1`; with torch's "
-                f"{busy['torch_default_threads']} threads it keeps {default['busy_over_idle']:.0%} (target: within 25%).",
+                f"{ours['idle_steps_per_s']:.0f} steps/s) with its default `n_threads=1`; with "
+                f"{busy['torch_default_threads']} threads (one per CPU, torch's default) it keeps "
+                f"{default['busy_over_idle']:.0%} (target: within 25%).",
             ]
         if "env_speed" in efficiency:
             speed = efficiency["env_speed"]
