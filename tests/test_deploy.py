@@ -71,6 +71,19 @@ def test_numpy_actor_refuses_bad_input():
         NumpyStreamingActor.from_policy(rff.policy)
 
 
+def test_the_lidar_adapters_need_numpy_only():
+    blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "sb3_hdc")
+    code = (
+        "import sys, importlib.util\n"
+        f"for name in {blocked!r}: sys.modules[name] = None\n"
+        f"spec = importlib.util.spec_from_file_location('lidar', {str(RUNTIME.parent / 'lidar.py')!r})\n"
+        "lidar = importlib.util.module_from_spec(spec); spec.loader.exec_module(lidar)\n"
+        "print(lidar.from_rplidar([(15, 10.0, 1500.0), (15, 200.0, 900.0)]).shape)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+
+
 def test_the_runtime_needs_numpy_only():
     blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "sb3_hdc")
     code = (
