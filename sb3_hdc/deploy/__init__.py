@@ -5,6 +5,7 @@ Importing this package imports numpy and nothing else of the training stack (no 
 stable-baselines3, gymnasium or pymunk), so it runs where only numpy is installed.
 """
 
+from sb3_hdc.deploy.controller import HDCController, export
 from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor
 
-__all__ = ["NumpyCircularEncoder", "NumpyStreamingActor"]
+__all__ = ["HDCController", "NumpyCircularEncoder", "NumpyStreamingActor", "export"]

@@ -1,0 +1,223 @@
+"""
+A trained HDC policy as one file that a robot loads with numpy alone, and the controller that acts on it.
+
+The file (``.hdc``) is a numpy ``.npz`` read with ``allow_pickle=False``: a JSON header (format
+version, encoder settings, ``F``, ``L``, ``D``, ``kappa``, max range, action count and names), the
+arrays (pivots or the permuted structure, phase, action hypervectors) and a SHA-256 checksum of the
+header and the arrays, so a truncated or edited file is refused.
+"""
+
+import hashlib
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor, _as_array
+
+FORMAT, VERSION = "sb3-hdc-controller", 1
+#: the robot's action names (envs.robot.ACTION_NAMES, repeated here: the runtime does not import the simulator)
+ROBOT_ACTIONS = (
+    "stop",
+    "forward",
+    "forward-left",
+    "left",
+    "backward-left",
+    "backward",
+    "backward-right",
+    "right",
+    "forward-right",
+)
+
+
+def _checksum(header: bytes, arrays: dict[str, np.ndarray]) -> str:
+    digest = hashlib.sha256(header)
+    for name in sorted(arrays):
+        digest.update(name.encode())
+        digest.update(np.ascontiguousarray(arrays[name]).tobytes())
+    return digest.hexdigest()
+
+
+def _write(path: str | Path, header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """Write atomically: a temporary file beside ``path``, then a rename."""
+    header_bytes = json.dumps(header, sort_keys=True).encode()
+    payload = {**arrays, "header": np.frombuffer(header_bytes, dtype=np.uint8)}
+    payload["checksum"] = np.frombuffer(_checksum(header_bytes, arrays).encode(), dtype=np.uint8)
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **payload)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def export(model: Any, path: str | Path) -> Path:
+    """
+    Write a trained ``HDCQ`` or ``HDCImitation`` (circular encoder) as a controller file.
+
+    :param model: the model (its ``policy`` holds the encoder and the action hypervectors)
+    :param path: the file to write (conventionally ``.hdc``)
+    :return: the path
+    """
+    policy = getattr(model, "policy", None)
+    encoder = getattr(policy, "encoder", None)
+    if type(encoder).__name__ != "CircularEncoder":
+        raise ValueError(f"export needs a model with the circular encoder (LiDAR scans); got {type(encoder).__name__}")
+    n_actions = int(policy.action_hypervectors.shape[0])
+    structure = getattr(encoder, "pivot_structure", "dense")
+    header = {
+        "format": FORMAT,
+        "version": VERSION,
+        "encoder": "circular",
+        "n_features": encoder.n_features,
+        "history": encoder.history,
+        "dim": encoder.dim,
+        "kappa": encoder.kappa,
+        "bandwidth": encoder.bandwidth,
+        "max_range": encoder.max_range,
+        "pivot_structure": structure,
+        "n_actions": n_actions,
+        "action_names": list(ROBOT_ACTIONS) if n_actions == len(ROBOT_ACTIONS) else [str(a) for a in range(n_actions)],
+        "correction_rate": float(getattr(model, "learning_rate", 1.0)) if type(model).__name__ == "HDCImitation" else 1.0,
+    }
+    arrays = {"phase": _as_array(encoder.phase), "action_hypervectors": _as_array(policy.action_hypervectors)}
+    if structure == "permuted":
+        arrays.update(
+            pivot_block=_as_array(encoder.pivot_block),
+            pivot_signs=_as_array(encoder.pivot_signs),
+            pivot_permutations=_as_array(encoder.pivot_permutations, np.int64),
+        )
+    else:
+        arrays["pivots"] = _as_array(encoder.pivots)
+    _write(path, header, arrays)
+    return Path(path)
+
+
+class HDCController:
+    """
+    Acts on one scan at a time from a controller file: ``reset()`` at the start of an episode, then
+    ``act(ranges)`` with each newest scan (``F`` ranges in metres, beam 0 ahead, counter-clockwise).
+    The first scan after ``reset()`` fills the temporal window (as the simulated envs repeat it), so
+    every decision costs one scan encoding plus ``O(D)``. Ties go to the lowest action index, as
+    torch's and numpy's argmax do.
+
+    :param header: the file's header
+    :param arrays: the file's arrays
+    """
+
+    def __init__(self, header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        self.header = dict(header)
+        self.n_features, self.history, self.n_actions = header["n_features"], header["history"], header["n_actions"]
+        self.correction_rate = float(header.get("correction_rate", 1.0))
+        permuted = None
+        if header["pivot_structure"] == "permuted":
+            permuted = (arrays["pivot_block"], arrays["pivot_signs"], arrays["pivot_permutations"])
+            pivots = np.empty((arrays["pivot_block"].shape[0], header["dim"]), dtype=np.float32)
+        else:
+            pivots = arrays["pivots"]
+        encoder = NumpyCircularEncoder(
+            pivots, arrays["phase"], header["n_features"], header["kappa"], header["bandwidth"], header["max_range"], permuted
+        )
+        self._arrays = dict(arrays)
+        self.action_hypervectors = np.array(arrays["action_hypervectors"], dtype=np.float32)
+        self.actor = NumpyStreamingActor(encoder, self.action_hypervectors, self.history)
+        self._started = False
+        self._last_action: int | None = None
+
+    @classmethod
+    def load(cls, path: str | Path) -> "HDCController":
+        """Load a controller file; refuses another format or version, and a truncated or edited file."""
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {name: data[name] for name in data.files}
+        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as error:
+            raise ValueError(f"{path} is not a readable controller file (truncated or not one): {error}") from error
+        if "header" not in arrays or "checksum" not in arrays:
+            raise ValueError(f"{path} is not a controller file: no header or checksum")
+        header_bytes, checksum = arrays.pop("header").tobytes(), arrays.pop("checksum").tobytes().decode()
+        header = json.loads(header_bytes)
+        if header.get("format") != FORMAT or header.get("version") != VERSION:
+            raise ValueError(
+                f"{path} is format {header.get('format')!r} version {header.get('version')!r}; "
+                f"this runtime reads {FORMAT!r} version {VERSION}"
+            )
+        if _checksum(header_bytes, arrays) != checksum:
+            raise ValueError(f"{path} fails its checksum: the file was changed or damaged after export")
+        return cls(header, arrays)
+
+    def reset(self) -> None:
+        """Start an episode: the next scan fills the temporal window."""
+        self._started = False
+        self._last_action = None
+
+    def _check(self, ranges: np.ndarray) -> np.ndarray:
+        ranges = np.asarray(ranges, dtype=np.float32)
+        if ranges.shape != (self.n_features,):
+            raise ValueError(f"act expects {self.n_features} ranges (this controller's F), got shape {ranges.shape}")
+        if not np.isfinite(ranges).all():
+            raise ValueError("The scan has NaN or inf: pass it through sb3_hdc.deploy.lidar (missing -> max range)")
+        if (ranges < 0).any():
+            raise ValueError(f"The scan has negative ranges (min {ranges.min()}); ranges are metres >= 0")
+        return ranges
+
+    def act(self, ranges: np.ndarray) -> int:
+        """The action for the newest scan."""
+        ranges = self._check(ranges)
+        if not self._started:
+            action = self.actor.reset(np.repeat(ranges[None], self.history, axis=0))
+            self._started = True
+        else:
+            action = self.actor.act(ranges)
+        self._last_action = int(action)
+        return self._last_action
+
+    def scores(self) -> np.ndarray:
+        """The last decision's similarities to each action hypervector."""
+        return self.actor.scores()
+
+    def encoding(self) -> np.ndarray:
+        """The last decision's encoding ``E`` (scaled as the torch model's), ``(D,)``."""
+        actor = self.actor
+        stored = 2.0 * actor._count - self.history  # component d of E is stored at (d - t) mod D
+        return np.roll(stored, actor._time % actor.dim) * actor._scale
+
+    def correct(self, action: int) -> None:
+        """
+        An operator's correction of the last decision (HDC-IL's update): ``A_true += lr E`` and, if the
+        controller had chosen another action, ``A_chosen -= lr E``. One ``D``-vector update.
+
+        :param action: the right action for the last scan
+        """
+        if self._last_action is None:
+            raise RuntimeError("correct(action) needs a decision to correct: call act(ranges) first")
+        if not (isinstance(action, (int, np.integer)) and 0 <= int(action) < self.n_actions):
+            raise ValueError(f"action must be an integer in [0, {self.n_actions - 1}], got {action!r}")
+        step = self.correction_rate * self.encoding().astype(np.float32)
+        self._update(int(action), step)
+        if self._last_action != int(action):
+            self._update(self._last_action, -step)
+
+    def _update(self, action: int, step: np.ndarray) -> None:
+        self.action_hypervectors[action] += step
+        actor = self.actor
+        actor._twice[action, : actor.dim] = self.action_hypervectors[action]
+        actor._twice[action, actor.dim :] = self.action_hypervectors[action]
+        actor._offset_term[action] = self.history * self.action_hypervectors[action].sum()
+
+    def save(self, path: str | Path) -> Path:
+        """Write the controller (with its corrections) as a controller file."""
+        arrays = {**self._arrays, "action_hypervectors": self.action_hypervectors.copy()}
+        _write(path, self.header, arrays)
+        return Path(path)
+
+
+def file_bytes(path: str | Path) -> int:
+    """Size of a controller file in bytes."""
+    return Path(path).stat().st_size
