@@ -8,6 +8,8 @@ The ``sb3-hdc`` command: the everyday jobs.
     sb3-hdc evaluate runs/train/hdcq_LidarNav2-v0.zip --gif nav2.gif
     sb3-hdc compare LidarEnv                                # HDCQ vs DQN, one tensorboard folder, PNG, table
     sb3-hdc bench latency                                   # a script of benchmarks/ (``list``: all of them)
+    sb3-hdc export runs/train/hdcq_LidarEnv.zip policy.hdc  # a controller file for the robot (numpy only)
+    sb3-hdc drive policy.hdc --replay scans.csv             # replay a recorded scan log through the controller
 
 ``python -m sb3_hdc.zoo`` is rl-zoo3's own command line with HDCQ registered.
 """
@@ -255,6 +257,60 @@ def _bench(args: argparse.Namespace, rest: list[str]) -> None:
     runpy.run_path(str(folder / f"{args.name}.py"), run_name="__main__")
 
 
+def _export(args: argparse.Namespace) -> None:
+    from sb3_hdc.deploy import export
+
+    model = load_model(args.model)
+    path = export(model, args.out)
+    print(f"exported {type(model).__name__} from {args.model} -> {path} ({path.stat().st_size:,} bytes)")
+
+
+def replay_scans(path: str, n_beams: int, max_range: float) -> list[np.ndarray]:
+    """
+    The scans of a recorded log: an ``.npz`` with ``ranges`` ``(T, F)`` in metres, or a CSV of rplidar
+    measurements with the columns ``scan, quality, angle, distance`` (one row per point; degrees,
+    millimetres; a header row is skipped), turned into ranges by :func:`sb3_hdc.deploy.lidar.from_rplidar`.
+    """
+    from sb3_hdc.deploy.lidar import from_rplidar
+
+    if not Path(path).exists():
+        raise FileNotFoundError(f"No scan log {path}")
+    if path.endswith(".npz"):
+        with np.load(path, allow_pickle=False) as data:
+            if "ranges" not in data.files:
+                raise ValueError(f"{path} has no 'ranges' array (found {data.files})")
+            return list(np.asarray(data["ranges"], dtype=np.float32))
+    rows = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=np.float64, ndmin=2)
+    if rows.shape[1] != 4:
+        raise ValueError(f"{path}: expected the columns scan, quality, angle, distance; got {rows.shape[1]} columns")
+    return [
+        from_rplidar(rows[rows[:, 0] == index][:, 1:], n_beams=n_beams, max_range=max_range) for index in np.unique(rows[:, 0])
+    ]
+
+
+def _drive(args: argparse.Namespace) -> None:
+    import time
+
+    from sb3_hdc.deploy import HDCController
+
+    controller = HDCController.load(args.controller)
+    scans = replay_scans(args.replay, controller.n_features, controller.header["max_range"])
+    names = controller.header["action_names"]
+    controller.reset()
+    seconds, actions = [], []
+    for i, ranges in enumerate(scans):
+        start = time.perf_counter()
+        action = controller.act(ranges)
+        seconds.append(time.perf_counter() - start)
+        actions.append(action)
+        print(f"scan {i:5d}: action {action} ({names[action]}), decision {seconds[-1] * 1e6:.0f} us")
+    counts = np.bincount(actions, minlength=controller.n_actions)
+    print(
+        f"{len(scans)} scans: decision median {np.median(seconds) * 1e6:.0f} us, max {max(seconds) * 1e6:.0f} us; "
+        "actions " + ", ".join(f"{names[a]} {c}" for a, c in enumerate(counts) if c)
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sb3-hdc", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -300,6 +356,14 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--out", default="runs/compare", help="where compare_ENV.png and .md go")
     comp.add_argument("--no-progress-bar", action="store_true")
 
+    exp = commands.add_parser("export", help="write a trained HDCQ or HDCImitation as a controller file (numpy only)")
+    exp.add_argument("model", help="a .zip saved by HDCQ or HDCImitation (circular encoder)")
+    exp.add_argument("out", help="the controller file to write, e.g. policy.hdc")
+
+    drive = commands.add_parser("drive", help="run a controller file on a recorded scan log")
+    drive.add_argument("controller", help="a file written by sb3-hdc export")
+    drive.add_argument("--replay", required=True, help="a .npz with 'ranges' (T, F) or a CSV: scan,quality,angle,distance")
+
     bench = commands.add_parser("bench", help="run a script of benchmarks/ (e.g. latency, report); 'list' shows them")
     bench.add_argument("name")
     return parser
@@ -314,7 +378,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.command == "bench":
         _bench(args, rest)
         return
-    {"train": _train, "imitate": _imitate, "evaluate": _evaluate, "compare": _compare}[args.command](args)
+    commands = {"train": _train, "imitate": _imitate, "evaluate": _evaluate, "compare": _compare}
+    commands.update(export=_export, drive=_drive)
+    commands[args.command](args)
 
 
 if __name__ == "__main__":

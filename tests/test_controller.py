@@ -87,3 +87,29 @@ def test_corrections_from_the_expert_raise_accuracy_and_are_saved(tmp_path):
     assert after > before + 0.2
     saved = HDCController.load(controller.save(tmp_path / "corrected.hdc"))
     assert np.array_equal(saved.action_hypervectors, controller.action_hypervectors)
+
+
+def test_export_and_drive_commands_replay_npz_and_rplidar_csv_logs(tmp_path, capsys):
+    from sb3_hdc.cli import main
+
+    model = small_model("LidarAvoid-v0")
+    model.save(tmp_path / "model.zip")
+    main(["export", str(tmp_path / "model.zip"), str(tmp_path / "c.hdc")])
+    env = model.get_env().envs[0]
+    obs, _ = env.reset(seed=0)
+    scans = [obs[0]] + [env.step(1)[0][0] for _ in range(4)]
+    np.savez(tmp_path / "log.npz", ranges=np.stack(scans))
+    main(["drive", str(tmp_path / "c.hdc"), "--replay", str(tmp_path / "log.npz")])
+    out = capsys.readouterr().out
+    controller = HDCController.load(tmp_path / "c.hdc")
+    controller.reset()
+    expected = [controller.act(scan) for scan in scans]
+    assert [int(line.split("action ")[1].split()[0]) for line in out.splitlines() if line.startswith("scan")] == expected
+    assert "5 scans" in out
+    # the same scans as rplidar points: clockwise degrees, millimetres, one row per point
+    rows = ["scan,quality,angle,distance"]
+    for index, scan in enumerate(scans):
+        rows += [f"{index},15,{(-i * 0.5) % 360},{r * 1000:.3f}" for i, r in enumerate(scan)]
+    (tmp_path / "log.csv").write_text("\n".join(rows))
+    main(["drive", str(tmp_path / "c.hdc"), "--replay", str(tmp_path / "log.csv")])
+    assert "5 scans" in capsys.readouterr().out
