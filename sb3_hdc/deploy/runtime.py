@@ -90,6 +90,8 @@ class NumpyCircularEncoder:
         # equal intervals (kappa divides D, as by default): one product straight into the output
         self._equal = len({hi - lo for lo, hi in self._intervals}) == 1
         self._stacked = np.stack(self._blocks) if permuted is None and self._equal else None  # (kappa, C, length)
+        if self._stacked is not None:
+            self._blocks = list(self._stacked)  # views: the pivots are held once
         # circular window sums of the scan: kappa wrapped beams, then the beams padded to C * kappa
         self._circular = np.zeros(kappa + n_pivots * kappa)
         self._cumulative = np.zeros(len(self._circular) + 1)

@@ -1,0 +1,96 @@
+"""
+The robot's controller file, loaded: decision latency per scan against the 3x512 MLP in torch and in
+numpy (one thread, alternating rounds, best round each), the file's size, its load time and the
+memory a loaded controller holds (``tracemalloc``, which numpy reports its allocations to).
+Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and the
+``pivot_structure="permuted"`` option beside it.
+
+    python benchmarks/controller.py [--repeats 500]
+"""
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads its BLAS
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import tracemalloc  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import torch as th  # noqa: E402
+from common import DIM, lidar_env, save_result  # noqa: E402
+from latency import best_of_alternating_rounds, numpy_mlp  # noqa: E402
+from stable_baselines3 import DQN  # noqa: E402
+
+from sb3_hdc import HDCQ  # noqa: E402
+from sb3_hdc.deploy import HDCController, export  # noqa: E402
+
+
+def measure(repeats: int = 500) -> dict:
+    previous = th.get_num_threads()
+    th.set_num_threads(1)
+    env = lidar_env()
+    obs, _ = env.reset(seed=0)
+    scans = [env.step(a)[0][0] for a in np.random.default_rng(0).integers(0, 9, 64)]
+    result: dict = {"threads": 1, "dim": DIM}
+    contenders = {}
+    with tempfile.TemporaryDirectory() as folder:
+        for structure in ("dense", "permuted"):
+            model = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=DIM, encoder_kwargs=dict(pivot_structure=structure)), seed=0)
+            model.policy.action_hypervectors.normal_()
+            path = export(model, Path(folder) / f"{structure}.hdc")
+            loads = []
+            for _ in range(5):
+                start = time.perf_counter()
+                controller = HDCController.load(path)
+                loads.append(time.perf_counter() - start)
+            tracemalloc.start()  # numpy reports its allocations to tracemalloc
+            held_controller = HDCController.load(path)
+            held_controller.reset()
+            held_controller.act(obs[0])
+            held = tracemalloc.get_traced_memory()[0]
+            tracemalloc.stop()
+            del held_controller
+            result[structure] = {"file_bytes": path.stat().st_size, "load_s": min(loads), "array_bytes": held}
+            controller.reset()
+            controller.act(obs[0])
+            stream = iter(scans * 10_000)
+            contenders[f"controller_{structure}"] = lambda c=controller, s=stream: c.act(next(s))
+    dqn = DQN("MlpPolicy", env, policy_kwargs=dict(net_arch=[512, 512, 512]), seed=0)
+    q_net, obs_tensor, mlp_in_numpy = dqn.policy.q_net, th.as_tensor(obs)[None], numpy_mlp(dqn.policy.q_net)
+
+    def mlp_torch() -> int:
+        with th.no_grad():
+            return int(q_net(obs_tensor).argmax())
+
+    contenders.update(mlp_torch=mlp_torch, mlp_numpy=lambda: mlp_in_numpy(obs))
+    seconds = best_of_alternating_rounds(contenders, repeats=max(repeats // 5, 1))
+    th.set_num_threads(previous)
+    result["us"] = {name: value * 1e6 for name, value in seconds.items()}
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=500)
+    args = parser.parse_args()
+    r = measure(args.repeats)
+    us = r["us"]
+    print(f"loaded controller, one decision per new scan, 1 thread, D={r['dim']}, L=7, F=720")
+    for structure in ("dense", "permuted"):
+        s = r[structure]
+        print(
+            f"  {structure:8} pivots: {us[f'controller_{structure}']:6.0f} us per decision "
+            f"({us['mlp_torch'] / us[f'controller_{structure}']:.1f}x the torch MLP's, "
+            f"{us['mlp_numpy'] / us[f'controller_{structure}']:.1f}x the numpy MLP's); file {s['file_bytes'] / 1e6:.2f} MB, "
+            f"load {s['load_s'] * 1e3:.1f} ms, memory held {s['array_bytes'] / 1e6:.2f} MB"
+        )
+    print(f"  3x512 MLP: torch {us['mlp_torch']:.0f} us, numpy {us['mlp_numpy']:.0f} us")
+    print(f"  written to {save_result('controller', r)}")
+
+
+if __name__ == "__main__":
+    main()
