@@ -6,7 +6,6 @@ from envs import demonstrations
 from envs.robot import ACTION_NAMES
 from sb3_hdc import HDCQ, HDCImitation
 from sb3_hdc.deploy import HDCController, export
-from sb3_hdc.deploy.controller import ROBOT_ACTIONS
 
 TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
 
@@ -42,7 +41,7 @@ def test_file_header_and_refusals(tmp_path):
     path = export(model, tmp_path / "c.hdc")
     controller = HDCController.load(path)
     assert controller.header["n_features"] == 720 and controller.header["history"] == 7
-    assert tuple(controller.header["action_names"]) == ROBOT_ACTIONS == ACTION_NAMES
+    assert tuple(controller.header["action_names"]) == ACTION_NAMES
     data = path.read_bytes()
     (tmp_path / "cut.hdc").write_bytes(data[: len(data) // 2])
     with pytest.raises(ValueError, match="not a readable controller file"):

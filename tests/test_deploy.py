@@ -71,30 +71,32 @@ def test_numpy_actor_refuses_bad_input():
         NumpyStreamingActor.from_policy(rff.policy)
 
 
-def test_the_lidar_adapters_need_numpy_only():
+def run_without_the_training_stack(module: Path, name: str, use: str) -> None:
+    """Load one deploy module by its file in a fresh interpreter where torch, SB3, gymnasium, pymunk and
+    sb3_hdc cannot be imported, then run ``use`` (Python code that uses the module as ``name``)."""
     blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "sb3_hdc")
     code = (
         "import sys, importlib.util\n"
-        f"for name in {blocked!r}: sys.modules[name] = None\n"
-        f"spec = importlib.util.spec_from_file_location('lidar', {str(RUNTIME.parent / 'lidar.py')!r})\n"
-        "lidar = importlib.util.module_from_spec(spec); spec.loader.exec_module(lidar)\n"
-        "print(lidar.from_rplidar([(15, 10.0, 1500.0), (15, 200.0, 900.0)]).shape)\n"
+        f"for blocked_name in {blocked!r}: sys.modules[blocked_name] = None  # importing any of them now fails\n"
+        f"spec = importlib.util.spec_from_file_location({name!r}, {str(module)!r})\n"
+        f"{name} = importlib.util.module_from_spec(spec); spec.loader.exec_module({name})\n"
+        "import numpy as np\n" + use
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
+
+
+def test_the_lidar_adapters_need_numpy_only():
+    run_without_the_training_stack(
+        RUNTIME.parent / "lidar.py", "lidar", "print(lidar.from_rplidar([(15, 10.0, 1500.0), (15, 200.0, 900.0)]).shape)\n"
+    )
 
 
 def test_the_runtime_needs_numpy_only():
-    blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "sb3_hdc")
-    code = (
-        "import sys, importlib.util\n"
-        f"for name in {blocked!r}: sys.modules[name] = None  # importing any of them now fails\n"
-        f"spec = importlib.util.spec_from_file_location('runtime', {str(RUNTIME)!r})\n"
-        "runtime = importlib.util.module_from_spec(spec); spec.loader.exec_module(runtime)\n"
-        "import numpy as np\n"
+    run_without_the_training_stack(
+        RUNTIME,
+        "runtime",
         "enc = runtime.NumpyCircularEncoder(np.ones((8, 80), np.float32), np.zeros(80, np.float32), 72, 9, 1.0, 3.0)\n"
         "actor = runtime.NumpyStreamingActor(enc, np.eye(3, 80, dtype=np.float32), 2)\n"
-        "print(actor.reset(np.ones((2, 72))), actor.act(np.ones(72)))\n"
+        "print(actor.reset(np.ones((2, 72))), actor.act(np.ones(72)))\n",
     )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0, result.stderr

@@ -20,18 +20,6 @@ import numpy as np
 from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor, _as_array
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
-#: the robot's action names (envs.robot.ACTION_NAMES, repeated here: the runtime does not import the simulator)
-ROBOT_ACTIONS = (
-    "stop",
-    "forward",
-    "forward-left",
-    "left",
-    "backward-left",
-    "backward",
-    "backward-right",
-    "right",
-    "forward-right",
-)
 
 
 def _checksum(header: bytes, arrays: dict[str, np.ndarray]) -> str:
@@ -71,6 +59,8 @@ def export(model: Any, path: str | Path) -> Path:
     if type(encoder).__name__ != "CircularEncoder":
         raise ValueError(f"export needs a model with the circular encoder (LiDAR scans); got {type(encoder).__name__}")
     n_actions = int(policy.action_hypervectors.shape[0])
+    from envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names to the robot
+
     structure = getattr(encoder, "pivot_structure", "dense")
     header = {
         "format": FORMAT,
@@ -84,7 +74,7 @@ def export(model: Any, path: str | Path) -> Path:
         "max_range": encoder.max_range,
         "pivot_structure": structure,
         "n_actions": n_actions,
-        "action_names": list(ROBOT_ACTIONS) if n_actions == len(ROBOT_ACTIONS) else [str(a) for a in range(n_actions)],
+        "action_names": list(ACTION_NAMES) if n_actions == len(ACTION_NAMES) else [str(a) for a in range(n_actions)],
         "correction_rate": float(getattr(model, "learning_rate", 1.0)) if type(model).__name__ == "HDCImitation" else 1.0,
     }
     arrays = {"phase": _as_array(encoder.phase), "action_hypervectors": _as_array(policy.action_hypervectors)}
@@ -216,8 +206,3 @@ class HDCController:
         arrays = {**self._arrays, "action_hypervectors": self.action_hypervectors.copy()}
         _write(path, self.header, arrays)
         return Path(path)
-
-
-def file_bytes(path: str | Path) -> int:
-    """Size of a controller file in bytes."""
-    return Path(path).stat().st_size

@@ -148,7 +148,7 @@ def from_laserscan(
         centres = np.arange(n_beams) * resolution
         covered_bins = np.flatnonzero(covered)
         gap = np.abs((centres[:, None] - centres[covered_bins][None, :] + math.pi) % (2 * math.pi) - math.pi).min(axis=1)
-        near = uncovered & (gap <= angle_increment + 1e-9) & np.isfinite(binned[covered]).any()
+        near = uncovered & (gap <= angle_increment + 1e-9)
         has_reading = np.flatnonzero(np.isfinite(binned))
         if len(has_reading) and near.any():
             out[near] = np.interp(np.flatnonzero(near), has_reading, binned[has_reading], period=n_beams)
