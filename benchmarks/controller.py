@@ -19,11 +19,9 @@ import time  # noqa: E402
 import tracemalloc  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
 from common import DIM, lidar_env, save_result  # noqa: E402
-from latency import best_of_alternating_rounds, numpy_mlp  # noqa: E402
-from stable_baselines3 import DQN  # noqa: E402
+from latency import best_of_alternating_rounds, mlp_decisions, recorded_scans  # noqa: E402
 
 from sb3_hdc import HDCQ  # noqa: E402
 from sb3_hdc.deploy import HDCController, export  # noqa: E402
@@ -33,8 +31,7 @@ def measure(repeats: int = 500) -> dict:
     previous = th.get_num_threads()
     th.set_num_threads(1)
     env = lidar_env()
-    obs, _ = env.reset(seed=0)
-    scans = [env.step(a)[0][0] for a in np.random.default_rng(0).integers(0, 9, 64)]
+    obs, scans = recorded_scans(env)
     result: dict = {"threads": 1, "dim": DIM}
     contenders = {}
     with tempfile.TemporaryDirectory() as folder:
@@ -59,14 +56,7 @@ def measure(repeats: int = 500) -> dict:
             controller.act(obs[0])
             stream = iter(scans * 10_000)
             contenders[f"controller_{structure}"] = lambda c=controller, s=stream: c.act(next(s))
-    dqn = DQN("MlpPolicy", env, policy_kwargs=dict(net_arch=[512, 512, 512]), seed=0)
-    q_net, obs_tensor, mlp_in_numpy = dqn.policy.q_net, th.as_tensor(obs)[None], numpy_mlp(dqn.policy.q_net)
-
-    def mlp_torch() -> int:
-        with th.no_grad():
-            return int(q_net(obs_tensor).argmax())
-
-    contenders.update(mlp_torch=mlp_torch, mlp_numpy=lambda: mlp_in_numpy(obs))
+    contenders.update(mlp_decisions(env, obs))
     seconds = best_of_alternating_rounds(contenders, repeats=max(repeats // 5, 1))
     th.set_num_threads(previous)
     result["us"] = {name: value * 1e6 for name, value in seconds.items()}

@@ -59,13 +59,32 @@ def numpy_mlp(q_net: th.nn.Module) -> Callable[[np.ndarray], int]:
     return decide
 
 
+def recorded_scans(env: object, n: int = 64) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The first observation of a seeded episode and the newest scans of ``n`` random steps after it."""
+    obs, _ = env.reset(seed=0)
+    return obs, [env.step(a)[0][0] for a in np.random.default_rng(0).integers(0, 9, n)]
+
+
+def mlp_decisions(env: object, obs: np.ndarray) -> dict[str, Callable[[], int]]:
+    """SB3 DQN's 3x512 ``q_net`` forward + argmax on ``obs`` in torch (batch 1), and the same MLP in numpy."""
+    dqn = DQN("MlpPolicy", env, policy_kwargs=dict(net_arch=[512, 512, 512]), seed=0)
+    q_net, obs_tensor = dqn.policy.q_net, th.as_tensor(obs)[None]
+    mlp_in_numpy = numpy_mlp(q_net)
+
+    def mlp_torch() -> int:
+        with th.no_grad():
+            return int(q_net(obs_tensor).argmax())
+
+    assert mlp_in_numpy(obs) == mlp_torch()
+    return {"mlp_torch": mlp_torch, "mlp_numpy": lambda: mlp_in_numpy(obs)}
+
+
 def measure(repeats: int = 500) -> dict:
     """One-thread latency of a decision for one new scan, in us: HDC (numpy runtime, torch actor), 3x512 MLP (torch, numpy)."""
     previous_threads = th.get_num_threads()
     th.set_num_threads(1)
     env = lidar_env()
-    obs, _ = env.reset(seed=0)
-    scans = [env.step(a)[0][0] for a in np.random.default_rng(0).integers(0, 9, 64)]
+    obs, scans = recorded_scans(env)
 
     hdcq = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=DIM), seed=0)
     hdcq.policy.action_hypervectors.normal_()
@@ -80,22 +99,12 @@ def measure(repeats: int = 500) -> dict:
     permuted_actor.reset(obs)
     torch_scans, numpy_scans, permuted_scans = (iter(scans * 10_000) for _ in range(3))
 
-    dqn = DQN("MlpPolicy", env, policy_kwargs=dict(net_arch=[512, 512, 512]), seed=0)
-    q_net, obs_tensor = dqn.policy.q_net, th.as_tensor(obs)[None]
-    mlp_in_numpy = numpy_mlp(q_net)
-
-    def mlp_torch() -> int:
-        with th.no_grad():
-            return int(q_net(obs_tensor).argmax())
-
-    assert mlp_in_numpy(obs) == mlp_torch()
     seconds = best_of_alternating_rounds(
         {
             "hdc_numpy": lambda: numpy_actor.act(next(numpy_scans)),
             "hdc_torch": lambda: torch_actor.act(next(torch_scans)),
             "hdc_numpy_permuted": lambda: permuted_actor.act(next(permuted_scans)),
-            "mlp_torch": mlp_torch,
-            "mlp_numpy": lambda: mlp_in_numpy(obs),
+            **mlp_decisions(env, obs),
         },
         repeats=max(repeats // 5, 1),
     )
