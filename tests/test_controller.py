@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 import torch as th
@@ -6,6 +8,7 @@ from envs import demonstrations
 from envs.robot import ACTION_NAMES
 from sb3_hdc import HDCQ, HDCImitation
 from sb3_hdc.deploy import HDCController, export
+from sb3_hdc.deploy.controller import TIE_TOLERANCE
 
 TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
 
@@ -27,9 +30,12 @@ def test_loaded_controller_acts_as_the_torch_model_on_sim_rollouts(env_id, tmp_p
     controller.reset()
     for _ in range(60):
         expected = int(model.predict(obs, deterministic=True)[0])
-        assert controller.act(obs[0]) == expected  # ties: lowest index in both
-        torch_scores = model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0]
+        action = controller.act(obs[0])
+        torch_scores = model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0].numpy()
         assert np.allclose(controller.scores(), torch_scores, atol=1e-4)
+        if action != expected:  # only a tie may differ: both picks within the tolerance of the best score
+            tolerance = TIE_TOLERANCE * max(1.0, float(np.abs(torch_scores).max()))
+            assert torch_scores.max() - torch_scores[action] <= tolerance, (action, expected, torch_scores)
         obs, _, terminated, truncated, _ = env.step(int(rng.integers(0, 9)))
         if terminated or truncated:
             obs, _ = env.reset()
@@ -62,6 +68,77 @@ def test_file_header_and_refusals(tmp_path):
     rff = HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=dict(dim=256))
     with pytest.raises(ValueError, match="circular encoder"):
         export(rff, tmp_path / "rff.hdc")
+
+
+def rewrite(path, out, header=None, **arrays):
+    """A copy of a controller file with another header or arrays and a valid checksum (an exporter's bug, not damage)."""
+    from sb3_hdc.deploy.controller import _write
+
+    with np.load(path, allow_pickle=False) as data:
+        contents = {name: data[name] for name in data.files}
+    old_header = json.loads(contents.pop("header").tobytes())
+    contents.pop("checksum")
+    _write(out, {**old_header, **(header or {})}, {**contents, **arrays})
+    return out
+
+
+def test_files_for_another_version_or_beam_count_are_refused(tmp_path):
+    path = export(small_model("LidarAvoid-v0"), tmp_path / "c.hdc")
+    with pytest.raises(ValueError, match="version 2; this runtime reads 'sb3-hdc-controller' version 1"):
+        HDCController.load(rewrite(path, tmp_path / "v2.hdc", header=dict(version=2)))
+    with pytest.raises(ValueError, match="F=720 beams; this robot's scans have 360"):
+        HDCController.load(path, n_features=360)
+    assert HDCController.load(path, n_features=720).n_features == 720
+    with pytest.raises(ValueError, match=r"'pivots' has shape \(72, 1000\); F=360"):
+        HDCController.load(rewrite(path, tmp_path / "f360.hdc", header=dict(n_features=360)))
+    bad = np.load(path)["action_hypervectors"].copy()
+    bad[0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN or inf"):
+        HDCController.load(rewrite(path, tmp_path / "nan.hdc", action_hypervectors=bad))
+    (tmp_path / "text.hdc").write_text("not a controller")
+    with pytest.raises(ValueError, match="not a readable controller file"):
+        HDCController.load(tmp_path / "text.hdc")
+
+
+def test_exact_ties_go_to_the_lowest_index_in_both_runtimes(tmp_path):
+    model = small_model("LidarTrack-v0")
+    env = model.get_env().envs[0]
+    obs, _ = env.reset(seed=0)
+    encoding = model.policy.encode(th.as_tensor(obs)[None])[0]
+    with th.no_grad():
+        model.policy.action_hypervectors[:] = -encoding
+        model.policy.action_hypervectors[[3, 6]] = encoding  # actions 3 and 6 tie for the best score
+    controller = HDCController.load(export(model, tmp_path / "c.hdc"))
+    controller.reset()
+    assert controller.act(obs[0]) == 3 == int(model.predict(obs, deterministic=True)[0])
+    assert controller.scores()[3] == controller.scores()[6]
+
+
+def test_the_controller_always_returns_a_valid_action_or_refuses(tmp_path):
+    controller = HDCController.load(export(small_model("LidarNav2-v0", "permuted"), tmp_path / "c.hdc"))
+    rng = np.random.default_rng(0)
+    controller.reset()
+    for i in range(200):
+        kind = i % 4
+        scan = [
+            rng.uniform(0, 12, 720),
+            np.zeros(720),
+            rng.uniform(0, 1e30, 720),  # far beyond the max range: read as nothing there
+            np.where(rng.random(720) < 0.5, np.float32(1e-45), 12.0),  # denormals
+        ][kind]
+        action = controller.act(scan)
+        assert isinstance(action, int) and 0 <= action < controller.n_actions
+        assert np.isfinite(controller.scores()).all()
+    for bad, message in [
+        (np.full(720, np.inf), "NaN or inf"),
+        (np.r_[np.ones(719), np.nan], "NaN or inf"),
+        (np.r_[np.ones(719), -1e-3], "negative"),
+        (np.ones(719), "720 ranges"),
+        (np.ones(721), "720 ranges"),
+        (np.ones((2, 720)), "720 ranges"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            controller.act(bad)
 
 
 def test_corrections_from_the_expert_raise_accuracy_and_are_saved(tmp_path):

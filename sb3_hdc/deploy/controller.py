@@ -20,6 +20,7 @@ import numpy as np
 from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor, _as_array
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
+TIE_TOLERANCE = 1e-5  # relative: scores this close are a tie (float32 rounding differs between numpy and torch)
 
 
 def _checksum(header: bytes, arrays: dict[str, np.ndarray]) -> str:
@@ -90,22 +91,64 @@ def export(model: Any, path: str | Path) -> Path:
     return Path(path)
 
 
+HEADER_KEYS = ("n_features", "history", "dim", "kappa", "bandwidth", "max_range", "pivot_structure", "n_actions")
+
+
+def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """Refuse a header and arrays that do not make one controller (shapes, counts, finite values)."""
+    missing = [key for key in (*HEADER_KEYS, "action_names") if key not in header]
+    if missing:
+        raise ValueError(f"The controller header lacks {missing}")
+    n_features, dim, kappa, n_actions = (header[key] for key in ("n_features", "dim", "kappa", "n_actions"))
+    n_pivots = -(-n_features // kappa)
+    cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
+    block_length = max(cuts[k] - cuts[k + 1] for k in range(kappa))  # as CircularEncoder lays the blocks out
+    expected = {"phase": (dim,), "action_hypervectors": (n_actions, dim)}
+    if header["pivot_structure"] == "permuted":
+        expected.update(
+            pivot_block=(n_pivots, block_length), pivot_signs=(kappa, n_pivots), pivot_permutations=(kappa, n_pivots)
+        )
+    elif header["pivot_structure"] == "dense":
+        expected["pivots"] = (n_pivots, dim)
+    else:
+        raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {header['pivot_structure']!r}")
+    for name, shape in expected.items():
+        if name not in arrays:
+            raise ValueError(f"The controller file lacks the array {name!r}")
+        if arrays[name].shape != shape:
+            raise ValueError(
+                f"The array {name!r} has shape {arrays[name].shape}; F={n_features}, D={dim}, kappa={kappa} need {shape}"
+            )
+        if arrays[name].dtype.kind == "f" and not np.isfinite(arrays[name]).all():
+            raise ValueError(f"The array {name!r} holds NaN or inf")
+    if len(header["action_names"]) != n_actions or n_actions < 1:
+        raise ValueError(f"{n_actions} actions but {len(header['action_names'])} action names")
+
+
 class HDCController:
     """
     Acts on one scan at a time from a controller file: ``reset()`` at the start of an episode, then
     ``act(ranges)`` with each newest scan (``F`` ranges in metres, beam 0 ahead, counter-clockwise).
     The first scan after ``reset()`` fills the temporal window (as the simulated envs repeat it), so
-    every decision costs one scan encoding plus ``O(D)``. Ties go to the lowest action index, as
-    torch's and numpy's argmax do.
+    every decision costs one scan encoding plus ``O(D)``. Ranges beyond the max range read as the
+    max range (the simulated sensor reports nothing farther).
+
+    The tie rule: among equal scores the lowest action index wins, as torch's and numpy's argmax
+    choose. Scores within ``TIE_TOLERANCE * max(1, max |score|)`` of each other count as tied: numpy
+    and torch round float32 sums differently (by about 1e-6 of the scores), so where the best two
+    scores are that close the controller and the torch model may pick different ones of them, and
+    only there.
 
     :param header: the file's header
     :param arrays: the file's arrays
     """
 
     def __init__(self, header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        _validate(header, arrays)
         self.header = dict(header)
         self.n_features, self.history, self.n_actions = header["n_features"], header["history"], header["n_actions"]
         self.correction_rate = float(header.get("correction_rate", 1.0))
+        self._max_range = np.float32(header["max_range"])
         permuted = None
         if header["pivot_structure"] == "permuted":
             permuted = (arrays["pivot_block"], arrays["pivot_signs"], arrays["pivot_permutations"])
@@ -121,9 +164,20 @@ class HDCController:
         self._started = False
         self._last_action: int | None = None
 
+    @property
+    def action_names(self) -> list[str]:
+        """The actions' names (``"stop"``, ``"forward"``, ...), as the exporting env named them."""
+        return list(self.header["action_names"])
+
     @classmethod
-    def load(cls, path: str | Path) -> "HDCController":
-        """Load a controller file; refuses another format or version, and a truncated or edited file."""
+    def load(cls, path: str | Path, n_features: int | None = None) -> "HDCController":
+        """
+        Load a controller file; refuses another format or version, a truncated or edited file, and
+        (with ``n_features``) a controller for another beam count.
+
+        :param path: a file written by :func:`export` or :meth:`save`
+        :param n_features: the beam count the robot's adapter gives (``None``: accept the file's ``F``)
+        """
         try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {name: data[name] for name in data.files}
@@ -132,7 +186,12 @@ class HDCController:
         if "header" not in arrays or "checksum" not in arrays:
             raise ValueError(f"{path} is not a controller file: no header or checksum")
         header_bytes, checksum = arrays.pop("header").tobytes(), arrays.pop("checksum").tobytes().decode()
-        header = json.loads(header_bytes)
+        try:
+            header = json.loads(header_bytes)
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise ValueError(f"{path} has an unreadable header: {error}") from error
+        if not isinstance(header, dict):
+            raise ValueError(f"{path} is not a controller file: its header is not a JSON object")
         if header.get("format") != FORMAT or header.get("version") != VERSION:
             raise ValueError(
                 f"{path} is format {header.get('format')!r} version {header.get('version')!r}; "
@@ -140,6 +199,12 @@ class HDCController:
             )
         if _checksum(header_bytes, arrays) != checksum:
             raise ValueError(f"{path} fails its checksum: the file was changed or damaged after export")
+        if n_features is not None and header["n_features"] != n_features:
+            raise ValueError(
+                f"{path} is a controller for F={header['n_features']} beams; this robot's scans have {n_features}. "
+                f"Export a model trained on {n_features} beams, or resample the scans to {header['n_features']} "
+                "(sb3_hdc.deploy.lidar's n_beams)"
+            )
         return cls(header, arrays)
 
     def reset(self) -> None:
@@ -155,7 +220,8 @@ class HDCController:
             raise ValueError("The scan has NaN or inf: pass it through sb3_hdc.deploy.lidar (missing -> max range)")
         if (ranges < 0).any():
             raise ValueError(f"The scan has negative ranges (min {ranges.min()}); ranges are metres >= 0")
-        return ranges
+        # the simulated sensor reports nothing farther than max_range, so a farther return reads as max_range
+        return np.minimum(ranges, self._max_range)
 
     def act(self, ranges: np.ndarray) -> int:
         """The action for the newest scan."""
