@@ -1,20 +1,48 @@
-"""sb3-hdc: brain-inspired Hyperdimensional Computing (ReactHD) for Stable-Baselines3."""
+"""
+sb3-hdc: brain-inspired Hyperdimensional Computing (ReactHD) for Stable-Baselines3.
 
-import envs as _envs  # registers the package's gymnasium environments
-from sb3_hdc.buffers import HDCReplayBuffer, HDCReplayBufferSamples, PrioritizedHDCReplayBuffer
-from sb3_hdc.encoders import (
-    CircularEncoder,
-    DiscreteEncoder,
-    HDEncoder,
-    LevelEncoder,
-    RFFEncoder,
-    TemporalWindow,
-    make_encoder,
-)
-from sb3_hdc.hdcq import HDCQ, HDCPolicy, StreamingActor
-from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC
+The training names (``HDCQ``, ``HDCImitation``, the encoders, ...) are imported when first used,
+together with the robot world's env ids, so that ``import sb3_hdc.deploy`` on a robot needs numpy
+alone: no torch, stable-baselines3, gymnasium or pymunk.
+"""
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # what type checkers and editors see; at run time __getattr__ imports on first use
+    from sb3_hdc.buffers import HDCReplayBuffer, HDCReplayBufferSamples, PrioritizedHDCReplayBuffer
+    from sb3_hdc.encoders import (
+        CircularEncoder,
+        DiscreteEncoder,
+        HDEncoder,
+        LevelEncoder,
+        RFFEncoder,
+        TemporalWindow,
+        make_encoder,
+    )
+    from sb3_hdc.hdcq import HDCQ, HDCPolicy, StreamingActor
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC
 
 __version__ = "0.1.0"
+
+_HOMES = {
+    "HDCReplayBuffer": "sb3_hdc.buffers",
+    "HDCReplayBufferSamples": "sb3_hdc.buffers",
+    "PrioritizedHDCReplayBuffer": "sb3_hdc.buffers",
+    "CircularEncoder": "sb3_hdc.encoders",
+    "DiscreteEncoder": "sb3_hdc.encoders",
+    "HDEncoder": "sb3_hdc.encoders",
+    "LevelEncoder": "sb3_hdc.encoders",
+    "RFFEncoder": "sb3_hdc.encoders",
+    "TemporalWindow": "sb3_hdc.encoders",
+    "make_encoder": "sb3_hdc.encoders",
+    "HDCQ": "sb3_hdc.hdcq",
+    "HDCPolicy": "sb3_hdc.hdcq",
+    "StreamingActor": "sb3_hdc.hdcq",
+    "BehaviorCloning": "sb3_hdc.imitation",
+    "HDCImitation": "sb3_hdc.imitation",
+    "SinglePassHDC": "sb3_hdc.imitation",
+}
 
 __all__ = [
     "HDCQ",
@@ -34,4 +62,16 @@ __all__ = [
     "TemporalWindow",
     "make_encoder",
 ]
-del _envs
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOMES:
+        raise AttributeError(f"module 'sb3_hdc' has no attribute {name!r}")
+    importlib.import_module("envs")  # registers the robot world's gymnasium env ids (LidarEnv, ...)
+    value = getattr(importlib.import_module(_HOMES[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_HOMES])

@@ -10,6 +10,7 @@ The ``sb3-hdc`` command: the everyday jobs.
     sb3-hdc bench latency                                   # a script of benchmarks/ (``list``: all of them)
     sb3-hdc export runs/train/hdcq_LidarEnv.zip policy.hdc  # a controller file for the robot (numpy only)
     sb3-hdc drive policy.hdc --replay scans.csv             # replay a recorded scan log through the controller
+    sb3-hdc drive policy.hdc --lidar /dev/ttyUSB0 --command motors:drive   # on the robot (numpy + rplidar)
 
 ``python -m sb3_hdc.zoo`` is rl-zoo3's own command line with HDCQ registered.
 """
@@ -20,7 +21,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 
@@ -130,9 +130,11 @@ def load_model(path: str, device: str = "auto") -> Any:
 
 
 def _evaluate(args: argparse.Namespace) -> None:
+    import gymnasium as gym
     from stable_baselines3 import DQN
     from stable_baselines3.common.monitor import Monitor
 
+    from sb3_hdc.evaluation import FrameRecorder
     from sb3_hdc.experiment import SURVIVAL_TASKS, add_observation_wrappers, episode_scores
 
     model = load_model(args.model)
@@ -176,6 +178,10 @@ def _evaluate(args: argparse.Namespace) -> None:
 
 
 def _env_id_of(path: str) -> str:
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (the robot world's env ids)
+
     for part in reversed(Path(path).stem.split("_")):
         try:
             gym.spec(part)
@@ -183,35 +189,6 @@ def _env_id_of(path: str) -> str:
         except gym.error.Error:
             continue
     raise SystemExit(f"Cannot tell the env from {path}; pass --env")
-
-
-class FrameRecorder(gym.Wrapper):
-    """
-    Keeps the ``rgb_array`` frames of one episode: the first one played after ``skip_resets`` resets
-    (default 0: the first episode ``episode_scores`` plays).
-    """
-
-    def __init__(self, env: gym.Env, frames: list[np.ndarray], skip_resets: int = 0) -> None:
-        super().__init__(env)
-        self.frames, self.resets_to_skip = frames, skip_resets
-        self.recording = self.recorded = False
-
-    def reset(self, **kwargs: Any) -> Any:
-        result = self.env.reset(**kwargs)
-        if self.recording:
-            self.recording, self.recorded = False, True
-        elif self.resets_to_skip > 0:
-            self.resets_to_skip -= 1
-        elif not self.recorded:
-            self.recording = True
-            self.frames.append(self.env.render())
-        return result
-
-    def step(self, action: Any) -> Any:
-        result = self.env.step(action)
-        if self.recording:
-            self.frames.append(self.env.render())
-        return result
 
 
 def _compare(args: argparse.Namespace) -> None:
@@ -265,50 +242,21 @@ def _export(args: argparse.Namespace) -> None:
     print(f"exported {type(model).__name__} from {args.model} -> {path} ({path.stat().st_size:,} bytes)")
 
 
-def replay_scans(path: str, n_beams: int, max_range: float) -> list[np.ndarray]:
-    """
-    The scans of a recorded log: an ``.npz`` with ``ranges`` ``(T, F)`` in metres, or a CSV of rplidar
-    measurements with the columns ``scan, quality, angle, distance`` (one row per point; degrees,
-    millimetres; a header row is skipped), turned into ranges by :func:`sb3_hdc.deploy.lidar.from_rplidar`.
-    """
-    from sb3_hdc.deploy.lidar import from_rplidar
-
-    if not Path(path).exists():
-        raise FileNotFoundError(f"No scan log {path}")
-    if path.endswith(".npz"):
-        with np.load(path, allow_pickle=False) as data:
-            if "ranges" not in data.files:
-                raise ValueError(f"{path} has no 'ranges' array (found {data.files})")
-            return list(np.asarray(data["ranges"], dtype=np.float32))
-    rows = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=np.float64, ndmin=2)
-    if rows.shape[1] != 4:
-        raise ValueError(f"{path}: expected the columns scan, quality, angle, distance; got {rows.shape[1]} columns")
-    return [
-        from_rplidar(rows[rows[:, 0] == index][:, 1:], n_beams=n_beams, max_range=max_range) for index in np.unique(rows[:, 0])
-    ]
-
-
 def _drive(args: argparse.Namespace) -> None:
-    import time
-
     from sb3_hdc.deploy import HDCController
+    from sb3_hdc.deploy.driver import drive, live_scans, load_command, replay_scans
 
     controller = HDCController.load(args.controller)
-    scans = replay_scans(args.replay, controller.n_features, controller.header["max_range"])
-    names = controller.header["action_names"]
-    controller.reset()
-    seconds, actions = [], []
-    for i, ranges in enumerate(scans):
-        start = time.perf_counter()
-        action = controller.act(ranges)
-        seconds.append(time.perf_counter() - start)
-        actions.append(action)
-        print(f"scan {i:5d}: action {action} ({names[action]}), decision {seconds[-1] * 1e6:.0f} us")
-    counts = np.bincount(actions, minlength=controller.n_actions)
-    print(
-        f"{len(scans)} scans: decision median {np.median(seconds) * 1e6:.0f} us, max {max(seconds) * 1e6:.0f} us; "
-        "actions " + ", ".join(f"{names[a]} {c}" for a, c in enumerate(counts) if c)
-    )
+    command = load_command(args.motor_command) if args.motor_command else None
+    adapter = dict(yaw_offset_deg=args.yaw_offset, clockwise=not args.counter_clockwise, min_quality=args.min_quality)
+    source = replay_scans if args.replay else live_scans
+    scans = source(args.replay or args.lidar, controller.n_features, controller.header["max_range"], **adapter)
+    try:
+        drive(controller, scans, command, out=None if args.quiet else sys.stdout, max_scans=args.max_scans)
+    except KeyboardInterrupt:
+        print("stopped (Ctrl-C)")
+    except (RuntimeError, ValueError, FileNotFoundError) as error:
+        raise SystemExit(f"sb3-hdc drive: {error}") from error
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -360,9 +308,22 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("model", help="a .zip saved by HDCQ or HDCImitation (circular encoder)")
     exp.add_argument("out", help="the controller file to write, e.g. policy.hdc")
 
-    drive = commands.add_parser("drive", help="run a controller file on a recorded scan log")
+    drive = commands.add_parser("drive", help="run a controller file on a recorded scan log or a live RPLidar")
     drive.add_argument("controller", help="a file written by sb3-hdc export")
-    drive.add_argument("--replay", required=True, help="a .npz with 'ranges' (T, F) or a CSV: scan,quality,angle,distance")
+    source = drive.add_mutually_exclusive_group(required=True)
+    source.add_argument("--replay", help="a .npz with 'ranges' (T, F) or a CSV: scan,quality,angle,distance")
+    source.add_argument("--lidar", metavar="PORT", help='a live RPLidar, e.g. /dev/ttyUSB0 (pip install "sb3-hdc[robot]")')
+    drive.add_argument(
+        "--command",
+        dest="motor_command",
+        metavar="MODULE:FUNCTION",
+        help="your motor command, called as FUNCTION(action, name)",
+    )
+    drive.add_argument("--yaw-offset", type=float, default=0.0, help="sensor's 0 degrees, counter-clockwise from forward")
+    drive.add_argument("--counter-clockwise", action="store_true", help="the sensor's angles grow counter-clockwise")
+    drive.add_argument("--min-quality", type=int, default=0, help="drop rplidar points of lower quality")
+    drive.add_argument("--max-scans", type=int, default=None, help="stop after this many scans")
+    drive.add_argument("--quiet", action="store_true", help="no line per scan and no summary")
 
     bench = commands.add_parser("bench", help="run a script of benchmarks/ (e.g. latency, report); 'list' shows them")
     bench.add_argument("name")

@@ -206,3 +206,32 @@ def first_step_at(steps: Any, scores: Any, threshold: float) -> int | None:
         raise ValueError(f"steps {steps.shape} and scores {scores.shape} differ in shape")
     hits = np.flatnonzero(scores >= threshold)
     return int(steps[hits[0]]) if hits.size else None
+
+
+class FrameRecorder(gym.Wrapper):
+    """
+    Keeps the ``rgb_array`` frames of one episode: the first one played after ``skip_resets`` resets
+    (default 0: the first episode ``episode_scores`` plays).
+    """
+
+    def __init__(self, env: gym.Env, frames: list[np.ndarray], skip_resets: int = 0) -> None:
+        super().__init__(env)
+        self.frames, self.resets_to_skip = frames, skip_resets
+        self.recording = self.recorded = False
+
+    def reset(self, **kwargs: Any) -> Any:
+        result = self.env.reset(**kwargs)
+        if self.recording:
+            self.recording, self.recorded = False, True
+        elif self.resets_to_skip > 0:
+            self.resets_to_skip -= 1
+        elif not self.recorded:
+            self.recording = True
+            self.frames.append(self.env.render())
+        return result
+
+    def step(self, action: Any) -> Any:
+        result = self.env.step(action)
+        if self.recording:
+            self.frames.append(self.env.render())
+        return result
