@@ -1,7 +1,9 @@
 """
 The robot's controller file, loaded: decision latency per scan against the 3x512 MLP in torch and in
-numpy (one thread, alternating rounds, best round each), the file's size, its load time and the
-memory a loaded controller holds (``tracemalloc``, which numpy reports its allocations to).
+numpy (one thread, alternating rounds, best round each), the file's size, its load time, the
+memory a loaded controller holds (``tracemalloc``, which numpy reports its allocations to) and the
+resident memory of the robot's process: a fresh interpreter with numpy alone that imports
+``sb3_hdc.deploy``, loads the file and decides once (Linux ``VmRSS``, against numpy imported alone).
 Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and the
 ``pivot_structure="permuted"`` option beside it.
 
@@ -14,6 +16,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads its BLA
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 import tracemalloc  # noqa: E402
@@ -25,6 +30,29 @@ from latency import best_of_alternating_rounds, mlp_decisions, recorded_scans  #
 
 from sb3_hdc import HDCQ  # noqa: E402
 from sb3_hdc.deploy import HDCController, export  # noqa: E402
+
+ROBOT_PROCESS = """
+import json, sys
+import numpy as np
+def rss():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmRSS"))
+numpy_alone = rss()
+from sb3_hdc.deploy import HDCController
+controller = HDCController.load(sys.argv[1])
+controller.reset()
+controller.act(np.ones(controller.n_features))
+loaded = sys.modules.get("torch") is None and sys.modules.get("gymnasium") is None
+print(json.dumps({"numpy_alone": numpy_alone, "with_controller": rss(), "numpy_only": loaded}))
+"""
+
+
+def robot_process_rss(path: Path) -> dict:
+    """Resident memory of a numpy-only process that loads the controller and decides once (Linux)."""
+    if not Path("/proc/self/status").exists():
+        return {}
+    out = subprocess.run([sys.executable, "-c", ROBOT_PROCESS, str(path)], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
 
 
 def measure(repeats: int = 500) -> dict:
@@ -51,7 +79,12 @@ def measure(repeats: int = 500) -> dict:
             held = tracemalloc.get_traced_memory()[0]
             tracemalloc.stop()
             del held_controller
-            result[structure] = {"file_bytes": path.stat().st_size, "load_s": min(loads), "array_bytes": held}
+            result[structure] = {
+                "file_bytes": path.stat().st_size,
+                "load_s": min(loads),
+                "array_bytes": held,
+                "process": robot_process_rss(path),
+            }
             controller.reset()
             controller.act(obs[0])
             stream = iter(scans * 10_000)
@@ -74,10 +107,17 @@ def main() -> None:
         s = r[structure]
         print(
             f"  {structure:8} pivots: {us[f'controller_{structure}']:6.0f} us per decision "
-            f"({us['mlp_torch'] / us[f'controller_{structure}']:.1f}x the torch MLP's, "
-            f"{us['mlp_numpy'] / us[f'controller_{structure}']:.1f}x the numpy MLP's); file {s['file_bytes'] / 1e6:.2f} MB, "
-            f"load {s['load_s'] * 1e3:.1f} ms, memory held {s['array_bytes'] / 1e6:.2f} MB"
+            f"({us['mlp_torch'] / us[f'controller_{structure}']:.1f}x faster than the torch MLP, "
+            f"{us['mlp_numpy'] / us[f'controller_{structure}']:.1f}x than the numpy MLP); "
+            f"file {s['file_bytes'] / 1e6:.2f} MB, load {s['load_s'] * 1e3:.1f} ms, "
+            f"arrays held {s['array_bytes'] / 1e6:.2f} MB"
         )
+        if s["process"]:
+            p = s["process"]
+            print(
+                f"           robot process (numpy only: {p['numpy_only']}): resident {p['with_controller'] / 1e6:.1f} MB, "
+                f"of which numpy alone {p['numpy_alone'] / 1e6:.1f} MB"
+            )
     print(f"  3x512 MLP: torch {us['mlp_torch']:.0f} us, numpy {us['mlp_numpy']:.0f} us")
     print(f"  written to {save_result('controller', r)}")
 

@@ -9,7 +9,8 @@ figures, every number from runs made by this script.
 Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
 replay and NAV2 on a new map each episode), ``efficiency`` (Fig. 5c: IL training time, RL
-minibatch update time, decision latency), ``per`` (Fig. 6: prioritized against uniform replay on
+minibatch update time, decision latency), ``robot`` (the exported controller file: decision time,
+size, load time, memory), ``per`` (Fig. 6: prioritized against uniform replay on
 the fixed-map NAV2 at a longer budget), ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
 with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
 MountainCar-v0 at rl-zoo's step budgets; not in the short budget). Every part follows the
@@ -31,6 +32,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import busy_machine as busy_bench
+import controller as controller_bench
 import env_speed as env_speed_bench
 import imitation as il_bench
 import imitation_speed as il_speed_bench
@@ -77,7 +79,7 @@ THRESHOLDS = {
 BUDGETS = {
     "tiny": dict(
         seeds=1,
-        parts=["il", "rl", "efficiency", "per", "maps", "classic"],
+        parts=["il", "rl", "efficiency", "robot", "per", "maps", "classic"],
         il_tasks=["GridNav-v0"],
         il_episodes={"GridNav-v0": 6},
         il_test_episodes={"GridNav-v0": 4},
@@ -103,7 +105,7 @@ BUDGETS = {
     "short": dict(
         seeds=5,
         # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
-        parts=["il", "rl", "efficiency", "per", "maps"],
+        parts=["il", "rl", "efficiency", "robot", "per", "maps"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -140,14 +142,14 @@ BUDGETS = {
 }
 BUDGETS["full"] = {
     **BUDGETS["short"],
-    "parts": ["il", "rl", "efficiency", "per", "maps", "classic"],
+    "parts": ["il", "rl", "efficiency", "robot", "per", "maps", "classic"],
     "rl_variants": RL_VARIANTS,
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
     "map_budgets": [25_000, 50_000, 100_000],
 }
-PARTS = ("il", "rl", "efficiency", "per", "maps", "classic")
+PARTS = ("il", "rl", "efficiency", "robot", "per", "maps", "classic")
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
 DEFAULT_EVALUATIONS = 10  # points per learning curve where a budget does not say
@@ -293,6 +295,10 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
             ratios = {task: il["mean"][task]["BC (3x512)"][key] / il["mean"][task]["HDC-IL"][key] for task in lidar}
             result[name] = {"per_task": ratios, "mean": float(np.mean(list(ratios.values())))}
     return result
+
+
+def part_robot(budget: dict) -> dict:
+    return controller_bench.measure(budget["latency_repeats"])
 
 
 def part_maps(budget: dict, out: Path, per: dict) -> dict:
@@ -717,6 +723,40 @@ def write_report(parts: dict, out: Path) -> Path:
                 f"({speed['steps_per_s_without_resets']:.0f} without them), random actions, one core (target >= 1500).",
             ]
         text.append("")
+    if "robot" in parts:
+        robot = parts["robot"]
+        us = robot["us"]
+        text += [
+            "## On the robot: the exported controller file",
+            "",
+            provenance(robot),
+            "",
+            f"`benchmarks/controller.py`: default HDCQ on `LidarEnv` (D = {robot['dim']}, L = 7, F = 720) exported with "
+            "`sb3_hdc.deploy.export` and loaded by `HDCController.load`; one decision per new scan on one thread, "
+            "against SB3's 3x512 `q_net` in torch and the same MLP in numpy (alternating rounds, best round each). "
+            "Memory: the arrays a loaded controller holds (tracemalloc), and the resident memory of a fresh "
+            "numpy-only process that imports `sb3_hdc.deploy`, loads the file and decides once.",
+            "",
+            "| controller | decision | vs MLP torch | vs MLP numpy | file | load | arrays held | resident (numpy alone) |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for structure in ("dense", "permuted"):
+            s, mine = robot[structure], us[f"controller_{structure}"]
+            process = s.get("process") or {}
+            resident = (
+                f"{process['with_controller'] / 1e6:.1f} MB ({process['numpy_alone'] / 1e6:.1f} MB)" if process else "n/a"
+            )
+            text.append(
+                f"| {structure} pivots | {mine:.0f} us | {us['mlp_torch'] / mine:.1f}x | {us['mlp_numpy'] / mine:.1f}x | "
+                f"{s['file_bytes'] / 1e6:.2f} MB | {s['load_s'] * 1e3:.1f} ms | {s['array_bytes'] / 1e6:.2f} MB | {resident} |"
+            )
+        text += [
+            "",
+            f"The MLP: {us['mlp_torch']:.0f} us in torch, {us['mlp_numpy']:.0f} us in numpy. The RPLidar A1 delivers a "
+            f"scan every 118 ms (paper V-A): the slower controller's decision is "
+            f"{max(us['controller_dense'], us['controller_permuted']) / 118e3:.2%} of that period on this machine.",
+            "",
+        ]
     if "per" in parts:
         budget = budget_of(parts["per"])
         text += curves_section(
@@ -809,6 +849,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_rl(budget, out, args.workers)
         elif name == "efficiency":
             parts[name] = part_efficiency(budget, out, parts.get("il"))
+        elif name == "robot":
+            parts[name] = part_robot(budget)
         elif name == "maps":
             if "per" not in parts:
                 raise SystemExit("The maps part needs the per part's checkpoints: add per to --parts, or --resume")
