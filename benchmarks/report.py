@@ -19,9 +19,14 @@ protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), see
 results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them).
 """
 
+import os
+
+# numpy's BLAS on one thread before numpy loads: the latency rows compare one-thread decisions, and the two
+# training workers share the two cores (torch's threads are set per job, not by this)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import json
-import os
 import platform
 import subprocess
 import sys
