@@ -111,6 +111,10 @@ def from_laserscan(
     the readings beside it when they are at most one ``angle_increment`` away (a coarser scanner),
     else (outside the scanner's field of view), like a bin whose readings were all missing, the fill.
 
+    Checked: at least one reading, ``0 <= range_min < range_max < inf`` and a positive, finite
+    ``angle_increment``. There is no unit check: REP 103 fixes metres and radians, and the message's
+    own ``range_min``/``range_max`` decide which readings are valid.
+
     :param ranges: the message's ``ranges``
     :param angle_min: angle of the first reading (rad)
     :param angle_increment: angle between readings (rad, positive: counter-clockwise)
