@@ -38,7 +38,6 @@ ACTION_NAMES = (
 
 ROBOT_CATEGORY = 0b1
 OBSTACLE_CATEGORY = 0b10
-SENSOR_CATEGORY = 0b100  # checkpoints and other markers: ignored by the LiDAR and by collisions
 ROBOT_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE = 1, 2
 
 

@@ -22,7 +22,7 @@ from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_hdc.encoders import HDEncoder
-from sb3_hdc.hypervectors import bipolar_sums, pack_bipolar, slide_twice_counts, twice_positive_counts
+from sb3_hdc.hypervectors import bipolar_sums, check_countable, pack_bipolar, slide_twice_counts, twice_positive_counts
 from sb3_hdc.sum_tree import SumTree
 
 
@@ -129,6 +129,7 @@ class HDCReplayBuffer(ReplayBuffer):
         self.encoder_fingerprint = fingerprint
         if self.frames.shape[1] != encoder.dim // 8:
             history = encoder.history
+            check_countable(history)  # the sampled bundles are counted in uint8
             capacity = self.buffer_size * self.n_envs + 2 * history * self.n_envs + 8
             self.frames = np.zeros((capacity, encoder.dim // 8), dtype=np.uint8)
             self.obs_serials = np.zeros((self.buffer_size, self.n_envs, history), dtype=np.int64)
@@ -303,7 +304,7 @@ class HDCReplayBuffer(ReplayBuffer):
     def encodings(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[th.Tensor, th.Tensor]:
         """
         Rebuild ``E_t`` and ``E_(t+1)`` of stored transitions from their packed frames
-        (:func:`~sb3_hdc.hypervectors.bundle_packed`), without re-encoding any scan. Within an
+        (:func:`~sb3_hdc.hypervectors.twice_positive_counts`), without re-encoding any scan. Within an
         episode ``E_(t+1)`` slides from ``E_t`` (one frame in, one out), exactly, in integers.
 
         :return: two float tensors ``(B, D)`` on the buffer's device

@@ -19,8 +19,8 @@ Encoders:
   (random value hypervector per quantised level, bound to a random position hypervector,
   bundled over features).
 
-The frame hypervectors are what the HDC replay buffers store (bit-packed);
-:func:`sb3_hdc.hypervectors.bundle_packed` rebuilds ``E`` from them. :class:`TemporalWindow`
+The frame hypervectors are what the HDC replay buffers store (bit-packed), and the buffers
+rebuild ``E`` from them (:func:`sb3_hdc.hypervectors.twice_positive_counts`). :class:`TemporalWindow`
 updates ``E`` incrementally when one new scan arrives (the robot's inference path).
 """
 

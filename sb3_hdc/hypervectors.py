@@ -3,14 +3,16 @@ Hypervector primitives (paper section III), in one place.
 
 Hypervectors are bipolar (+1/-1) torch tensors whose last axis is the dimension ``D``.
 
-- bundling  (``+``): element-wise addition, :func:`bundle`
-- binding   (``*``): element-wise multiplication, :func:`bind`
+- bundling (``+``): element-wise addition, written in place where it happens (``sum``, matrix products)
+- binding (``*``): element-wise multiplication (the level encoder binds value to position)
 - permutation ``rho^n``: cyclic shift of the components by ``n``, :func:`permute`
-- similarity: dot product, :func:`similarity`
+- similarity: dot product (``encodings @ action_hypervectors.T``) or :func:`cosine_similarity`
 
 The replay buffers store bipolar hypervectors bit-packed (one bit per component, numpy
-``uint8``); :func:`pack_bipolar`, :func:`unpack_bipolar` and :func:`permute_packed` work in that
-packed form so that a permutation never needs the unpacked vector.
+``uint8``, :func:`pack_bipolar`) and rebuild a temporal bundle from the packed frames in integers:
+:func:`twice_positive_counts` counts the ``+1`` components of the permuted frames,
+:func:`slide_twice_counts` slides that count along an episode, :func:`bipolar_sums` turns it into
+the float bundle.
 """
 
 import numpy as np
@@ -42,16 +44,6 @@ def bipolarize(x: th.Tensor) -> th.Tensor:
     return th.sign(x).add_(0.5).sign_()
 
 
-def bind(a: th.Tensor, b: th.Tensor) -> th.Tensor:
-    """Binding: element-wise product; the result is nearly orthogonal to both inputs."""
-    return a * b
-
-
-def bundle(hypervectors: th.Tensor, dim: int = 0) -> th.Tensor:
-    """Bundling: element-wise sum along ``dim``; the result stays similar to each input."""
-    return hypervectors.sum(dim=dim)
-
-
 def permute(hypervector: th.Tensor, shifts: int = 1) -> th.Tensor:
     """
     Permutation ``rho^shifts``: cyclic shift of the components (last axis) by ``shifts``.
@@ -61,17 +53,23 @@ def permute(hypervector: th.Tensor, shifts: int = 1) -> th.Tensor:
     return th.roll(hypervector, shifts=shifts, dims=-1)
 
 
-def similarity(a: th.Tensor, b: th.Tensor) -> th.Tensor:
-    """Dot-product similarity along the last axis (broadcasting)."""
-    return (a * b).sum(dim=-1)
-
-
 def cosine_similarity(a: th.Tensor, b: th.Tensor) -> th.Tensor:
     """Cosine similarity along the last axis: 1 for equal hypervectors, about 0 for random ones."""
     return th.nn.functional.cosine_similarity(a, b, dim=-1)
 
 
 # --- bit-packed bipolar hypervectors (storage form) -------------------------------------------
+
+
+MAX_BUNDLED = 127  # twice a count of +1 components is stored in uint8: 2 L <= 254
+
+
+def check_countable(n_vectors: int) -> None:
+    """Refuse bundles whose doubled ``+1`` counts would wrap around in ``uint8`` (``L > 127``)."""
+    if not 1 <= n_vectors <= MAX_BUNDLED:
+        raise ValueError(
+            f"The packed bundle counts hold L <= {MAX_BUNDLED} frames (twice the count in uint8); got L={n_vectors}"
+        )
 
 
 def check_packable(dim: int) -> None:
@@ -93,65 +91,20 @@ def pack_bipolar(hypervectors: th.Tensor | np.ndarray) -> np.ndarray:
     return np.packbits(hypervectors > 0, axis=-1)
 
 
-def unpack_bipolar(packed: np.ndarray) -> np.ndarray:
-    """
-    Inverse of :func:`pack_bipolar`.
-
-    :param packed: ``uint8`` array of shape ``(..., D // 8)``
-    :return: float32 bipolar array of shape ``(..., D)``
-    """
-    bipolar = np.unpackbits(packed, axis=-1).astype(np.float32)
-    bipolar *= 2.0
-    bipolar -= 1.0
-    return bipolar
-
-
-def permute_packed(packed: np.ndarray, shifts: int) -> np.ndarray:
-    """
-    ``rho^shifts`` applied to bit-packed hypervectors, without unpacking them.
-
-    Equal to ``pack_bipolar(permute(unpack_bipolar(packed), shifts))``: the byte part of the
-    shift is a byte roll, the remaining ``r < 8`` bits carry over from the neighbouring byte.
-
-    :param packed: ``uint8`` array of shape ``(..., D // 8)``
-    :param shifts: cyclic shift in components (any integer, negative shifts left)
-    :return: ``uint8`` array of the same shape
-    """
-    n_bytes = packed.shape[-1]
-    shifts %= n_bytes * 8
-    byte_shift, bit_shift = divmod(shifts, 8)
-    rolled = np.roll(packed, byte_shift, axis=-1) if byte_shift else packed
-    if bit_shift == 0:
-        return rolled.copy() if rolled is packed else rolled
-    carry = np.roll(rolled, 1, axis=-1)
-    return (rolled >> bit_shift) | (carry << (8 - bit_shift))
-
-
-def bundle_packed(packed: np.ndarray, shifts: list[int] | None = None, scale: float = 1.0) -> th.Tensor:
-    """
-    ``sum_l rho^(shifts[l])(H_l)`` of bit-packed bipolar hypervectors, computed without unpacking
-    each one: the permuted packed vectors go through a bit-sliced counter (a carry-save adder on
-    64-bit words), and only the ``ceil(log2(L + 1))`` bit planes of the count are unpacked.
-
-    :param packed: ``uint8`` array ``(B, L, D // 8)``
-    :param shifts: permutation applied to each of the ``L`` vectors (default ``0, 1, ..., L - 1``)
-    :param scale: factor applied to the sum (folded into the conversion to float)
-    :return: float32 tensor ``(B, D)``: ``scale`` times integers in ``[-L, L]``
-    """
-    return bipolar_sums(twice_positive_counts(packed, shifts), packed.shape[1], scale)
-
-
 def twice_positive_counts(packed: np.ndarray, shifts: list[int] | None = None) -> np.ndarray:
     """
     Twice the number of ``+1`` components among ``rho^(shifts[l])(H_l)``, per component: the
-    integer form of :func:`bundle_packed` (see :func:`bipolar_sums`), in which a bundle can be
-    slid along a stream exactly (:func:`slide_twice_counts`).
+    integer form of the bundle ``sum_l rho^(shifts[l])(H_l)`` (see :func:`bipolar_sums`), in which
+    a bundle can be slid along a stream exactly (:func:`slide_twice_counts`). The permuted packed
+    vectors go through a bit-sliced counter (a carry-save adder on 64-bit words), and only the
+    ``ceil(log2(L + 1))`` bit planes of the count are unpacked.
 
     :param packed: ``uint8`` array ``(B, L, D // 8)`` with ``L <= 127``
     :param shifts: permutation applied to each of the ``L`` vectors (default ``0, 1, ..., L - 1``)
     :return: ``uint8`` array ``(B, D)`` of even values in ``[0, 2L]``
     """
     batch, n_vectors, n_bytes = packed.shape
+    check_countable(n_vectors)
     shifts_arr = (np.arange(n_vectors) if shifts is None else np.asarray(shifts)) % (n_bytes * 8)
     byte_shift, bit_shift = np.divmod(shifts_arr, 8)
     if byte_shift.any():
@@ -194,6 +147,7 @@ def slide_twice_counts(twice_counts: np.ndarray, newest: np.ndarray, oldest: np.
     :param window: ``L``, the number of frames in the bundle
     :return: of ``E_(t+1)``, ``uint8`` ``(B, D)``
     """
+    check_countable(window)
     newest_bits, oldest_bits = np.unpackbits(newest, axis=-1), np.unpackbits(oldest, axis=-1)
     slid = np.roll(twice_counts, 1, axis=-1)
     # rho(E_t) holds rho^L(H_(t-L+1)), so the count never goes below zero

@@ -7,9 +7,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_hdc import HDCQ, HDCReplayBuffer, PrioritizedHDCReplayBuffer
 from sb3_hdc.encoders import CircularEncoder
-from sb3_hdc.hypervectors import bundle_packed
 from sb3_hdc.sum_tree import SumTree
 from tests.lidar_stub import StubLidarEnv
+from tests.packed_reference import bundle_packed
 
 N_BEAMS, HISTORY, DIM = 24, 3, 256
 OBS_SPACE = spaces.Box(0.0, 3.0, (HISTORY, N_BEAMS), np.float32)

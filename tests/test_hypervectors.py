@@ -3,15 +3,16 @@ import pytest
 import torch as th
 
 from sb3_hdc.hypervectors import (
+    MAX_BUNDLED,
     bipolarize,
-    bundle_packed,
     cosine_similarity,
     pack_bipolar,
     permute,
-    permute_packed,
     random_bipolar,
-    unpack_bipolar,
+    slide_twice_counts,
+    twice_positive_counts,
 )
+from tests.packed_reference import bundle_packed, permute_packed, unpack_bipolar
 
 D = 10_000
 
@@ -64,3 +65,14 @@ def test_bundle_packed_with_any_shifts_and_scale(dim):
     h = random_bipolar(4 * len(shifts), dim).reshape(4, len(shifts), dim)
     expected = sum(permute(h[:, i], shift) for i, shift in enumerate(shifts)) * 0.25
     assert th.equal(bundle_packed(pack_bipolar(h), shifts, scale=0.25), expected)
+
+
+def test_packed_counts_refuse_windows_whose_uint8_counts_would_wrap():
+    packed = pack_bipolar(random_bipolar(MAX_BUNDLED, 64)).reshape(1, MAX_BUNDLED, 8)
+    twice = twice_positive_counts(packed)  # L = 127: 2L = 254 still fits
+    assert twice.dtype == np.uint8 and twice.max() <= 2 * MAX_BUNDLED
+    too_many = np.concatenate([packed, packed[:, :1]], axis=1)  # L = 128 would wrap 256 to 0
+    with pytest.raises(ValueError, match="L <= 127"):
+        twice_positive_counts(too_many)
+    with pytest.raises(ValueError, match="L=128"):
+        slide_twice_counts(twice, packed[:, 0], packed[:, 1], window=128)
