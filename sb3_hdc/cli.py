@@ -37,9 +37,10 @@ def _train(args: argparse.Namespace) -> None:
     variant = {"hdcq": "HDCQ", "hdcq-uniform": "HDCQ-uniform", "dqn": "DQN"}[args.algo]
     n_timesteps, _, _ = load_hyperparameters(VARIANTS[variant][0], args.env)
     timesteps = args.timesteps or n_timesteps or 20_000
-    model = make_model(variant, args.env, seed=args.seed, tensorboard_log=args.tensorboard_log, verbose=args.verbose)
-    model.learn(timesteps, tb_log_name=variant, progress_bar=not args.no_progress_bar)
     path = Path(args.save_path or f"runs/train/{args.algo}_{args.env}")
+    tensorboard_log = args.tensorboard_log or str(path.parent / "tb")  # beside the saved model
+    model = make_model(variant, args.env, seed=args.seed, tensorboard_log=tensorboard_log, verbose=args.verbose)
+    model.learn(timesteps, tb_log_name=variant, progress_bar=not args.no_progress_bar)
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
     print(f"trained {variant} on {args.env} for {timesteps:,} steps; saved to {path.with_suffix('.zip')}")
@@ -269,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--timesteps", type=int, default=None, help="default: the config's n_timesteps (else 20000)")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--save-path", default=None, help="default: runs/train/ALGO_ENV.zip")
-    train.add_argument("--tensorboard-log", default="runs/train/tb")
+    train.add_argument("--tensorboard-log", default=None, help="default: a tb folder beside the saved model")
     train.add_argument("--verbose", type=int, default=0)
     train.add_argument("--no-progress-bar", action="store_true")
 

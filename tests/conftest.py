@@ -1,8 +1,46 @@
+import subprocess
+from pathlib import Path
+
 import gymnasium as gym
 import pytest
 
-import sb3_hdc  # noqa: F401  (registers the package's envs)
+import envs  # noqa: F401  (registers the robot world's env ids)
 from tests.lidar_stub import StubLidarEnv
+
+CHECKOUT = Path(__file__).resolve().parent.parent
+# what a test run may leave in the checkout: caches and the editable install's metadata
+ALLOWED = ("__pycache__", ".pytest_cache", ".ruff_cache", ".egg-info", ".hypothesis")
+
+
+def _checkout_files() -> set[str] | None:
+    """Untracked and ignored paths of the checkout (None outside a git checkout)."""
+    try:
+        out = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=all", "--ignored"],
+            cwd=CHECKOUT,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    paths = {line[3:] for line in out.splitlines() if line[:2] in ("??", "!!")}
+    return {path for path in paths if not any(part in path for part in ALLOWED)}
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    session.config._checkout_before = _checkout_files()  # type: ignore[attr-defined]
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Tests write only to temporary folders: fail the run if it left new files in the checkout."""
+    before, after = session.config._checkout_before, _checkout_files()  # type: ignore[attr-defined]
+    if before is None or after is None:
+        return
+    new = sorted(after - before)
+    if new:
+        print(f"\nThe tests wrote into the checkout {CHECKOUT}: {new[:10]}")
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
 @pytest.fixture
