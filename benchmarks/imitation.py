@@ -63,7 +63,7 @@ def seeds_for(seed: int) -> dict[str, int]:
 
 def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> tuple[object, float, float]:
     """Train one method on the training demonstrations; returns the model, train seconds and seconds to final val acc."""
-    negative = None if env_id == "GridNav-v0" else 0
+    negative = protocol.task_facts(env_id).stop_action
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
         policy_kwargs = dict(kappa=1) if method == "HDC-IL no circular" and env_id != "GridNav-v0" else {}
@@ -93,7 +93,7 @@ def run_task_seed(job: dict) -> dict[str, dict]:
     seeds = seeds_for(seed)
     data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
     test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
-    negative = None if task == "GridNav-v0" else 0
+    negative = protocol.task_facts(task).stop_action
     results: dict[str, dict] = {}
     for method in METHODS:
         model, train_seconds, time_to_final = train_method(method, task, data, seed, epochs)

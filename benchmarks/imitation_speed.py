@@ -18,6 +18,7 @@ from imitation import LIDAR, TASKS, seeds_for
 
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation
+from sb3_hdc.evaluation import task_facts
 
 SEED = 100
 
@@ -31,7 +32,7 @@ def time_learners(task: str, data: dict, rounds: int) -> dict:
         hdc_seconds = time.perf_counter() - start
         hdc_final = max(hdc.history, key=lambda r: r["val_accuracy"])["seconds"]
         start = time.perf_counter()
-        bc = BehaviorCloning(task, seed=SEED, negative_action=0).learn(data)
+        bc = BehaviorCloning(task, seed=SEED, negative_action=task_facts(task).stop_action).learn(data)
         bc_seconds = time.perf_counter() - start
         bc_final = bc.history[bc.best_epoch - 1]["seconds"]
         best["HDC-IL"] = tuple(map(min, best["HDC-IL"], (hdc_seconds, hdc_final)))

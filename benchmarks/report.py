@@ -536,7 +536,12 @@ def fig_maps(maps: dict, budget: dict, figures: Path) -> None:
     figure, axes = plt.subplots(len(rows), len(columns), figsize=(3.6 * len(columns), 2.9 * len(rows)), squeeze=False)
     for i, (task, variant) in enumerate(rows):
         for j, steps in enumerate(columns):
-            plot_policy_map(maps[f"{task}|{variant}|{steps}"], axes[i, j], f"{task} {variant}, {steps:,} steps")
+            plot_policy_map(
+                maps[f"{task}|{variant}|{steps}"],
+                axes[i, j],
+                f"{task} {variant}, {steps:,} steps",
+                stop_action=evaluation.task_facts(task).stop_action,
+            )
     figure.suptitle("Greedy action over the map (arrows: direction of motion, red: stop, grey: no room)", fontsize=10)
     figure.tight_layout()
     figure.savefig(figures / "fig6be_policy_maps.png", dpi=100)

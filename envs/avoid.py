@@ -37,6 +37,8 @@ class LidarAvoidEnv(LidarWorldEnv):
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments (``history``, ``n_beams``, ``noise``, ...)
     """
 
+    metadata = {**LidarWorldEnv.metadata, "score": "steps survived"}  # the paper scores AVO and TRA by survival
+
     width = height = 6.0
 
     def __init__(self, n_obstacles: int = 1, obstacle_speed: float = 0.25, safe_distance: float = 0.5, **kwargs: Any):

@@ -18,11 +18,9 @@ from envs.avoid import OBSTACLE_RADIUS, LidarAvoidEnv
 from envs.grid_nav import MOVES, GridNavEnv
 from envs.nav1 import LidarNav1Env
 from envs.nav2 import LidarNav2Env
-from envs.robot import N_ACTIONS, action_direction
+from envs.robot import N_ACTIONS, STOP, action_direction
 from envs.track import LidarTrackEnv
 from envs.world import OBSTACLE_FILTER, LidarWorldEnv
-
-STOP = 0
 
 
 def action_towards(direction: np.ndarray, heading: float = 0.0) -> int:

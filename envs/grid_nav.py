@@ -36,7 +36,7 @@ class GridNavEnv(gym.Env):
     :param render_mode: ``"rgb_array"`` or None
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "score": "return", "stop_action": None}  # 4 moves, no stop
 
     def __init__(self, size: int = 10, n_obstacles: int = 15, render_mode: str | None = None) -> None:
         if n_obstacles > size * size - 2:

@@ -35,6 +35,7 @@ ACTION_NAMES = (
     "right",
     "forward-right",
 )
+STOP = ACTION_NAMES.index("stop")  # the action that does nothing: the reference policy 'always stop'
 
 ROBOT_CATEGORY = 0b1
 OBSTACLE_CATEGORY = 0b10

@@ -39,6 +39,8 @@ class LidarTrackEnv(LidarWorldEnv):
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
     """
 
+    metadata = {**LidarWorldEnv.metadata, "score": "steps survived"}  # the paper scores AVO and TRA by survival
+
     width = height = 7.0
 
     def __init__(self, n_people: int = 3, walk_speed: float = 0.25, near: float = 0.35, far: float = 2.0, **kwargs: Any):

@@ -24,6 +24,7 @@ from envs.robot import (
     OBSTACLE_COLLISION_TYPE,
     ROBOT_CATEGORY,
     ROBOT_COLLISION_TYPE,
+    STOP,
     WIDTH,
     MecanumRobot,
 )
@@ -47,7 +48,9 @@ class LidarWorldEnv(gym.Env):
     :param render_mode: ``"rgb_array"`` or ``"human"``
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 8}
+    # task facts that scoring reads (sb3_hdc.evaluation.task_facts): what an episode's score counts,
+    # and the action that does nothing
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 8, "score": "return", "stop_action": STOP}
     #: arena size (m): walls enclose [0, width] x [0, height]
     width: float = 6.0
     height: float = 6.0

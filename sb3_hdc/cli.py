@@ -59,7 +59,7 @@ def _imitate(args: argparse.Namespace) -> None:
     # test episodes and closed-loop episodes from seeds of their own: neither training nor model selection saw them
     test = demonstrations.record(args.env, args.test_episodes, seed=args.seed + 100_000)
     print(f"recorded {args.test_episodes} test episodes ({len(test['actions'])} samples)")
-    negative = None if args.env == "GridNav-v0" else 0
+    negative = evaluation.task_facts(args.env).stop_action
     learners = {
         "HDC-IL": HDCImitation(args.env, seed=args.seed, negative_action=negative, stop_margin=args.stop_margin),
         "BC (3x512)": BehaviorCloning(args.env, seed=args.seed, negative_action=negative),
@@ -135,8 +135,8 @@ def _evaluate(args: argparse.Namespace) -> None:
     from stable_baselines3 import DQN
     from stable_baselines3.common.monitor import Monitor
 
-    from sb3_hdc.evaluation import FrameRecorder
-    from sb3_hdc.experiment import SURVIVAL_TASKS, add_observation_wrappers, episode_scores
+    from sb3_hdc.evaluation import FrameRecorder, task_facts
+    from sb3_hdc.experiment import add_observation_wrappers, episode_scores
 
     model = load_model(args.model)
     env_id = args.env or _env_id_of(args.model)
@@ -155,7 +155,7 @@ def _evaluate(args: argparse.Namespace) -> None:
                 f"{env.observation_space} (and {scored_env.observation_space} through dqn.yml's wrappers)"
             )
     scores = episode_scores(model, env_id, args.episodes, args.seed, scored_env)
-    what = "steps survived" if env_id in SURVIVAL_TASKS else "return"
+    what = task_facts(env).score
     print(f"{env_id}: mean {what} {scores.mean():.2f} ± {scores.std():.2f} over {args.episodes} episodes ({scores.tolist()})")
     if args.gif:
         from PIL import Image

@@ -10,24 +10,70 @@ first step at which a learning curve reaches a fixed threshold.
   seeds do not overlap (:func:`verdict`); otherwise the two are "level".
 """
 
+import functools
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-#: The action that does nothing, for envs that have one: 'stop' on the LiDAR robot (``envs.robot``),
-#: zero torque on Acrobot, no push on MountainCar. CartPole and GridNav have no such action.
-DO_NOTHING_ACTIONS: dict[str, int] = {
-    "LidarEnv": 0,
-    "LidarAvoid-v0": 0,
-    "LidarTrack-v0": 0,
-    "LidarNav1-v0": 0,
-    "LidarNav2-v0": 0,
-    "LidarNav2Fixed-v0": 0,
-    "Acrobot-v1": 1,
-    "MountainCar-v0": 1,
+SCORES = ("steps survived", "return")
+
+
+@dataclass(frozen=True)
+class TaskFacts:
+    """
+    What scoring needs to know of a task: what an episode's score counts (``"steps survived"`` on the
+    survival tasks, AVO and TRA, as the paper scores them; ``"return"`` elsewhere) and the action that
+    does nothing (the reference policy 'always stop'; None where the env has none).
+    """
+
+    score: str
+    stop_action: int | None
+
+    def episode_scores(self, played: dict[str, np.ndarray]) -> np.ndarray:
+        """The scores of episodes played by :func:`run_episodes`."""
+        return np.asarray(played["lengths"] if self.score == "steps survived" else played["returns"], dtype=np.float64)
+
+
+#: Facts of envs we do not own (ours declare theirs in ``metadata``): zero torque on Acrobot and no push
+#: on MountainCar do nothing; CartPole has no such action.
+FOREIGN_TASK_FACTS: dict[str, TaskFacts] = {
+    "Acrobot-v1": TaskFacts("return", 1),
+    "MountainCar-v0": TaskFacts("return", 1),
 }
+
+
+def task_facts(env: gym.Env | str) -> TaskFacts:
+    """
+    The task facts of an env or env id, read from the env's ``metadata`` (``"score"``, ``"stop_action"``)
+    where it declares them, else from :data:`FOREIGN_TASK_FACTS`, else ``return`` with no stop action.
+    An id is made once with its registered defaults (``LidarEnv`` is obstacle avoidance); pass the env
+    itself for other arguments (``gym.make("LidarEnv", task="nav2")``).
+    """
+    if isinstance(env, str):
+        return _facts_of_id(env)
+    metadata = env.unwrapped.metadata
+    if "score" in metadata:
+        if metadata["score"] not in SCORES:
+            raise ValueError(f"{env.unwrapped} declares score {metadata['score']!r}; accepted: {SCORES}")
+        return TaskFacts(metadata["score"], metadata.get("stop_action"))
+    spec_id = env.spec.id if env.spec is not None else None
+    return FOREIGN_TASK_FACTS.get(spec_id, TaskFacts("return", None))
+
+
+@functools.cache
+def _facts_of_id(env_id: str) -> TaskFacts:
+    if env_id in FOREIGN_TASK_FACTS:
+        return FOREIGN_TASK_FACTS[env_id]
+    env = gym.make(env_id)
+    try:
+        return task_facts(env)
+    finally:
+        env.close()
+
+
 CONFIDENCE = 0.95
 MIN_SEEDS = 2  # a verdict needs at least this many seeds a side
 BOOTSTRAP_RESAMPLES = 10_000
@@ -94,11 +140,6 @@ class RandomPolicy(ReferencePolicy):
         return np.asarray(self.start + self.rng.integers(0, self.n, size=batch), dtype=np.int64)
 
 
-def do_nothing_action(env_id: str) -> int | None:
-    """The env's do-nothing action (:data:`DO_NOTHING_ACTIONS`), or None where it has none."""
-    return DO_NOTHING_ACTIONS.get(env_id)
-
-
 def reference_policies(env_id: str, seed: int = 0, majority: int | None = None) -> dict[str, ReferencePolicy]:
     """
     The reference rows of every table: ``"majority class"`` where given (imitation), ``"always stop"``
@@ -112,7 +153,7 @@ def reference_policies(env_id: str, seed: int = 0, majority: int | None = None) 
     policies: dict[str, ReferencePolicy] = {}
     if majority is not None:
         policies["majority class"] = ConstantPolicy(env.observation_space, env.action_space, majority)
-    action = do_nothing_action(env_id)
+    action = task_facts(env).stop_action
     if action is not None:
         name = "always stop" if env_id.startswith("Lidar") else "do nothing"
         policies[name] = ConstantPolicy(env.observation_space, env.action_space, action)

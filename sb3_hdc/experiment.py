@@ -25,9 +25,7 @@ from stable_baselines3.common.monitor import Monitor
 from sb3_hdc import evaluation
 from sb3_hdc.buffers import HDCReplayBuffer
 from sb3_hdc.hdcq import HDCQ
-from sb3_hdc.imitation import metrics
 
-SURVIVAL_TASKS = frozenset({*metrics.SURVIVAL_TASKS, "LidarEnv"})  # LidarEnv's default task is obstacle avoidance
 # keys of an rl-zoo entry that rl-zoo3 handles itself (wrappers, vectorisation): run those with python -m sb3_hdc.zoo
 ZOO_ONLY_KEYS = (
     "n_envs",
@@ -199,7 +197,7 @@ def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym
     """
     env = env if env is not None else Monitor(gym.make(env_id))
     played = evaluation.run_episodes(model, env, n_episodes, seed)
-    return np.asarray(played["lengths"] if env_id in SURVIVAL_TASKS else played["returns"], dtype=np.float64)
+    return evaluation.task_facts(env if env is not None else env_id).episode_scores(played)
 
 
 class LearningCurve(BaseCallback):
@@ -293,7 +291,7 @@ def train_and_evaluate(
     if not curve.points or curve.points[-1][0] != model.num_timesteps:
         curve.evaluate()  # the budget is not a multiple of eval_freq: score the final model too
     steps, seconds, scores, updates, per_episode = (list(v) for v in zip(*curve.points))
-    if threshold is None and env_id not in SURVIVAL_TASKS:
+    if threshold is None and evaluation.task_facts(env_id).score != "steps survived":
         threshold = gym.spec(env_id).reward_threshold
     first = evaluation.first_step_at(steps, scores, threshold) if threshold is not None else None
     return {
@@ -340,7 +338,7 @@ def reference_runs(env_id: str, seeds: list[int] | tuple[int, ...], eval_episode
 
 
 def score_name(env_id: str) -> str:
-    return "steps survived" if env_id in SURVIVAL_TASKS else "return"
+    return evaluation.task_facts(env_id).score
 
 
 def plot_learning_curves(
@@ -470,7 +468,7 @@ def compare(
             runs.setdefault(variant, []).append(run)
     references = reference_runs(env_id, seeds, eval_episodes)
     plot_learning_curves(runs, env_id, out_path / f"compare_{env_id}.png", references=references)
-    threshold = None if env_id in SURVIVAL_TASKS else gym.spec(env_id).reward_threshold
+    threshold = None if evaluation.task_facts(env_id).score == "steps survived" else gym.spec(env_id).reward_threshold
     header = (
         f"{env_id}: {timesteps:,} steps, seeds {list(seeds)}, score = mean {score_name(env_id)} over "
         f"{eval_episodes} deterministic episodes every {eval_freq:,} steps (none before the first update)\n\n"
@@ -529,8 +527,16 @@ def obstacle_outlines(world: Any) -> list[list[list[float]]]:
     return outlines
 
 
-def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str) -> None:
-    """Arrows in each action's direction (robot frame, heading +x), dots for 'stop', grey where blocked."""
+def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str, stop_action: int | None = None) -> None:
+    """
+    Arrows in each action's direction (robot frame, heading +x; actions ``1..8`` 45 degrees apart),
+    dots for the stop action, grey where blocked.
+
+    :param stop_action: the task's stop action (``task_facts(env_id).stop_action``; None: the LiDAR robot's)
+    """
+    from envs.robot import STOP
+
+    stop_action = STOP if stop_action is None else stop_action
     xs, ys, actions = np.asarray(grid["xs"]), np.asarray(grid["ys"]), np.asarray(grid["actions"])
     for outline in grid.get("obstacles", []):
         outline = np.asarray(outline)
@@ -538,9 +544,9 @@ def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str) -> None:
     gx, gy = np.meshgrid(xs, ys)
     blocked = actions < 0
     axis.scatter(gx[blocked], gy[blocked], marker="s", s=12, color="0.75")
-    stop = actions == 0
+    stop = actions == stop_action
     axis.scatter(gx[stop], gy[stop], marker="o", s=6, color="tab:red")
-    moving = actions > 0
+    moving = (actions >= 0) & ~stop
     angle = np.deg2rad((actions[moving] - 1) * 45.0)
     step = 0.8 * (xs[1] - xs[0] if len(xs) > 1 else 1.0)
     axis.quiver(

@@ -44,9 +44,6 @@ def confusion_matrix(labels: np.ndarray, predictions: np.ndarray, n_actions: int
     return matrix
 
 
-SURVIVAL_TASKS = ("LidarAvoid-v0", "LidarTrack-v0")
-
-
 def scores_on_test_episodes(
     model: Any,
     test_demonstrations: Any,
@@ -101,11 +98,12 @@ def closed_loop_score(
     :param n_episodes: evaluation episodes, episode ``i`` from seed ``seed + i``: every policy scored with a seed
         meets the same episodes
     """
-    from sb3_hdc.evaluation import run_episodes
+    from sb3_hdc.evaluation import run_episodes, task_facts
 
-    played = run_episodes(model, Monitor(gym.make(env_id, **(env_kwargs or {}))), n_episodes, seed)
+    env = Monitor(gym.make(env_id, **(env_kwargs or {})))
+    played = run_episodes(model, env, n_episodes, seed)
     returns, lengths = played["returns"], played["lengths"]
-    score = float(np.mean(lengths)) if env_id in SURVIVAL_TASKS else float(np.mean(returns))
+    score = float(np.mean(task_facts(env).episode_scores(played)))
     return {
         "score": score,
         "mean_return": float(np.mean(returns)),
