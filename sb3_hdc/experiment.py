@@ -8,6 +8,7 @@ and tracking, as in the paper) and the return elsewhere.
 """
 
 import importlib
+import importlib.resources
 import inspect
 import os
 import time
@@ -52,8 +53,14 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
 
 
 def config_dir() -> Path:
-    """The rl-zoo configs: ``$SB3_HDC_CONFIGS`` if set, else ``zoo_configs/`` of this checkout."""
-    path = Path(os.environ.get("SB3_HDC_CONFIGS", Path(__file__).resolve().parent.parent / "zoo_configs"))
+    """
+    The rl-zoo configs: ``$SB3_HDC_CONFIGS`` if set, else the package's ``sb3_hdc.zoo_configs`` (the
+    repository's top-level ``zoo_configs/``, shipped inside the wheel).
+    """
+    if "SB3_HDC_CONFIGS" in os.environ:
+        path = Path(os.environ["SB3_HDC_CONFIGS"])
+    else:
+        path = Path(str(importlib.resources.files("sb3_hdc.zoo_configs")))
     if not path.is_dir():
         raise FileNotFoundError(f"No rl-zoo config folder at {path}; set SB3_HDC_CONFIGS to the zoo_configs/ folder")
     return path
