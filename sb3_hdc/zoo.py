@@ -8,15 +8,31 @@ Run rl-zoo3 with the HDC algorithms registered (rl-zoo3 has no plugin mechanism)
     python -m sb3_hdc.zoo enjoy --algo hdcq --env LidarNav2-v0 -f logs/ --no-render
     # a hyperparameter sweep that several machines share through optuna's storage
     python -m sb3_hdc.zoo train --algo hdcq --env CartPole-v1 -optimize --n-trials 50 \
-        --storage sqlite:///hdcq.db --study-name hdcq-cartpole
+        --storage postgresql://user@host/optuna --study-name hdcq-cartpole
+    # the study's best trial as a zoo_configs entry (printed; merged into the file with --out)
+    python -m sb3_hdc.zoo best --storage postgresql://user@host/optuna --study-name hdcq-cartpole \
+        --env CartPole-v1 --out zoo_configs/hdcq.yml
 
 Everything after ``train`` / ``enjoy`` goes to rl-zoo3's own command line. What the wrapper adds
 unless given: ``-conf zoo_configs/ALGO.yml`` (our configs, for ``train``) and
 ``--gym-packages envs`` (the robot world). ``-optimize`` samples HDCQ's hyperparameters with
-:func:`sample_hdcq_params`.
+:func:`sample_hdcq_params` and notes on each trial which worker ran it (the user attribute
+``"worker"``, ``host:pid``). ``--storage`` is what rl-zoo3 takes: an SQLAlchemy URL for optuna's
+RDB storage (``postgresql://...``, which needs ``psycopg2``; ``sqlite:///file.db``), or a path
+ending in ``.log`` for optuna's journal file. ``best`` is ours: :func:`best_trial_config` and
+:func:`write_zoo_config`.
 """
 
+import argparse
+import ast
+import os
+import random
+import re
+import socket
 import sys
+import time
+import warnings
+from pathlib import Path
 from typing import Any
 
 from sb3_hdc.hdcq import HDCQ
@@ -85,6 +101,370 @@ def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
     return hyperparameters
 
 
+# the optuna parameters that sample_hdcq_params draws (a study whose trials have others is not an HDCQ sweep)
+HDCQ_PARAM_NAMES = frozenset(
+    {
+        "learning_rate",
+        "dim",
+        "bandwidth",
+        "one_minus_gamma",
+        "batch_size_pow",
+        "train_freq",
+        "target_update_interval",
+        "exploration_fraction",
+        "exploration_final_eps",
+        "alpha",
+        "average_per_action",
+    }
+)
+
+
+def worker_name() -> str:
+    """The name this process gives the trials it runs in a sweep (user attribute ``"worker"``): ``host:pid``."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _sample_hdcq_params_of_worker(trial: Any, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+    """:func:`sample_hdcq_params`, noting on the trial which worker ran it (user attribute ``"worker"``)."""
+    trial.set_user_attr("worker", worker_name())
+    return sample_hdcq_params(trial, n_actions, n_envs, additional_args)
+
+
+def _shown(storage: str) -> str:
+    """A ``--storage`` value fit for a message: a URL without its password."""
+    if "://" not in storage:
+        return storage
+    try:
+        import sqlalchemy
+
+        return sqlalchemy.engine.make_url(storage).render_as_string(hide_password=True)
+    except Exception:  # not a URL sqlalchemy reads: optuna will say so
+        return re.sub(r"://([^:/@]*):[^@/]*@", r"://\1:***@", storage)
+
+
+def storage_url(storage: str) -> str:
+    """
+    A ``--storage`` value with a PostgreSQL driver that is installed. A bare ``postgresql://`` URL
+    means psycopg2 to SQLAlchemy before 2.1, psycopg (3) from 2.1 on: where that one is missing and
+    psycopg2 (which ``sb3-hdc[zoo]`` installs) is there, the URL is given as ``postgresql+psycopg2://``.
+    Any other storage is returned as it is.
+
+    :param storage: the ``--storage`` value (a URL, or a journal file path)
+    :return: the storage to open
+    :raises ImportError: for a PostgreSQL URL whose driver is not installed
+    """
+    import importlib.util
+
+    scheme, separator, rest = storage.partition("://")
+    if not separator or scheme.partition("+")[0] != "postgresql":
+        return storage
+    import sqlalchemy
+
+    try:
+        driver = sqlalchemy.engine.make_url(storage).get_dialect().driver
+    except Exception:  # not a URL sqlalchemy reads (or a driver it does not know): optuna will say so
+        return storage
+    if importlib.util.find_spec(driver) is not None:
+        return storage
+    if scheme == "postgresql" and importlib.util.find_spec("psycopg2") is not None:
+        return f"postgresql+psycopg2://{rest}"
+    raise ImportError(
+        f"The storage {_shown(storage)} is PostgreSQL through {driver}, which is not installed: "
+        'pip install "sb3-hdc[zoo]" (psycopg2, for postgresql:// and postgresql+psycopg2:// URLs), or pip install '
+        f"{driver}"
+    )
+
+
+def open_storage(storage: str) -> Any:
+    """
+    The optuna storage that a ``--storage`` value names, read as rl-zoo3 reads it: a path ending in
+    ``.log`` is a journal file (``JournalStorage``), anything else the URL of optuna's RDB storage
+    (``postgresql://user@host/db``, ``sqlite:///file.db``, ...).
+
+    :param storage: the ``--storage`` value of the sweep
+    :return: the optuna storage
+    :raises FileNotFoundError: for a journal file or an sqlite file that does not exist (opening
+        either would create an empty one)
+    :raises ImportError: for a PostgreSQL URL without its driver (see :func:`storage_url`)
+    """
+    import optuna
+
+    if storage.endswith(".log"):
+        if not Path(storage).is_file():
+            raise FileNotFoundError(f"No optuna journal file {storage}")
+        return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    if storage.startswith("sqlite:///"):
+        database = storage[len("sqlite:///") :].split("?", 1)[0]
+        if database not in ("", ":memory:") and not Path(database).is_file():
+            raise FileNotFoundError(f"No sqlite database {database} (storage {storage})")
+    return optuna.storages.RDBStorage(storage_url(storage))
+
+
+def create_tables(storage: str, attempts: int = 5) -> None:
+    """
+    Create optuna's tables in the database of an RDB storage (nothing for a journal file, nor where
+    they exist). Workers that start together on an empty database race to create them, and the
+    database refuses all but one (PostgreSQL: a duplicate key of ``pg_type``): a refused try is
+    tried again, when the tables are there. ``python -m sb3_hdc.zoo train -optimize`` does this
+    before rl-zoo3 opens the storage.
+
+    :param storage: the ``--storage`` value of the sweep
+    :param attempts: how many times to try
+    """
+    if storage.endswith(".log") or "://" not in storage:
+        return
+    import optuna
+    import sqlalchemy.exc
+
+    for attempt in range(attempts):
+        try:
+            optuna.storages.RDBStorage(storage_url(storage)).engine.dispose()
+            return
+        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.ProgrammingError):
+            if attempt == attempts - 1:
+                raise
+            time.sleep(0.2 * (attempt + 1) + random.random() * 0.3)
+
+
+def load_study(storage: Any, study_name: str) -> Any:
+    """
+    An optuna study of a sweep.
+
+    :param storage: the ``--storage`` value of the sweep (see :func:`open_storage`), or an optuna storage
+    :param study_name: the ``--study-name`` of the sweep
+    :return: the ``optuna.Study``
+    :raises ValueError: if the storage has no study of that name (the message lists those it has)
+    """
+    import optuna
+
+    opened = open_storage(storage) if isinstance(storage, str) else storage
+    try:
+        return optuna.load_study(study_name=study_name, storage=opened)
+    except KeyError as error:
+        where = _shown(storage) if isinstance(storage, str) else type(storage).__name__
+        names = sorted(optuna.get_all_study_names(opened))
+        raise ValueError(f"No study {study_name!r} in {where}; its studies are {names}") from error
+
+
+def _python_source(value: Any) -> str:
+    """
+    ``value`` as the Python rl-zoo's configs write ``policy_kwargs`` in (``"dict(dim=2048, ...)"``),
+    which rl-zoo3 and :func:`sb3_hdc.experiment.load_hyperparameters` evaluate.
+
+    :raises ValueError: for a value that literal Python cannot give back
+    """
+    if isinstance(value, dict):
+        if all(isinstance(key, str) and key.isidentifier() for key in value):
+            return "dict(" + ", ".join(f"{key}={_python_source(item)}" for key, item in value.items()) + ")"
+        return "{" + ", ".join(f"{_python_source(key)}: {_python_source(item)}" for key, item in value.items()) + "}"
+    if isinstance(value, list | tuple):
+        items = ", ".join(_python_source(item) for item in value)
+        return f"[{items}]" if isinstance(value, list) else f"({items}{',' if len(value) == 1 else ''})"
+    source = repr(value)
+    try:
+        same = ast.literal_eval(source) == value
+    except (ValueError, SyntaxError):
+        same = False
+    if not same:
+        raise ValueError(f"Cannot write {value!r} ({type(value).__name__}) in a zoo config")
+    return source
+
+
+def _base_entry(env_id: str, base_config: str | Path | None) -> dict[str, Any]:
+    """The entry of an rl-zoo yaml that rl-zoo3 runs ``env_id`` on (its own, else ``default``; empty without either)."""
+    import yaml
+
+    if base_config is None:
+        from sb3_hdc.experiment import config_dir
+
+        base_config = config_dir() / "hdcq.yml"
+        if not base_config.is_file():
+            return {}
+    path = Path(base_config)
+    if not path.is_file():
+        raise FileNotFoundError(f"No zoo config {path}")
+    entries = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(entries, dict):
+        raise ValueError(f"{path} is not an rl-zoo config (a mapping of env ids to entries)")
+    return dict(entries.get(env_id, entries.get("default")) or {})
+
+
+def best_trial_config(
+    storage: Any,
+    study_name: str,
+    env_id: str,
+    n_timesteps: int | None = None,
+    base_config: str | Path | None = None,
+) -> dict[str, dict[str, Any]]:
+    """
+    The best trial of an rl-zoo3 sweep of HDCQ (``-optimize``) as a ``zoo_configs`` entry: the entry
+    the trials ran on (``env_id``'s entry of ``base_config``) with the trial's hyperparameters
+    (:func:`convert_hdcq_params`) in place, as rl-zoo3 ran the trial (the sampled ``policy_kwargs``
+    replace the entry's whole, so e.g. a ``kappa`` of the entry is not kept).
+
+    :param storage: the ``--storage`` value of the sweep (see :func:`open_storage`), or an optuna storage
+    :param study_name: the ``--study-name`` of the sweep
+    :param env_id: the env id of the sweep, the entry's key
+    :param n_timesteps: the entry's training budget (default: the base entry's; trials often run
+        shorter, with ``-n``)
+    :param base_config: the rl-zoo yaml the sweep ran on (its ``-conf``); default ``zoo_configs/hdcq.yml``,
+        the wrapper's
+    :return: ``{env_id: entry}``, ready for yaml: ``n_timesteps`` and ``policy`` first, ``policy_kwargs``
+        as a ``"dict(...)"`` string (rl-zoo's convention)
+    :raises ValueError: for an unknown study, one with no finished trial, one that does not maximize
+        (rl-zoo3's studies maximize the mean return), a trial that is not of HDCQ's sampler, or no
+        ``n_timesteps`` to give the entry
+    """
+    from optuna.study import StudyDirection
+    from optuna.trial import TrialState
+
+    study = load_study(storage, study_name)
+    if study.directions != [StudyDirection.MAXIMIZE]:
+        directions = [direction.name.lower() for direction in study.directions]
+        raise ValueError(
+            f"Study {study_name!r} optimizes {directions}, but rl-zoo3 maximizes the mean return: create the study "
+            "with direction maximize (optuna create-study --direction maximize), or let rl-zoo3 create it"
+        )
+    trials = study.get_trials(deepcopy=False)
+    finished = [trial for trial in trials if trial.state == TrialState.COMPLETE]
+    if not finished:
+        states = sorted({trial.state.name.lower() for trial in trials})
+        raise ValueError(
+            f"Study {study_name!r} has no finished trial yet ({len(trials)} trials{': ' if states else ''}"
+            f"{', '.join(states)}): run a sweep on it first (python -m sb3_hdc.zoo train --algo hdcq -optimize ...)"
+        )
+    best = study.best_trial
+    foreign = sorted(set(best.params) - HDCQ_PARAM_NAMES)
+    if foreign:
+        raise ValueError(
+            f"Study {study_name!r}'s best trial (number {best.number}) has parameters {foreign} that HDCQ's sampler "
+            "does not draw: is it a sweep of another algorithm?"
+        )
+    base = _base_entry(env_id, base_config)
+    budget = n_timesteps if n_timesteps is not None else base.get("n_timesteps")
+    if budget is None:
+        raise ValueError(f"The base entry for {env_id} has no n_timesteps: give n_timesteps (-n) for the entry")
+    entry: dict[str, Any] = {"n_timesteps": int(float(budget)), "policy": base.get("policy", "HDCPolicy")}
+    entry.update({key: value for key, value in base.items() if key not in entry})
+    entry.update(convert_hdcq_params(best.params))
+    if isinstance(entry.get("policy_kwargs"), dict):
+        entry["policy_kwargs"] = _python_source(entry["policy_kwargs"])
+    return {env_id: entry}
+
+
+def _entry_span(lines: list[str], env_id: str) -> tuple[int, int] | None:
+    """
+    The lines ``[start, end)`` of the block of ``env_id``'s entry in a block-style yaml file: its key
+    line and the indented (and blank) lines under it, less trailing blank lines; None if not found.
+    """
+    key = re.compile(rf"^(?:{re.escape(env_id)}|'{re.escape(env_id)}'|\"{re.escape(env_id)}\")\s*:(?:\s|$)")
+    for start, line in enumerate(lines):
+        if key.match(line):
+            end = start + 1
+            while end < len(lines) and (not lines[end].strip() or lines[end][0] in " \t"):
+                end += 1
+            while end > start + 1 and not lines[end - 1].strip():
+                end -= 1
+            return start, end
+    return None
+
+
+def _dump_yaml(data: dict[str, Any]) -> str:
+    """Block-style yaml of rl-zoo entries, keys in order, Python source (``"dict(...)"``) double-quoted as rl-zoo writes it."""
+    import yaml
+
+    class Dumper(yaml.SafeDumper):
+        pass
+
+    def represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
+        return dumper.represent_scalar("tag:yaml.org,2002:str", value, style='"' if "(" in value else None)
+
+    Dumper.add_representer(str, represent_str)
+    return yaml.dump(data, Dumper=Dumper, sort_keys=False, default_flow_style=False)
+
+
+def write_zoo_config(entry: dict[str, dict[str, Any]], path: str | Path, comment: str | None = None) -> Path:
+    """
+    Merge entries into an rl-zoo yaml file (created if missing): an env id the file has gets its
+    block replaced, a new one is appended; the file's other entries, its comments and anchors stay.
+    Where a replaced block is one other entries build on (a yaml anchor), the file is written anew
+    from its parsed entries instead (every entry as it read, the comments lost), with a warning.
+
+    :param entry: ``{env_id: entry}``, e.g. from :func:`best_trial_config`
+    :param path: the yaml file (e.g. ``zoo_configs/hdcq.yml``)
+    :param comment: a line written as a comment at the top of each entry written
+    :return: the path written
+    :raises ValueError: if the file is not an rl-zoo config (a mapping of env ids to entries)
+    """
+    import yaml
+
+    path = Path(path)
+    text = path.read_text() if path.exists() else ""
+    try:
+        old = yaml.safe_load(text) or {}
+    except yaml.YAMLError as error:
+        raise ValueError(f"{path} is not valid yaml") from error
+    if not isinstance(old, dict):
+        raise ValueError(f"{path} is not an rl-zoo config (a mapping of env ids to entries)")
+    lines = text.splitlines(keepends=True)
+    if lines and not lines[-1].endswith("\n"):
+        lines[-1] += "\n"
+    for env_id, body in entry.items():
+        block = _dump_yaml({env_id: body}).splitlines(keepends=True)
+        if comment:
+            block[1:1] = [f"  # {line}\n" for line in comment.splitlines()]
+        span = _entry_span(lines, env_id) if env_id in old else None
+        if span is not None:
+            lines[span[0] : span[1]] = block
+        else:
+            lines += (["\n"] if lines and lines[-1].strip() else []) + block
+    merged = {**old, **entry}
+    new_text = "".join(lines)
+    try:
+        kept = (yaml.safe_load(new_text) or {}) == merged
+    except yaml.YAMLError:  # e.g. an alias to an anchor of a replaced block
+        kept = False
+    if not kept:
+        warnings.warn(
+            f"{path}: an entry written was one that others build on (or the file is not block-style yaml); "
+            "writing the file anew from its entries, without its comments",
+            stacklevel=2,
+        )
+        new_text = _dump_yaml(merged)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    partial.write_text(new_text)
+    os.replace(partial, path)
+    return path
+
+
+def best_main(argv: list[str]) -> None:
+    """``python -m sb3_hdc.zoo best --storage URL --study-name NAME --env ENV [--out FILE.yml]``."""
+    parser = argparse.ArgumentParser(
+        prog="python -m sb3_hdc.zoo best",
+        description="Print the best trial of an HDCQ sweep as a zoo_configs entry (and merge it into a yaml file with --out).",
+    )
+    parser.add_argument("--storage", required=True, help="the sweep's --storage (postgresql://..., sqlite:///..., FILE.log)")
+    parser.add_argument("--study-name", required=True, help="the sweep's --study-name")
+    parser.add_argument("--env", required=True, help="the sweep's env id, the entry's key")
+    parser.add_argument("--out", help="rl-zoo yaml to merge the entry into (e.g. zoo_configs/hdcq.yml)")
+    parser.add_argument("-n", "--n-timesteps", type=int, help="the entry's n_timesteps (default: the base entry's)")
+    parser.add_argument(
+        "-conf", "--conf-file", help="the rl-zoo yaml the sweep ran on (default: zoo_configs/hdcq.yml, the wrapper's)"
+    )
+    args = parser.parse_args(argv)
+    try:
+        entry = best_trial_config(args.storage, args.study_name, args.env, args.n_timesteps, args.conf_file)
+        best = load_study(args.storage, args.study_name).best_trial
+    except (ValueError, FileNotFoundError, ImportError) as error:
+        raise SystemExit(f"error: {error}") from error
+    comment = f"best trial ({best.number}, value {best.value:g}) of optuna study {args.study_name!r}"
+    print(f"# {comment}\n{_dump_yaml(entry)}", end="")
+    if args.out:
+        write_zoo_config(entry, args.out, comment=comment)
+        print(f"Wrote {args.env}'s entry to {args.out}", file=sys.stderr)
+
+
 def register() -> None:
     """Add the HDC algorithms (and HDCQ's hyperparameter sampler) to rl-zoo3's tables."""
     try:
@@ -99,7 +479,7 @@ def register() -> None:
         import rl_zoo3.hyperparams_opt as hyperparams_opt
     except ImportError:  # pragma: no cover - optuna missing: only -optimize needs it
         return
-    hyperparams_opt.HYPERPARAMS_SAMPLER["hdcq"] = sample_hdcq_params
+    hyperparams_opt.HYPERPARAMS_SAMPLER["hdcq"] = _sample_hdcq_params_of_worker
     hyperparams_opt.HYPERPARAMS_CONVERTER["hdcq"] = convert_hdcq_params
 
 
@@ -112,6 +492,17 @@ def _option(arguments: list[str], *names: str) -> str | None:
             if argument.startswith(f"{name}="):
                 return argument.split("=", 1)[1]
     return None
+
+
+def _with_storage_driver(arguments: list[str]) -> list[str]:
+    """rl-zoo3 arguments with the ``--storage`` value (if any) as :func:`storage_url` gives it."""
+    arguments = list(arguments)
+    for i, argument in enumerate(arguments):
+        if argument == "--storage" and i + 1 < len(arguments):
+            arguments[i + 1] = storage_url(arguments[i + 1])
+        elif argument.startswith("--storage="):
+            arguments[i] = "--storage=" + storage_url(argument.split("=", 1)[1])
+    return arguments
 
 
 def _with_defaults(command: str, arguments: list[str]) -> list[str]:
@@ -138,12 +529,25 @@ def _with_defaults(command: str, arguments: list[str]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m sb3_hdc.zoo {train,enjoy} [rl-zoo3 arguments]``."""
+    """``python -m sb3_hdc.zoo {train,enjoy} [rl-zoo3 arguments]``, or ``best ...`` (:func:`best_main`)."""
     argv = sys.argv[1:] if argv is None else argv
-    if not argv or argv[0] not in ("train", "enjoy"):
-        raise SystemExit("usage: python -m sb3_hdc.zoo {train,enjoy} [rl-zoo3 arguments, e.g. --algo hdcq --env CartPole-v1]")
+    if not argv or argv[0] not in ("train", "enjoy", "best"):
+        raise SystemExit(
+            "usage: python -m sb3_hdc.zoo {train,enjoy} [rl-zoo3 arguments, e.g. --algo hdcq --env CartPole-v1]\n"
+            "       python -m sb3_hdc.zoo best --storage URL --study-name NAME --env ENV [--out FILE.yml]"
+        )
+    if argv[0] == "best":
+        best_main(argv[1:])
+        return
+    try:
+        arguments = _with_storage_driver(argv[1:])
+    except ImportError as error:
+        raise SystemExit(f"error: {error}") from error
+    storage = _option(arguments, "--storage")
+    if argv[0] == "train" and storage is not None and {"-optimize", "--optimize-hyperparameters"} & set(arguments):
+        create_tables(storage)
     register()
-    sys.argv = [f"rl_zoo3 {argv[0]}", *_with_defaults(argv[0], argv[1:])]
+    sys.argv = [f"rl_zoo3 {argv[0]}", *_with_defaults(argv[0], arguments)]
     if argv[0] == "train":
         import rl_zoo3.train
 
