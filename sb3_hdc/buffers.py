@@ -13,6 +13,7 @@ the packed frames without re-encoding any scan.
 stored, with a vectorized sum-tree.
 """
 
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -28,18 +29,23 @@ from sb3_hdc.sum_tree import SumTree
 
 class HDCReplayBufferSamples(NamedTuple):
     """
-    A mini-batch of encoded transitions. The field names of SB3's ``ReplayBufferSamples`` are
-    kept; ``observations`` and ``next_observations`` hold the encodings ``E_t`` and ``E_(t+1)``.
+    A mini-batch of encoded transitions: SB3's ``ReplayBufferSamples`` with the encodings ``E_t`` and
+    ``E_(t+1)`` in place of the observations, and, as SB3's samples carry ``discounts``, the
+    importance-sampling ``weights`` (None: uniform) and the flat ``indices`` for ``update_priorities``.
     """
 
-    observations: th.Tensor
+    encodings: th.Tensor
     actions: th.Tensor
-    next_observations: th.Tensor
+    next_encodings: th.Tensor
     dones: th.Tensor
     rewards: th.Tensor
     discounts: th.Tensor | None = None
-    weights: th.Tensor | None = None  # importance-sampling weights (prioritized buffer)
-    indices: np.ndarray | None = None  # flat indices, for update_priorities
+    weights: th.Tensor | None = None
+    indices: np.ndarray | None = None
+
+
+#: ``surprise(encodings, actions, rewards, dones, next_encodings) -> |q_true - q_pred|`` (tensors)
+SurpriseFn = Callable[[th.Tensor, th.Tensor, th.Tensor, th.Tensor, th.Tensor], th.Tensor]
 
 
 class _EnvCache(NamedTuple):
@@ -58,8 +64,11 @@ class HDCReplayBuffer(ReplayBuffer):
 
     The buffer is created before the policy (SB3's ``_setup_model`` order); HDCQ then calls
     :meth:`attach` with the policy's encoder. The encoder is not pickled with the buffer: after
-    ``load_replay_buffer`` HDCQ attaches it again and checks it is the one the frames were
-    encoded with.
+    ``load_replay_buffer`` HDCQ attaches it again, and the buffer checks it is the one its frames
+    were encoded with (the encoder's fingerprint is taken when the first frame is stored).
+
+    The prioritization hooks HDCQ calls on every buffer (:meth:`flush_surprise`, :meth:`anneal`,
+    :meth:`update_priorities`) do nothing here; :class:`PrioritizedHDCReplayBuffer` implements them.
 
     :param buffer_size: max number of transitions (per env, as in SB3)
     :param observation_space: observation space
@@ -72,6 +81,7 @@ class HDCReplayBuffer(ReplayBuffer):
 
     observations: None  # type: ignore[assignment]
     next_observations: None  # type: ignore[assignment]
+    importance_exponent: float | None = None  # uniform replay: no importance sampling
 
     def __init__(
         self,
@@ -111,22 +121,25 @@ class HDCReplayBuffer(ReplayBuffer):
 
     # --- encoder -------------------------------------------------------------------------------
 
-    def attach(self, encoder: HDEncoder) -> None:
+    def attach(self, encoder: HDEncoder, surprise: SurpriseFn | None = None) -> None:
         """
         Give the buffer the encoder its frames are (or were) encoded with.
 
         :param encoder: the policy's encoder
+        :param surprise: the surprise of transitions (used by the prioritized buffer; ignored here)
         :raises ValueError: if the buffer already holds frames of a different encoder
         """
-        fingerprint = encoder_fingerprint(encoder)
-        if self.encoder_fingerprint is not None and self.size() > 0 and fingerprint != self.encoder_fingerprint:
+        if (
+            self.size() > 0
+            and self.encoder_fingerprint is not None
+            and encoder_fingerprint(encoder) != self.encoder_fingerprint
+        ):
             raise ValueError(
                 "This replay buffer holds frames encoded by a different encoder (other bases, dimension or "
                 "history) than the model's; its encodings would be meaningless. Load it into the model that "
                 "filled it, or start a new buffer."
             )
         self.encoder = encoder
-        self.encoder_fingerprint = fingerprint
         if self.frames.shape[1] != encoder.dim // 8:
             history = encoder.history
             check_countable(history)  # the sampled bundles are counted in uint8
@@ -136,6 +149,17 @@ class HDCReplayBuffer(ReplayBuffer):
             self.next_serials = np.zeros((self.buffer_size, self.n_envs, history), dtype=np.int64)
             self.frames_written = 0
             self.reset()
+
+    # --- the prioritization hooks (no-ops for uniform replay) ---------------------------------------
+
+    def flush_surprise(self) -> None:
+        """Compute the pending surprises (prioritized buffer); nothing is pending in uniform replay."""
+
+    def anneal(self, progress_remaining: float) -> None:
+        """Set the importance-sampling exponent for the training progress (prioritized buffer)."""
+
+    def update_priorities(self, indices: np.ndarray, surprise: np.ndarray | th.Tensor) -> None:
+        """Set the priorities of sampled transitions from their new surprise (prioritized buffer)."""
 
     def _require_encoder(self) -> HDEncoder:
         if self.encoder is None:
@@ -232,6 +256,8 @@ class HDCReplayBuffer(ReplayBuffer):
         next_frames = self._frames_of(np.asarray(next_obs).reshape(expected))
         obs_slots, next_slots, to_encode = self._frame_serials(obs_frames, next_frames)
 
+        if self.encoder_fingerprint is None:  # the first frames: remember whose encoding they are
+            self.encoder_fingerprint = encoder_fingerprint(encoder)
         device = next(iter(encoder.buffers())).device
         if to_encode:
             new_hvs = encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
@@ -280,6 +306,7 @@ class HDCReplayBuffer(ReplayBuffer):
     def reset(self) -> None:
         super().reset()
         self._env_cache = [None] * self.n_envs
+        self.encoder_fingerprint = None  # an empty buffer takes the encoder it is attached to
 
     def last_encoding(self, env: int, observation: np.ndarray) -> th.Tensor | None:
         """
@@ -342,9 +369,9 @@ class HDCReplayBuffer(ReplayBuffer):
         encodings, next_encodings = self.encodings(batch_inds, env_indices)
         dones = self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])
         return HDCReplayBufferSamples(
-            observations=encodings,
+            encodings=encodings,
             actions=self.to_torch(self.actions[batch_inds, env_indices]),
-            next_observations=next_encodings,
+            next_encodings=next_encodings,
             dones=self.to_torch(dones.reshape(-1, 1)),
             rewards=self.to_torch(self.rewards[batch_inds, env_indices].reshape(-1, 1)),
             weights=weights,
@@ -373,11 +400,16 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
     :class:`HDCReplayBuffer`.
 
     - A stored transition's priority is ``p = (surprise + epsilon) ** alpha``, with its surprise
-      ``|q_true - q_pred|`` under the action hypervectors of the moment it was stored (HDCQ
-      attaches the function). The surprises of the transitions stored since the last draw are
-      computed together, in one batch, when :meth:`flush_surprise` runs: before every draw, and
-      from HDCQ before the target hypervectors change. Nothing else changes the hypervectors in
-      between, so the priorities are those of insertion, at a fraction of the per-step cost.
+      ``|q_true - q_pred|`` under the action and target hypervectors of the moment it was stored
+      (HDCQ attaches the function).
+    - **When the surprise is computed** (this is its one home): the transitions stored since the
+      last computation wait, and :meth:`flush_surprise` computes their surprises together, in one
+      batch. It runs before anything that could change the hypervectors or read the priorities:
+      before every draw (:meth:`draw`, and :meth:`update_priorities`, which follows a train step),
+      before the target hypervectors change (HDCQ's ``_on_step`` calls it), before pickling
+      (``__getstate__``), and when 256 transitions (or the whole ring) wait, so that the ring never
+      overwrites a waiting position. Nothing else changes the hypervectors in between, so every
+      priority is the surprise at insertion, at a fraction of the per-step cost.
     - ``sample`` draws transitions with probability ``P(i) = p_i / sum_k p_k`` from a vectorized
       sum-tree and returns importance-sampling weights ``w_i = (N * P(i)) ** -beta / max_batch(w)``;
       HDCQ multiplies its learning rate by ``w`` (the paper multiplies the weights with ``beta``).
@@ -423,19 +455,19 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         self.importance_exponent = importance_exponent
         self.epsilon = epsilon
         self.tree = SumTree(self.buffer_size * self.n_envs)
-        self.surprise_fn: Any = None
+        self.surprise_fn: SurpriseFn | None = None
         # transitions whose surprise is still to be computed: (pos, encodings, next_encodings)
         self._pending: list[tuple[int, th.Tensor, th.Tensor]] = []
 
-    def attach(self, encoder: HDEncoder, surprise_fn: Any = None) -> None:  # type: ignore[override]
+    def attach(self, encoder: HDEncoder, surprise: SurpriseFn | None = None) -> None:
         """
         :param encoder: the policy's encoder
-        :param surprise_fn: ``f(encodings, actions, rewards, dones, next_encodings) -> |q_true - q_pred|``
+        :param surprise: ``f(encodings, actions, rewards, dones, next_encodings) -> |q_true - q_pred|``
             (tensors; ``dones`` already exclude timeouts). Without it, new transitions get the
             largest priority seen so far.
         """
         super().attach(encoder)
-        self.surprise_fn = surprise_fn
+        self.surprise_fn = surprise
 
     def __getstate__(self) -> dict[str, Any]:
         self.flush_surprise()
@@ -443,10 +475,6 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         state["surprise_fn"] = None
         state["_pending"] = []
         return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        state.setdefault("_pending", [])  # buffers pickled before the batched surprise
-        self.__dict__.update(state)
 
     def priority(self, surprise: np.ndarray | th.Tensor) -> np.ndarray:
         """``(surprise + epsilon) ** alpha``."""
@@ -471,7 +499,7 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         their priorities. Run it before anything that changes the action or target hypervectors
         (:meth:`sample` runs it itself), so that each priority is the surprise at insertion.
         """
-        if not self._pending:
+        if not self._pending or self.surprise_fn is None:
             return
         positions = np.array([pos for pos, _, _ in self._pending])
         encodings = th.cat([e for _, e, _ in self._pending])

@@ -104,7 +104,7 @@ def test_frame_ring_grows_instead_of_overwriting_live_frames():
 def test_sample_uses_sb3_field_names_and_timeouts():
     buffer, _, _ = filled_buffer(size=40, n_steps=10)
     batch = buffer.sample(8)
-    assert batch.observations.shape == (8, DIM) and batch.next_observations.shape == (8, DIM)
+    assert batch.encodings.shape == (8, DIM) and batch.next_encodings.shape == (8, DIM)
     assert batch.actions.shape == (8, 1) and batch.rewards.shape == (8, 1) and batch.dones.shape == (8, 1)
     assert batch.weights is None
 
@@ -161,7 +161,7 @@ def test_prioritized_sampling_weights_and_updates():
     assert buffer.importance_exponent == pytest.approx(1.0)
     # sampled encodings match the index they claim
     inds, envs = np.divmod(batch.indices, 2)
-    assert th.allclose(batch.observations, buffer.encodings(inds, envs)[0])
+    assert th.allclose(batch.encodings, buffer.encodings(inds, envs)[0])
 
 
 def test_replay_buffer_save_load_keeps_samples(tmp_path, lidar_env):
@@ -176,7 +176,7 @@ def test_replay_buffer_save_load_keeps_samples(tmp_path, lidar_env):
     a = model.replay_buffer.sample(16)
     np.random.seed(1)
     b = other.replay_buffer.sample(16)
-    assert th.equal(a.observations, b.observations) and np.array_equal(a.indices, b.indices)
+    assert th.equal(a.encodings, b.encodings) and np.array_equal(a.indices, b.indices)
     other.learn(30, reset_num_timesteps=False)  # keeps training on the loaded buffer
 
     stranger = HDCQ("HDCPolicy", lidar_env, seed=99, policy_kwargs=dict(dim=256))

@@ -117,7 +117,7 @@ def test_update_rule_matches_the_paper_equation():
     model.learn(5)
     policy = model.policy
     before, batch = one_gradient_step(model, batch_size=1)
-    e_t, e_next = batch.observations[0], batch.next_observations[0]
+    e_t, e_next = batch.encodings[0], batch.next_encodings[0]
     a, r, done = int(batch.actions), float(batch.rewards), float(batch.dones)
     q_pred = before[a] @ e_t
     q_true = r + model.gamma * (1 - done) * (policy.target_action_hypervectors @ e_next).max()
@@ -139,14 +139,14 @@ def test_batch_update_averages_over_the_batch_or_each_action(average_per_action)
     policy = model.policy
     before, batch = one_gradient_step(model, batch_size=16)
     actions = batch.actions.long().reshape(-1)
-    q_pred = (before[actions] * batch.observations).sum(dim=1)
-    next_q = (batch.next_observations @ policy.target_action_hypervectors.T).max(dim=1).values
+    q_pred = (before[actions] * batch.encodings).sum(dim=1)
+    next_q = (batch.next_encodings @ policy.target_action_hypervectors.T).max(dim=1).values
     q_true = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q
     expected = before.clone()
     for a in actions.unique():
         mine = actions == a
         divisor = int(mine.sum()) if average_per_action else len(actions)
-        expected[a] += model.learning_rate * ((q_true - q_pred)[mine, None] * batch.observations[mine]).sum(0) / divisor
+        expected[a] += model.learning_rate * ((q_true - q_pred)[mine, None] * batch.encodings[mine]).sum(0) / divisor
     assert len(actions.unique()) > 1  # the two rules differ only if some action is drawn less than 16 times
     assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
 
@@ -176,15 +176,15 @@ def test_prioritized_update_weights_each_sample_by_its_importance(average_per_ac
     assert weights.min() < 0.9  # they differ, so a step that ignored them would be caught
     # A_(a_t) += lr * w * (q_true - q_pred) * E_t, mean over the mini-batch (or over each action's samples)
     actions = batch.actions.long().reshape(-1)
-    q_pred = (before[actions] * batch.observations).sum(dim=1)
-    next_q = (batch.next_observations @ policy.target_action_hypervectors.T).max(dim=1).values
+    q_pred = (before[actions] * batch.encodings).sum(dim=1)
+    next_q = (batch.next_encodings @ policy.target_action_hypervectors.T).max(dim=1).values
     q_true = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q
     step = th.as_tensor(weights, dtype=th.float32) * (q_true - q_pred)
     expected = before.clone()
     for a in actions.unique():
         mine = actions == a
         divisor = int(mine.sum()) if average_per_action else len(actions)
-        expected[a] += model.learning_rate * (step[mine, None] * batch.observations[mine]).sum(0) / divisor
+        expected[a] += model.learning_rate * (step[mine, None] * batch.encodings[mine]).sum(0) / divisor
     assert len(actions.unique()) > 1
     assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
     # and the sampled transitions' priorities become (|q_true - q_pred| + epsilon) ** alpha
@@ -263,12 +263,16 @@ def test_set_env_and_seeded_determinism():
         a.set_env(gym.make("CartPole-v1"))
 
 
-def test_uniform_buffers_for_the_ablation():
-    for buffer_class in (HDCReplayBuffer, ReplayBuffer):
-        model = small_model(replay_buffer_class=buffer_class, learning_starts=10)
-        model.learn(40)
-        assert type(model.replay_buffer) is buffer_class and model._n_updates == 30
-        assert th.count_nonzero(model.policy.action_hypervectors) > 0
+def test_uniform_buffer_for_the_ablation_has_the_same_protocol():
+    model = small_model(replay_buffer_class=HDCReplayBuffer, learning_starts=10)
+    model.learn(40)
+    assert type(model.replay_buffer) is HDCReplayBuffer and model._n_updates == 30
+    assert th.count_nonzero(model.policy.action_hypervectors) > 0
+    batch = model.replay_buffer.sample(4)
+    assert batch.weights is None and batch.indices.shape == (4,)  # uniform: no importance weights
+    assert model.replay_buffer.importance_exponent is None
+    with pytest.raises(ValueError, match="HDCReplayBuffer subclass"):
+        small_model(replay_buffer_class=ReplayBuffer)  # raw observations: refused, with what is accepted
 
 
 def test_discrete_observations_and_replay_buffer_kwargs():
@@ -291,8 +295,8 @@ def test_discrete_observations_and_replay_buffer_kwargs():
     # alpha reaches the priorities: after a train step, those of the sampled transitions are
     # (|q_true - q_pred| + epsilon) ** 0.3
     before, batch = one_gradient_step(model, batch_size=model.batch_size)
-    q_pred = (before[batch.actions.long().reshape(-1)] * batch.observations).sum(dim=1)
-    next_q = (batch.next_observations @ model.policy.target_action_hypervectors.T).max(dim=1).values
+    q_pred = (before[batch.actions.long().reshape(-1)] * batch.encodings).sum(dim=1)
+    next_q = (batch.next_encodings @ model.policy.target_action_hypervectors.T).max(dim=1).values
     q_true = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q
     expected = ((q_true - q_pred).abs().double().numpy() + buffer.epsilon) ** 0.3
     assert np.allclose(buffer.tree[batch.indices], expected, rtol=1e-5)
@@ -323,7 +327,7 @@ def test_unsupported_spaces_raise_clear_errors():
     with pytest.raises(AssertionError, match="Discrete"):
         HDCQ("HDCPolicy", _BoxActionEnv())
     with pytest.raises(ValueError, match="Unsupported observation space Dict"):
-        HDCQ("HDCPolicy", _DictObsEnv(), replay_buffer_class=ReplayBuffer)
+        HDCQ("HDCPolicy", _DictObsEnv())
     with pytest.raises(ValueError, match="Unsupported observation space Box"):
         HDCQ("HDCPolicy", _ImageObsEnv())
     with pytest.raises(ValueError, match="replay_buffer_class"):

@@ -4,7 +4,6 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
@@ -58,8 +57,8 @@ class HDCQ(OffPolicyAlgorithm):
         Set to ``-1`` means to do as many gradient steps as steps done in the environment
         during the rollout.
     :param replay_buffer_class: Replay buffer class to use. Default :class:`~sb3_hdc.PrioritizedHDCReplayBuffer`;
-        :class:`~sb3_hdc.HDCReplayBuffer` samples uniformly (the paper's ablation without PER);
-        SB3's ``ReplayBuffer`` also works (uniform, raw observations re-encoded at every step: slower).
+        :class:`~sb3_hdc.HDCReplayBuffer` samples uniformly (the paper's ablation without PER). Both
+        store encodings; SB3's ``ReplayBuffer`` of raw observations is refused.
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
         (e.g. ``alpha``, ``importance_exponent`` of the prioritized buffer).
     :param target_update_interval: update the target hypervectors ``A' <- A`` every
@@ -88,6 +87,7 @@ class HDCQ(OffPolicyAlgorithm):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"HDCPolicy": HDCPolicy}
     exploration_schedule: Schedule
     policy: HDCPolicy
+    replay_buffer: HDCReplayBuffer  # HDCReplayBuffer or PrioritizedHDCReplayBuffer: encodings, priority hooks
 
     def __init__(
         self,
@@ -100,7 +100,7 @@ class HDCQ(OffPolicyAlgorithm):
         gamma: float = 0.99,
         train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
-        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_class: type[HDCReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
         target_update_interval: int = 500,
         exploration_fraction: float = 0.1,
@@ -121,12 +121,10 @@ class HDCQ(OffPolicyAlgorithm):
             policy, env = "HDCPolicy", policy
         if replay_buffer_class is None:
             replay_buffer_class = PrioritizedHDCReplayBuffer
-        if not (isinstance(replay_buffer_class, type) and issubclass(replay_buffer_class, ReplayBuffer)) or issubclass(
-            replay_buffer_class, DictReplayBuffer
-        ):
+        if not (isinstance(replay_buffer_class, type) and issubclass(replay_buffer_class, HDCReplayBuffer)):
             raise ValueError(
-                f"replay_buffer_class must be a (non-Dict) ReplayBuffer subclass, got {replay_buffer_class}; "
-                "accepted: PrioritizedHDCReplayBuffer (default), HDCReplayBuffer, ReplayBuffer"
+                f"replay_buffer_class must be an HDCReplayBuffer subclass (it stores encodings), got {replay_buffer_class}; "
+                "accepted: PrioritizedHDCReplayBuffer (default, replay by surprise), HDCReplayBuffer (uniform)"
             )
         super().__init__(
             policy,
@@ -186,11 +184,8 @@ class HDCQ(OffPolicyAlgorithm):
             )
 
     def _attach_replay_buffer(self) -> None:
-        """Give the HDC buffer the encoder (and the surprise function) it needs to store encodings."""
-        if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
-            self.replay_buffer.attach(self.policy.encoder, self._surprise)
-        elif isinstance(self.replay_buffer, HDCReplayBuffer):
-            self.replay_buffer.attach(self.policy.encoder)
+        """Give the HDC buffer the encoder and the surprise function it needs to store encodings."""
+        self.replay_buffer.attach(self.policy.encoder, self._surprise)
 
     @th.no_grad()
     def _surprise(
@@ -216,8 +211,7 @@ class HDCQ(OffPolicyAlgorithm):
         self._n_calls += 1
         # Account for multiple environments: each call to step() corresponds to n_envs transitions
         if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
-            if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
-                self.replay_buffer.flush_surprise()  # pending priorities use the target they were stored under
+            self.replay_buffer.flush_surprise()  # the pending priorities are those under the old target
             self.policy.update_target()
 
         self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
@@ -227,23 +221,18 @@ class HDCQ(OffPolicyAlgorithm):
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         self.policy.set_training_mode(True)
         learning_rate = self.lr_schedule(self._current_progress_remaining)
-        if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
-            self.replay_buffer.anneal(self._current_progress_remaining)
+        self.replay_buffer.anneal(self._current_progress_remaining)
         action_hypervectors = self.policy.action_hypervectors
 
         losses, surprises = [], []
         for _ in range(gradient_steps):
-            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            if isinstance(self.replay_buffer, HDCReplayBuffer):
-                encodings, next_encodings = replay_data.observations, replay_data.next_observations
-            else:  # raw observations from SB3's ReplayBuffer
-                encodings = self.policy.encode(replay_data.observations)
-                next_encodings = self.policy.encode(replay_data.next_observations)
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            encodings, next_encodings = replay_data.encodings, replay_data.next_encodings
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
             td_errors = self.policy.td_errors(
                 encodings, replay_data.actions, replay_data.rewards, replay_data.dones, next_encodings, discounts
             )
-            weights = getattr(replay_data, "weights", None)
+            weights = replay_data.weights
             step = td_errors if weights is None else td_errors * weights.reshape(-1)
             # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch (or over
             # each action's samples): one matmul, (n_actions, B) step per action and sample @ (B, D)
@@ -255,8 +244,7 @@ class HDCQ(OffPolicyAlgorithm):
             action_hypervectors.addmm_(
                 per_action, encodings, alpha=learning_rate if self.average_per_action else learning_rate / len(step)
             )
-            if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
-                self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
+            self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
             losses.append(0.5 * float((td_errors**2).mean()))
             surprises.append(float(td_errors.abs().mean()))
 
@@ -266,7 +254,7 @@ class HDCQ(OffPolicyAlgorithm):
         self.logger.record("train/loss", np.mean(losses))
         self.logger.record("train/surprise", np.mean(surprises))
         self.logger.record("train/action_hv_norm", float(action_hypervectors.norm(dim=1).mean()))
-        if isinstance(self.replay_buffer, PrioritizedHDCReplayBuffer):
+        if self.replay_buffer.importance_exponent is not None:
             self.logger.record("train/importance_exponent", self.replay_buffer.importance_exponent)
 
     def _sample_action(
@@ -283,7 +271,7 @@ class HDCQ(OffPolicyAlgorithm):
         time; batched matmuls may round differently, so in rare ties a sign bit, and then an
         action, can differ from ``predict``'s.
         """
-        if self.num_timesteps < learning_starts or not isinstance(self.replay_buffer, HDCReplayBuffer):
+        if self.num_timesteps < learning_starts:
             return super()._sample_action(learning_starts, action_noise, n_envs)
         assert self._last_obs is not None, "self._last_obs was not set"
         if np.random.rand() < self.exploration_rate:
@@ -295,7 +283,6 @@ class HDCQ(OffPolicyAlgorithm):
     @th.no_grad()
     def _greedy_rollout_actions(self, observations: np.ndarray) -> np.ndarray:
         """Greedy actions for the envs' current observations, encoding only those the buffer has not."""
-        assert isinstance(self.replay_buffer, HDCReplayBuffer)
         cached = [self.replay_buffer.last_encoding(env, observations[env]) for env in range(len(observations))]
         missing = [env for env, encoding in enumerate(cached) if encoding is None]
         if missing:

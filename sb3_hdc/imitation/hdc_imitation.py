@@ -373,9 +373,9 @@ class HDCImitation(PolicyLearner):
                 f"The env's spaces {model.observation_space}, {model.action_space} differ from the model's "
                 f"{self.observation_space}, {self.action_space}"
             )
+        # the (empty) buffer takes the encoder's new bases with its first stored frame
         model.policy.load_state_dict(self.policy.state_dict())
         model.policy.update_target()
-        model._attach_replay_buffer()  # the encoder's bases changed: re-fingerprint the (empty) buffer
         return model
 
     # --- saving --------------------------------------------------------------------------------
