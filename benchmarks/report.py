@@ -50,14 +50,8 @@ from common import ROOT
 from tqdm import tqdm
 
 from sb3_hdc import HDCQ, evaluation
-from sb3_hdc.experiment import (
-    plot_learning_curves,
-    plot_policy_map,
-    policy_map,
-    reference_runs,
-    run_job,
-    summary_table,
-)
+from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_job, summary_table
+from sb3_hdc.policy_maps import plot_policy_map, policy_map
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -22,7 +22,7 @@ import numpy as np
 from common import save_result
 from report import run_pool
 
-from sb3_hdc.experiment import VARIANTS, load_hyperparameters
+from sb3_hdc.configs import VARIANTS, load_hyperparameters
 
 
 def parse_grid(items: list[str]) -> dict[str, list[Any]]:

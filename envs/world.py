@@ -161,6 +161,24 @@ class LidarWorldEnv(gym.Env):
         """The shapes the LiDAR sees (everything but the robot and markers)."""
         return [s for s in self.space.shapes if s.collision_type == OBSTACLE_COLLISION_TYPE]
 
+    def obstacle_outlines(self) -> list[list[list[float]]]:
+        """Closed outlines (lists of ``[x, y]``) of the static obstacles, for drawing: polygons, circles, segments."""
+        outlines = []
+        for shape in self.obstacle_shapes():
+            if shape.body.body_type != pymunk.Body.STATIC:
+                continue
+            if isinstance(shape, pymunk.Poly):
+                points = [shape.body.local_to_world(v) for v in shape.get_vertices()]
+                outlines.append([[p.x, p.y] for p in points + points[:1]])
+            elif isinstance(shape, pymunk.Circle):
+                centre = shape.body.local_to_world(shape.offset)
+                angles = np.linspace(0, 2 * np.pi, 25)
+                outlines.append([[centre.x + shape.radius * np.cos(a), centre.y + shape.radius * np.sin(a)] for a in angles])
+            elif isinstance(shape, pymunk.Segment):
+                a, b = shape.body.local_to_world(shape.a), shape.body.local_to_world(shape.b)
+                outlines.append([[a.x, a.y], [b.x, b.y]])
+        return outlines
+
     def is_free(self, position: tuple[float, float], margin: float = 0.0) -> bool:
         """Whether the robot's footprint (plus ``margin``) fits at ``position`` inside the arena."""
         x, y = position

@@ -32,9 +32,12 @@ def _seeds(text: str) -> tuple[int, ...]:
 
 
 def _train(args: argparse.Namespace) -> None:
-    from sb3_hdc.experiment import VARIANTS, load_hyperparameters, make_model
+    from sb3_hdc.configs import VARIANTS, load_hyperparameters, make_model
 
-    variant = {"hdcq": "HDCQ", "hdcq-uniform": "HDCQ-uniform", "dqn": "DQN"}[args.algo]
+    variants = {name.lower(): name for name in VARIANTS}  # the one table of algorithm names
+    if args.algo not in variants:
+        raise SystemExit(f"sb3-hdc train: unknown algorithm {args.algo!r}; choose from {', '.join(variants)}")
+    variant = variants[args.algo]
     n_timesteps, _, _ = load_hyperparameters(VARIANTS[variant][0], args.env)
     timesteps = args.timesteps or n_timesteps or 20_000
     path = Path(args.save_path or f"runs/train/{args.algo}_{args.env}")
@@ -135,8 +138,9 @@ def _evaluate(args: argparse.Namespace) -> None:
     from stable_baselines3 import DQN
     from stable_baselines3.common.monitor import Monitor
 
+    from sb3_hdc.configs import add_observation_wrappers
     from sb3_hdc.evaluation import FrameRecorder, task_facts
-    from sb3_hdc.experiment import add_observation_wrappers, episode_scores
+    from sb3_hdc.experiment import episode_scores
 
     model = load_model(args.model)
     env_id = args.env or _env_id_of(args.model)
@@ -265,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     train = commands.add_parser("train", help="train HDCQ or DQN on an env with the zoo config")
-    train.add_argument("algo", choices=["hdcq", "hdcq-uniform", "dqn"])
+    train.add_argument("algo", help="hdcq, dqn, or a variant of sb3_hdc.configs.VARIANTS in lower case (hdcq-uniform, ...)")
     train.add_argument("env", help="env id, e.g. LidarNav2-v0 or CartPole-v1")
     train.add_argument("--timesteps", type=int, default=None, help="default: the config's n_timesteps (else 20000)")
     train.add_argument("--seed", type=int, default=0)
@@ -298,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument(
         "--seeds", type=_seeds, default=(100,), help="comma-separated, e.g. 100,101,102 (0 and 1 were tuning seeds)"
     )
-    comp.add_argument("--variants", default="HDCQ,DQN", help="from HDCQ, HDCQ-uniform, HDCQ-permuted, DQN")
+    comp.add_argument("--variants", default="HDCQ,DQN", help="comma-separated, of sb3_hdc.configs.VARIANTS (HDCQ, DQN, ...)")
     comp.add_argument("--eval-freq", type=int, default=4000)
     comp.add_argument("--eval-episodes", type=int, default=10, help="deterministic episodes per evaluation")
     comp.add_argument("--log-dir", default="runs/compare", help="tensorboard folder (runs go to LOG_DIR/ENV)")

@@ -1,199 +1,24 @@
 """
-Experiments: HDCQ and DQN trained from the rl-zoo configs of ``zoo_configs/``, scored as they learn,
-compared side by side (tensorboard, a PNG of the learning curves, a markdown table), and the policy
-maps of the paper's Figure 6. The ``sb3-hdc`` command and ``benchmarks/report.py`` are built on it.
+Experiments: HDCQ and DQN trained from the rl-zoo configs (:mod:`sb3_hdc.configs`), scored as they
+learn (:class:`LearningCurve`), compared side by side (tensorboard, a PNG of the learning curves, a
+markdown table), and :func:`run_job`, one training run for a process pool. The ``sb3-hdc`` command
+and ``benchmarks/report.py`` are built on it; policy maps are in :mod:`sb3_hdc.policy_maps`.
 
-The score of an episode is the number of steps survived on the survival tasks (obstacle avoidance
-and tracking, as in the paper) and the return elsewhere.
+The score of an episode is what its env declares (:func:`sb3_hdc.evaluation.task_facts`): steps
+survived on obstacle avoidance and tracking, as in the paper, the return elsewhere.
 """
 
-import importlib
-import importlib.resources
-import inspect
-import os
 import time
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
-from stable_baselines3 import DQN
-from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import evaluation
-from sb3_hdc.buffers import HDCReplayBuffer
-from sb3_hdc.hdcq import HDCQ
-
-# keys of an rl-zoo entry that rl-zoo3 handles itself (wrappers, vectorisation): run those with python -m sb3_hdc.zoo
-ZOO_ONLY_KEYS = (
-    "n_envs",
-    "normalize",
-    "normalize_kwargs",
-    "frame_stack",
-    "callback",
-    "vec_env_wrapper",
-    "env_kwargs",
-    "eval_env_kwargs",
-    "monitor_kwargs",
-    "noise_type",
-    "noise_std",
-)
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"hdcq": HDCQ, "dqn": DQN}
-# name -> (config of zoo_configs/, constructor arguments on top of it)
-VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
-    "HDCQ": ("hdcq", {}),
-    "HDCQ-uniform": ("hdcq", {"replay_buffer_class": HDCReplayBuffer}),  # no prioritized replay (paper Fig. 6)
-    # the circular encoder's pivots drawn as one shared block with signed permutations (encoder option)
-    "HDCQ-permuted": ("hdcq", {"encoder_kwargs": {"pivot_structure": "permuted"}}),
-    "DQN": ("dqn", {}),
-}
-
-
-def config_dir() -> Path:
-    """
-    The rl-zoo configs: ``$SB3_HDC_CONFIGS`` if set, else the package's ``sb3_hdc.zoo_configs`` (the
-    repository's top-level ``zoo_configs/``, shipped inside the wheel).
-    """
-    if "SB3_HDC_CONFIGS" in os.environ:
-        path = Path(os.environ["SB3_HDC_CONFIGS"])
-    else:
-        path = Path(str(importlib.resources.files("sb3_hdc.zoo_configs")))
-    if not path.is_dir():
-        raise FileNotFoundError(f"No rl-zoo config folder at {path}; set SB3_HDC_CONFIGS to the zoo_configs/ folder")
-    return path
-
-
-def _zoo_entry(algo: str, env_id: str) -> tuple[Path, dict[str, Any]]:
-    """``zoo_configs/ALGO.yml`` and its entry for an env id (empty if it has none)."""
-    path = config_dir() / f"{algo}.yml"
-    if not path.exists():
-        raise FileNotFoundError(f"No config {path}: the algorithms with configs are {sorted(ALGORITHMS)}")
-    return path, dict((yaml.safe_load(path.read_text()) or {}).get(env_id, {}))
-
-
-def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None, dict[str, Any]]:
-    """
-    The entry of ``zoo_configs/ALGO.yml`` for an env id, as rl-zoo reads it.
-
-    :param algo: ``"hdcq"`` or ``"dqn"``
-    :param env_id: the env id (an env without an entry gets the algorithm's defaults)
-    :return: ``(n_timesteps or None, policy or None, constructor arguments)``; ``policy_kwargs``
-        given as a string (rl-zoo's convention) is evaluated
-    """
-    path, entry = _zoo_entry(algo, env_id)
-    n_timesteps = entry.pop("n_timesteps", None)
-    policy = entry.pop("policy", None)
-    entry.pop("env_wrapper", None)  # see load_env_wrappers
-    zoo_only = sorted(set(entry) & set(ZOO_ONLY_KEYS))
-    if zoo_only:
-        raise ValueError(
-            f"{path.name}'s {env_id} entry uses {zoo_only}, which only rl-zoo3 handles: "
-            f"run it with python -m sb3_hdc.zoo train --algo {algo} --env {env_id}"
-        )
-    if isinstance(entry.get("policy_kwargs"), str):
-        entry["policy_kwargs"] = eval(entry["policy_kwargs"], {"dict": dict})  # rl-zoo's convention
-    if isinstance(entry.get("train_freq"), list):
-        entry["train_freq"] = tuple(entry["train_freq"])  # e.g. [1, "episode"], as rl-zoo does
-    return (int(n_timesteps) if n_timesteps is not None else None), policy, entry
-
-
-def load_env_wrappers(algo: str, env_id: str) -> list[tuple[type[gym.Wrapper], dict[str, Any]]]:
-    """
-    The ``env_wrapper`` of the ``zoo_configs/ALGO.yml`` entry for an env id, in rl-zoo's format (a
-    ``"module.Class"`` string, or a list of them or of ``{"module.Class": kwargs}``), as
-    ``(wrapper class, kwargs)`` pairs, innermost first (as rl-zoo applies them); empty without one.
-    """
-    path, entry = _zoo_entry(algo, env_id)
-    spec = entry.get("env_wrapper")
-    wrappers = []
-    for item in [] if spec is None else spec if isinstance(spec, list) else [spec]:
-        if isinstance(item, dict) and len(item) != 1:
-            raise ValueError(f"{path.name}'s {env_id} entry: each env_wrapper item names one wrapper, got {sorted(item)}")
-        name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
-        module_name, _, class_name = str(name).rpartition(".")
-        try:
-            wrapper_class = getattr(importlib.import_module(module_name), class_name)
-        except (ImportError, AttributeError, ValueError) as error:
-            raise ValueError(f"{path.name}'s {env_id} entry names env_wrapper {name!r}, which cannot be imported") from error
-        wrappers.append((wrapper_class, dict(kwargs or {})))
-    return wrappers
-
-
-def make_training_env(algo: str, env_id: str, gamma: float | None = None) -> gym.Env | str:
-    """
-    The env a model of ``algo`` trains on: the env id itself, or, where the config names an
-    ``env_wrapper``, ``wrapper(Monitor(gym.make(env_id)))`` (Monitor innermost, as SB3's
-    ``make_vec_env`` does, so that logged episode returns stay the task's own).
-
-    :param gamma: the algorithm's discount, given to wrappers that take a ``gamma`` (reward
-        shaping must discount as the learner does)
-    :raises ValueError: if a wrapper's configured ``gamma`` differs from the algorithm's
-    """
-    wrappers = load_env_wrappers(algo, env_id)
-    if not wrappers:
-        return env_id
-    env: gym.Env = Monitor(gym.make(env_id))
-    for wrapper_class, kwargs in wrappers:
-        if gamma is not None and "gamma" in inspect.signature(wrapper_class).parameters:
-            if kwargs.setdefault("gamma", gamma) != gamma:
-                raise ValueError(
-                    f"{wrapper_class.__name__} in {algo}.yml's {env_id} entry has gamma={kwargs['gamma']}, but the "
-                    f"algorithm's gamma is {gamma}: shaping must use the learner's discount"
-                )
-        env = wrapper_class(env, **kwargs)
-    return env
-
-
-def add_observation_wrappers(algo: str, env_id: str, env: gym.Env) -> gym.Env:
-    """``env`` inside the config's observation wrappers (e.g. ``envs.scaling.ScaleRanges``), none of its reward wrappers."""
-    for wrapper_class, kwargs in load_env_wrappers(algo, env_id):
-        if issubclass(wrapper_class, gym.ObservationWrapper):
-            env = wrapper_class(env, **kwargs)
-    return env
-
-
-def make_eval_env(algo: str, env_id: str) -> gym.Env:
-    """
-    The env a model of ``algo`` is scored on: ``Monitor(gym.make(env_id))`` with the config's
-    observation wrappers on top (the model must see what it trained on, e.g. ranges scaled by
-    ``envs.scaling.ScaleRanges``), but none of its reward wrappers: the score is the task's.
-    """
-    return add_observation_wrappers(algo, env_id, Monitor(gym.make(env_id)))
-
-
-def make_model(
-    variant: str, env: gym.Env | str, seed: int | None = None, tensorboard_log: str | None = None, **overrides: Any
-) -> BaseAlgorithm:
-    """
-    A model of one of :data:`VARIANTS` with its zoo-config hyperparameters for the env.
-
-    :param variant: ``"HDCQ"``, ``"HDCQ-uniform"``, ``"HDCQ-permuted"`` or ``"DQN"`` (a variant's
-        ``encoder_kwargs`` are merged into the config's ``policy_kwargs``)
-    :param env: env id (the config's ``env_wrapper``, if any, is applied: :func:`make_training_env`),
-        or an env, used as given (its spec id picks the config entry)
-    :param overrides: constructor arguments that replace the config's
-    """
-    if variant not in VARIANTS:
-        raise ValueError(f"Unknown variant {variant!r}; choose from {sorted(VARIANTS)}")
-    algo, extra = VARIANTS[variant]
-    env_id = env if isinstance(env, str) else env.spec.id if env.spec else ""
-    _, policy, hyperparameters = load_hyperparameters(algo, env_id)
-    extra = dict(extra)
-    encoder_kwargs = extra.pop("encoder_kwargs", None)
-    hyperparameters.update(extra)
-    if encoder_kwargs:
-        policy_kwargs = dict(hyperparameters.get("policy_kwargs") or {})
-        policy_kwargs["encoder_kwargs"] = {**policy_kwargs.get("encoder_kwargs", {}), **encoder_kwargs}
-        hyperparameters["policy_kwargs"] = policy_kwargs
-    hyperparameters.update(overrides)
-    policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
-    if isinstance(env, str):
-        gamma = hyperparameters.get("gamma", inspect.signature(ALGORITHMS[algo]).parameters["gamma"].default)
-        env = make_training_env(algo, env, gamma)
-    return ALGORITHMS[algo](policy, env, seed=seed, tensorboard_log=tensorboard_log, **hyperparameters)
+from sb3_hdc.configs import VARIANTS, make_eval_env, make_model
 
 
 def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym.Env | None = None) -> np.ndarray:
@@ -204,7 +29,7 @@ def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym
     """
     env = env if env is not None else Monitor(gym.make(env_id))
     played = evaluation.run_episodes(model, env, n_episodes, seed)
-    return evaluation.task_facts(env if env is not None else env_id).episode_scores(played)
+    return evaluation.task_facts(env).episode_scores(played)
 
 
 class LearningCurve(BaseCallback):
@@ -482,87 +307,6 @@ def compare(
     )
     (out_path / f"compare_{env_id}.md").write_text(header + summary_table(runs, env_id, references, threshold))
     return runs
-
-
-def policy_map(model: Any, env_id: str, seed: int = 0, resolution: float = 0.25) -> dict[str, np.ndarray]:
-    """
-    The greedy action at each point of a grid over a LiDAR task's arena (the paper's Figure 6):
-    the robot is placed there (``reset(options={"robot_pose": ...})``, same seed: same layout) and
-    the model acts on the resulting observation.
-
-    :param model: anything with SB3's ``predict``
-    :param env_id: a LiDAR task
-    :param seed: the layout's seed
-    :param resolution: grid spacing (m)
-    :return: ``xs``, ``ys`` (grid coordinates), ``actions`` (``(len(ys), len(xs))``, -1 where the
-        robot does not fit) and ``obstacles`` (outlines of the static obstacles, for drawing)
-    """
-    env = gym.make(env_id)
-    env.reset(seed=seed)
-    world = env.unwrapped
-    if not hasattr(world, "is_free"):
-        raise ValueError(f"{env_id} is not a LiDAR world task; policy maps need robot_pose placement")
-    xs = np.arange(resolution / 2, world.width, resolution)
-    ys = np.arange(resolution / 2, world.height, resolution)
-    actions = np.full((len(ys), len(xs)), -1, dtype=np.int64)
-    for i, y in enumerate(ys):
-        for j, x in enumerate(xs):
-            if world.is_free((x, y)):
-                obs, _ = env.reset(seed=seed, options={"robot_pose": (float(x), float(y))})
-                actions[i, j] = int(model.predict(obs, deterministic=True)[0])
-    return {"xs": xs, "ys": ys, "actions": actions, "obstacles": obstacle_outlines(world)}
-
-
-def obstacle_outlines(world: Any) -> list[list[list[float]]]:
-    """Closed outlines (lists of ``[x, y]``) of a LiDAR world's static obstacles: polygons, circles, segments."""
-    import pymunk
-
-    outlines = []
-    for shape in world.obstacle_shapes():
-        if shape.body.body_type != pymunk.Body.STATIC:
-            continue
-        if isinstance(shape, pymunk.Poly):
-            points = [shape.body.local_to_world(v) for v in shape.get_vertices()]
-            outlines.append([[p.x, p.y] for p in points + points[:1]])
-        elif isinstance(shape, pymunk.Circle):
-            centre = shape.body.local_to_world(shape.offset)
-            angles = np.linspace(0, 2 * np.pi, 25)
-            outlines.append([[centre.x + shape.radius * np.cos(a), centre.y + shape.radius * np.sin(a)] for a in angles])
-        elif isinstance(shape, pymunk.Segment):
-            a, b = shape.body.local_to_world(shape.a), shape.body.local_to_world(shape.b)
-            outlines.append([[a.x, a.y], [b.x, b.y]])
-    return outlines
-
-
-def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str, stop_action: int | None = None) -> None:
-    """
-    Arrows in each action's direction (robot frame, heading +x; actions ``1..8`` 45 degrees apart),
-    dots for the stop action, grey where blocked.
-
-    :param stop_action: the task's stop action (``task_facts(env_id).stop_action``; None: the LiDAR robot's)
-    """
-    from envs.robot import STOP
-
-    stop_action = STOP if stop_action is None else stop_action
-    xs, ys, actions = np.asarray(grid["xs"]), np.asarray(grid["ys"]), np.asarray(grid["actions"])
-    for outline in grid.get("obstacles", []):
-        outline = np.asarray(outline)
-        axis.plot(outline[:, 0], outline[:, 1], color="0.3", lw=1)
-    gx, gy = np.meshgrid(xs, ys)
-    blocked = actions < 0
-    axis.scatter(gx[blocked], gy[blocked], marker="s", s=12, color="0.75")
-    stop = actions == stop_action
-    axis.scatter(gx[stop], gy[stop], marker="o", s=6, color="tab:red")
-    moving = (actions >= 0) & ~stop
-    angle = np.deg2rad((actions[moving] - 1) * 45.0)
-    step = 0.8 * (xs[1] - xs[0] if len(xs) > 1 else 1.0)
-    axis.quiver(
-        gx[moving], gy[moving], np.cos(angle) * step, np.sin(angle) * step, angles="xy", scale_units="xy", scale=1, width=0.004
-    )
-    axis.set_aspect("equal")
-    axis.set_xlim(0, xs[-1] + xs[0])
-    axis.set_ylim(0, ys[-1] + ys[0])
-    axis.set_title(title, fontsize=9)
 
 
 def run_job(job: dict[str, Any]) -> dict[str, Any]:

@@ -35,9 +35,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from sb3_hdc.hdcq import HDCQ
-
-ALGOS = {"hdcq": HDCQ}
+from sb3_hdc.configs import OUR_ALGORITHMS
 
 
 def sample_hdcq_params(trial: Any, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
@@ -249,7 +247,7 @@ def load_study(storage: Any, study_name: str) -> Any:
 def _python_source(value: Any) -> str:
     """
     ``value`` as the Python rl-zoo's configs write ``policy_kwargs`` in (``"dict(dim=2048, ...)"``),
-    which rl-zoo3 and :func:`sb3_hdc.experiment.load_hyperparameters` evaluate.
+    which rl-zoo3 and :func:`sb3_hdc.configs.load_hyperparameters` evaluate.
 
     :raises ValueError: for a value that literal Python cannot give back
     """
@@ -272,20 +270,13 @@ def _python_source(value: Any) -> str:
 
 def _base_entry(env_id: str, base_config: str | Path | None) -> dict[str, Any]:
     """The entry of an rl-zoo yaml that rl-zoo3 runs ``env_id`` on (its own, else ``default``; empty without either)."""
-    import yaml
+    from sb3_hdc.configs import algorithm_config, read_entries
 
     if base_config is None:
-        from sb3_hdc.experiment import config_dir
-
-        base_config = config_dir() / "hdcq.yml"
+        base_config = algorithm_config("hdcq")
         if not base_config.is_file():
             return {}
-    path = Path(base_config)
-    if not path.is_file():
-        raise FileNotFoundError(f"No zoo config {path}")
-    entries = yaml.safe_load(path.read_text()) or {}
-    if not isinstance(entries, dict):
-        raise ValueError(f"{path} is not an rl-zoo config (a mapping of env ids to entries)")
+    entries = read_entries(base_config)
     return dict(entries.get(env_id, entries.get("default")) or {})
 
 
@@ -471,10 +462,10 @@ def register() -> None:
         import rl_zoo3
     except ImportError as error:  # pragma: no cover - depends on the optional extra
         raise ImportError('rl-zoo3 is not installed: pip install "sb3-hdc[zoo]"') from error
-    rl_zoo3.ALGOS.update(ALGOS)
+    rl_zoo3.ALGOS.update(OUR_ALGORITHMS)
     import rl_zoo3.utils
 
-    rl_zoo3.utils.ALGOS.update(ALGOS)
+    rl_zoo3.utils.ALGOS.update(OUR_ALGORITHMS)
     try:
         import rl_zoo3.hyperparams_opt as hyperparams_opt
     except ImportError:  # pragma: no cover - optuna missing: only -optimize needs it
@@ -511,17 +502,15 @@ def _with_defaults(command: str, arguments: list[str]) -> list[str]:
     algorithm is ours or our file has an entry for the env (otherwise rl-zoo's own configs), and
     ``--gym-packages envs``.
     """
-    import yaml
-
-    from sb3_hdc.experiment import config_dir
+    from sb3_hdc.configs import OUR_ALGORITHMS, algorithm_config, read_entries
 
     arguments = list(arguments)
     given = {a.split("=", 1)[0] for a in arguments}
     if command == "train" and not {"-conf", "--conf-file"} & given:
         algo = _option(arguments, "--algo") or "ppo"
         env_id = _option(arguments, "--env") or "CartPole-v1"
-        config = config_dir() / f"{algo}.yml"
-        if config.exists() and (algo in ALGOS or env_id in (yaml.safe_load(config.read_text()) or {})):
+        config = algorithm_config(algo)
+        if config.exists() and (algo in OUR_ALGORITHMS or env_id in read_entries(config)):
             arguments += ["-conf", str(config)]
     if "--gym-packages" not in given:
         arguments += ["--gym-packages", "envs"]

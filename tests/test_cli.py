@@ -156,7 +156,7 @@ def test_encoder_arguments_an_encoder_does_not_take_are_refused():
 
 def test_navigation_configs_train_through_progress_shaping():
     from envs.shaping import ProgressShaping
-    from sb3_hdc.experiment import load_env_wrappers, make_model
+    from sb3_hdc.configs import load_env_wrappers, make_model
 
     assert load_env_wrappers("hdcq", "LidarAvoid-v0") == []
     for variant in ("HDCQ", "DQN"):
@@ -173,7 +173,7 @@ def test_navigation_configs_train_through_progress_shaping():
 
 def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
     from envs.shaping import ProgressShaping
-    from sb3_hdc.experiment import load_env_wrappers, make_model
+    from sb3_hdc.configs import load_env_wrappers, make_model
 
     (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  env_wrapper: envs.shaping.NoSuchWrapper\n")
     monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))
@@ -195,7 +195,7 @@ def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):
 
 
 def test_permuted_variant_merges_its_encoder_option_into_the_config():
-    from sb3_hdc.experiment import load_hyperparameters, make_model
+    from sb3_hdc.configs import load_hyperparameters, make_model
 
     _, _, config = load_hyperparameters("hdcq", "LidarTrack-v0")
     model = make_model("HDCQ-permuted", "LidarTrack-v0", seed=0, buffer_size=100)

@@ -1,7 +1,7 @@
 """
 Hyperparameter sweeps on several machines: rl-zoo3 workers sharing one optuna study on a PostgreSQL
 server (started here, in a temporary folder), and the study's best trial written back as a
-``zoo_configs`` entry that rl-zoo3 and :func:`sb3_hdc.experiment.load_hyperparameters` read.
+``zoo_configs`` entry that rl-zoo3 and :func:`sb3_hdc.configs.load_hyperparameters` read.
 """
 
 import os
@@ -107,7 +107,7 @@ def postgres_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
 def test_two_workers_share_a_postgres_study_and_its_best_trial_becomes_a_zoo_entry(postgres_url, tmp_path, monkeypatch):
     from sb3_hdc import HDCQ
-    from sb3_hdc.experiment import load_hyperparameters
+    from sb3_hdc.configs import load_hyperparameters
     from sb3_hdc.zoo import convert_hdcq_params, storage_url
     from sb3_hdc.zoo import main as zoo
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sb3_hdc.experiment import policy_map
+from sb3_hdc.policy_maps import policy_map
 
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
