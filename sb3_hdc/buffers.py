@@ -13,6 +13,7 @@ the packed frames without re-encoding any scan.
 stored, with a vectorized sum-tree.
 """
 
+import warnings
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -48,14 +49,23 @@ class HDCReplayBufferSamples(NamedTuple):
 SurpriseFn = Callable[[th.Tensor, th.Tensor, th.Tensor, th.Tensor, th.Tensor], th.Tensor]
 
 
-class _EnvCache(NamedTuple):
-    """The last next-observation stored for one env: frames, their serials and hypervectors, unscaled bundle, encoding."""
+class _Stack(NamedTuple):
+    """The ``L`` frames of one stored observation: their serials, hypervectors and unscaled bundle."""
 
-    next_frames_raw: np.ndarray
-    next_serials: np.ndarray
-    next_frame_hvs: list[th.Tensor]
-    next_sum: th.Tensor
-    next_encoding: th.Tensor
+    serials: np.ndarray  # (L,) int64
+    hvs: th.Tensor  # (L, D), newest first
+    total: th.Tensor  # (D,): sum_l rho^l(H_l), unscaled
+
+
+class _EnvCache(NamedTuple):
+    """The last next-observation stored for one env: its raw frames, its stack and its encoding ``E``."""
+
+    raw_frames: np.ndarray
+    stack: _Stack
+    encoding: th.Tensor
+
+
+UNSHARED_STEPS_WARNING = 100  # consecutive in-episode steps with no shared frame before the buffer warns
 
 
 class HDCReplayBuffer(ReplayBuffer):
@@ -117,7 +127,10 @@ class HDCReplayBuffer(ReplayBuffer):
         self.frames_written = 0
         self.obs_serials = np.zeros((0, 0, 0), dtype=np.int64)
         self.next_serials = np.zeros((0, 0, 0), dtype=np.int64)
+        self.oldest_serials = np.zeros(self.buffer_size, dtype=np.int64)  # per position: the oldest frame it holds
         self._env_cache: list[_EnvCache | None] = [None] * self.n_envs
+        self._unshared_steps = np.zeros(self.n_envs, dtype=np.int64)
+        self._warned_unshared = False
 
     # --- encoder -------------------------------------------------------------------------------
 
@@ -179,19 +192,27 @@ class HDCReplayBuffer(ReplayBuffer):
         encoder = self._require_encoder()
         return encoder.frames(obs)
 
+    # Frame sharing. A stored observation's frames come from two places only: frames encoded at
+    # this add, and its env's cached stack (the next observation stored at the previous add, which
+    # the rollout hands back as the new observation). So, per env, the oldest frame a transition
+    # holds never precedes the oldest one of the transition stored before it: ``oldest_serials``
+    # (per position, over envs) is nondecreasing in insertion order. A frame is live while the
+    # oldest surviving transition or a cache holds it; ``add`` checks the ordering and
+    # ``_reserve_frames`` grows the ring instead of overwriting a live frame.
+
+    def _oldest_live_serial(self) -> int:
+        """The oldest serial still needed once position ``pos`` is overwritten (stored transitions and caches)."""
+        candidates = [c.stack.serials.min() for c in self._env_cache if c is not None]
+        if self.full:
+            candidates.append(self.oldest_serials[(self.pos + 1) % self.buffer_size])
+        elif self.pos > 0:
+            candidates.append(self.oldest_serials[0])
+        return int(min(candidates)) if candidates else self.frames_written
+
     def _reserve_frames(self, n_new: int) -> np.ndarray:
         """Serials for ``n_new`` frames, growing the ring rather than overwriting live frames."""
         capacity = len(self.frames)
-        # A stored transition's frames were written at most L-1 steps before it, so the oldest
-        # L+1 transitions kept after this add, and the per-env caches, bound the oldest live serial.
-        span = self._require_encoder().history + 1
-        if self.full:
-            oldest = (np.arange(span) + self.pos + 1) % self.buffer_size
-        else:
-            oldest = np.arange(min(self.pos, span))
-        live = [self.obs_serials[oldest].reshape(-1)] + [c.next_serials for c in self._env_cache if c is not None]
-        live_serials = np.concatenate(live)
-        oldest_live = int(live_serials.min()) if live_serials.size else self.frames_written
+        oldest_live = self._oldest_live_serial()
         needed = self.frames_written + n_new - oldest_live
         if needed > capacity:
             new_capacity = max(needed, int(capacity * 1.25) + 1)
@@ -203,39 +224,40 @@ class HDCReplayBuffer(ReplayBuffer):
         self.frames_written += n_new
         return serials
 
-    def _frame_serials(self, obs_frames: np.ndarray, next_frames: np.ndarray) -> tuple[list, list, list]:
+    @staticmethod
+    def _new_rows(rows: np.ndarray, to_encode: list[np.ndarray]) -> np.ndarray:
         """
-        Work out which frames are new. A frame already stored for this env (the previous
-        next-observation, or a row shifted down the scan history) keeps its serial; a row equal
-        to the row before it (history padding at reset) shares that row's serial.
+        Queue the frames of ``rows`` for encoding and return their indices in ``to_encode``; a row
+        equal to the row before it (the padding of a stack at reset) shares that row's frame.
         """
-        history = self._require_encoder().history
-        to_encode: list[np.ndarray] = []
-        # per env: list of L entries, each ("old", serial, hv) or ("new", index into to_encode)
-        obs_slots, next_slots = [], []
-
-        def fresh(rows: np.ndarray) -> list:
-            slots: list = []
-            for row_index, row in enumerate(rows):
-                if row_index > 0 and np.array_equal(row, rows[row_index - 1]):
-                    slots.append(slots[-1])
-                else:
-                    to_encode.append(row)
-                    slots.append(("new", len(to_encode) - 1))
-            return slots
-
-        for env in range(self.n_envs):
-            cache = self._env_cache[env]
-            if cache is not None and np.array_equal(obs_frames[env], cache.next_frames_raw):
-                slots = [("old", cache.next_serials[i], cache.next_frame_hvs[i]) for i in range(history)]
+        indices = np.empty(len(rows), dtype=np.int64)
+        for i, row in enumerate(rows):
+            if i > 0 and np.array_equal(row, rows[i - 1]):
+                indices[i] = indices[i - 1]
             else:
-                slots = fresh(obs_frames[env])
-            obs_slots.append(slots)
-            if history > 1 and np.array_equal(next_frames[env, 1:], obs_frames[env, :-1]):
-                next_slots.append(fresh(next_frames[env, :1]) + slots[:-1])
-            else:
-                next_slots.append(fresh(next_frames[env]))
-        return obs_slots, next_slots, to_encode
+                to_encode.append(row)
+                indices[i] = len(to_encode) - 1
+        return indices
+
+    def _warn_if_unshared(self, env: int, obs_frames: np.ndarray, next_frames: np.ndarray, done: bool) -> None:
+        """Warn once when in-episode steps share no frame: the stack is probably not newest first."""
+        if self._warned_unshared or done or self.encoder.history < 2:  # type: ignore[union-attr]
+            return
+        if np.array_equal(next_frames[:-1], obs_frames[1:]) and not np.array_equal(obs_frames[1:], obs_frames[:-1]):
+            reason = "the observation stacks are oldest first"
+        else:
+            self._unshared_steps[env] += 1
+            if self._unshared_steps[env] < UNSHARED_STEPS_WARNING:
+                return
+            reason = f"{UNSHARED_STEPS_WARNING} consecutive in-episode steps shared no frame"
+        self._warned_unshared = True
+        warnings.warn(
+            f"{type(self).__name__}: {reason}. The HDC encoders expect the frames of an observation newest "
+            "first (row 0 the newest scan, as envs.world stacks them), so that a step shares L - 1 frames with "
+            "the one before; now every step encodes L frames (slower, the same encodings). Check any wrapper "
+            "that reorders the stack.",
+            stacklevel=3,
+        )
 
     def add(
         self,
@@ -254,47 +276,70 @@ class HDCReplayBuffer(ReplayBuffer):
         # Discrete observations arrive as (n_envs,), as in SB3's ReplayBuffer.add
         obs_frames = self._frames_of(np.asarray(obs).reshape(expected))
         next_frames = self._frames_of(np.asarray(next_obs).reshape(expected))
-        obs_slots, next_slots, to_encode = self._frame_serials(obs_frames, next_frames)
+        dones = np.asarray(done).reshape(self.n_envs)
+        history = encoder.history
+
+        # which frames are new: per env, the observation is its cached stack or new rows, and the
+        # next observation is the observation shifted by one new frame or new rows
+        to_encode: list[np.ndarray] = []
+        plans = []
+        for env in range(self.n_envs):
+            cache = self._env_cache[env]
+            cached = cache is not None and np.array_equal(obs_frames[env], cache.raw_frames)
+            obs_rows = None if cached else self._new_rows(obs_frames[env], to_encode)
+            shifted = history > 1 and np.array_equal(next_frames[env, 1:], obs_frames[env, :-1])
+            if shifted:
+                self._unshared_steps[env] = 0
+            else:
+                self._warn_if_unshared(env, obs_frames[env], next_frames[env], bool(dones[env]))
+            next_rows = self._new_rows(next_frames[env, :1] if shifted else next_frames[env], to_encode)
+            plans.append((cached, obs_rows, shifted, next_rows))
 
         if self.encoder_fingerprint is None:  # the first frames: remember whose encoding they are
             self.encoder_fingerprint = encoder_fingerprint(encoder)
-        device = next(iter(encoder.buffers())).device
         if to_encode:
+            device = next(iter(encoder.buffers())).device
             new_hvs = encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
             new_serials = self._reserve_frames(len(to_encode))
             self.frames[new_serials % len(self.frames)] = pack_bipolar(new_hvs)
 
-        def resolve(slots: list) -> tuple[np.ndarray, list[th.Tensor]]:
-            serials = np.array([s[1] if s[0] == "old" else new_serials[s[1]] for s in slots], dtype=np.int64)
-            return serials, [s[2] if s[0] == "old" else new_hvs[s[1]] for s in slots]
+        def new_stack(rows: np.ndarray) -> _Stack:
+            hvs = new_hvs[th.as_tensor(rows)]
+            return _Stack(new_serials[rows], hvs, encoder.temporal_sum(hvs[None])[0])
 
-        obs_sums, next_encodings = [], []
-        for env in range(self.n_envs):
-            obs_serials, obs_hv = resolve(obs_slots[env])
-            next_serials, next_hv = resolve(next_slots[env])
-            cache = self._env_cache[env]
-            # unscaled bundles, reusing the previous step's: E_t is the last E_(t+1), and E_(t+1) slides from it
-            if cache is not None and np.array_equal(obs_serials, cache.next_serials):
-                obs_sum = cache.next_sum
+        obs_totals, next_encodings = [], []
+        for env, (cached, obs_rows, shifted, next_rows) in enumerate(plans):
+            obs_stack = self._env_cache[env].stack if cached else new_stack(obs_rows)  # type: ignore[union-attr]
+            if shifted:  # E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))
+                newest = new_hvs[int(next_rows[0])][None]
+                next_stack = _Stack(
+                    np.concatenate([new_serials[next_rows], obs_stack.serials[:-1]]),
+                    th.cat([newest, obs_stack.hvs[:-1]]),
+                    encoder.slide(obs_stack.total[None], newest, obs_stack.hvs[-1:])[0],
+                )
             else:
-                obs_sum = encoder.temporal_sum(th.stack(obs_hv)[None])[0]
-            if encoder.history > 1 and np.array_equal(next_serials[1:], obs_serials[:-1]):
-                next_sum = encoder.slide(obs_sum[None], next_hv[0][None], obs_hv[-1][None])[0]
-            else:
-                next_sum = encoder.temporal_sum(th.stack(next_hv)[None])[0]
-            self.obs_serials[self.pos, env] = obs_serials
-            self.next_serials[self.pos, env] = next_serials
-            next_encoding = next_sum * encoder.scale
-            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_serials, next_hv, next_sum, next_encoding)
-            obs_sums.append(obs_sum)
+                next_stack = new_stack(next_rows)
+            self.obs_serials[self.pos, env] = obs_stack.serials
+            self.next_serials[self.pos, env] = next_stack.serials
+            next_encoding = next_stack.total * encoder.scale
+            self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_stack, next_encoding)
+            obs_totals.append(obs_stack.total)
             next_encodings.append(next_encoding)
 
+        oldest = int(min(self.obs_serials[self.pos].min(), self.next_serials[self.pos].min()))
+        previous = (self.pos - 1) % self.buffer_size
+        if (self.full or self.pos > 0) and oldest < self.oldest_serials[previous]:
+            raise RuntimeError(
+                f"Frame liveness broken: transition {self.pos} holds serial {oldest}, older than "
+                f"{self.oldest_serials[previous]} of the transition before it"
+            )
+        self.oldest_serials[self.pos] = oldest
         self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
         self.rewards[self.pos] = np.asarray(reward)
-        self.dones[self.pos] = np.asarray(done)
+        self.dones[self.pos] = dones
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        self._on_add(self.pos, th.stack(obs_sums) * encoder.scale, th.stack(next_encodings))
+        self._on_add(self.pos, th.stack(obs_totals) * encoder.scale, th.stack(next_encodings))
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True
@@ -322,9 +367,9 @@ class HDCReplayBuffer(ReplayBuffer):
         if cache is None or self.encoder is None:
             return None
         frames = self._frames_of(np.asarray(observation).reshape(1, *self.obs_shape))[0]
-        if not np.array_equal(frames, cache.next_frames_raw):
+        if not np.array_equal(frames, cache.raw_frames):
             return None
-        return cache.next_encoding
+        return cache.encoding
 
     # --- sampling ------------------------------------------------------------------------------
 

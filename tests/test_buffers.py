@@ -351,3 +351,48 @@ def test_sum_tree_single_updates_match_batched_updates():
     assert np.allclose(one_by_one.nodes, batched.nodes)
     with pytest.raises(IndexError):
         one_by_one.update(np.array([37]), np.array([1.0]))
+
+
+def test_oldest_first_stacks_warn_and_still_store_the_right_encodings():
+    th.manual_seed(0)
+    encoder = CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0)
+    buffer = HDCReplayBuffer(40, OBS_SPACE, spaces.Discrete(9), device="cpu")
+    buffer.attach(encoder)
+    rng = np.random.default_rng(0)
+    raw = []
+    with pytest.warns(UserWarning, match="oldest first"):
+        for obs, next_obs, dones in stacked_stream(rng, 12, 1, (30,)):
+            obs, next_obs = obs[:, ::-1].copy(), next_obs[:, ::-1].copy()  # a wrapper that reverses the stack
+            buffer.add(obs, next_obs, np.zeros((1, 1)), np.ones(1), dones, [{}])
+            raw.append((obs, next_obs))
+    encodings, next_encodings = buffer.encodings(np.arange(12), np.zeros(12, dtype=np.int64))
+    assert th.allclose(encodings, encoder(th.as_tensor(np.concatenate([o for o, _ in raw]))), atol=1e-5)
+    assert th.allclose(next_encodings, encoder(th.as_tensor(np.concatenate([n for _, n in raw]))), atol=1e-5)
+
+
+def test_steps_that_share_no_frame_warn_once_after_a_while():
+    th.manual_seed(0)
+    encoder = CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0)
+    buffer = HDCReplayBuffer(200, OBS_SPACE, spaces.Discrete(9), device="cpu")
+    buffer.attach(encoder)
+    rng = np.random.default_rng(0)
+    unrelated = lambda: rng.uniform(0, 3, (1, HISTORY, N_BEAMS)).astype(np.float32)  # noqa: E731
+    with pytest.warns(UserWarning, match="100 consecutive in-episode steps shared no frame") as record:
+        for _ in range(150):
+            buffer.add(unrelated(), unrelated(), np.zeros((1, 1)), np.ones(1), np.zeros(1), [{}])
+    assert len([w for w in record if "shared no frame" in str(w.message)]) == 1
+
+
+def test_frames_stay_live_while_a_transition_holds_them_across_wraps():
+    """A small ring with long episodes on one env and one-step episodes on the other: every stored
+    transition still rebuilds its own encodings after many wrap-arounds (no live frame overwritten)."""
+    buffer, encoder, raw = filled_buffer(size=10, n_steps=200, episode_length=(50, 1))
+    positions = np.repeat(np.arange(5), 2)
+    env_indices = np.tile(np.arange(2), 5)
+    encodings, next_encodings = buffer.encodings(positions, env_indices)
+    steps = 195 + positions
+    obs = np.stack([raw[s][0][e] for s, e in zip(steps, env_indices)])
+    next_obs = np.stack([raw[s][1][e] for s, e in zip(steps, env_indices)])
+    assert th.allclose(encodings, encoder(th.as_tensor(obs)), atol=1e-5)
+    assert th.allclose(next_encodings, encoder(th.as_tensor(next_obs)), atol=1e-5)
+    assert np.all(np.diff(buffer.oldest_serials[np.r_[buffer.pos : 5, : buffer.pos]]) >= 0)  # insertion order
