@@ -24,8 +24,8 @@ rebuild ``E`` from them (:func:`sb3_hdc.hypervectors.twice_positive_counts`). :c
 updates ``E`` incrementally when one new scan arrives (the robot's inference path).
 """
 
-import inspect
 import math
+import re
 from typing import Any, TypeVar
 
 import numpy as np
@@ -64,6 +64,38 @@ class HDEncoder(nn.Module):
         self.dim = int(dim)
         self.history = int(history)
         self.frame_shape = tuple(frame_shape)
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "HDEncoder":
+        """
+        Build the encoder for an observation space, as SB3's feature extractors take
+        ``observation_space`` first: the space gives the sizes (features, rows, values, bounds)
+        and the keyword arguments the rest. :func:`make_encoder` and ``HDCPolicy`` build every
+        encoder, built-in or a user's subclass, through this.
+
+        :param observation_space: the env's observation space
+        :param dim: hypervector dimension ``D``
+        :param kappa: beams per pivot (the circular encoder's; others refuse a value)
+        :param history: frames ``L`` to bundle (default: all rows of the observation, where the encoder stacks)
+        :param kwargs: the encoder's own arguments (e.g. ``bandwidth``)
+        """
+        raise NotImplementedError(
+            f"{cls.__name__} must implement from_space(observation_space, dim, kappa, history, **kwargs)"
+        )
+
+    @classmethod
+    def _unused(cls, **values: Any) -> None:
+        """Refuse ``from_space`` arguments this encoder has no use for (given, i.e. not None)."""
+        for name, value in values.items():
+            if value is not None:
+                raise ValueError(f"{name}={value} is not used by {cls.__name__}")
 
     @property
     def scale(self) -> float:
@@ -203,6 +235,18 @@ def _input_scale(low: np.ndarray, high: np.ndarray) -> np.ndarray:
     return np.where(finite, 1.0 / np.where(finite, half_range, 1.0), 1.0).astype(np.float32)
 
 
+def _box_rows(observation_space: spaces.Space, encoder: str, history: int | None) -> tuple[int, int, int]:
+    """``(rows, features, L)`` of a 1-D ``(F,)`` or 2-D ``(L, F)`` Box, with ``L`` checked against the rows."""
+    if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) not in (1, 2):
+        raise ValueError(f"{encoder} needs a Box observation space of shape (F,) or (L, F), got {observation_space}")
+    shape = observation_space.shape
+    rows, n_features = (1, shape[0]) if len(shape) == 1 else shape
+    history = rows if history is None else history
+    if not 1 <= history <= rows:
+        raise ValueError(f"history must be in [1, {rows}] for observations of shape {shape}, got {history}")
+    return rows, n_features, history
+
+
 class CircularEncoder(HDEncoder):
     """
     The paper's circular encoding of LiDAR scans (section IV-A).
@@ -286,6 +330,23 @@ class CircularEncoder(HDEncoder):
         # interval k sits in block kappa-1-k (blocks ordered by component), padded to _block_length
         positions = [(kappa - 1 - k) * self._block_length + i for k in reversed(range(kappa)) for i in range(lengths[k])]
         self._component_index = None if len(set(lengths)) == 1 else th.tensor(positions)
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "CircularEncoder":
+        """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
+        _, n_features, history = _box_rows(observation_space, cls.__name__, history)
+        if "max_range" not in kwargs:
+            high = observation_space.high  # type: ignore[attr-defined]
+            finite_high = high[np.isfinite(high)]
+            kwargs["max_range"] = float(finite_high.max()) if finite_high.size and finite_high.max() > 0 else 1.0
+        return cls(n_features, dim=dim, kappa=10 if kappa is None else kappa, history=history, **kwargs)
 
     def frames(self, obs: FrameArray) -> FrameArray:
         if obs.ndim == 2:  # (B, F): one scan per observation
@@ -407,6 +468,23 @@ class RFFEncoder(HDEncoder):
         self.register_buffer("projection_matrix", th.randn(n_features, dim))
         self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
 
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "RFFEncoder":
+        """A Box, flattened; ``input_scale`` defaults to the inverse half-width of finite bounds."""
+        cls._unused(kappa=kappa, history=history)
+        if not isinstance(observation_space, spaces.Box):
+            raise ValueError(f"{cls.__name__} needs a Box observation space, got {observation_space}")
+        low, high = observation_space.low.reshape(-1), observation_space.high.reshape(-1)
+        kwargs.setdefault("input_scale", _input_scale(low, high))
+        return cls(int(np.prod(observation_space.shape)), dim=dim, **kwargs)
+
     def frames(self, obs: FrameArray) -> FrameArray:
         return obs.reshape(obs.shape[0], 1, self.n_features)
 
@@ -430,6 +508,21 @@ class DiscreteEncoder(HDEncoder):
         self.n_values = int(n_values)
         self.start = int(start)
         self.register_buffer("codebook", random_bipolar(n_values, dim))
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "DiscreteEncoder":
+        """A ``Discrete`` space: one codebook row per value."""
+        cls._unused(kappa=kappa, history=history)
+        if not isinstance(observation_space, spaces.Discrete):
+            raise ValueError(f"{cls.__name__} needs a Discrete observation space, got {observation_space}")
+        return cls(int(observation_space.n), dim=dim, start=int(observation_space.start), **kwargs)
 
     def encode_frames(self, frames: th.Tensor) -> th.Tensor:
         index = frames.reshape(-1).long() - self.start
@@ -481,6 +574,22 @@ class LevelEncoder(HDEncoder):
         self.register_buffer("high", th.as_tensor(high_arr.copy()))
         self.register_buffer("level_hypervectors", random_bipolar(levels, dim))
         self.register_buffer("position_hypervectors", random_bipolar(n_features, dim))
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "LevelEncoder":
+        """A Box ``(L, F)`` or ``(F,)``; ``low`` and ``high`` default to the bounds of its first row."""
+        cls._unused(kappa=kappa)
+        rows, n_features, history = _box_rows(observation_space, cls.__name__, history)
+        kwargs.setdefault("low", observation_space.low.reshape(rows, n_features)[0])  # type: ignore[attr-defined]
+        kwargs.setdefault("high", observation_space.high.reshape(rows, n_features)[0])  # type: ignore[attr-defined]
+        return cls(n_features, dim=dim, history=history, **kwargs)
 
     def frames(self, obs: FrameArray) -> FrameArray:
         if obs.ndim == 3 and obs.shape[-1] == self.n_features and obs.shape[1] >= self.history:
@@ -568,6 +677,8 @@ class TemporalWindow:
         return self._sum * self.encoder.scale
 
 
+#: what ``encoder="auto"`` picks for a Box of each rank
+AUTO_BY_RANK = {1: "rff", 2: "circular"}
 ENCODERS: dict[str, type[HDEncoder]] = {
     "circular": CircularEncoder,
     "rff": RFFEncoder,
@@ -601,13 +712,14 @@ def make_encoder(
     **encoder_kwargs: Any,
 ) -> HDEncoder:
     """
-    Build the encoder for an observation space.
+    Build the encoder for an observation space: the class's :meth:`HDEncoder.from_space`.
 
     ``"auto"`` picks :class:`CircularEncoder` for a 2-D ``Box`` ``(L, F)`` (a stack of LiDAR scans,
     newest first), :class:`RFFEncoder` for a 1-D ``Box`` and :class:`DiscreteEncoder` for ``Discrete``.
 
     :param observation_space: the environment's observation space
-    :param encoder: ``"auto"``, a name from :data:`ENCODERS` or an :class:`HDEncoder` subclass
+    :param encoder: ``"auto"``, a name from :data:`ENCODERS` or an :class:`HDEncoder` subclass (a user's
+        class is built the same way, through its ``from_space``)
     :param dim: hypervector dimension ``D``
     :param kappa: beams per pivot (circular encoder only; default 10)
     :param history: frames ``L`` to bundle (circular/level encoders; default all rows of the observation)
@@ -615,58 +727,20 @@ def make_encoder(
     :return: the encoder
     """
     check_observation_space(observation_space)
-    if isinstance(observation_space, spaces.Discrete):
-        kind = "discrete"
-    else:
-        kind = "circular" if len(observation_space.shape) == 2 else "rff"
     if encoder == "auto":
-        encoder = kind
+        encoder = "discrete" if isinstance(observation_space, spaces.Discrete) else AUTO_BY_RANK[len(observation_space.shape)]
     encoder_class = ENCODERS.get(encoder) if isinstance(encoder, str) else encoder
-    if encoder_class is None:
-        raise ValueError(f"Unknown encoder {encoder!r}; accepted: 'auto', {', '.join(map(repr, ENCODERS))}")
-
-    def reject(name: str, value: Any) -> None:
-        if value is not None:
-            raise ValueError(f"{name}={value} is not used by {encoder_class.__name__}")
-
-    accepted = set(inspect.signature(encoder_class).parameters)
-    unknown = sorted(set(encoder_kwargs) - accepted)
-    if unknown and not any(
-        p.kind is inspect.Parameter.VAR_KEYWORD for p in inspect.signature(encoder_class).parameters.values()
-    ):
+    if not (isinstance(encoder_class, type) and issubclass(encoder_class, HDEncoder)):
         raise ValueError(
-            f"{encoder_class.__name__} does not take {unknown} in encoder_kwargs; it takes {sorted(accepted - {'dim'})}"
+            f"Unknown encoder {encoder!r}; accepted: 'auto', {', '.join(map(repr, ENCODERS))} or an HDEncoder subclass"
         )
-
-    if encoder_class is DiscreteEncoder:
-        if not isinstance(observation_space, spaces.Discrete):
-            raise ValueError(f"DiscreteEncoder needs a Discrete observation space, got {observation_space}")
-        reject("kappa", kappa)
-        reject("history", history)
-        return DiscreteEncoder(int(observation_space.n), dim=dim, start=int(observation_space.start), **encoder_kwargs)
-    if not isinstance(observation_space, spaces.Box):
-        raise ValueError(f"{encoder_class.__name__} needs a Box observation space, got {observation_space}")
-    shape = observation_space.shape
-    low, high = observation_space.low, observation_space.high
-    if encoder_class is RFFEncoder:
-        reject("kappa", kappa)
-        reject("history", history)
-        encoder_kwargs.setdefault("input_scale", _input_scale(low.reshape(-1), high.reshape(-1)))
-        return RFFEncoder(int(np.prod(shape)), dim=dim, **encoder_kwargs)
-    rows, n_features = (1, shape[0]) if len(shape) == 1 else shape
-    history = rows if history is None else history
-    if not 1 <= history <= rows:
-        raise ValueError(f"history must be in [1, {rows}] for observations of shape {shape}, got {history}")
-    if encoder_class is CircularEncoder:
-        if "max_range" not in encoder_kwargs:
-            finite_high = high[np.isfinite(high)]
-            has_range = finite_high.size > 0 and finite_high.max() > 0
-            encoder_kwargs["max_range"] = float(finite_high.max()) if has_range else 1.0
-        kappa = 10 if kappa is None else kappa
-        return CircularEncoder(n_features, dim=dim, kappa=kappa, history=history, **encoder_kwargs)
-    if encoder_class is LevelEncoder:
-        reject("kappa", kappa)
-        encoder_kwargs.setdefault("low", low.reshape(rows, n_features)[0])
-        encoder_kwargs.setdefault("high", high.reshape(rows, n_features)[0])
-        return LevelEncoder(n_features, dim=dim, history=history, **encoder_kwargs)
-    return encoder_class(observation_space=observation_space, dim=dim, kappa=kappa, history=history, **encoder_kwargs)
+    try:
+        return encoder_class.from_space(observation_space, dim=dim, kappa=kappa, history=history, **encoder_kwargs)
+    except TypeError as error:
+        unexpected = re.search(r"unexpected keyword argument '(\w+)'", str(error))
+        if unexpected is None:
+            raise
+        raise ValueError(
+            f"{encoder_class.__name__} does not take [{unexpected.group(1)!r}] in encoder_kwargs; "
+            f"see help({encoder_class.__name__}) for the arguments it takes"
+        ) from error

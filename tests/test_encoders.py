@@ -6,6 +6,7 @@ from gymnasium import spaces
 from sb3_hdc.encoders import (
     CircularEncoder,
     DiscreteEncoder,
+    HDEncoder,
     LevelEncoder,
     RFFEncoder,
     make_encoder,
@@ -210,3 +211,31 @@ def test_pivot_structure_is_checked_and_survives_save_and_load(tmp_path):
     obs = th.rand(4, 3, 72) * 3.0
     assert loaded.policy.encoder.pivot_structure == "permuted"
     assert th.equal(loaded.policy.encode(obs), model.policy.encode(obs))
+
+
+class ClippedRFF(RFFEncoder):
+    """A user's encoder: it inherits from_space, so HDCQ builds it like the built-in ones."""
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        return super().encode_frames(frames.clamp(-1.0, 1.0))
+
+
+class NoFromSpace(HDEncoder):
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        return frames
+
+
+def test_a_custom_encoder_class_is_built_from_the_space_like_the_built_in_ones():
+    from sb3_hdc import HDCQ
+
+    kwargs = dict(encoder=ClippedRFF, dim=256, encoder_kwargs=dict(bandwidth=0.5))
+    model = HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=kwargs)
+    encoder = model.policy.encoder
+    assert type(encoder) is ClippedRFF and encoder.n_features == 4 and encoder.bandwidth == 0.5
+    model.learn(60)
+    built = ClippedRFF.from_space(spaces.Box(-2, 2, (3,)), dim=64)
+    assert built.n_features == 3 and th.allclose(built.input_scale, th.full((3,), 0.5))
+    with pytest.raises(NotImplementedError, match="NoFromSpace must implement from_space"):
+        make_encoder(spaces.Box(-1, 1, (4,)), NoFromSpace, dim=64)
+    with pytest.raises(ValueError, match="an HDEncoder subclass"):
+        make_encoder(spaces.Box(-1, 1, (4,)), dict, dim=64)
