@@ -25,7 +25,6 @@ import numpy as np
 from tqdm import tqdm
 
 import envs  # noqa: F401  (registers the ids)
-from envs.experts import make_expert
 
 FORMAT_VERSION = 1
 REQUIRED = ("observations", "actions", "episode_starts", "rewards", "env_id", "env_kwargs", "seed", "format_version")
@@ -45,6 +44,8 @@ def record(
     :return: the dataset as a dict of arrays (see the module docstring), plus ``episode_returns``
         and ``episode_successes``
     """
+    from envs.experts import make_expert  # the experts need the simulator (pymunk): imported when recording
+
     env_kwargs = dict(env_kwargs or {})
     env = gym.make(env_id, **env_kwargs)
     observations, actions, starts, rewards, returns, successes = [], [], [], [], [], []
@@ -77,6 +78,61 @@ def record(
         "episode_returns": np.asarray(returns, dtype=np.float64),
         "episode_successes": np.asarray(successes, dtype=bool),
     }
+
+
+def check_demonstrations(
+    observations: Any,
+    actions: Any,
+    episode_starts: Any = None,
+    observation_space: gym.Space | None = None,
+    action_space: gym.Space | None = None,
+    source: str = "The demonstrations",
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    The one check of demonstration arrays, for files (:func:`load`) and for the learners
+    (``sb3_hdc.imitation.as_demonstrations``) alike.
+
+    :param observations: ``(N, *obs_shape)``, finite where floating
+    :param actions: ``(N,)`` integers (whole-number floats are cast)
+    :param episode_starts: ``(N,)`` booleans with the first True (None: one episode)
+    :param observation_space: if given, the observations must have its shape
+    :param action_space: if given (Discrete), the actions must be its actions
+    :param source: what the arrays are, for the error messages (e.g. the file)
+    :return: observations (float32 where floating), actions (int64), episode starts (bool)
+    :raises ValueError: naming what does not fit
+    """
+    observations, actions = np.asarray(observations), np.asarray(actions)
+    n = len(observations)
+    if n == 0:
+        raise ValueError(f"{source} hold no samples")
+    if actions.shape != (n,):
+        raise ValueError(f"{source}: actions have shape {actions.shape}, expected ({n},) like the {n} observations")
+    if not np.issubdtype(actions.dtype, np.integer):
+        if not (np.issubdtype(actions.dtype, np.number) and np.all(np.isfinite(actions)) and np.all(np.mod(actions, 1) == 0)):
+            raise ValueError(f"{source}: actions must be integers, got {actions.dtype} values")
+    actions = actions.astype(np.int64)
+    if np.issubdtype(observations.dtype, np.floating):
+        if not np.all(np.isfinite(observations)):
+            raise ValueError(f"{source}: observations contain NaN or inf")
+        observations = observations.astype(np.float32, copy=False)
+    starts = np.zeros(n, dtype=bool) if episode_starts is None else np.asarray(episode_starts)
+    if starts.shape != (n,):
+        raise ValueError(f"{source}: episode_starts have shape {starts.shape}, expected ({n},)")
+    if episode_starts is None:
+        starts[0] = True
+    elif starts.dtype != bool or not starts[0]:
+        raise ValueError(f"{source}: episode_starts must be booleans with the first step marked True")
+    if observation_space is not None and observations.shape[1:] != observation_space.shape:
+        raise ValueError(
+            f"{source}: observations have shape {observations.shape[1:]}, the model expects {observation_space.shape}"
+        )
+    if action_space is not None:
+        n_actions = int(action_space.n)  # type: ignore[attr-defined]
+        if actions.min() < 0 or actions.max() >= n_actions:
+            raise ValueError(
+                f"{source}: actions span [{actions.min()}, {actions.max()}]; the model accepts 0..{n_actions - 1}"
+            )
+    return observations, actions, starts
 
 
 def save(path: str | Path, dataset: dict[str, Any]) -> Path:
@@ -116,32 +172,22 @@ def load(path: str | Path, env: gym.Env | None = None) -> dict[str, Any]:
         raise ValueError(f"{path} lacks {', '.join(missing)}; a demonstration file holds {', '.join(REQUIRED)}")
     if int(contents["format_version"]) != FORMAT_VERSION:
         raise ValueError(f"{path} has format version {int(contents['format_version'])}; this loader reads {FORMAT_VERSION}")
-    observations, actions = contents["observations"], contents["actions"]
-    starts, rewards = contents["episode_starts"], contents["rewards"]
-    n = len(observations)
-    if n == 0:
-        raise ValueError(f"{path} holds no transitions")
-    for name, array in (("actions", actions), ("episode_starts", starts), ("rewards", rewards)):
-        if array.shape != (n,):
-            raise ValueError(f"{path}: {name} has shape {array.shape}, expected ({n},) like the {n} observations")
-    if not np.issubdtype(actions.dtype, np.integer):
-        raise ValueError(f"{path}: actions must be integers, got {actions.dtype}")
-    if starts.dtype != bool or not starts[0]:
-        raise ValueError(f"{path}: episode_starts must be booleans with the first step marked True")
-    if not np.all(np.isfinite(observations)):
-        raise ValueError(f"{path}: observations contain NaN or inf")
+    n = len(contents["observations"])
+    if contents["rewards"].shape != (n,):
+        raise ValueError(f"{path}: rewards has shape {contents['rewards'].shape}, expected ({n},) like the {n} observations")
+    observations, actions, starts = check_demonstrations(
+        contents["observations"],
+        contents["actions"],
+        contents["episode_starts"],
+        None if env is None else env.observation_space,
+        None if env is None else env.action_space,
+        source=str(path),
+    )
+    rewards = contents["rewards"]
     try:
         env_kwargs = json.loads(str(contents["env_kwargs"]))
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: env_kwargs is not valid JSON: {error}") from error
-    if env is not None:
-        if observations.shape[1:] != env.observation_space.shape:
-            raise ValueError(
-                f"{path}: observations have shape {observations.shape[1:]}, the env expects {env.observation_space.shape}"
-            )
-        n_actions = int(env.action_space.n)
-        if actions.min() < 0 or actions.max() >= n_actions:
-            raise ValueError(f"{path}: actions span [{actions.min()}, {actions.max()}], the env accepts 0..{n_actions - 1}")
     return {
         "observations": observations,
         "actions": actions,

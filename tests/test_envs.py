@@ -264,13 +264,37 @@ def test_demonstration_round_trip_and_errors(tmp_path):
     with pytest.raises(ValueError, match="lacks actions"):
         demonstrations.load(tmp_path / "partial.npz")
     bad = dict(data, actions=data["actions"][:-1])
-    with pytest.raises(ValueError, match="actions has shape"):
+    with pytest.raises(ValueError, match="actions have shape"):
         demonstrations.load(demonstrations.save(tmp_path / "short.npz", bad))
-    with pytest.raises(ValueError, match="the env expects"):
+    with pytest.raises(ValueError, match="the model expects"):
         demonstrations.load(path, env=gym.make("LidarAvoid-v0"))
     wide = dict(data, actions=np.full_like(data["actions"], 7))
     with pytest.raises(ValueError, match="accepts 0..3"):
         demonstrations.load(demonstrations.save(tmp_path / "wide.npz", wide), env=gym.make("GridNav-v0"))
+    late = dict(data, episode_starts=np.roll(data["episode_starts"], 1))  # the first step not marked
+    with pytest.raises(ValueError, match="first step marked True"):
+        demonstrations.load(demonstrations.save(tmp_path / "late.npz", late))
+
+
+def test_files_and_arrays_get_the_same_demonstration_checks():
+    """One home: a file (envs.demonstrations.load) and arrays (sb3_hdc.imitation.as_demonstrations) are checked alike."""
+    from sb3_hdc.imitation import as_demonstrations
+
+    env = gym.make("GridNav-v0")
+    observations = np.stack([env.observation_space.sample() for _ in range(4)]).astype(np.float32)
+    for actions, message in [(np.array([0, 1, 9, 2]), "accepts 0..3"), (np.array([0.5, 1, 2, 3]), "must be integers")]:
+        for check in (
+            lambda a: as_demonstrations((observations, a), env.observation_space, env.action_space),
+            lambda a: demonstrations.check_demonstrations(observations, a, None, env.observation_space, env.action_space),
+        ):
+            with pytest.raises(ValueError, match=message):
+                check(actions)
+    nan = observations.copy()
+    nan[1, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN or inf"):
+        as_demonstrations((nan, np.zeros(4, dtype=np.int64)), env.observation_space, env.action_space)
+    data = as_demonstrations((observations, np.array([0.0, 1.0, 2.0, 3.0])), env.observation_space, env.action_space)
+    assert data.actions.dtype == np.int64 and data.episode_starts.tolist() == [True, False, False, False]
 
 
 def test_demonstration_command(tmp_path, capsys):

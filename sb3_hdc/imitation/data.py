@@ -9,6 +9,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.utils import get_device, set_random_seed
 
+from envs.demonstrations import check_demonstrations, load
 from sb3_hdc.threads import with_own_threads
 
 
@@ -29,42 +30,16 @@ def as_demonstrations(source: Any, observation_space: spaces.Space, action_space
     :raises ValueError: saying what does not fit
     """
     if isinstance(source, (str, pathlib.Path)):
-        from envs.demonstrations import load
-
         source = load(source)
     if isinstance(source, tuple) and len(source) == 2:
         source = {"observations": source[0], "actions": source[1]}
     if not isinstance(source, dict) or "observations" not in source or "actions" not in source:
         raise ValueError("Demonstrations must be a .npz path, a dict with 'observations' and 'actions', or a pair of arrays")
-    observations = np.asarray(source["observations"])
-    actions = np.asarray(source["actions"])
-    n = len(observations)
-    if n == 0:
-        raise ValueError("The demonstrations hold no samples")
-    if actions.shape != (n,):
-        raise ValueError(f"actions must have shape ({n},) for {n} observations, got {actions.shape}")
-    expected = observation_space.shape
-    if observations.shape[1:] != expected:
-        raise ValueError(f"Demonstration observations have shape {observations.shape[1:]}, the model expects {expected}")
-    if np.issubdtype(observations.dtype, np.floating) and not np.all(np.isfinite(observations)):
-        raise ValueError("Demonstration observations contain NaN or inf")
-    if not np.issubdtype(actions.dtype, np.integer):
-        if not np.all(np.mod(actions, 1) == 0):
-            raise ValueError(f"Demonstration actions must be integers, got {actions.dtype} values")
-        actions = actions.astype(np.int64)
-    n_actions = int(action_space.n)
-    if actions.min() < 0 or actions.max() >= n_actions:
-        raise ValueError(
-            f"Demonstration actions span [{actions.min()}, {actions.max()}]; the model accepts 0..{n_actions - 1}"
+    return Demonstrations(
+        *check_demonstrations(
+            source["observations"], source["actions"], source.get("episode_starts"), observation_space, action_space
         )
-    starts = source.get("episode_starts")
-    starts = np.zeros(n, dtype=bool) if starts is None else np.asarray(starts, dtype=bool)
-    if starts.shape != (n,):
-        raise ValueError(f"episode_starts must have shape ({n},), got {starts.shape}")
-    starts = starts.copy()
-    starts[0] = True
-    dtype = np.float32 if np.issubdtype(observations.dtype, np.floating) else observations.dtype
-    return Demonstrations(observations.astype(dtype, copy=False), actions.astype(np.int64), starts)
+    )
 
 
 def split_episodes(
