@@ -456,10 +456,10 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
       overwrites a waiting position. Nothing else changes the hypervectors in between, so every
       priority is the surprise at insertion, at a fraction of the per-step cost.
     - ``sample`` draws transitions with probability ``P(i) = p_i / sum_k p_k`` from a vectorized
-      sum-tree and returns importance-sampling weights ``w_i = (N * P(i)) ** -beta / max_batch(w)``;
-      HDCQ multiplies its learning rate by ``w`` (the paper multiplies the weights with ``beta``).
+      sum-tree and returns importance-sampling weights ``w_i = (N * P(i)) ** -importance_exponent / max_batch(w)``;
+      HDCQ multiplies each sample's step by ``w`` (the paper multiplies the weights with its learning rate).
     - After each train step HDCQ calls :meth:`update_priorities` with the new surprises.
-    - ``beta`` is annealed linearly from ``importance_exponent`` to ``importance_exponent_final`` as
+    - The importance exponent is annealed linearly from ``importance_exponent`` to ``importance_exponent_final`` as
       training progresses (:meth:`anneal`).
 
     :param buffer_size: max number of transitions (per env, as in SB3)
@@ -470,8 +470,9 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
     :param optimize_memory_usage: not supported; must be False
     :param handle_timeout_termination: treat ``TimeLimit.truncated`` as non-terminal (bootstrap)
     :param alpha: priority exponent (0 gives uniform sampling)
-    :param importance_exponent: initial importance-sampling exponent ``beta``
-    :param importance_exponent_final: ``beta`` at the end of training
+    :param importance_exponent: initial importance-sampling exponent (Schaul et al.'s beta; here beta is
+        HDCQ's learning rate, as in the paper)
+    :param importance_exponent_final: the importance-sampling exponent at the end of training
     :param epsilon: added to the surprise so that no transition has zero probability
     """
 
@@ -563,7 +564,7 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         self.tree.update(flat, self.priority(surprise.reshape(-1)))
 
     def anneal(self, progress_remaining: float) -> None:
-        """Set ``beta`` for the training progress (``progress_remaining`` goes from 1 to 0)."""
+        """Set the importance exponent for the training progress (``progress_remaining`` goes from 1 to 0)."""
         progress = min(max(1.0 - progress_remaining, 0.0), 1.0)
         self.importance_exponent = self.importance_exponent_initial + progress * (
             self.importance_exponent_final - self.importance_exponent_initial
@@ -587,7 +588,7 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
     def draw(self, batch_size: int) -> tuple[np.ndarray, np.ndarray]:
         """
         The prioritization alone: flat indices drawn proportionally to priority, and their
-        importance-sampling weights ``(N * P(i)) ** -beta``, normalised by the batch maximum.
+        importance-sampling weights ``(N * P(i)) ** -importance_exponent``, normalised by the batch maximum.
         """
         self.flush_surprise()
         flat = self.tree.sample(batch_size)

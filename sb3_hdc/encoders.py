@@ -171,11 +171,13 @@ class HDEncoder(nn.Module):
         return self.bundle(frame_hvs.reshape(batch, self.history, self.dim))
 
     @th.no_grad()
-    def encode_many(self, observations: np.ndarray | th.Tensor, batch_size: int = 4096) -> th.Tensor:
+    def encode_sequence(self, observations: np.ndarray | th.Tensor, batch_size: int = 4096) -> th.Tensor:
         """
-        Encodings of a long sequence of observations (e.g. a demonstration dataset), encoding each
-        distinct frame once: where an observation is the previous one shifted by one new scan (the
-        usual case within an episode), only its newest scan is encoded. Equal to :meth:`forward`.
+        Encodings of a time-ordered sequence of observations (e.g. a demonstration dataset), encoding
+        each distinct frame once: where an observation is the previous one shifted by one new scan
+        (the usual case within an episode), only its newest scan is encoded. The same encodings as
+        :meth:`forward` (to float rounding of the batched products), which takes a batch of
+        unrelated observations.
 
         :param observations: ``(N, *obs_shape)``, in time order
         :param batch_size: frames encoded at a time

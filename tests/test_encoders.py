@@ -167,7 +167,7 @@ def test_level_encoder_matches_its_definition():
     assert th.equal(encoder.encode_frames(frames), expected)
 
 
-def test_encode_many_encodes_each_scan_once_and_equals_forward():
+def test_encode_sequence_encodes_each_scan_once_and_equals_forward():
     th.manual_seed(0)
     encoder = CircularEncoder(72, 512, kappa=6, history=4, max_range=3.0)
     scans = th.rand(30, 72) * 3
@@ -179,7 +179,7 @@ def test_encode_many_encodes_each_scan_once_and_equals_forward():
     calls = []
     encode_frames = encoder.encode_frames
     encoder.encode_frames = lambda frames: (calls.append(len(frames)), encode_frames(frames))[1]
-    fast = encoder.encode_many(stacks.numpy(), batch_size=8)
+    fast = encoder.encode_sequence(stacks.numpy(), batch_size=8)
     assert th.allclose(fast, encoder.forward(stacks), atol=1e-6)
     assert sum(calls[:-1]) <= 30 + 2 * 4  # one frame per step, plus the first stack of each episode
 

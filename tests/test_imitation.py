@@ -107,7 +107,7 @@ def test_retraining_update_rule_on_one_sample():
         seed=0,
         policy_kwargs=dict(dim=64),
     )
-    query = model.encode(np.array([[0.3, -0.2]], dtype=np.float32))
+    query = model.policy.encoder.encode_sequence(np.array([[0.3, -0.2]], dtype=np.float32))
     model.policy.action_hypervectors.copy_(th.stack([query[0], -query[0]]))  # predicts 0
     before = model.policy.action_hypervectors.clone()
     corrections = model._retrain(query, th.tensor([1]), np.array([0]))
@@ -167,11 +167,11 @@ def test_stop_margin_only_turns_actions_into_stop(avoid_demos):
     obs = demonstrations.load(avoid_demos)["observations"]
     # hypervectors whose argmax varies over the samples (centred encodings of nine of them), so the
     # margin has something to turn into stop
-    encodings = model.encode(obs)
+    encodings = model.policy.encoder.encode_sequence(obs)
     centred = encodings - encodings.mean(dim=0)
     model.policy.action_hypervectors.copy_(centred[:: len(obs) // 9][:9])
     argmax = model.predict(obs)[0]
-    assert np.array_equal(argmax, model.policy.q_values(model.encode(obs)).argmax(dim=1).numpy())
+    assert np.array_equal(argmax, model.policy.q_values(model.policy.encoder.encode_sequence(obs)).argmax(dim=1).numpy())
     model.stop_margin = 0.5
     cautious = model.predict(obs)[0]
     changed = cautious != argmax

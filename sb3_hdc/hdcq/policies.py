@@ -61,13 +61,12 @@ class HDCPolicy(BasePolicy):
         return self.action_hypervectors.device
 
     def encode(self, obs: PyTorchObs) -> th.Tensor:
-        """Encodings ``E`` of a batch of observations, ``(B, D)``."""
+        """
+        Encodings ``E`` of a batch of observations, ``(B, D)``. For a long time-ordered sequence
+        (a demonstration dataset), ``policy.encoder.encode_sequence`` encodes each scan once.
+        """
         assert isinstance(obs, th.Tensor), "HDCPolicy does not support Dict observations"
         return self.encoder(obs)
-
-    def encode_batches(self, observations: np.ndarray) -> th.Tensor:
-        """Encodings of many observations in time order (e.g. a demonstration dataset), ``(N, D)``."""
-        return self.encoder.encode_many(observations)
 
     def q_values(self, encodings: th.Tensor) -> th.Tensor:
         """``<A_a, E>`` for every action, ``(B, n_actions)``."""

@@ -202,7 +202,7 @@ class SinglePassHDC(PolicyLearner):
         start = time.perf_counter()
         action_hvs = self.policy.action_hypervectors
         action_hvs.zero_()
-        encodings = self.policy.encode_batches(data.observations[train_idx])
+        encodings = self.policy.encoder.encode_sequence(data.observations[train_idx])
         action_hvs.index_add_(0, th.as_tensor(data.actions[train_idx], device=self.device), encodings)
         action_hvs /= action_hvs.norm(dim=1, keepdim=True).clamp_min(1e-12)
         self.train_seconds = time.perf_counter() - start

@@ -128,7 +128,8 @@ class HDCImitation(PolicyLearner):
     :param learning_rate: step of the retraining update
     :param negative_action: the negative class ``H`` (default 0, 'stop'); None for tasks without one
     :param hard_negative_mining: draw hard negatives before each epoch (Algorithm 1)
-    :param hard_negative_ratio: ``alpha``: hard negatives drawn per epoch, in units of ``N~``
+    :param hard_negative_ratio: hard negatives drawn per epoch, in units of ``N~`` (Algorithm 1's ratio;
+        ``alpha`` here is only the replay priority exponent)
     :param stop_margin: act by :func:`stop_when_unsure` with this margin: choose 'stop' unless the
         best action beats it by ``stop_margin * |its similarity|`` (default 0: the paper's argmax).
         The retraining updates do not use it, but the epoch kept is the one with the best validation
@@ -191,12 +192,6 @@ class HDCImitation(PolicyLearner):
         self.stop_margin = stop_margin  # checked by the setter
         self.history: list[dict[str, float]] = []
         self.n_epochs = 0
-
-    # --- encoding ------------------------------------------------------------------------------
-
-    def encode(self, observations: np.ndarray) -> th.Tensor:
-        """Encodings of many observations, ``(N, D)``."""
-        return self.policy.encode_batches(observations)
 
     @th.no_grad()
     def _epoch_indices(self, similarities: th.Tensor, labels: th.Tensor, rng: np.random.Generator) -> np.ndarray:
@@ -287,7 +282,7 @@ class HDCImitation(PolicyLearner):
         train_idx, val_idx = split_episodes(data, self.validation_fraction, rng)
         logger = self._logger(tb_log_name)
         start = time.perf_counter()
-        encodings = self.encode(data.observations)
+        encodings = self.policy.encoder.encode_sequence(data.observations)
         labels = th.as_tensor(data.actions, device=self.device)
         train_enc, train_lab = encodings[train_idx], labels[train_idx]
         val_enc, val_lab = (encodings[val_idx], labels[val_idx]) if len(val_idx) else (train_enc, train_lab)
@@ -348,7 +343,7 @@ class HDCImitation(PolicyLearner):
     def evaluate(self, demonstrations: Any) -> dict[str, Any]:
         """Negative-aware accuracy, accuracy and confusion matrix on demonstrations."""
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
-        predicted = self.policy.decide(self.encode(data.observations)).cpu().numpy()
+        predicted = self.policy.decide(self.policy.encoder.encode_sequence(data.observations)).cpu().numpy()
         return {
             "negative_aware_accuracy": negative_aware_accuracy(data.actions, predicted, self.negative_action),
             "accuracy": accuracy(data.actions, predicted),
