@@ -4,7 +4,7 @@ HDCQ's training speed on ``LidarEnv`` on an idle machine and beside one other CP
 with as many threads as the machine has CPUs (torch's default on this VM). Each run is a fresh HDCQ learning for
 ``--steps`` steps (1000 of them before learning starts, as by default), one env, the same seed.
 
-    python benchmarks/busy_machine.py [--steps 3000]
+    python -m benchmarks.busy_machine [--steps 3000]
 """
 
 import argparse
@@ -13,9 +13,9 @@ import os
 import time
 
 import gymnasium as gym
-from common import save_result
 
 import envs  # noqa: F401
+from benchmarks.common import save_result
 from sb3_hdc import HDCQ
 
 

@@ -1,19 +1,16 @@
 """Shared pieces of the benchmark scripts: timing, the LiDAR-shaped env, result files."""
 
 import json
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
+import gymnasium as gym
+
+import envs  # noqa: F401  (registers the robot world)
+
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-import gymnasium as gym  # noqa: E402
-
-import envs  # noqa: E402, F401  (registers the robot world)
 
 N_BEAMS, HISTORY, DIM = 720, 7, 10_000
 

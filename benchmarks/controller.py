@@ -7,7 +7,7 @@ resident memory of the robot's process: a fresh interpreter with numpy alone tha
 Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and the
 ``pivot_structure="permuted"`` option beside it.
 
-    python benchmarks/controller.py [--repeats 500]
+    python -m benchmarks.controller [--repeats 500]
 """
 
 import os
@@ -25,9 +25,9 @@ import tracemalloc  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import torch as th  # noqa: E402
-from common import DIM, lidar_env, save_result  # noqa: E402
-from latency import best_of_alternating_rounds, mlp_decisions, recorded_scans  # noqa: E402
 
+from benchmarks.common import DIM, lidar_env, save_result  # noqa: E402
+from benchmarks.latency import best_of_alternating_rounds, mlp_decisions, recorded_scans  # noqa: E402
 from sb3_hdc import HDCQ  # noqa: E402
 from sb3_hdc.deploy import HDCController, export  # noqa: E402
 

@@ -4,7 +4,7 @@ Env steps per second on one core for LidarNav2-v0 with 720 beams and history 7, 
 segment queries. Random actions; the time counts the resets (each one draws a map and plans its
 checkpoint path), as a user's training loop meets them; steps/s without them is printed beside.
 
-    python benchmarks/env_speed.py [--steps 3000] [--env LidarNav2-v0]
+    python -m benchmarks.env_speed [--steps 3000] [--env LidarNav2-v0]
 """
 
 import argparse
@@ -13,9 +13,9 @@ import time
 import gymnasium as gym
 import numpy as np
 import torch as th
-from common import save_result
 
 import envs  # noqa: F401
+from benchmarks.common import save_result
 
 
 def steps_per_second(env_id: str, steps: int, caster: str) -> tuple[float, float, int]:

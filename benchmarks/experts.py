@@ -3,14 +3,14 @@ Success of the scripted experts over 50 seeded episodes per task (targets: at le
 on NAV1, NAV2 and GridNav; AVO and TRA experts survive the step limit in at least 90%), with the
 action statistics of their demonstrations ('stop' against the most frequent other action).
 
-    python benchmarks/experts.py [--episodes 50]
+    python -m benchmarks.experts [--episodes 50]
 """
 
 import argparse
 
 import numpy as np
-from common import save_result
 
+from benchmarks.common import save_result
 from envs import demonstrations
 
 TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0", "GridNav-v0"]

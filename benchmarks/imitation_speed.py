@@ -5,7 +5,7 @@ BehaviorCloning's ``learn()`` (the paper's 3x512 MLP) on the same demonstrations
 validation accuracy. The two learners alternate, round by round, and each keeps its best round, so
 a machine's drift affects both alike (target: BC / HDC-IL >= 14.2x, mean over the tasks).
 
-    python benchmarks/imitation_speed.py [--rounds 2]
+    python -m benchmarks.imitation_speed [--rounds 2]
 """
 
 import argparse
@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 import torch as th
-from common import save_result
-from imitation import LIDAR, TASKS, seeds_for
 
+from benchmarks.common import save_result
+from benchmarks.imitation_quality import LIDAR, TASKS, seeds_for
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc.evaluation import task_facts

@@ -8,7 +8,7 @@ reports 14.2x). The numpy runtime with the encoder option ``pivot_structure="per
 beside the default. Rounds of every contender alternate, and each takes its best round, so a machine's
 drift affects all sides alike. numpy's BLAS is held to one thread, as torch is.
 
-    python benchmarks/latency.py [--repeats 500]
+    python -m benchmarks.latency [--repeats 500]
 """
 
 import os
@@ -22,9 +22,9 @@ from collections.abc import Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
-from common import DIM, HISTORY, lidar_env, save_result  # noqa: E402
 from stable_baselines3 import DQN  # noqa: E402
 
+from benchmarks.common import DIM, HISTORY, lidar_env, save_result  # noqa: E402
 from sb3_hdc import HDCQ  # noqa: E402
 from sb3_hdc.deploy import NumpyStreamingActor  # noqa: E402
 

@@ -2,17 +2,17 @@
 Bytes per stored transition of PrioritizedHDCReplayBuffer at D=10000, L=7, 720 beams (target <= 4 KB),
 beside SB3's ReplayBuffer holding the raw float32 (obs, next_obs) stacks.
 
-    python benchmarks/memory.py [--transitions 20000]
+    python -m benchmarks.memory [--transitions 20000]
 """
 
 import argparse
 
 import numpy as np
 import torch as th
-from common import DIM, HISTORY, N_BEAMS, lidar_env, save_result
 from stable_baselines3.common.buffers import ReplayBuffer
 from tqdm import tqdm
 
+from benchmarks.common import DIM, HISTORY, N_BEAMS, lidar_env, save_result
 from sb3_hdc import HDCQ, PrioritizedHDCReplayBuffer
 
 

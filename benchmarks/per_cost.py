@@ -3,7 +3,7 @@ Cost of prioritized replay: sample + priority update of a batch of 64 from a 100
 (PrioritizedHDCReplayBuffer), beside SB3's uniform ReplayBuffer.sample on the raw 7x720 stacks
 (target: within 2x) and beside the uniform HDCReplayBuffer (same encodings, no priorities).
 
-    python benchmarks/per_cost.py [--size 100000] [--batch-size 64]
+    python -m benchmarks.per_cost [--size 100000] [--batch-size 64]
 
 The HDC buffers are filled through ``add`` (8 envs at once, to fill faster) from the robot's
 obstacle-avoidance env at D=10000, L=7; each sample rebuilds E_t and E_(t+1) from the packed frames.
@@ -13,10 +13,10 @@ import argparse
 
 import numpy as np
 import torch as th
-from common import DIM, lidar_env, save_result, time_per_call
 from stable_baselines3.common.buffers import ReplayBuffer
 from tqdm import tqdm
 
+from benchmarks.common import DIM, lidar_env, save_result, time_per_call
 from sb3_hdc import HDCReplayBuffer, PrioritizedHDCReplayBuffer, make_encoder
 
 N_ENVS = 8

@@ -4,18 +4,18 @@ default dense pivots and with permuted ones on the four LiDAR tasks, the imitati
 protocol (training and test demonstrations from disjoint seeds, model selection on the training
 episodes' validation split only), accuracies on the test episodes. One thread.
 
-    python benchmarks/pivot_structure.py [--seeds 100 101 102]
+    python -m benchmarks.pivot_structure [--seeds 100 101 102]
 
-(For RL, ``benchmarks/sweep.py --grid policy_kwargs.encoder_kwargs.pivot_structure="'dense'","'permuted'"``.)
+(For RL, ``python -m benchmarks.sweep --grid policy_kwargs.encoder_kwargs.pivot_structure="'dense'","'permuted'"``.)
 """
 
 import argparse
 
 import numpy as np
 import torch as th
-from common import save_result
-from imitation import LIDAR, TASKS, TEST_EPISODES, seeds_for
 
+from benchmarks.common import save_result
+from benchmarks.imitation_quality import LIDAR, TASKS, TEST_EPISODES, seeds_for
 from envs import demonstrations
 from sb3_hdc import HDCImitation
 from sb3_hdc.evaluation import format_interval, verdict

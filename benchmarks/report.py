@@ -2,8 +2,8 @@
 The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
 figures, every number from runs made by this script.
 
-    python benchmarks/report.py                       # the "short" budget (about 110 min), 2 worker processes
-    python benchmarks/report.py --budget tiny --out /tmp/report   # a smoke run (the tests use it)
+    python -m benchmarks.report                       # the "short" budget (about 110 min), 2 worker processes
+    python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run (the tests use it)
     sb3-hdc bench report --parts per,maps --resume    # redo some parts, reuse the others' results
 
 Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
@@ -36,19 +36,19 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-import busy_machine as busy_bench
-import controller as controller_bench
-import env_speed as env_speed_bench
-import imitation as il_bench
-import imitation_speed as il_speed_bench
-import latency as latency_bench
 import matplotlib
 import numpy as np
 import torch as th
-import train_step as train_step_bench
-from common import ROOT
 from tqdm import tqdm
 
+from benchmarks import busy_machine as busy_bench
+from benchmarks import controller as controller_bench
+from benchmarks import env_speed as env_speed_bench
+from benchmarks import imitation_quality as il_bench
+from benchmarks import imitation_speed as il_speed_bench
+from benchmarks import latency as latency_bench
+from benchmarks import train_step as train_step_bench
+from benchmarks.common import ROOT
 from sb3_hdc import HDCQ, evaluation
 from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_job, summary_table
 from sb3_hdc.policy_maps import plot_policy_map, policy_map
@@ -830,7 +830,7 @@ def main(argv: list[str] | None = None) -> None:
     unknown = set(wanted) - set(PARTS)
     if unknown:
         raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
-    command = "python benchmarks/report.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m benchmarks.report " + " ".join(argv if argv is not None else sys.argv[1:])
     commit = git_commit(out)
     parts: dict = {}
     for name in PARTS:

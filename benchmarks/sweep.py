@@ -3,7 +3,7 @@ Hand sweep of hyperparameters around a zoo-config entry: every combination of th
 trained and scored as the report does (``experiment.run_job``: one thread per worker process,
 final score = mean of deterministic episodes on the task's own reward).
 
-    python benchmarks/sweep.py --env LidarNav2Fixed-v0 --steps 20000 --seeds 0 1 \\
+    python -m benchmarks.sweep --env LidarNav2Fixed-v0 --steps 20000 --seeds 0 1 \\
         --grid learning_rate=0.1,0.2 policy_kwargs.encoder_kwargs.bandwidth=0.2,0.4
 
 A dotted key sets one entry inside a dict argument of the config (``policy_kwargs.dim=4096``
@@ -19,9 +19,9 @@ import sys
 from typing import Any
 
 import numpy as np
-from common import save_result
-from report import run_pool
 
+from benchmarks.common import save_result
+from benchmarks.report import run_pool
 from sb3_hdc.configs import VARIANTS, load_hyperparameters
 
 

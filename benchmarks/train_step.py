@@ -3,15 +3,15 @@ Time of one train() gradient step: HDCQ (PER, D=10000, L=7) against SB3 DQN with
 3x512 MLP and with DQN's default MlpPolicy, on the same (7, 720) LiDAR-shaped observations and
 batch size (targets: >= 5.3x, the paper's RL minibatch figure; aim 20x).
 
-    python benchmarks/train_step.py [--batch-size 64] [--threads N]
+    python -m benchmarks.train_step [--batch-size 64] [--threads N]
 """
 
 import argparse
 
 import torch as th
-from common import DIM, lidar_env, save_result, time_per_call
 from stable_baselines3 import DQN
 
+from benchmarks.common import DIM, lidar_env, save_result, time_per_call
 from sb3_hdc import HDCQ
 
 FILL = 5000

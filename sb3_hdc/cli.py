@@ -217,26 +217,30 @@ def _compare(args: argparse.Namespace) -> None:
 
 
 def benchmarks_dir() -> Path:
-    """``benchmarks/`` of the checkout (the scripts are not part of the installed package)."""
+    """The ``benchmarks`` package of the checkout (the scripts are not part of the installed package): in the
+    current folder, or next to this package in an editable checkout."""
     for candidate in (Path.cwd() / "benchmarks", Path(__file__).resolve().parent.parent / "benchmarks"):
-        if (candidate / "common.py").exists():
+        if (candidate / "__init__.py").exists() and (candidate / "common.py").exists():
             return candidate
-    raise SystemExit("No benchmarks/ folder found: run sb3-hdc bench from the sb3-hdc checkout")
+    raise SystemExit("No benchmarks/ package found: run sb3-hdc bench from the sb3-hdc checkout")
 
 
 def _bench(args: argparse.Namespace, rest: list[str]) -> None:
     folder = benchmarks_dir()
-    scripts = sorted(p.stem for p in folder.glob("*.py") if p.stem != "common")
+    scripts = sorted(p.stem for p in folder.glob("*.py") if p.stem not in ("__init__", "common"))
     if args.name == "list":
         for name in scripts:
             doc = (folder / f"{name}.py").read_text().split('"""')[1].strip().splitlines()[0]
-            print(f"{name:12} {doc}")
+            print(f"{name:17} {doc}")
         return
     if args.name not in scripts:
         raise SystemExit(f"No benchmark {args.name!r}; choose from {scripts} (or 'list')")
-    sys.path.insert(0, str(folder))
+    # as `python -m benchmarks.NAME` from the checkout's root: the package imported from this checkout
+    root = str(folder.parent)
+    if sys.path[:1] != [root]:
+        sys.path.insert(0, root)
     sys.argv = [str(folder / f"{args.name}.py"), *rest]
-    runpy.run_path(str(folder / f"{args.name}.py"), run_name="__main__")
+    runpy.run_module(f"benchmarks.{args.name}", run_name="__main__", alter_sys=True)
 
 
 def _export(args: argparse.Namespace) -> None:
@@ -330,7 +334,9 @@ def build_parser() -> argparse.ArgumentParser:
     drive.add_argument("--max-scans", type=int, default=None, help="stop after this many scans")
     drive.add_argument("--quiet", action="store_true", help="no line per scan and no summary")
 
-    bench = commands.add_parser("bench", help="run a script of benchmarks/ (e.g. latency, report); 'list' shows them")
+    bench = commands.add_parser(
+        "bench", help="run a script of benchmarks/ as python -m benchmarks.NAME (e.g. latency, report); 'list' shows them"
+    )
     bench.add_argument("name")
     return parser
 

@@ -1,5 +1,7 @@
 """The command line: rl-zoo3 wrapper (train, enjoy, optimize), and the sb3-hdc subcommands."""
 
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -130,7 +132,17 @@ def test_bad_input_is_refused_clearly(tmp_path):
 def test_bench_lists_the_benchmark_scripts(capsys):
     main(["bench", "list"])
     listing = capsys.readouterr().out
-    assert all(name in listing for name in ("latency", "imitation", "train_step"))
+    names = [line.split()[0] for line in listing.splitlines()]
+    assert {"latency", "imitation_quality", "imitation_speed", "train_step", "report"} <= set(names)
+    assert "common" not in names and "__init__" not in names  # the shared module and the package are no scripts
+
+
+def test_bench_runs_a_script_as_a_module_of_the_benchmarks_package(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", list(sys.argv))  # bench sets sys.argv and sys.path for the script
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    with pytest.raises(SystemExit) as exit_info:
+        main(["bench", "experts", "--episodes", "x"])  # the script's imports and argparse run; it refuses, writing nothing
+    assert exit_info.value.code == 2 and "--episodes: invalid int value: 'x'" in capsys.readouterr().err
 
 
 def test_zoo_defaults_respect_what_the_user_gave():

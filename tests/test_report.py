@@ -1,14 +1,10 @@
-"""The report generator (benchmarks/report.py) on its tiny budget, and the policy maps it draws."""
-
-import sys
-from pathlib import Path
+"""The report generator (``python -m benchmarks.report``) on its tiny budget, and the policy maps it draws."""
 
 import numpy as np
 import pytest
 
+from benchmarks import report, sweep
 from sb3_hdc.policy_maps import policy_map
-
-BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
 class AlwaysLeft:
@@ -24,11 +20,7 @@ def test_policy_map_places_the_robot_on_a_grid():
     assert (actions == -1).sum() >= 1 and grid["obstacles"]
 
 
-def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
-    monkeypatch.syspath_prepend(str(BENCHMARKS))
-    sys.modules.pop("report", None)
-    import report
-
+def test_report_runs_on_a_tiny_budget(tmp_path):
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--workers", "1"])
     text = (tmp_path / "RESULTS.md").read_text()
     headings = ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "uniform replay on NAV2", "Classic control")
@@ -54,11 +46,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path, monkeypatch):
     assert "Fig. 5b" in (tmp_path / "RESULTS.md").read_text() and (tmp_path / "figures" / "fig6be_policy_maps.png").exists()
 
 
-def test_per_check_needs_uniform_to_fail_or_be_clearly_slower(monkeypatch):
-    monkeypatch.syspath_prepend(str(BENCHMARKS))
-    sys.modules.pop("report", None)
-    import report
-
+def test_per_check_needs_uniform_to_fail_or_be_clearly_slower():
     def runs(scores):
         return [dict(steps=[1000, 2000, 3000, 4000], scores=scores, final_score=scores[-1])]
 
@@ -73,11 +61,7 @@ def test_per_check_needs_uniform_to_fail_or_be_clearly_slower(monkeypatch):
     assert verdict([0, 0, 1, 1], [5, 5, 5, 5]).endswith("MISSED)")
 
 
-def test_sweep_grid_and_dotted_overrides(monkeypatch):
-    monkeypatch.syspath_prepend(str(BENCHMARKS))
-    sys.modules.pop("sweep", None)
-    import sweep
-
+def test_sweep_grid_and_dotted_overrides():
     assert sweep.parse_grid(["learning_rate=0.2,0.5", "average_per_action=True"]) == {
         "learning_rate": [0.2, 0.5],
         "average_per_action": [True],

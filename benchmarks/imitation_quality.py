@@ -17,9 +17,9 @@ Targets: on each LiDAR task HDC-IL's negative-aware accuracy >= BC's - 2 points,
 >= single-pass HDC's + 20 points (the paper: +24.3); training time (encoding included) to each
 method's final validation accuracy, HDC-IL against BC (the paper: 14.2x).
 
-    python benchmarks/imitation.py [--seeds 5] [--tasks LidarAvoid-v0,...] [--epochs 20] [--workers 2]
+    python -m benchmarks.imitation_quality [--seeds 5] [--tasks LidarAvoid-v0,...] [--epochs 20] [--workers 2]
 
-Writes benchmarks/results/imitation.json, imitation.md (the table) and imitation.png.
+Writes benchmarks/results/imitation_quality.json, imitation_quality.md (the table) and imitation_quality.png.
 """
 
 import argparse
@@ -30,8 +30,8 @@ from multiprocessing import get_context
 import matplotlib
 import numpy as np
 import torch as th
-from common import RESULTS, save_result
 
+from benchmarks.common import RESULTS, save_result
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc import evaluation as protocol
@@ -314,9 +314,9 @@ def main() -> None:
     table = result["table"] + "\n" + "\n".join(f"- {c}" for c in result["checks"]) + "\n"
     print("\n" + table)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "imitation.md").write_text(table)
-    plot(result["runs"], tasks, args.seeds, RESULTS / "imitation.png")
-    print(f"written to {save_result('imitation', {k: result[k] for k in ('runs', 'mean', 'checks', 'protocol')})}")
+    (RESULTS / "imitation_quality.md").write_text(table)
+    plot(result["runs"], tasks, args.seeds, RESULTS / "imitation_quality.png")
+    print(f"written to {save_result('imitation_quality', {k: result[k] for k in ('runs', 'mean', 'checks', 'protocol')})}")
 
 
 if __name__ == "__main__":
