@@ -75,11 +75,11 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
             stop_margin=STOP_MARGIN if "stop margin" in method else 0.0,
             policy_kwargs=policy_kwargs,
         ).learn(data, epochs=epochs)
-        best = max(model.history, key=lambda r: r["val_accuracy"])
+        best = max(model.epoch_log, key=lambda r: r["val_accuracy"])
         time_to_final = best["seconds"]
     elif method.startswith("BC"):
         model = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
-        time_to_final = model.history[model.best_epoch - 1]["seconds"]
+        time_to_final = model.epoch_log[model.best_epoch - 1]["seconds"]
     else:
         model = SinglePassHDC(env_id, seed=seed).learn(data, seed=seed)
         time_to_final = time.perf_counter() - start

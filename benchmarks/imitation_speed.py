@@ -30,11 +30,11 @@ def time_learners(task: str, data: dict, rounds: int) -> dict:
         start = time.perf_counter()
         hdc = HDCImitation(task, seed=SEED).learn(data)
         hdc_seconds = time.perf_counter() - start
-        hdc_final = max(hdc.history, key=lambda r: r["val_accuracy"])["seconds"]
+        hdc_final = max(hdc.epoch_log, key=lambda r: r["val_accuracy"])["seconds"]
         start = time.perf_counter()
         bc = BehaviorCloning(task, seed=SEED, negative_action=task_facts(task).stop_action).learn(data)
         bc_seconds = time.perf_counter() - start
-        bc_final = bc.history[bc.best_epoch - 1]["seconds"]
+        bc_final = bc.epoch_log[bc.best_epoch - 1]["seconds"]
         best["HDC-IL"] = tuple(map(min, best["HDC-IL"], (hdc_seconds, hdc_final)))
         best["BC"] = tuple(map(min, best["BC"], (bc_seconds, bc_final)))
     return {

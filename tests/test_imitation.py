@@ -92,9 +92,9 @@ def test_retraining_fixes_what_single_pass_bundling_gets_wrong():
     retrained = model.predict(test_features)[0]
     assert np.all(retrained[single_wrong] == test_labels[single_wrong])
     assert (retrained == test_labels).mean() >= 0.98
-    history = model.history
-    assert history[0]["corrections"] > 0 and history[-1]["corrections"] == 0
-    assert history[-1]["train_accuracy"] == 1.0
+    epoch_log = model.epoch_log
+    assert epoch_log[0]["corrections"] > 0 and epoch_log[-1]["corrections"] == 0
+    assert epoch_log[-1]["train_accuracy"] == 1.0
 
 
 def test_retraining_update_rule_on_one_sample():
@@ -137,8 +137,8 @@ def _small_il(**kwargs):
 
 def test_learn_from_a_file_with_mining_and_log(avoid_demos, tmp_path):
     model = _small_il(tensorboard_log=str(tmp_path)).learn(avoid_demos, epochs=3)
-    assert model.n_epochs == 3 and len(model.history) == 3
-    assert all(r["epoch_samples"] < 600 for r in model.history)  # mining drops easy 'stop' samples
+    assert model.n_epochs == 3 and len(model.epoch_log) == 3
+    assert all(r["epoch_samples"] < 600 for r in model.epoch_log)  # mining drops easy 'stop' samples
     assert (tmp_path / "HDCImitation_1").is_dir()
     report = model.evaluate(avoid_demos)
     assert report["confusion_matrix"].shape == (9, 9) and report["confusion_matrix"].sum() > 0
@@ -188,7 +188,7 @@ def test_save_load_gives_the_same_predictions(avoid_demos, tmp_path):
     loaded = HDCImitation.load(tmp_path / "il.zip")
     assert loaded.stop_margin == 0.2
     assert np.array_equal(model.predict(obs)[0], loaded.predict(obs)[0])
-    assert loaded.history == model.history
+    assert loaded.epoch_log == model.epoch_log
     single, _ = loaded.predict(obs[0])
     assert single.shape == ()
 
@@ -227,7 +227,7 @@ def test_baselines_learn_and_predict_like_sb3_policies(avoid_demos, tmp_path):
     env = gym.make("LidarAvoid-v0", n_beams=72, history=3)
     obs = demonstrations.load(avoid_demos)["observations"][:10]
     bc = BehaviorCloning(env, seed=0, net_arch=(64, 64), max_epochs=3).learn(avoid_demos)
-    assert 1 <= len(bc.history) <= 3 and bc.predict(obs)[0].shape == (10,) and bc.predict(obs[0])[0].shape == ()
+    assert 1 <= len(bc.epoch_log) <= 3 and bc.predict(obs)[0].shape == (10,) and bc.predict(obs[0])[0].shape == ()
     bc.policy.save(str(tmp_path / "bc.zip"))  # SB3's BasePolicy.save / load
     loaded = BCPolicy.load(str(tmp_path / "bc.zip"))
     assert loaded.net_arch == (64, 64) and np.array_equal(loaded.predict(obs)[0], bc.predict(obs)[0])
@@ -264,7 +264,7 @@ def test_behavior_cloning_learns_a_toy_problem_and_keeps_its_best_epoch():
     majority = max(test_labels.mean(), 1 - test_labels.mean())
     assert majority < 0.6 and (bc.predict(test_features)[0] == test_labels).mean() >= 0.97
     # early stopping: it stopped `patience` epochs after the best one, and kept that epoch's weights
-    val_losses = [record["val_loss"] for record in bc.history]
+    val_losses = [record["val_loss"] for record in bc.epoch_log]
     assert len(val_losses) < 60 and bc.best_epoch == len(val_losses) - 3
     assert min(val_losses) == val_losses[bc.best_epoch - 1] < val_losses[-1] - 1e-3
     val = bc.validation_indices

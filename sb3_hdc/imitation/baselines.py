@@ -98,7 +98,7 @@ class BehaviorCloning(PolicyLearner):
         self.negative_action, self.seed = negative_action, seed
         self._setup_device(device, seed)
         self.policy = BCPolicy(self.observation_space, self.action_space, net_arch).to(self.device)  # type: ignore[arg-type]
-        self.history: list[dict[str, float]] = []
+        self.epoch_log: list[dict[str, float]] = []  # one record per epoch
 
     def learn(self, demonstrations: Any, progress_bar: bool = False) -> "BehaviorCloning":
         """Train on demonstrations (a file, a dict or an (observations, actions) pair)."""
@@ -112,7 +112,7 @@ class BehaviorCloning(PolicyLearner):
         labels = th.as_tensor(data.actions, device=self.device)
         optimizer = th.optim.Adam(self.policy.parameters(), lr=self.learning_rate)
         best_loss, best_state, waited = float("inf"), None, 0
-        self.history, self.best_epoch = [], 1
+        self.epoch_log, self.best_epoch = [], 1
         for epoch in tqdm(range(self.max_epochs), desc="behaviour cloning epochs", disable=not progress_bar):
             self.policy.train()
             for batch in np.array_split(rng.permutation(train_idx), max(1, len(train_idx) // self.batch_size)):
@@ -127,7 +127,7 @@ class BehaviorCloning(PolicyLearner):
                 logits = self.policy(obs[val_t])
                 val_loss = float(th.nn.functional.cross_entropy(logits, labels[val_t]))
                 predicted, truth = logits.argmax(dim=1).cpu().numpy(), data.actions[val_idx]
-            self.history.append(
+            self.epoch_log.append(
                 {
                     "epoch": epoch + 1,
                     "seconds": time.perf_counter() - start,

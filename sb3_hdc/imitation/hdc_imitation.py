@@ -190,7 +190,7 @@ class HDCImitation(PolicyLearner):
             **self.policy_kwargs,
         ).to(self.device)
         self.stop_margin = stop_margin  # checked by the setter
-        self.history: list[dict[str, float]] = []
+        self.epoch_log: list[dict[str, float]] = []  # one record per epoch
         self.n_epochs = 0
 
     @th.no_grad()
@@ -292,7 +292,7 @@ class HDCImitation(PolicyLearner):
             # single-pass initialisation: A_a = sum of the encodings labelled a
             action_hvs.zero_()
             action_hvs.index_add_(0, train_lab, train_enc)
-            self.history, self.n_epochs = [], 0
+            self.epoch_log, self.n_epochs = [], 0
         best = (-1.0, action_hvs.clone())
         # similarities of the training samples to the current model: the hard negatives of the next
         # epoch are mined from the same ones that score this epoch (one matmul per epoch, not two)
@@ -312,7 +312,7 @@ class HDCImitation(PolicyLearner):
                 **{f"train_{k}": v for k, v in train_scores.items()},
                 **{f"val_{k}": v for k, v in val_scores.items()},
             }
-            self.history.append(record)
+            self.epoch_log.append(record)
             for key, value in record.items():
                 if key != "epoch":
                     logger.record(f"train/{key}", value)
@@ -389,7 +389,7 @@ class HDCImitation(PolicyLearner):
         "policy_kwargs",
         "n_threads",
         "seed",
-        "history",
+        "epoch_log",
         "n_epochs",
     )
 
@@ -404,9 +404,11 @@ class HDCImitation(PolicyLearner):
         data, params, _ = load_from_zip_file(path, device=device)
         if data is None or "policy" not in (params or {}):
             raise ValueError(f"{path} is not an HDCImitation model file")
-        # settings missing from older files (e.g. stop_margin) take the constructor's defaults
-        settings = {k: data[k] for k in cls._saved_attributes if k not in ("history", "n_epochs") and k in data}
+        missing = [name for name in cls._saved_attributes if name not in data]
+        if missing:
+            raise ValueError(f"{path} is not a model file of this version of HDCImitation: it lacks {missing}")
+        settings = {k: data[k] for k in cls._saved_attributes if k not in ("epoch_log", "n_epochs")}
         model = cls(device=device, **settings)
         model.policy.load_state_dict(params["policy"])
-        model.history, model.n_epochs = data.get("history", []), data.get("n_epochs", 0)
+        model.epoch_log, model.n_epochs = data["epoch_log"], data["n_epochs"]
         return model
