@@ -21,6 +21,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from envs.checks import InvalidTypeError
+
 #: LiDAR task name -> (entry point, step limit)
 LIDAR_TASKS: dict[str, tuple[str, int]] = {
     "avoid": ("envs.avoid:LidarAvoidEnv", 300),
@@ -50,8 +52,13 @@ def make_lidar_env(task: str = "avoid", **kwargs: Any) -> gym.Env:
     The user-facing ``LidarEnv``: one of the LiDAR tasks, with its step limit.
 
     :param task: ``"avoid"`` (default), ``"track"``, ``"nav1"`` or ``"nav2"``
-    :param kwargs: the task's keyword arguments (``history``, ``n_beams``, ``noise``, ...)
+    :param kwargs: the task's keyword arguments (``history``, ``n_beams``, ``noise``, ...), validated by the
+        task's constructor (see :mod:`envs.world` for the rules all tasks share)
     """
+    if not isinstance(task, str):
+        raise InvalidTypeError(
+            f"task must be one of {', '.join(map(repr, LIDAR_TASKS))}, got {task!r} ({type(task).__name__})"
+        )
     if task not in LIDAR_TASKS:
         raise ValueError(f"Unknown LiDAR task {task!r}; accepted: {', '.join(map(repr, LIDAR_TASKS))}")
     entry_point, max_steps = LIDAR_TASKS[task]

@@ -17,13 +17,16 @@ Scene: a 6 x 6 m walled arena, ``n_obstacles`` discs of radius 0.25 m starting a
 Each obstacle moves straight at ``obstacle_speed`` (0.25 m/s, slower than the robot), aimed at the
 robot's position with up to 20 degrees of error: at the start and again each time it reaches a wall.
 
-Version history: v0: initial version.
+Version history: v0: initial version; later within v0: arguments, reset options and actions are
+validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
+takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any
 
 import numpy as np
 
+from envs.checks import check_int, check_real
 from envs.world import LidarWorldEnv
 
 OBSTACLE_RADIUS = 0.25
@@ -31,9 +34,10 @@ OBSTACLE_RADIUS = 0.25
 
 class LidarAvoidEnv(LidarWorldEnv):
     """
-    :param n_obstacles: moving obstacles
-    :param obstacle_speed: their speed (m/s)
-    :param safe_distance: closest allowed distance from the robot centre to an obstacle surface (m)
+    :param n_obstacles: moving obstacles (an integer >= 1)
+    :param obstacle_speed: their speed (m/s, finite and > 0)
+    :param safe_distance: closest allowed distance from the robot centre to an obstacle surface (m, finite and >= 0;
+        0: only collisions count)
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments (``history``, ``n_beams``, ``noise``, ...)
     """
 
@@ -41,11 +45,11 @@ class LidarAvoidEnv(LidarWorldEnv):
 
     width = height = 6.0
 
-    def __init__(self, n_obstacles: int = 1, obstacle_speed: float = 0.25, safe_distance: float = 0.5, **kwargs: Any):
+    def __init__(self, n_obstacles: int = 1, obstacle_speed: float = 0.25, safe_distance: float = 0.5, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        if n_obstacles < 1:
-            raise ValueError(f"n_obstacles must be >= 1, got {n_obstacles}")
-        self.n_obstacles, self.obstacle_speed, self.safe_distance = n_obstacles, obstacle_speed, safe_distance
+        self.n_obstacles = check_int("n_obstacles", n_obstacles, minimum=1)
+        self.obstacle_speed = check_real("obstacle_speed", obstacle_speed, low=0.0, low_open=True)
+        self.safe_distance = check_real("safe_distance", safe_distance, low=0.0)
 
     def _build(self) -> tuple[float, float]:
         self.add_arena_walls()

@@ -77,8 +77,17 @@ class _LidarExpert(Expert):
     def _best_move(self, score: Any, candidates: range = range(N_ACTIONS)) -> int:
         """The action with the highest ``score(predicted position, action)``."""
         position, speed = self.env.robot.position, self.env.robot.speed
-        scores = [score(position + speed * self.horizon * action_direction(a), a) for a in candidates]
+        scores = [score(position + speed * self.horizon * self._world_direction(a), a) for a in candidates]
         return list(candidates)[int(np.argmax(scores))]
+
+    def _world_direction(self, action: int) -> np.ndarray:
+        """Unit vector of an action in the world frame: the robot-frame direction turned by the robot's heading."""
+        direction = action_direction(action)
+        heading = self.env.robot.heading
+        if heading == 0.0:  # the usual case, exactly as before headings could be set
+            return direction
+        cos, sin = math.cos(heading), math.sin(heading)
+        return np.array([cos * direction[0] - sin * direction[1], sin * direction[0] + cos * direction[1]])
 
     def _wall_margin(self, point: np.ndarray) -> float:
         return float(min(point[0], self.env.width - point[0], point[1], self.env.height - point[1]))
@@ -105,7 +114,7 @@ class AvoidExpert(_LidarExpert):
         obstacles = [(np.array(b.position), np.array(b.velocity)) for b in env.obstacles]
         scores = []
         for action in range(N_ACTIONS):
-            velocity = speed * action_direction(action)
+            velocity = speed * self._world_direction(action)
             closest = min(_closest_approach(position - o, velocity - v, self.horizon) for o, v in obstacles) - OBSTACLE_RADIUS
             room = self._wall_margin(position + velocity * self.horizon)
             scores.append(min(closest, 1.2) + self.room_weight * min(room, 1.2) + 4 * min(room - 0.45, 0.0))

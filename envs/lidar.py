@@ -19,6 +19,8 @@ pairs that can hit rather than beams x objects.
 import numpy as np
 import pymunk
 
+from envs.checks import check_choice, check_int, check_real
+
 
 class Lidar:
     """
@@ -42,14 +44,15 @@ class Lidar:
         dropout: float = 0.002,
         caster: str = "numpy",
     ) -> None:
-        if n_beams < 1 or not 0 < min_range < max_range:
-            raise ValueError(f"Need n_beams >= 1 and 0 < min_range < max_range, got {n_beams}, {min_range}, {max_range}")
-        if caster not in ("numpy", "pymunk"):
-            raise ValueError(f"caster must be 'numpy' or 'pymunk', got {caster!r}")
-        self.caster = caster
+        n_beams = check_int("n_beams", n_beams, minimum=1)
+        min_range = check_real("min_range", min_range, low=0.0, low_open=True)
+        max_range = check_real("max_range", max_range, low=min_range, low_open=True)  # must be > min_range
+        self.caster = check_choice("caster", caster, ("numpy", "pymunk"))
         self.n_beams = n_beams
-        self.min_range, self.max_range = float(min_range), float(max_range)
-        self.noise_floor, self.noise_fraction, self.dropout = noise_floor, noise_fraction, dropout
+        self.min_range, self.max_range = min_range, max_range
+        self.noise_floor = check_real("noise_floor", noise_floor, low=0.0)
+        self.noise_fraction = check_real("noise_fraction", noise_fraction, low=0.0)
+        self.dropout = check_real("dropout", dropout, low=0.0, high=1.0)
         self.angles = np.arange(n_beams) * (2 * np.pi / n_beams)
         self.resolution = 2 * np.pi / n_beams
 

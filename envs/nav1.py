@@ -16,7 +16,9 @@ Termination: the lap closed (``info["success"]``) or a collision. Truncation: th
 Scene: a 6 x 5 m walled arena; three boxes (sizes jittered per episode) form a block of about
 2.6 x 1.4 m in the middle, leaving corridors of about 1.7 m; the robot starts in the left corridor.
 
-Version history: v0: initial version.
+Version history: v0: initial version; later within v0: arguments, reset options and actions are
+validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
+takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any

@@ -21,13 +21,16 @@ path is drawn again. ``LidarNav2-v0`` draws a new layout every episode (from the
 did in its one real room.
 
 Version history: v0: initial version; ``layout_seed`` and ``LidarNav2Fixed-v0`` added (the default
-behaviour of v0 is unchanged).
+behaviour of v0 is unchanged); later within v0: arguments, reset options and actions are validated,
+``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose`` takes a heading
+(the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any
 
 import numpy as np
 
+from envs.checks import check_int
 from envs.planning import astar, free_grid, turning_points
 from envs.world import LidarWorldEnv
 
@@ -37,10 +40,10 @@ GRID_RESOLUTION, PATH_CLEARANCE = 0.1, 0.3
 
 class LidarNav2Env(LidarWorldEnv):
     """
-    :param n_boxes: boxes scattered in the map
-    :param n_posts: round posts scattered in the map
-    :param layout_seed: draw the map from this seed at every reset (one fixed map); ``None`` (the
-        default): a new map per episode, from the env's generator
+    :param n_boxes: boxes scattered in the map (an integer >= 0)
+    :param n_posts: round posts scattered in the map (an integer >= 0)
+    :param layout_seed: draw the map from this seed (an integer >= 0) at every reset (one fixed map);
+        ``None`` (the default): a new map per episode, from the env's generator
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
     """
 
@@ -48,11 +51,9 @@ class LidarNav2Env(LidarWorldEnv):
 
     def __init__(self, n_boxes: int = 8, n_posts: int = 4, layout_seed: int | None = None, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        if layout_seed is not None and (
-            isinstance(layout_seed, bool) or not isinstance(layout_seed, (int, np.integer)) or layout_seed < 0
-        ):
-            raise ValueError(f"layout_seed must be None or a non-negative integer, got {layout_seed!r}")
-        self.n_boxes, self.n_posts, self.layout_seed = n_boxes, n_posts, layout_seed
+        self.n_boxes = check_int("n_boxes", n_boxes, minimum=0)
+        self.n_posts = check_int("n_posts", n_posts, minimum=0)
+        self.layout_seed = None if layout_seed is None else check_int("layout_seed (or None)", layout_seed, minimum=0)
         self._fixed_layout: tuple[int, np.ndarray] | None = None  # (draw that had a path, its path) of the fixed map
 
     def _build(self) -> tuple[float, float]:

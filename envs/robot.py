@@ -7,7 +7,9 @@ Footprint 0.27 x 0.22 m (long side along the robot's +x, its forward direction).
 kinematics: the commanded body velocity gives four wheel speeds, which are limited in speed
 (``max_wheel_speed``) and ramp toward their command at most ``max_wheel_acceleration`` rad/s^2;
 the forward kinematics of the ramped wheel speeds give the body velocity. The actions have no
-turn, so the heading stays fixed (the body's moment is infinite and its angular velocity held at 0).
+turn, so the heading stays fixed (the body's moment is infinite and its angular velocity held at 0):
+the robot keeps the heading it was placed with (default 0, facing the world's +x axis; the worlds
+take one from ``reset(options={"robot_pose": (x, y, heading)})``), and the moves turn with it.
 
 The velocity is set inside the body's ``velocity_func``, so pymunk's contact solver sees it and
 the robot cannot sink into or tunnel through walls (with ``collision_slop`` in metres, set by the
@@ -18,6 +20,8 @@ import math
 
 import numpy as np
 import pymunk
+
+from envs.checks import check_real
 
 WHEEL_RADIUS = 0.0375  # m (75 mm wheels)
 HALF_TRACK = 0.093  # m
@@ -72,10 +76,10 @@ class MecanumRobot:
     """
     :param space: the pymunk space to add the robot to
     :param position: initial position (m)
-    :param heading: fixed heading (rad)
-    :param speed: driving speed of the 8 moves (m/s)
-    :param max_wheel_speed: wheel speed limit (rad/s; default: 0.8 m/s of the remote's top speed)
-    :param max_wheel_acceleration: wheel acceleration limit (rad/s^2)
+    :param heading: fixed heading (rad, finite; counter-clockwise from the world's +x axis)
+    :param speed: driving speed of the 8 moves (m/s, finite and > 0)
+    :param max_wheel_speed: wheel speed limit (rad/s, > 0; default: 0.8 m/s of the remote's top speed)
+    :param max_wheel_acceleration: wheel acceleration limit (rad/s^2, > 0)
     """
 
     def __init__(
@@ -87,12 +91,10 @@ class MecanumRobot:
         max_wheel_speed: float = 0.8 / WHEEL_RADIUS,
         max_wheel_acceleration: float = 2.0 / WHEEL_RADIUS,
     ) -> None:
-        if speed <= 0:
-            raise ValueError(f"speed must be positive, got {speed}")
-        self.speed = speed
-        self.max_wheel_speed = max_wheel_speed
-        self.max_wheel_acceleration = max_wheel_acceleration
-        self.heading = heading
+        self.speed = check_real("speed", speed, low=0.0, low_open=True)
+        self.max_wheel_speed = check_real("max_wheel_speed", max_wheel_speed, low=0.0, low_open=True)
+        self.max_wheel_acceleration = check_real("max_wheel_acceleration", max_wheel_acceleration, low=0.0, low_open=True)
+        self.heading = check_real("heading", heading)
         # wheel speeds and their command, as plain floats: the ramp runs at every physics substep
         self.wheels = [0.0] * 4
         self.command = [0.0] * 4

@@ -18,13 +18,16 @@ Scene: a 7 x 7 m walled arena and ``n_people`` people (discs of radius 0.2 m) wa
 ``walk_speed`` (0.25 m/s) between random waypoints, pausing now and then; the robot starts about
 1 m from one of them.
 
-Version history: v0: initial version.
+Version history: v0: initial version; later within v0: arguments, reset options and actions are
+validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
+takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any
 
 import numpy as np
 
+from envs.checks import check_int, check_real
 from envs.world import LidarWorldEnv
 
 PERSON_RADIUS = 0.2
@@ -32,10 +35,10 @@ PERSON_RADIUS = 0.2
 
 class LidarTrackEnv(LidarWorldEnv):
     """
-    :param n_people: people walking around
-    :param walk_speed: their speed (m/s)
-    :param near: closest allowed distance to the closest person (m)
-    :param far: farthest allowed distance before the person counts as lost (m)
+    :param n_people: people walking around (an integer >= 1)
+    :param walk_speed: their speed (m/s, finite and > 0)
+    :param near: closest allowed distance to the closest person (m, finite, > 0 and < ``far``)
+    :param far: farthest allowed distance before the person counts as lost (m, finite and > ``near``)
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
     """
 
@@ -43,11 +46,16 @@ class LidarTrackEnv(LidarWorldEnv):
 
     width = height = 7.0
 
-    def __init__(self, n_people: int = 3, walk_speed: float = 0.25, near: float = 0.35, far: float = 2.0, **kwargs: Any):
+    def __init__(
+        self, n_people: int = 3, walk_speed: float = 0.25, near: float = 0.35, far: float = 2.0, **kwargs: Any
+    ) -> None:
         super().__init__(**kwargs)
-        if n_people < 1 or not 0 < near < far:
-            raise ValueError(f"Need n_people >= 1 and 0 < near < far, got {n_people}, {near}, {far}")
-        self.n_people, self.walk_speed, self.near, self.far = n_people, walk_speed, near, far
+        self.n_people = check_int("n_people", n_people, minimum=1)
+        self.walk_speed = check_real("walk_speed", walk_speed, low=0.0, low_open=True)
+        self.near = check_real("near", near, low=0.0, low_open=True)
+        self.far = check_real("far", far, low=0.0, low_open=True)
+        if not self.near < self.far:
+            raise ValueError(f"near must be below far (0 < near < far, in m), got near={near!r} and far={far!r}")
 
     def _waypoint(self) -> np.ndarray:
         return self.np_random.uniform(1.0, self.width - 1.0, size=2)

@@ -5,9 +5,29 @@ the scan history observation, collision reporting, placement and rendering.
 
 Each task (``avoid.py``, ``track.py``, ``nav1.py``, ``nav2.py``) subclasses :class:`LidarWorldEnv`
 and says how its scene is built, how its bodies move and how it is scored.
+
+Rules every task shares (:mod:`envs.checks` words the errors):
+
+- the constructor validates its arguments: a :class:`~envs.checks.InvalidTypeError` (a ``TypeError``
+  that is a ``ValueError`` too) for a wrong type, a ``ValueError`` for a value out of range, each
+  naming the argument, the value and what is accepted;
+- ``reset(options={"robot_pose": (x, y)})`` or ``(x, y, heading)`` places the robot at ``(x, y)`` m,
+  turned ``heading`` rad counter-clockwise from the world's +x axis (default 0: facing +x); the
+  turned footprint must lie inside the arena, clear of obstacles. The LiDAR and the eight moves turn
+  with the robot (beam 0 and action 1 point along its heading), and ``info["robot_pose"]`` reports
+  ``(x, y, heading)``. Other option keys are refused;
+- ``step`` takes an integer action in ``0..8`` (Python int, numpy integer, 0-d or one-element
+  integer array; bools and floats, whole ones like ``1.0`` included, are refused, as
+  ``Discrete.contains`` refuses them);
+- ``step`` before ``reset`` (or after a ``reset`` that raised) and ``step`` after the task's own
+  termination (``terminated=True``) raise ``RuntimeError``: call ``reset()``. Truncation belongs to
+  the ``TimeLimit`` wrapper, which the env does not see, so stepping on after ``truncated=True``
+  goes on (gymnasium leaves it undefined: do not rely on it).
 """
 
 import math
+from collections.abc import Mapping, Sequence
+from numbers import Real
 from typing import Any
 
 import gymnasium as gym
@@ -16,6 +36,17 @@ import pymunk
 from gymnasium import spaces
 from gymnasium.error import DependencyNotInstalled
 
+from envs.checks import (
+    NO_EPISODE,
+    TERMINATED,
+    InvalidTypeError,
+    check_action,
+    check_bool,
+    check_choice,
+    check_int,
+    check_options,
+    check_real,
+)
 from envs.lidar import Lidar
 from envs.robot import (
     LENGTH,
@@ -39,13 +70,13 @@ class LidarWorldEnv(gym.Env):
     """
     Base class of the LiDAR tasks (see each task's module docstring for its rules).
 
-    :param history: scans ``L`` in the observation, newest first (``history=1``: one scan)
-    :param n_beams: LiDAR beams per scan
-    :param speed: robot speed of the 8 moves (m/s)
-    :param noise: Gaussian range noise on (False: exact ranges)
-    :param dropout: probability of a no-return per beam
+    :param history: scans ``L`` in the observation, newest first (an integer >= 1; ``history=1``: one scan)
+    :param n_beams: LiDAR beams per scan (an integer >= 1)
+    :param speed: robot speed of the 8 moves (m/s, finite and > 0)
+    :param noise: Gaussian range noise on (``True`` or ``False``; False: exact ranges)
+    :param dropout: probability of a no-return per beam (in ``[0, 1]``)
     :param lidar_caster: ``"numpy"`` (vectorized) or ``"pymunk"`` (per-beam queries, slow reference)
-    :param render_mode: ``"rgb_array"`` or ``"human"``
+    :param render_mode: ``"rgb_array"``, ``"human"`` or None
     """
 
     # task facts that scoring reads (sb3_hdc.evaluation.task_facts): what an episode's score counts,
@@ -65,16 +96,18 @@ class LidarWorldEnv(gym.Env):
         lidar_caster: str = "numpy",
         render_mode: str | None = None,
     ) -> None:
-        if history < 1:
-            raise ValueError(f"history must be >= 1, got {history}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        history = check_int("history", history, minimum=1)
+        n_beams = check_int("n_beams", n_beams, minimum=1)
+        speed = check_real("speed", speed, low=0.0, low_open=True)
+        noise = check_bool("noise", noise)
+        dropout = check_real("dropout", dropout, low=0.0, high=1.0)
+        lidar_caster = check_choice("lidar_caster", lidar_caster, ("numpy", "pymunk"))
+        self.render_mode = check_choice("render_mode", render_mode, (*self.metadata["render_modes"], None))
         self.history, self.speed = history, speed
         noise_floor, noise_fraction = (0.005, 0.01) if noise else (0.0, 0.0)
         self.lidar = Lidar(
             n_beams, noise_floor=noise_floor, noise_fraction=noise_fraction, dropout=dropout, caster=lidar_caster
         )
-        self.render_mode = render_mode
         self.observation_space = spaces.Box(0.0, self.lidar.max_range, (history, n_beams), np.float32)
         self.action_space = spaces.Discrete(N_ACTIONS)
         self.space: pymunk.Space | None = None
@@ -82,6 +115,7 @@ class LidarWorldEnv(gym.Env):
         self._screen: Any = None
         self._clock: Any = None
         self._static_geometry = None
+        self._step_refusal: str | None = NO_EPISODE  # why step() must not run now; None while an episode runs
 
     # --- to be written by each task ------------------------------------------------------------
 
@@ -179,14 +213,25 @@ class LidarWorldEnv(gym.Env):
                 outlines.append([[a.x, a.y], [b.x, b.y]])
         return outlines
 
-    def is_free(self, position: tuple[float, float], margin: float = 0.0) -> bool:
-        """Whether the robot's footprint (plus ``margin``) fits at ``position`` inside the arena."""
+    def is_free(self, position: tuple[float, float], margin: float = 0.0, heading: float = 0.0) -> bool:
+        """
+        Whether the robot's footprint (plus ``margin``) fits at ``position`` inside the arena.
+
+        :param position: the robot's centre (m)
+        :param margin: added to each side of the footprint (m)
+        :param heading: the robot's heading (rad): the footprint turns with it
+        """
         x, y = position
         half_l, half_w = LENGTH / 2 + margin, WIDTH / 2 + margin
-        if not (half_l <= x <= self.width - half_l and half_w <= y <= self.height - half_w):
+        reach_x, reach_y = half_l, half_w  # half extents of the turned footprint's bounding box
+        if heading != 0.0:
+            cos, sin = abs(math.cos(heading)), abs(math.sin(heading))
+            reach_x, reach_y = cos * half_l + sin * half_w, sin * half_l + cos * half_w
+        if not (reach_x <= x <= self.width - reach_x and reach_y <= y <= self.height - reach_y):
             return False
         probe = pymunk.Poly.create_box(pymunk.Body(body_type=pymunk.Body.KINEMATIC), (2 * half_l, 2 * half_w))
         probe.body.position = position
+        probe.body.angle = heading
         probe.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY, mask=OBSTACLE_CATEGORY)
         probe.cache_bb()
         return not self.space.shape_query(probe)
@@ -229,38 +274,75 @@ class LidarWorldEnv(gym.Env):
     # --- gymnasium API -------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """
+        Start an episode: build the task's scene and place the robot.
+
+        :param seed: seed of the env's generator (None: go on from its state)
+        :param options: None, or a dict with ``"robot_pose"``: ``(x, y)`` or ``(x, y, heading)`` in
+            metres and radians, where the robot starts instead of the task's start (None: the task's)
+        :return: the observation (the first scan repeated ``history`` times) and the info
+        """
+        given = check_options(options, ("robot_pose",)).get("robot_pose")
+        pose = self._robot_pose(given)
+        self._step_refusal = NO_EPISODE  # until this reset has succeeded
         super().reset(seed=seed)
         self._new_space()
-        default_position = self._build()
-        position = default_position
-        if options and options.get("robot_pose") is not None:
-            pose = options["robot_pose"]
-            if len(pose) not in (2, 3) or not all(np.isfinite(pose)):
-                raise ValueError(f"robot_pose must be (x, y) in metres, got {pose!r}")
-            position = (float(pose[0]), float(pose[1]))
-            if not self.is_free(position):
+        position, heading = self._build(), 0.0
+        if pose is not None:
+            position, heading = pose[:2], pose[2]
+            if not self.is_free(position, heading=heading):
                 raise ValueError(
-                    f"robot_pose {position} is not a free place for the robot: it must lie inside the "
-                    f"{self.width} x {self.height} m arena with the 0.27 x 0.22 m footprint clear of obstacles"
+                    f"robot_pose {given!r} is not a free place for the robot: it must lie inside the "
+                    f"{self.width} x {self.height} m arena with the {LENGTH} x {WIDTH} m footprint "
+                    f"(turned by the heading) clear of obstacles"
                 )
-        self.robot = MecanumRobot(self.space, position, speed=self.speed)
+        self.robot = MecanumRobot(self.space, position, heading=heading, speed=self.speed)
         self.steps = 0
         self._after_reset()
         scan = self._scan()
         self._stack = np.repeat(scan[None], self.history, axis=0)
+        self._step_refusal = None
         if self.render_mode == "human":
             self.render()
         return self._stack.copy(), self._info(collided=False)
+
+    def _robot_pose(self, pose: Any) -> tuple[float, float, float] | None:
+        """The ``robot_pose`` option as ``(x, y, heading)`` floats (None: the task's start), or a clear error."""
+        if pose is None:
+            return None
+        accepted = (
+            "robot_pose must be (x, y) or (x, y, heading): finite numbers, in metres and radians, with the "
+            f"robot inside the {self.width} x {self.height} m arena"
+        )
+        if (
+            isinstance(pose, (str, bytes, Mapping))
+            or not isinstance(pose, (Sequence, np.ndarray))
+            or (isinstance(pose, np.ndarray) and pose.ndim != 1)
+        ):
+            raise InvalidTypeError(f"{accepted}; got {pose!r} ({type(pose).__name__})")
+        if any(isinstance(v, (bool, np.bool_)) or not isinstance(v, Real) for v in pose):
+            raise InvalidTypeError(f"{accepted}; got {pose!r}, which holds something other than numbers")
+        if len(pose) not in (2, 3):
+            raise ValueError(f"{accepted}; got {pose!r}, of {len(pose)} numbers")
+        x, y, heading = (float(v) for v in (*pose, 0.0)[:3])
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(heading)):
+            raise ValueError(f"{accepted}; got {pose!r}, which is not finite")
+        return x, y, heading
 
     def _after_reset(self) -> None:
         """Hook for tasks that need the robot placed (e.g. to aim obstacles at it)."""
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self.robot is None:
-            raise RuntimeError("Call reset() before step()")
-        if not self.action_space.contains(int(action)) or int(action) != action:
-            raise ValueError(f"Action must be an integer in [0, {N_ACTIONS - 1}], got {action!r}")
-        self.robot.act(int(action))
+        """
+        One control step (one LiDAR scan period): drive, move the task's bodies, score, scan.
+
+        :param action: an integer in ``0..8`` (see :func:`envs.checks.check_action` for the forms accepted)
+        :return: observation, reward, terminated, truncated (always False: the step limit is the
+            ``TimeLimit`` wrapper's), info
+        """
+        if self._step_refusal is not None:
+            raise RuntimeError(self._step_refusal)
+        self.robot.act(check_action(action, N_ACTIONS))
         self._collided = False
         dt = CONTROL_DT / PHYSICS_SUBSTEPS
         for _ in range(PHYSICS_SUBSTEPS):
@@ -269,6 +351,8 @@ class LidarWorldEnv(gym.Env):
         self.steps += 1
         collided = self._collided
         reward, terminated, task_info = self._score(collided)
+        if terminated:
+            self._step_refusal = TERMINATED
         scan = self._scan()
         self._stack = np.concatenate([scan[None], self._stack[:-1]], axis=0)
         if self.render_mode == "human":
@@ -286,6 +370,8 @@ class LidarWorldEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human' to make()")
             return None
+        if self.robot is None:
+            raise RuntimeError("Call reset() before render(): there is no scene to draw yet")
         try:
             import pygame
         except ImportError as error:

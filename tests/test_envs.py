@@ -93,6 +93,7 @@ def test_no_tunnelling_into_walls_at_full_speed(pose, action, axis, limit):
 
 def test_no_tunnelling_over_long_random_rollouts():
     env = gym.make("LidarNav2-v0", speed=0.8, noise=False, dropout=0.0).unwrapped
+    env._score = lambda collided: (0.0, False, {})  # drive on through collisions (a terminated episode refuses steps)
     rng = np.random.default_rng(0)
     for episode in range(3):
         env.reset(seed=episode)
