@@ -17,6 +17,7 @@ A dataset is an ``.npz`` file with:
 import argparse
 import json
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -165,7 +166,7 @@ def load(path: str | Path, env: gym.Env | None = None) -> dict[str, Any]:
     try:
         with np.load(path, allow_pickle=False) as data:
             contents = {key: data[key] for key in data.files}
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as error:
+    except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError) as error:
         raise ValueError(f"{path} is not a readable demonstration file (.npz): {error}") from error
     missing = [key for key in REQUIRED if key not in contents]
     if missing:

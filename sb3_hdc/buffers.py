@@ -23,7 +23,7 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
-from sb3_hdc.encoders import HDEncoder
+from sb3_hdc.encoders import HDEncoder, check_bool, check_int, check_number
 from sb3_hdc.hypervectors import bipolar_sums, check_countable, pack_bipolar, slide_twice_counts, twice_positive_counts
 from sb3_hdc.sum_tree import SumTree
 
@@ -80,11 +80,14 @@ class HDCReplayBuffer(ReplayBuffer):
     The prioritization hooks HDCQ calls on every buffer (:meth:`flush_surprise`, :meth:`anneal`,
     :meth:`update_priorities`) do nothing here; :class:`PrioritizedHDCReplayBuffer` implements them.
 
-    :param buffer_size: max number of transitions (per env, as in SB3)
+    Actions are stored as indices ``0..n-1`` into the action hypervectors: for a
+    ``Discrete(n, start)`` space, the env action minus ``start`` (HDCQ stores them so).
+
+    :param buffer_size: max number of transitions (an integer >= 1; shared by the envs, as in SB3)
     :param observation_space: observation space
     :param action_space: action space (Discrete)
     :param device: PyTorch device of the sampled tensors
-    :param n_envs: number of parallel environments
+    :param n_envs: number of parallel environments (an integer >= 1)
     :param optimize_memory_usage: not supported (frames are already shared); must be False
     :param handle_timeout_termination: treat ``TimeLimit.truncated`` as non-terminal (bootstrap), as SB3 does
     """
@@ -103,10 +106,13 @@ class HDCReplayBuffer(ReplayBuffer):
         optimize_memory_usage: bool = False,
         handle_timeout_termination: bool = True,
     ) -> None:
-        if optimize_memory_usage:
+        check_int("buffer_size", buffer_size, 1)
+        check_int("n_envs", n_envs, 1)
+        if check_bool("optimize_memory_usage", optimize_memory_usage):
             raise ValueError(
                 f"{type(self).__name__} already shares frames between consecutive transitions; use optimize_memory_usage=False"
             )
+        check_bool("handle_timeout_termination", handle_timeout_termination)
         if not isinstance(action_space, spaces.Discrete):
             raise ValueError(f"{type(self).__name__} supports Discrete action spaces only, got {action_space}")
         # Not ReplayBuffer.__init__: it would allocate raw observation arrays.
@@ -273,6 +279,15 @@ class HDCReplayBuffer(ReplayBuffer):
         for name, value in (("obs", obs), ("next_obs", next_obs)):
             if np.size(value) != np.prod(expected):
                 raise ValueError(f"{name} has shape {np.shape(value)}, expected {expected} (n_envs, *obs_shape)")
+        actions = np.asarray(action)
+        n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+        if actions.size != self.n_envs * self.action_dim or not (
+            np.all(actions == np.round(actions)) and np.all(actions >= 0) and np.all(actions < n_actions)
+        ):
+            raise ValueError(
+                f"action must hold {self.n_envs} action indices in 0..{n_actions - 1} (the env action minus the "
+                f"space's start), got {actions.tolist()}"
+            )
         # Discrete observations arrive as (n_envs,), as in SB3's ReplayBuffer.add
         obs_frames = self._frames_of(np.asarray(obs).reshape(expected))
         next_frames = self._frames_of(np.asarray(next_obs).reshape(expected))
@@ -288,18 +303,21 @@ class HDCReplayBuffer(ReplayBuffer):
             cached = cache is not None and np.array_equal(obs_frames[env], cache.raw_frames)
             obs_rows = None if cached else self._new_rows(obs_frames[env], to_encode)
             shifted = history > 1 and np.array_equal(next_frames[env, 1:], obs_frames[env, :-1])
+            next_rows = self._new_rows(next_frames[env, :1] if shifted else next_frames[env], to_encode)
+            plans.append((cached, obs_rows, shifted, next_rows))
+
+        # encode first: an encoder that refuses the frames (NaN, negative ranges) leaves the buffer as it was
+        if to_encode:
+            device = next(iter(encoder.buffers())).device
+            new_hvs = encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
+        for env, (_, _, shifted, _) in enumerate(plans):
             if shifted:
                 self._unshared_steps[env] = 0
             else:
                 self._warn_if_unshared(env, obs_frames[env], next_frames[env], bool(dones[env]))
-            next_rows = self._new_rows(next_frames[env, :1] if shifted else next_frames[env], to_encode)
-            plans.append((cached, obs_rows, shifted, next_rows))
-
         if self.encoder_fingerprint is None:  # the first frames: remember whose encoding they are
             self.encoder_fingerprint = encoder_fingerprint(encoder)
         if to_encode:
-            device = next(iter(encoder.buffers())).device
-            new_hvs = encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
             new_serials = self._reserve_frames(len(to_encode))
             self.frames[new_serials % len(self.frames)] = pack_bipolar(new_hvs)
 
@@ -334,7 +352,7 @@ class HDCReplayBuffer(ReplayBuffer):
                 f"{self.oldest_serials[previous]} of the transition before it"
             )
         self.oldest_serials[self.pos] = oldest
-        self.actions[self.pos] = np.asarray(action).reshape((self.n_envs, self.action_dim))
+        self.actions[self.pos] = actions.reshape((self.n_envs, self.action_dim))
         self.rewards[self.pos] = np.asarray(reward)
         self.dones[self.pos] = dones
         if self.handle_timeout_termination:
@@ -427,9 +445,10 @@ class HDCReplayBuffer(ReplayBuffer):
         """
         Uniformly sample a batch of encoded transitions.
 
-        :param batch_size: number of transitions
+        :param batch_size: number of transitions (an integer >= 1)
         :param env: a ``VecNormalize`` wrapper or None (observation normalization is not supported)
         """
+        check_int("batch_size", batch_size, 1)
         return BaseBuffer.sample(self, batch_size, env)  # type: ignore[return-value]
 
     def nbytes(self) -> int:
@@ -462,18 +481,18 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
     - The importance exponent is annealed linearly from ``importance_exponent`` to ``importance_exponent_final`` as
       training progresses (:meth:`anneal`).
 
-    :param buffer_size: max number of transitions (per env, as in SB3)
+    :param buffer_size: max number of transitions (an integer >= 1; shared by the envs, as in SB3)
     :param observation_space: observation space
     :param action_space: action space (Discrete)
     :param device: PyTorch device of the sampled tensors
-    :param n_envs: number of parallel environments
+    :param n_envs: number of parallel environments (an integer >= 1)
     :param optimize_memory_usage: not supported; must be False
     :param handle_timeout_termination: treat ``TimeLimit.truncated`` as non-terminal (bootstrap)
-    :param alpha: priority exponent (0 gives uniform sampling)
-    :param importance_exponent: initial importance-sampling exponent (Schaul et al.'s beta; here beta is
-        HDCQ's learning rate, as in the paper)
-    :param importance_exponent_final: the importance-sampling exponent at the end of training
-    :param epsilon: added to the surprise so that no transition has zero probability
+    :param alpha: priority exponent (finite, >= 0; 0 gives uniform sampling)
+    :param importance_exponent: initial importance-sampling exponent, in [0, 1] (Schaul et al.'s beta; here
+        beta is HDCQ's learning rate, as in the paper)
+    :param importance_exponent_final: the importance-sampling exponent at the end of training, in [0, 1]
+    :param epsilon: added to the surprise so that no transition has zero probability (finite, > 0)
     """
 
     def __init__(
@@ -490,11 +509,13 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         importance_exponent_final: float = 1.0,
         epsilon: float = 1e-2,
     ) -> None:
+        check_number("alpha", alpha, 0)
+        check_number("importance_exponent", importance_exponent, 0, 1)
+        check_number("importance_exponent_final", importance_exponent_final, 0, 1)
+        check_number("epsilon", epsilon, 0, low_open=True)
         super().__init__(
             buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage, handle_timeout_termination
         )
-        if alpha < 0 or epsilon <= 0:
-            raise ValueError(f"Need alpha >= 0 and epsilon > 0, got alpha={alpha}, epsilon={epsilon}")
         self.alpha = alpha
         self.importance_exponent_initial = importance_exponent
         self.importance_exponent_final = importance_exponent_final
@@ -574,9 +595,10 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         """
         Sample a batch proportionally to priority, with importance-sampling weights.
 
-        :param batch_size: number of transitions
+        :param batch_size: number of transitions (an integer >= 1)
         :param env: a ``VecNormalize`` wrapper or None (observation normalization is not supported)
         """
+        check_int("batch_size", batch_size, 1)
         if env is not None and getattr(env, "norm_obs", False):
             return self._get_samples(np.zeros(1, dtype=np.int64), env)  # raises the clear error
         if self.size() == 0:
@@ -589,7 +611,10 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         """
         The prioritization alone: flat indices drawn proportionally to priority, and their
         importance-sampling weights ``(N * P(i)) ** -importance_exponent``, normalised by the batch maximum.
+
+        :param batch_size: number of transitions (an integer >= 1)
         """
+        check_int("batch_size", batch_size, 1)
         self.flush_surprise()
         flat = self.tree.sample(batch_size)
         probabilities = self.tree[flat] / self.tree.total

@@ -26,16 +26,121 @@ updates ``E`` incrementally when one new scan arrives (the robot's inference pat
 
 import math
 import re
+import warnings
 from typing import Any, TypeVar
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.preprocessing import is_image_space
 from torch import nn
 
-from sb3_hdc.hypervectors import bipolarize, check_packable, permute, random_bipolar
+from sb3_hdc.hypervectors import bipolarize, permute, random_bipolar
 
 FrameArray = TypeVar("FrameArray", th.Tensor, np.ndarray)
+
+
+# --- argument checks, shared by the encoders, buffers and learners ------------------------------
+
+
+def check_bool(name: str, value: Any) -> bool:
+    """
+    Refuse anything but a boolean (``"no"`` or ``0.5`` would silently read as true).
+
+    :param name: the argument's name, for the message
+    :param value: the argument
+    :return: ``value`` as a Python bool
+    :raises TypeError: naming the argument, the value and what is accepted
+    """
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be a bool (True or False), got {value!r} of type {type(value).__name__}")
+    return bool(value)
+
+
+def check_int(name: str, value: Any, minimum: int | None = None, maximum: int | None = None, accepted: str = "") -> int:
+    """
+    Refuse anything but an integer in ``[minimum, maximum]``. Python and numpy integers are
+    accepted (and returned as ``int``); bools and floats are refused, whole ones too (``1e5``
+    is a float: pass ``100_000`` or ``int(1e5)``).
+
+    :param name: the argument's name, for the message
+    :param value: the argument
+    :param minimum: lowest value accepted (None: no bound)
+    :param maximum: highest value accepted (None: no bound)
+    :param accepted: what is accepted, for the message (default from the bounds)
+    :return: ``value`` as a Python int
+    :raises TypeError: if ``value`` is not an integer
+    :raises ValueError: if it is out of range
+    """
+    if not accepted:
+        if minimum is not None and maximum is not None:
+            accepted = f"an integer in [{minimum}, {maximum}]"
+        elif minimum is not None:
+            accepted = f"an integer >= {minimum}"
+        elif maximum is not None:
+            accepted = f"an integer <= {maximum}"
+        else:
+            accepted = "an integer"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be {accepted}, got {value!r} of type {type(value).__name__}")
+    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+        raise ValueError(f"{name} must be {accepted}, got {value!r}")
+    return int(value)
+
+
+def check_number(
+    name: str,
+    value: Any,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> Any:
+    """
+    Refuse anything but a finite real number in the interval from ``low`` to ``high`` (closed
+    unless ``low_open`` / ``high_open``). NaN and inf are refused; bools are refused.
+
+    :param name: the argument's name, for the message
+    :param value: the argument
+    :param low: lower bound (None: none)
+    :param high: upper bound (None: none)
+    :param low_open: exclude ``low`` itself
+    :param high_open: exclude ``high`` itself
+    :return: ``value``, unchanged
+    :raises TypeError: if ``value`` is not a real number
+    :raises ValueError: if it is not finite or out of range
+    """
+    if low is not None and high is not None:
+        accepted = f"a finite number in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+    elif low is not None:
+        accepted = f"a finite number {'>' if low_open else '>='} {low}"
+    elif high is not None:
+        accepted = f"a finite number {'<' if high_open else '<='} {high}"
+    else:
+        accepted = "a finite number"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be {accepted}, got {value!r} of type {type(value).__name__}")
+    if not (
+        math.isfinite(value)
+        and (low is None or (value > low if low_open else value >= low))
+        and (high is None or (value < high if high_open else value <= high))
+    ):
+        raise ValueError(f"{name} must be {accepted}, got {value!r}")
+    return value
+
+
+def check_dim(dim: Any) -> int:
+    """
+    Refuse a hypervector dimension ``D`` that is not a positive multiple of 8 (frames are stored bit-packed).
+
+    :return: ``dim`` as a Python int
+    :raises TypeError: if it is not an integer
+    :raises ValueError: if it is not a positive multiple of 8
+    """
+    accepted = "a positive multiple of 8 (frames are stored bit-packed)"
+    if check_int("dim", dim, accepted=accepted) <= 0 or dim % 8 != 0:
+        raise ValueError(f"dim must be {accepted}, got {dim!r}")
+    return int(dim)
 
 
 def _check_finite(x: th.Tensor, what: str) -> None:
@@ -51,16 +156,15 @@ class HDEncoder(nn.Module):
     """
     Base class of the hypervector encoders.
 
-    :param dim: hypervector dimension ``D`` (a multiple of 8, so frames can be stored bit-packed)
-    :param history: number of frames ``L`` bundled into one encoding
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8, so frames can be stored bit-packed)
+    :param history: number of frames ``L`` bundled into one encoding (an integer >= 1)
     :param frame_shape: shape of one frame (one row of the observation)
     """
 
     def __init__(self, dim: int, history: int, frame_shape: tuple[int, ...]) -> None:
         super().__init__()
-        check_packable(dim)
-        if history < 1:
-            raise ValueError(f"history (L) must be >= 1, got {history}")
+        check_dim(dim)
+        check_int("history (L)", history, 1)
         self.dim = int(dim)
         self.history = int(history)
         self.frame_shape = tuple(frame_shape)
@@ -167,6 +271,8 @@ class HDEncoder(nn.Module):
         """
         frames = self.frames(obs)
         batch = frames.shape[0]
+        if batch == 0:  # an empty batch: no encodings (and nothing to check)
+            return th.zeros(0, self.dim, device=self._device)
         frame_hvs = self.encode_frames(frames.reshape(batch * self.history, *self.frame_shape))
         return self.bundle(frame_hvs.reshape(batch, self.history, self.dim))
 
@@ -179,13 +285,19 @@ class HDEncoder(nn.Module):
         :meth:`forward` (to float rounding of the batched products), which takes a batch of
         unrelated observations.
 
-        :param observations: ``(N, *obs_shape)``, in time order
-        :param batch_size: frames encoded at a time
+        :param observations: ``(N, *obs_shape)``, in time order (``N = 0``, or ``[]``, gives ``(0, D)``)
+        :param batch_size: frames encoded at a time (an integer >= 1)
         :return: ``(N, D)``
         """
-        device = next(iter(self.buffers())).device
-        frames = self.frames(th.as_tensor(np.asarray(observations)))  # (N, L, *frame_shape), on the CPU
+        check_int("batch_size", batch_size, 1)
+        device = self._device
+        array = np.asarray(observations)
+        if array.size == 0 and array.ndim == 1:  # [] (no observations, so no shape to check)
+            return th.zeros(0, self.dim, device=device)
+        frames = self.frames(th.as_tensor(array))  # (N, L, *frame_shape), on the CPU
         n, history = frames.shape[:2]
+        if n == 0:
+            return th.zeros(0, self.dim, device=device)
         shifted = np.zeros(n, dtype=bool)
         if history > 1 and n > 1:
             shifted[1:] = (frames[1:, 1:] == frames[:-1, :-1]).reshape(n - 1, -1).all(dim=1).numpy()
@@ -221,6 +333,13 @@ class HDEncoder(nn.Module):
             else:
                 sums[i] = self.temporal_sum(frame_hvs[index_t[i]][None])[0]
         return sums.mul_(self.scale)
+
+    @property
+    def _device(self) -> th.device:
+        """The device of the encoder's bases (its first buffer or parameter; the CPU if it has none)."""
+        tensor = next(iter(self.buffers()), None)
+        tensor = next(iter(self.parameters()), None) if tensor is None else tensor
+        return th.device("cpu") if tensor is None else tensor.device
 
     def stream(self) -> "TemporalWindow":
         """A :class:`TemporalWindow` for encoding one new frame at a time."""
@@ -266,6 +385,14 @@ class CircularEncoder(HDEncoder):
     ``cos`` is even and nearly always positive), the input scaling by ``max_range`` and
     ``bandwidth``, and the tie-break ``sign(0) = +1``.
 
+    Ranges outside ``[0, max_range]`` are clipped to it, with a ``UserWarning`` the first time
+    (once per encoder): a range above ``max_range`` is encoded as ``max_range``, as the robot's
+    runtime controller (:mod:`sb3_hdc.deploy.controller`) does (a sensor reports nothing farther),
+    and a negative range as 0 (noise on a near return; the controller refuses negative ranges
+    instead). A value far out, such as ``1e30`` or ``-1``, usually means a wrong unit or a
+    no-return code: the warning says so. NaN and inf are refused with a ``ValueError`` (replace
+    no-returns by ``max_range``).
+
     The projection uses the pivot structure (:meth:`projection`): per scan it costs ``C * D + F``
     instead of the ``F * D`` of the dense form (:meth:`reference_projection`).
 
@@ -279,14 +406,14 @@ class CircularEncoder(HDEncoder):
     on a block that stays in cache (on this machine's CPU the robot's numpy decision took about
     half the time). The default ``"dense"`` draws every pivot independently, as the paper does.
 
-    :param n_features: beams per scan ``F``
-    :param dim: hypervector dimension ``D``
-    :param kappa: beams per pivot segment
+    :param n_features: beams per scan ``F`` (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param kappa: beams per pivot segment (an integer in ``[1, n_features]``)
     :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
-    :param bandwidth: multiplies the projection (inverse kernel length scale, in units of ``max_range``).
-        The default 0.2 was chosen on imitation of the tracking task: at 1.0 the encodings of nearby
-        scans are already nearly orthogonal and the learners memorise instead of generalising.
-    :param max_range: range that maps to 1 before projecting
+    :param bandwidth: multiplies the projection (inverse kernel length scale, in units of ``max_range``;
+        finite and > 0). The default 0.2 was chosen on imitation of the tracking task: at 1.0 the
+        encodings of nearby scans are already nearly orthogonal and the learners memorise instead of generalising.
+    :param max_range: range that maps to 1 before projecting (finite and > 0); scans are clipped to ``[0, max_range]``
     :param pivot_structure: ``"dense"`` (independent Gaussian pivots, the paper's) or ``"permuted"``
         (one Gaussian block shared by the component intervals through signed permutations, see above)
     """
@@ -301,16 +428,17 @@ class CircularEncoder(HDEncoder):
         max_range: float = 1.0,
         pivot_structure: str = "dense",
     ) -> None:
+        check_int("n_features", n_features, 1)
         super().__init__(dim, history, (n_features,))
-        if kappa < 1 or kappa > n_features:
-            raise ValueError(f"kappa must be in [1, n_features={n_features}], got {kappa}")
-        if not (max_range > 0 and math.isfinite(max_range)):
-            raise ValueError(f"max_range must be positive and finite, got {max_range}")
+        check_int("kappa", kappa, 1, n_features, accepted=f"an integer in [1, n_features={n_features}]")
+        check_number("bandwidth", bandwidth, 0, low_open=True)
+        check_number("max_range", max_range, 0, low_open=True)
         self.n_features = int(n_features)
         self.kappa = int(kappa)
         self.n_pivots = math.ceil(n_features / kappa)
         self.bandwidth = float(bandwidth)
         self.max_range = float(max_range)
+        self._warned_clip = False  # ranges outside [0, max_range]: warned once
         if pivot_structure not in ("dense", "permuted"):
             raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {pivot_structure!r}")
         self.pivot_structure = pivot_structure
@@ -430,9 +558,27 @@ class CircularEncoder(HDEncoder):
         return (scans / self.max_range) @ self.reference_base_hypervectors()
 
     def encode_frames(self, frames: th.Tensor) -> th.Tensor:
-        frames = frames.float()
-        _check_finite(frames, "LiDAR scan")
+        frames = self._in_range(frames.float())
         return bipolarize(th.add(self.phase, self.projection(frames), alpha=self.bandwidth).cos_())
+
+    def _in_range(self, frames: th.Tensor) -> th.Tensor:
+        """The scans checked (finite) and clipped to ``[0, max_range]`` (see the class docstring)."""
+        _check_finite(frames, "LiDAR scan")
+        if frames.numel() == 0:
+            return frames
+        lowest, highest = (float(x) for x in th.aminmax(frames))
+        if lowest >= 0 and highest <= self.max_range:
+            return frames
+        if not getattr(self, "_warned_clip", False):
+            self._warned_clip = True
+            warnings.warn(
+                f"LiDAR scan has ranges outside [0, max_range={self.max_range:g}] (min {lowest:g}, max {highest:g}); "
+                "they are clipped to it (ranges above max_range are encoded as max_range, as the runtime controller "
+                "does; negative ones as 0). Values far out usually mean a wrong unit or a no-return code. "
+                "Warned once per encoder.",
+                stacklevel=3,
+            )
+        return frames.clamp(0.0, self.max_range)
 
     def extra_repr(self) -> str:
         return (
@@ -447,12 +593,13 @@ class RFFEncoder(HDEncoder):
 
     ``W`` is Gaussian, ``b ~ U[0, 2 pi)``, ``s`` scales bounded features by the inverse of their
     half-range (unbounded features are left as they are). ``history`` is 1: the whole
-    observation is one frame.
+    observation is one frame. Values outside the space's bounds are encoded as they are (the
+    kernel extends beyond the bounds; classic-control spaces bound some features loosely).
 
-    :param n_features: size of the flattened observation
-    :param dim: hypervector dimension ``D``
-    :param bandwidth: inverse kernel length scale (in scaled units)
-    :param input_scale: per-feature scale ``s`` (default 1)
+    :param n_features: size of the flattened observation (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param bandwidth: inverse kernel length scale (in scaled units; finite and > 0)
+    :param input_scale: per-feature scale ``s``, ``(n_features,)`` finite values (default 1)
     """
 
     def __init__(
@@ -462,10 +609,17 @@ class RFFEncoder(HDEncoder):
         bandwidth: float = 1.0,
         input_scale: np.ndarray | None = None,
     ) -> None:
+        check_int("n_features", n_features, 1)
         super().__init__(dim, 1, (n_features,))
+        check_number("bandwidth", bandwidth, 0, low_open=True)
         self.n_features = int(n_features)
         self.bandwidth = float(bandwidth)
         scale = th.ones(n_features) if input_scale is None else th.as_tensor(input_scale, dtype=th.float32)
+        if scale.numel() != n_features or not bool(th.isfinite(scale).all()):
+            raise ValueError(
+                f"input_scale must hold n_features={n_features} finite values, got {scale.numel()} values "
+                f"{'with NaN or inf' if not bool(th.isfinite(scale).all()) else ''}".rstrip()
+            )
         self.register_buffer("input_scale", scale.reshape(n_features))
         self.register_buffer("projection_matrix", th.randn(n_features, dim))
         self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
@@ -500,12 +654,18 @@ class DiscreteEncoder(HDEncoder):
     """
     ``Discrete(n)`` observations: one random bipolar hypervector per value (a codebook).
 
-    :param n_values: number of observation values ``n``
-    :param dim: hypervector dimension ``D``
-    :param start: the space's ``start`` (lowest value)
+    An observation must be one of the space's values, ``start..start + n - 1``: a value out of
+    range, or a float that is not a whole number (``2.7``), is refused with a ``ValueError``
+    (whole floats, ``2.0``, are taken as the integer).
+
+    :param n_values: number of observation values ``n`` (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param start: the space's ``start`` (lowest value, an integer)
     """
 
     def __init__(self, n_values: int, dim: int = 10_000, start: int = 0) -> None:
+        check_int("n_values", n_values, 1)
+        check_int("start", start)
         super().__init__(dim, 1, ())
         self.n_values = int(n_values)
         self.start = int(start)
@@ -527,7 +687,15 @@ class DiscreteEncoder(HDEncoder):
         return cls(int(observation_space.n), dim=dim, start=int(observation_space.start), **kwargs)
 
     def encode_frames(self, frames: th.Tensor) -> th.Tensor:
-        index = frames.reshape(-1).long() - self.start
+        values = frames.reshape(-1)
+        if values.is_floating_point():
+            whole = th.isfinite(values) & (values == values.round())
+            if not bool(whole.all()):
+                bad = values[~whole][0].item()
+                raise ValueError(
+                    f"Discrete observation {bad:g} is not an integer: accepted {self.start}..{self.start + self.n_values - 1}"
+                )
+        index = values.long() - self.start
         if index.numel() and (int(index.min()) < 0 or int(index.max()) >= self.n_values):
             raise ValueError(
                 f"Discrete observation out of range: accepted {self.start}..{self.start + self.n_values - 1}, "
@@ -546,12 +714,12 @@ class LevelEncoder(HDEncoder):
     Frames are the rows of a ``(rows, F)`` observation (newest ``history`` of them) or the whole
     flat observation.
 
-    :param n_features: features per frame ``F``
-    :param low: lowest value (per feature or scalar); lower values go to the first level
-    :param high: highest value; higher values go to the last level
-    :param dim: hypervector dimension ``D``
-    :param levels: number of quantisation levels
-    :param history: frames bundled per observation
+    :param n_features: features per frame ``F`` (an integer >= 1)
+    :param low: lowest value (per feature or scalar, finite); lower values go to the first level
+    :param high: highest value (finite, > low); higher values go to the last level
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param levels: number of quantisation levels (an integer >= 2)
+    :param history: frames bundled per observation (an integer >= 1)
     """
 
     def __init__(
@@ -563,13 +731,18 @@ class LevelEncoder(HDEncoder):
         levels: int = 16,
         history: int = 1,
     ) -> None:
+        check_int("n_features", n_features, 1)
         super().__init__(dim, history, (n_features,))
         low_arr = np.broadcast_to(np.asarray(low, dtype=np.float32), (n_features,))
         high_arr = np.broadcast_to(np.asarray(high, dtype=np.float32), (n_features,))
-        if not (np.all(np.isfinite(low_arr)) and np.all(np.isfinite(high_arr)) and np.all(high_arr > low_arr)):
-            raise ValueError("LevelEncoder needs finite bounds with high > low for every feature")
-        if levels < 2:
-            raise ValueError(f"levels must be >= 2, got {levels}")
+        fits = np.isfinite(low_arr) & np.isfinite(high_arr) & (high_arr > low_arr)
+        if not fits.all():
+            bad = int(np.flatnonzero(~fits)[0])
+            raise ValueError(
+                f"LevelEncoder needs finite bounds with high > low for every feature; {int((~fits).sum())} feature(s) "
+                f"have none (first: feature {bad}, low={low_arr[bad]}, high={high_arr[bad]})"
+            )
+        check_int("levels", levels, 2)
         self.n_features = int(n_features)
         self.levels = int(levels)
         self.register_buffer("low", th.as_tensor(low_arr.copy()))
@@ -693,9 +866,22 @@ def check_observation_space(space: spaces.Space) -> None:
     """
     Raise a clear error for observation spaces the HDC encoders cannot take.
 
+    A 2-D ``Box`` of ``uint8`` (a grayscale image such as ``Box(0, 255, (64, 64), uint8)``) is
+    refused too: the encoders would take its rows for a stack of LiDAR scans. So is anything
+    SB3's :func:`~stable_baselines3.common.preprocessing.is_image_space` calls an image.
+
     :param space: an observation space
     :raises ValueError: naming the space and the supported ones
     """
+    if isinstance(space, spaces.Box) and (
+        (len(space.shape) == 2 and space.dtype == np.uint8) or is_image_space(space, check_channels=False)
+    ):
+        raise ValueError(
+            f"Unsupported observation space {space}: it looks like an image (uint8 pixels), which the HDC encoders "
+            "would take for a stack of LiDAR scans. HDC encoders accept: Box of shape (F,) (random Fourier "
+            "features) or (L, F) of float ranges (LiDAR scan history, circular encoding), and Discrete. For a "
+            "scan stack stored as uint8, cast the observations to float32 with a wrapper."
+        )
     if isinstance(space, spaces.Discrete) or (isinstance(space, spaces.Box) and len(space.shape) in (1, 2)):
         return
     raise ValueError(

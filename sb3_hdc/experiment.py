@@ -19,6 +19,7 @@ from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import evaluation
 from sb3_hdc.configs import VARIANTS, make_eval_env, make_model
+from sb3_hdc.serialization import save_algorithm
 
 
 def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym.Env | None = None) -> np.ndarray:
@@ -76,7 +77,7 @@ class LearningCurve(BaseCallback):
         if self.num_timesteps % self.eval_freq == 0 and self.model._n_updates > 0:
             self.evaluate()
         if self.num_timesteps in self.checkpoints and self.checkpoint_dir is not None:
-            self.model.save(self.checkpoint_dir / f"steps_{self.num_timesteps}")
+            save_algorithm(self.model, self.checkpoint_dir / f"steps_{self.num_timesteps}")  # DQN too: no pickle
         return True
 
     def evaluate(self) -> None:

@@ -6,6 +6,7 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_hdc import HDCQ, CircularEncoder, HDCPolicy, HDCReplayBuffer, PrioritizedHDCReplayBuffer, RFFEncoder
@@ -222,7 +223,8 @@ def test_streaming_actor_matches_predict():
 
 
 def test_save_load_restores_model_exactly(tmp_path):
-    model = small_model(seed=1, learning_rate=lambda progress: 0.1 * progress, average_per_action=True)
+    # SB3's schedule classes are saved in a safe form (a lambda would be pickled: see test_safe_loading.py)
+    model = small_model(seed=1, learning_rate=LinearSchedule(0.1, 0.0, 1.0), average_per_action=True)
     model.learn(80)
     obs = np.stack([StubLidarEnv().reset(seed=s)[0] for s in range(6)])
     model.save(tmp_path / "hdcq")

@@ -12,6 +12,7 @@ import json
 import os
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -181,7 +182,7 @@ class HDCController:
         try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {name: data[name] for name in data.files}
-        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as error:
+        except (zipfile.BadZipFile, zlib.error, ValueError, OSError, EOFError) as error:
             raise ValueError(f"{path} is not a readable controller file (truncated or not one): {error}") from error
         if "header" not in arrays or "checksum" not in arrays:
             raise ValueError(f"{path} is not a controller file: no header or checksum")

@@ -1,3 +1,4 @@
+import math
 import warnings
 from typing import Any, ClassVar, TypeVar
 
@@ -7,18 +8,67 @@ from gymnasium import spaces
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule, TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_hdc.buffers import HDCReplayBuffer, PrioritizedHDCReplayBuffer
-from sb3_hdc.encoders import check_observation_space
+from sb3_hdc.encoders import check_bool, check_int, check_number, check_observation_space
 from sb3_hdc.hdcq.policies import HDCPolicy
+from sb3_hdc.serialization import SafeSaveLoad
 from sb3_hdc.threads import check_n_threads, with_own_threads
 
 SelfHDCQ = TypeVar("SelfHDCQ", bound="HDCQ")
 
 
-class HDCQ(OffPolicyAlgorithm):
+def check_learning_rate(learning_rate: float | Schedule) -> None:
+    """
+    Refuse a learning rate that is not a finite number > 0, or a schedule whose value at the start of
+    training (``progress_remaining = 1``) is not one. A schedule is called once, at 1.0; the values it
+    gives later are checked as training reads them (:meth:`HDCQ.train`).
+
+    :param learning_rate: a number or a schedule (a function of the remaining progress, from 1 to 0)
+    :raises TypeError: if it is neither a number nor a callable, or the schedule gives no number
+    :raises ValueError: if the number (or the schedule's value at 1.0) is not finite and > 0
+    """
+    if not callable(learning_rate):
+        check_number("learning_rate", learning_rate, 0, low_open=True)
+        return
+    value = learning_rate(1.0)
+    try:
+        check_number("learning_rate(1.0)", value, 0, low_open=True)
+    except TypeError as error:
+        raise TypeError(f"{error}; the learning_rate schedule {learning_rate!r} must return numbers") from error
+    except ValueError as error:
+        raise ValueError(
+            f"{error}; a learning_rate schedule maps the remaining progress (1 at the start of training, 0 at the "
+            f"end) to a finite step size, > 0 at the start: {learning_rate!r} does not"
+        ) from error
+
+
+def check_train_freq(train_freq: int | tuple[int, str]) -> int | tuple[int, str]:
+    """
+    Refuse a ``train_freq`` SB3 would not take, or one that would never train: an integer >= 1, or a
+    tuple ``(frequency >= 1, "step" or "episode")``. SB3's ``TrainFreq`` (what it converts either
+    to) is passed through.
+
+    :return: ``train_freq`` with its frequency as a Python int
+    :raises TypeError: for another type
+    :raises ValueError: for a frequency < 1 or another unit
+    """
+    accepted = 'an integer >= 1, or a tuple (frequency >= 1, "step" or "episode")'
+    if isinstance(train_freq, TrainFreq):
+        return train_freq
+    if isinstance(train_freq, tuple):
+        if len(train_freq) != 2:
+            raise ValueError(f"train_freq must be {accepted}, got {train_freq!r}")
+        frequency, unit = train_freq
+        if unit not in ("step", "episode") and not isinstance(unit, TrainFrequencyUnit):
+            raise ValueError(f"train_freq must be {accepted}, got the unit {unit!r}")
+        return check_int("train_freq", frequency, 1, accepted=accepted), unit
+    return check_int("train_freq", train_freq, 1, accepted=accepted)
+
+
+class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
     """
     HDC Q-learning (ReactHD's HDC-RL, paper section IV-C).
 
@@ -45,15 +95,17 @@ class HDCQ(OffPolicyAlgorithm):
 
     :param policy: The policy model to use (``"HDCPolicy"``), or an env id (then ``env`` must be None)
     :param env: The environment to learn from (if registered in Gym, can be str)
-    :param learning_rate: ``beta``, the step size of the closed-form update (a float, or a function
-        of the remaining progress from 1 to 0)
-    :param buffer_size: size of the replay buffer
+    :param learning_rate: ``beta``, the step size of the closed-form update: a finite number > 0, or a
+        function of the remaining progress from 1 to 0 (its value at 1 must be a finite number > 0, and
+        every value it gives during training a finite number >= 0)
+    :param buffer_size: size of the replay buffer (an integer >= 1)
     :param learning_starts: how many steps of the model to collect transitions for before learning starts
-    :param batch_size: Minibatch size for each gradient update
-    :param gamma: the discount factor
-    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of frequency and unit
-        like ``(5, "step")`` or ``(2, "episode")``.
-    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``).
+        (an integer >= 0)
+    :param batch_size: Minibatch size for each gradient update (an integer >= 1)
+    :param gamma: the discount factor, in [0, 1]
+    :param train_freq: Update the model every ``train_freq`` steps (an integer >= 1). Alternatively pass a tuple
+        of frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout (see ``train_freq``), an integer >= 0.
         Set to ``-1`` means to do as many gradient steps as steps done in the environment
         during the rollout.
     :param replay_buffer_class: Replay buffer class to use. Default :class:`~sb3_hdc.PrioritizedHDCReplayBuffer`;
@@ -62,22 +114,23 @@ class HDCQ(OffPolicyAlgorithm):
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
         (e.g. ``alpha``, ``importance_exponent`` of the prioritized buffer).
     :param target_update_interval: update the target hypervectors ``A' <- A`` every
-        ``target_update_interval`` environment steps.
-    :param exploration_fraction: fraction of entire training period over which the exploration rate is reduced
-    :param exploration_initial_eps: initial value of random action probability
-    :param exploration_final_eps: final value of random action probability
+        ``target_update_interval`` environment steps (an integer >= 1).
+    :param exploration_fraction: fraction of entire training period over which the exploration rate is reduced,
+        in [0, 1]
+    :param exploration_initial_eps: initial value of random action probability, in [0, 1]
+    :param exploration_final_eps: final value of random action probability, in [0, 1]
     :param average_per_action: average each action's update over its own samples in the mini-batch
-        (True) instead of over the whole mini-batch (False, the default)
+        (True) instead of over the whole mini-batch (False, the default); a bool
     :param n_threads: torch intra-op threads while the model learns and predicts (default 1: HDC's
         operations are small, extra threads only wait, and on a loaded machine they wait for a core).
         The caller's setting is restored afterwards; None leaves torch's setting alone
     :param stats_window_size: Window size for the rollout logging, specifying the number of episodes to average
-        the reported success rate, mean episode length, and mean reward over
+        the reported success rate, mean episode length, and mean reward over (an integer >= 1)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation: ``encoder``,
         ``dim`` (D), ``kappa``, ``history`` (L), ``encoder_kwargs`` (see :class:`~sb3_hdc.HDCPolicy`)
     :param verbose: Verbosity level: 0 for no output, 1 for info messages (such as device or wrappers used), 2 for
-        debug messages
+        debug messages (an integer >= 0)
     :param seed: Seed for the pseudo random generators (also draws the encoder's bases)
     :param device: Device (cpu, cuda, ...) on which the code should be run.
         Setting it to auto, the code will be run on the GPU if possible.
@@ -119,6 +172,31 @@ class HDCQ(OffPolicyAlgorithm):
         if env is None and isinstance(policy, str) and policy not in self.policy_aliases:
             # HDCQ("LidarEnv"): the only positional argument is an env id
             policy, env = "HDCPolicy", policy
+        # refuse bad arguments before anything is built (the env made from an id, the buffer, the policy)
+        check_learning_rate(learning_rate)
+        buffer_size = check_int("buffer_size", buffer_size, 1)
+        learning_starts = check_int("learning_starts", learning_starts, 0)
+        batch_size = check_int("batch_size", batch_size, 1)
+        check_number("gamma", gamma, 0, 1)
+        train_freq = check_train_freq(train_freq)
+        gradient_steps = check_int(
+            "gradient_steps",
+            gradient_steps,
+            -1,
+            accepted="an integer >= 0, or -1 (as many gradient steps as env steps in the rollout)",
+        )
+        target_update_interval = check_int("target_update_interval", target_update_interval, 1)
+        check_number("exploration_fraction", exploration_fraction, 0, 1)
+        check_number("exploration_initial_eps", exploration_initial_eps, 0, 1)
+        check_number("exploration_final_eps", exploration_final_eps, 0, 1)
+        check_bool("average_per_action", average_per_action)
+        stats_window_size = check_int("stats_window_size", stats_window_size, 1)
+        if not isinstance(verbose, bool):  # verbose=True reads as 1, as in SB3
+            check_int("verbose", verbose, 0)
+        for name, kwargs in (("policy_kwargs", policy_kwargs), ("replay_buffer_kwargs", replay_buffer_kwargs)):
+            if kwargs is not None and not isinstance(kwargs, dict):
+                raise TypeError(f"{name} must be a dict or None, got {kwargs!r}")
+        n_threads = check_n_threads(n_threads)
         if replay_buffer_class is None:
             replay_buffer_class = PrioritizedHDCReplayBuffer
         if not (isinstance(replay_buffer_class, type) and issubclass(replay_buffer_class, HDCReplayBuffer)):
@@ -156,7 +234,7 @@ class HDCQ(OffPolicyAlgorithm):
         self.exploration_fraction = exploration_fraction
         self.target_update_interval = target_update_interval
         self.average_per_action = average_per_action
-        self.n_threads = check_n_threads(n_threads)
+        self.n_threads = n_threads
         # For updating the target hypervectors with multiple envs:
         self._n_calls = 0
         # "epsilon" for the epsilon-greedy exploration
@@ -199,10 +277,6 @@ class HDCQ(OffPolicyAlgorithm):
         """The paper's surprise ``|q_true - q_pred|`` of transitions, with the current ``A`` and ``A'``."""
         return self.policy.td_errors(encodings, actions, rewards, dones, next_encodings, self.gamma).abs()
 
-    def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True) -> None:
-        super().load_replay_buffer(path, truncate_last_traj)
-        self._attach_replay_buffer()
-
     def _on_step(self) -> None:
         """
         Update the exploration rate and target hypervectors if needed.
@@ -219,8 +293,13 @@ class HDCQ(OffPolicyAlgorithm):
 
     @th.no_grad()
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        self.policy.set_training_mode(True)
         learning_rate = self.lr_schedule(self._current_progress_remaining)
+        if not (math.isfinite(learning_rate) and learning_rate >= 0):  # refused before anything changes
+            raise ValueError(
+                f"The learning_rate schedule gave {learning_rate!r} at progress_remaining="
+                f"{self._current_progress_remaining:.4g}; it must give finite numbers >= 0"
+            )
+        self.policy.set_training_mode(True)
         self.replay_buffer.anneal(self._current_progress_remaining)
         action_hypervectors = self.policy.action_hypervectors
 
@@ -244,6 +323,12 @@ class HDCQ(OffPolicyAlgorithm):
             action_hypervectors.addmm_(
                 per_action, encodings, alpha=learning_rate if self.average_per_action else learning_rate / len(step)
             )
+            if not th.isfinite(action_hypervectors).all():  # stop here: later steps and priorities would spread it
+                raise RuntimeError(
+                    f"HDCQ diverged at update {self._n_updates + len(losses) + 1}: the action hypervectors overflowed "
+                    f"(learning_rate={learning_rate:g}, td errors up to {float(td_errors.abs().max()):.3g}). Lower the "
+                    "learning rate; the model's hypervectors are no longer usable"
+                )
             self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
             losses.append(0.5 * float((td_errors**2).mean()))
             surprises.append(float(td_errors.abs().mean()))
@@ -272,24 +357,28 @@ class HDCQ(OffPolicyAlgorithm):
         action, can differ from ``predict``'s.
         """
         if self.num_timesteps < learning_starts:
-            return super()._sample_action(learning_starts, action_noise, n_envs)
-        assert self._last_obs is not None, "self._last_obs was not set"
-        if np.random.rand() < self.exploration_rate:
-            action = np.array([self.action_space.sample() for _ in range(n_envs)])
+            action, _ = super()._sample_action(learning_starts, action_noise, n_envs)
         else:
-            action = self._greedy_rollout_actions(np.asarray(self._last_obs))
-        return action, action
+            assert self._last_obs is not None, "self._last_obs was not set"
+            if np.random.rand() < self.exploration_rate:
+                action = np.array([self.action_space.sample() for _ in range(n_envs)])
+            else:
+                action = self._greedy_rollout_actions(np.asarray(self._last_obs))
+        # the env takes actions start..start+n-1; the buffer (and the update) indices 0..n-1
+        start = self.policy.action_start
+        return action, (action - start if start else action)
 
     @th.no_grad()
     def _greedy_rollout_actions(self, observations: np.ndarray) -> np.ndarray:
-        """Greedy actions for the envs' current observations, encoding only those the buffer has not."""
+        """Greedy env actions for the envs' current observations, encoding only those the buffer has not."""
         cached = [self.replay_buffer.last_encoding(env, observations[env]) for env in range(len(observations))]
         missing = [env for env, encoding in enumerate(cached) if encoding is None]
         if missing:
             obs_tensor, _ = self.policy.obs_to_tensor(observations[missing])
             for env, encoding in zip(missing, self.policy.encode(obs_tensor)):  # type: ignore[arg-type]
                 cached[env] = encoding
-        return self.policy.q_values(th.stack(cached)).argmax(dim=1).cpu().numpy()  # type: ignore[arg-type]
+        greedy = self.policy.q_values(th.stack(cached)).argmax(dim=1)  # type: ignore[arg-type]
+        return self.policy.to_env_actions(greedy).cpu().numpy()
 
     @with_own_threads
     def predict(
@@ -306,13 +395,13 @@ class HDCQ(OffPolicyAlgorithm):
         :param state: The last states (can be None, used in recurrent policies)
         :param episode_start: The last masks (can be None, used in recurrent policies)
         :param deterministic: Whether or not to return deterministic actions.
-        :return: the model's action and the next state
-            (used in recurrent policies)
+        :return: the model's action (env actions, ``start..start+n-1`` of the ``Discrete`` action space;
+            shape ``(0,)`` for an empty batch) and the next state (used in recurrent policies)
         """
         if not deterministic and np.random.rand() < self.exploration_rate:
             if self.policy.is_vectorized_observation(observation):
                 n_batch = np.asarray(observation).shape[0]
-                action = np.array([self.action_space.sample() for _ in range(n_batch)])
+                action = np.array([self.action_space.sample() for _ in range(n_batch)], dtype=self.action_space.dtype)
             else:
                 action = np.array(self.action_space.sample())
         else:

@@ -18,12 +18,16 @@ class HDCPolicy(BasePolicy):
     Everything is a torch buffer (no gradients): the action hypervectors are updated in closed
     form by :class:`~sb3_hdc.HDCQ`.
 
+    Row ``i`` of the action hypervectors is the env action ``start + i`` of a ``Discrete(n, start)``
+    action space: :meth:`q_values` and :meth:`td_errors` work on indices ``0..n-1``, while
+    :meth:`predict` (and ``forward``) return env actions ``start..start+n-1``.
+
     :param observation_space: Observation space (Box of shape (F,) or (L, F), or Discrete)
     :param action_space: Action space (Discrete)
     :param lr_schedule: learning rate schedule (kept for SB3's interface; HDCQ reads its own)
     :param encoder: ``"auto"`` (circular for (L, F) scan stacks, RFF for flat Box, codebook for
         Discrete), ``"circular"``, ``"rff"``, ``"discrete"``, ``"level"`` or an ``HDEncoder`` class
-    :param dim: hypervector dimension ``D`` (default 10000, the paper's)
+    :param dim: hypervector dimension ``D``, a positive multiple of 8 (default 10000, the paper's)
     :param kappa: beams per pivot of the circular encoder (default 10)
     :param history: scans ``L`` bundled per observation (default: all rows of the observation)
     :param encoder_kwargs: further encoder arguments, e.g. ``dict(bandwidth=2.0)``
@@ -44,6 +48,8 @@ class HDCPolicy(BasePolicy):
     ) -> None:
         if not isinstance(action_space, spaces.Discrete):
             raise ValueError(f"HDCPolicy supports Discrete action spaces only, got {action_space}")
+        if encoder_kwargs is not None and not isinstance(encoder_kwargs, dict):
+            raise TypeError(f"encoder_kwargs must be a dict or None, got {encoder_kwargs!r}")
         super().__init__(observation_space, action_space)
         self.encoder_name = encoder
         self.dim = dim
@@ -52,6 +58,7 @@ class HDCPolicy(BasePolicy):
         self.encoder_kwargs = dict(encoder_kwargs or {})
         self.encoder = make_encoder(observation_space, encoder, dim=dim, kappa=kappa, history=history, **self.encoder_kwargs)
         n_actions = int(action_space.n)
+        self.action_start = int(action_space.start)  # env action of row 0 of the action hypervectors
         self.register_buffer("action_hypervectors", th.zeros(n_actions, dim))
         self.register_buffer("target_action_hypervectors", th.zeros(n_actions, dim))
 
@@ -90,7 +97,7 @@ class HDCPolicy(BasePolicy):
         ``q_true = r_t + gamma * (1 - done) * max_a <A'_a, E_(t+1)>`` (no bootstrap on termination).
 
         :param encodings: ``E_t``, ``(B, D)``
-        :param actions: ``(B, 1)`` action indices
+        :param actions: ``(B, 1)`` action indices (env action minus the action space's ``start``)
         :param rewards: ``(B, 1)``
         :param dones: ``(B, 1)`` termination flags (timeouts already removed)
         :param next_encodings: ``E_(t+1)``, ``(B, D)``
@@ -106,7 +113,11 @@ class HDCPolicy(BasePolicy):
         return self._predict(obs, deterministic=deterministic)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self.q_values(self.encode(observation)).argmax(dim=1).reshape(-1)
+        return self.to_env_actions(self.q_values(self.encode(observation)).argmax(dim=1).reshape(-1))
+
+    def to_env_actions(self, indices: th.Tensor) -> th.Tensor:
+        """Env actions of action indices: ``index + start`` (the same tensor where ``start`` is 0)."""
+        return indices + self.action_start if self.action_start else indices
 
     def update_target(self) -> None:
         """``A' <- A``."""
@@ -161,4 +172,5 @@ class StreamingActor:
         return self._greedy(self.window.push(scan))
 
     def _greedy(self, encoding: th.Tensor) -> int:
-        return int(th.argmax(self.policy.action_hypervectors @ encoding))
+        """The env action (``start`` added) of the greedy index."""
+        return int(th.argmax(self.policy.action_hypervectors @ encoding)) + self.policy.action_start

@@ -9,7 +9,9 @@ The baselines HDC imitation is compared with (paper V-A), trained on the same da
   and one single-pass bundle per action.
 """
 
+import pathlib
 import time
+import zipfile
 from typing import Any
 
 import gymnasium as gym
@@ -19,60 +21,111 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import create_mlp
 from stable_baselines3.common.type_aliases import PyTorchObs
+from stable_baselines3.common.utils import get_device
 from tqdm import tqdm
 
+from sb3_hdc import serialization
+from sb3_hdc.encoders import check_bool, check_dim, check_int, check_number
 from sb3_hdc.hdcq.policies import HDCPolicy
-from sb3_hdc.imitation.data import PolicyLearner, as_demonstrations, resolve_spaces, split_episodes
+from sb3_hdc.imitation.data import (
+    PolicyLearner,
+    action_indices,
+    as_demonstrations,
+    check_action,
+    resolve_spaces,
+    split_episodes,
+)
 from sb3_hdc.imitation.metrics import accuracy, negative_aware_accuracy
 
 
 class BCPolicy(BasePolicy):
     """
     An MLP classifier over flattened observations (scaled by the observation space's finite bounds),
-    predicting the action with the highest logit.
+    predicting the action with the highest logit. Logit ``i`` is the env action ``start + i`` of a
+    ``Discrete(n, start)`` action space: ``predict`` returns env actions.
 
     :param observation_space: a Box observation space
     :param action_space: a Discrete action space
-    :param net_arch: hidden layer sizes (default the paper's 3 x 512)
+    :param net_arch: hidden layer sizes, integers >= 1 (default the paper's 3 x 512)
     """
 
     def __init__(
         self, observation_space: spaces.Box, action_space: spaces.Discrete, net_arch: tuple[int, ...] = (512, 512, 512)
     ):
+        message = f"net_arch must be a sequence of layer sizes (integers >= 1), got {net_arch!r}"
+        if isinstance(net_arch, (str, bytes)) or not hasattr(net_arch, "__iter__"):
+            raise TypeError(message)
+        if any(isinstance(size, (bool, np.bool_)) or not isinstance(size, (int, np.integer)) for size in net_arch):
+            raise TypeError(message)
+        if any(size < 1 for size in net_arch):
+            raise ValueError(message)
         super().__init__(observation_space, action_space)
         self.net_arch = tuple(net_arch)
         high = np.abs(np.asarray(observation_space.high, dtype=np.float64)).reshape(-1)
         scale = np.where(np.isfinite(high) & (high > 0), 1.0 / np.where(high > 0, high, 1.0), 1.0)
         self.register_buffer("input_scale", th.as_tensor(scale, dtype=th.float32))
         n_inputs = int(np.prod(observation_space.shape))
+        self.n_inputs = n_inputs
+        self.action_start = int(action_space.start)  # env action of logit 0
         self.net = th.nn.Sequential(*create_mlp(n_inputs, int(action_space.n), list(self.net_arch)))
 
     def forward(self, obs: PyTorchObs) -> th.Tensor:  # type: ignore[override]
         assert isinstance(obs, th.Tensor)
-        return self.net(obs.float().reshape(obs.shape[0], -1) * self.input_scale)
+        return self.net(obs.float().reshape(obs.shape[0], self.n_inputs) * self.input_scale)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self(observation).argmax(dim=1)
+        actions = self(observation).argmax(dim=1)
+        return actions + self.action_start if self.action_start else actions
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         # only what __init__ takes (BasePolicy's own list has feature-extractor arguments)
         return dict(observation_space=self.observation_space, action_space=self.action_space, net_arch=self.net_arch)
+
+    def save(self, path: str | pathlib.Path) -> None:  # type: ignore[override]
+        """Save the policy (constructor arguments in safe forms, weights) to a zip, atomically, without pickle."""
+        data = {"bc_policy": True, **self._get_constructor_parameters()}
+        serialization.write_zip(path, data, {"policy": self.state_dict()})
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path, device: th.device | str = "auto", trusted: bool = False) -> "BCPolicy":  # type: ignore[override]
+        """
+        Load a policy saved with :meth:`save`. A file of SB3's ``BasePolicy.save`` (a pickle) is refused
+        unless ``trusted``, since loading it runs code from the file.
+        """
+        if zipfile.is_zipfile(path) and "data" not in zipfile.ZipFile(path).namelist():
+            if not trusted:
+                raise serialization.UnsafeFileError(
+                    f"{path} is a policy file of SB3's BasePolicy.save, a pickle that would run code when loaded; "
+                    "pass trusted=True only for a file you trust"
+                )
+            return super().load(str(path), device=device)
+        data, params, _ = serialization.read_zip(path, device=device, trusted=trusted)
+        if not data.pop("bc_policy", False) or "policy" not in params:
+            raise ValueError(f"{path} is not a BC policy file")
+        serialization.check_finite(params, path)
+        policy = cls(**data).to(get_device(device))
+        policy.load_state_dict(params["policy"])
+        return policy
 
 
 class BehaviorCloning(PolicyLearner):
     """
     Behaviour cloning with the paper's DNN.
 
+    Actions are env actions (demonstrations, ``negative_action``, ``predict``): ``start..start+n-1``
+    of a ``Discrete(n, start)`` space.
+
     :param env: the env (or env id) the demonstrations come from
     :param observation_space: the observation space, when no env is given
     :param action_space: the Discrete action space, when no env is given
     :param net_arch: hidden layers (default 3 x 512)
-    :param learning_rate: Adam step size
-    :param batch_size: mini-batch size
-    :param max_epochs: epochs at most
-    :param patience: epochs without a better validation loss before stopping
-    :param validation_fraction: fraction of the episodes held out (same split as HDCImitation for a seed)
-    :param negative_action: the 'stop' action for the negative-aware accuracy (None: plain accuracy)
+    :param learning_rate: Adam step size (a finite number > 0)
+    :param batch_size: mini-batch size (an integer >= 1)
+    :param max_epochs: epochs at most (an integer >= 1)
+    :param patience: epochs without a better validation loss before stopping (an integer >= 1)
+    :param validation_fraction: fraction of the episodes held out (same split as HDCImitation for a seed), in [0, 1)
+    :param negative_action: the 'stop' action for the negative-aware accuracy, an action of the action space
+        (None: plain accuracy)
     :param seed: seed of the weights, the split and the batches
     :param device: torch device
     """
@@ -92,7 +145,13 @@ class BehaviorCloning(PolicyLearner):
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
+        check_number("learning_rate", learning_rate, 0, low_open=True)
+        batch_size = check_int("batch_size", batch_size, 1)
+        max_epochs = check_int("max_epochs", max_epochs, 1)
+        patience = check_int("patience", patience, 1)
+        check_number("validation_fraction", validation_fraction, 0, 1, high_open=True)
         self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
+        check_action("negative_action", negative_action, self.action_space, allow_none=True)
         self.learning_rate, self.batch_size = learning_rate, batch_size
         self.max_epochs, self.patience, self.validation_fraction = max_epochs, patience, validation_fraction
         self.negative_action, self.seed = negative_action, seed
@@ -101,7 +160,14 @@ class BehaviorCloning(PolicyLearner):
         self.epoch_log: list[dict[str, float]] = []  # one record per epoch
 
     def learn(self, demonstrations: Any, progress_bar: bool = False) -> "BehaviorCloning":
-        """Train on demonstrations (a file, a dict or an (observations, actions) pair)."""
+        """
+        Train on demonstrations (a file, a dict or an (observations, actions) pair, env actions). A refused
+        call leaves the model as it was.
+
+        :param demonstrations: see :func:`~sb3_hdc.imitation.as_demonstrations`
+        :param progress_bar: show a progress bar over epochs (a bool)
+        """
+        check_bool("progress_bar", progress_bar)
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
         rng = np.random.default_rng(self.seed)
         train_idx, val_idx = split_episodes(data, self.validation_fraction, rng)
@@ -109,7 +175,8 @@ class BehaviorCloning(PolicyLearner):
             val_idx = train_idx
         start = time.perf_counter()
         obs = th.as_tensor(data.observations, device=self.device)
-        labels = th.as_tensor(data.actions, device=self.device)
+        labels = th.as_tensor(action_indices(data.actions, self.action_space), device=self.device)
+        negative = None if self.negative_action is None else self.negative_action - int(self.action_space.start)
         optimizer = th.optim.Adam(self.policy.parameters(), lr=self.learning_rate)
         best_loss, best_state, waited = float("inf"), None, 0
         self.epoch_log, self.best_epoch = [], 1
@@ -126,13 +193,13 @@ class BehaviorCloning(PolicyLearner):
                 val_t = th.as_tensor(val_idx, device=self.device)
                 logits = self.policy(obs[val_t])
                 val_loss = float(th.nn.functional.cross_entropy(logits, labels[val_t]))
-                predicted, truth = logits.argmax(dim=1).cpu().numpy(), data.actions[val_idx]
+                predicted, truth = logits.argmax(dim=1).cpu().numpy(), labels[val_t].cpu().numpy()
             self.epoch_log.append(
                 {
                     "epoch": epoch + 1,
                     "seconds": time.perf_counter() - start,
                     "val_loss": val_loss,
-                    "val_negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self.negative_action),
+                    "val_negative_aware_accuracy": negative_aware_accuracy(truth, predicted, negative),
                     "val_accuracy": accuracy(truth, predicted),
                 }
             )
@@ -158,8 +225,8 @@ class SinglePassHDC(PolicyLearner):
     :param env: the env (or env id) the demonstrations come from
     :param observation_space: the observation space, when no env is given
     :param action_space: the Discrete action space, when no env is given
-    :param dim: hypervector dimension
-    :param levels: quantisation levels of the value hypervectors
+    :param dim: hypervector dimension (a positive multiple of 8)
+    :param levels: quantisation levels of the value hypervectors (an integer >= 2)
     :param seed: seed of the random hypervectors and of the validation split
     :param device: torch device
     """
@@ -174,6 +241,8 @@ class SinglePassHDC(PolicyLearner):
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
+        check_dim(dim)
+        check_int("levels", levels, 2)
         self.seed = seed
         self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
         self._setup_device(device, seed)
@@ -192,18 +261,23 @@ class SinglePassHDC(PolicyLearner):
     @th.no_grad()
     def learn(self, demonstrations: Any, validation_fraction: float = 0.1, seed: int | None = None) -> "SinglePassHDC":
         """
-        One pass: ``A_a = normalise(sum of the encodings labelled a)`` over the training split.
+        One pass: ``A_a = normalise(sum of the encodings labelled a)`` over the training split. A refused
+        call leaves the model as it was.
 
+        :param demonstrations: see :func:`~sb3_hdc.imitation.as_demonstrations` (env actions)
+        :param validation_fraction: fraction of the episodes held out, in [0, 1)
         :param seed: seed of the split (default: the constructor's, so every learner of one seed holds out the same episodes)
         """
+        check_number("validation_fraction", validation_fraction, 0, 1, high_open=True)
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
         seed = self.seed if seed is None else seed
         train_idx, _ = split_episodes(data, validation_fraction, np.random.default_rng(seed))
         start = time.perf_counter()
         action_hvs = self.policy.action_hypervectors
+        encodings = self.policy.encoder.encode_sequence(data.observations[train_idx])  # may refuse: before any change
         action_hvs.zero_()
-        encodings = self.policy.encoder.encode_sequence(data.observations[train_idx])
-        action_hvs.index_add_(0, th.as_tensor(data.actions[train_idx], device=self.device), encodings)
+        labels = action_indices(data.actions[train_idx], self.action_space)
+        action_hvs.index_add_(0, th.as_tensor(labels, device=self.device), encodings)
         action_hvs /= action_hvs.norm(dim=1, keepdim=True).clamp_min(1e-12)
         self.train_seconds = time.perf_counter() - start
         return self

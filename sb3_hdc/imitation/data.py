@@ -1,6 +1,7 @@
 """Demonstrations as the imitation learners take them: checked arrays of observations and actions."""
 
 import pathlib
+import zipfile
 from typing import Any, NamedTuple
 
 import gymnasium as gym
@@ -10,13 +11,51 @@ from gymnasium import spaces
 from stable_baselines3.common.utils import get_device, set_random_seed
 
 from envs.demonstrations import check_demonstrations, load
+from sb3_hdc.encoders import check_int
 from sb3_hdc.threads import with_own_threads
 
 
 class Demonstrations(NamedTuple):
     observations: np.ndarray  # (N, *obs_shape) float32
-    actions: np.ndarray  # (N,) int64
+    actions: np.ndarray  # (N,) int64, env actions (start..start+n-1 of a Discrete(n, start) space)
     episode_starts: np.ndarray  # (N,) bool
+
+
+DEMONSTRATIONS_FILE = "a demonstrations file is an .npz written by envs.demonstrations (record + save, or its command line)"
+
+
+def _check_demonstrations_file(path: pathlib.Path) -> None:
+    """Refuse, with a clear message, a file that is not an ``.npz`` (zip) archive (an ``.npy`` array, a pickle, text)."""
+    if not path.is_file():
+        return  # envs.demonstrations.load says it does not exist
+    if zipfile.is_zipfile(path):
+        return
+    with path.open("rb") as file:
+        is_npy = file.read(6) == b"\x93NUMPY"
+    what = "a single .npy array" if is_npy else f"not an .npz archive (suffix {path.suffix!r})"
+    raise ValueError(
+        f"{path} is {what}; {DEMONSTRATIONS_FILE}, holding observations, actions and episode_starts. "
+        "Arrays in memory can be given as a dict or an (observations, actions) pair instead."
+    )
+
+
+def action_indices(actions: np.ndarray, action_space: spaces.Discrete) -> np.ndarray:
+    """Rows of the action hypervectors (or logits) of env actions: ``actions - start`` (the same array if ``start`` is 0)."""
+    start = int(action_space.start)
+    return actions - start if start else actions
+
+
+def check_action(name: str, action: Any, action_space: spaces.Discrete, allow_none: bool = False) -> None:
+    """
+    Refuse an argument that is not an action of ``action_space`` (``start..start+n-1``), or None where allowed.
+
+    :raises TypeError: if it is not an integer (bools included)
+    :raises ValueError: if it is out of range
+    """
+    if allow_none and action is None:
+        return
+    first, last = int(action_space.start), int(action_space.start) + int(action_space.n) - 1
+    check_int(name, action, first, last, accepted=f"an action in {first}..{last}{' or None' if allow_none else ''}")
 
 
 def as_demonstrations(source: Any, observation_space: spaces.Space, action_space: spaces.Discrete) -> Demonstrations:
@@ -24,22 +63,37 @@ def as_demonstrations(source: Any, observation_space: spaces.Space, action_space
     Demonstrations from a file, a dict or an ``(observations, actions)`` pair, checked against the spaces.
 
     :param source: a path to an ``.npz`` of :mod:`envs.demonstrations`, a dict with ``observations``,
-        ``actions`` (and optionally ``episode_starts``), or a pair of arrays
+        ``actions`` (env actions, ``start..start+n-1``; and optionally ``episode_starts``), or a pair of arrays
     :param observation_space: the learner's observation space
     :param action_space: the learner's action space
-    :raises ValueError: saying what does not fit
+    :raises ValueError: saying what does not fit (an ``.npy`` or other non-``.npz`` file included)
     """
     if isinstance(source, (str, pathlib.Path)):
+        _check_demonstrations_file(pathlib.Path(source))
         source = load(source)
     if isinstance(source, tuple) and len(source) == 2:
         source = {"observations": source[0], "actions": source[1]}
     if not isinstance(source, dict) or "observations" not in source or "actions" not in source:
-        raise ValueError("Demonstrations must be a .npz path, a dict with 'observations' and 'actions', or a pair of arrays")
-    return Demonstrations(
-        *check_demonstrations(
-            source["observations"], source["actions"], source.get("episode_starts"), observation_space, action_space
+        raise ValueError(
+            "Demonstrations must be a .npz path, a dict with 'observations' and 'actions', or a pair of arrays; "
+            f"got {type(source).__name__}"
         )
+    start = int(action_space.start)
+    observations, actions, starts = check_demonstrations(
+        source["observations"],
+        source["actions"],
+        source.get("episode_starts"),
+        observation_space,
+        action_space if start == 0 else None,  # its check knows actions 0..n-1 only: with a start, checked below
     )
+    if start:
+        last = start + int(action_space.n) - 1
+        if actions.min() < start or actions.max() > last:
+            raise ValueError(
+                f"The demonstrations: actions span [{actions.min()}, {actions.max()}]; the model accepts {start}..{last} "
+                f"(the env actions of {action_space})"
+            )
+    return Demonstrations(observations, actions, starts)
 
 
 def split_episodes(

@@ -15,12 +15,20 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.logger import Logger, configure
-from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
 from stable_baselines3.common.type_aliases import PyTorchObs
 from tqdm import tqdm
 
+from sb3_hdc import serialization
+from sb3_hdc.encoders import check_bool, check_int, check_number
 from sb3_hdc.hdcq.policies import HDCPolicy
-from sb3_hdc.imitation.data import PolicyLearner, as_demonstrations, resolve_spaces, split_episodes
+from sb3_hdc.imitation.data import (
+    PolicyLearner,
+    action_indices,
+    as_demonstrations,
+    check_action,
+    resolve_spaces,
+    split_episodes,
+)
 from sb3_hdc.imitation.metrics import accuracy, confusion_matrix, negative_aware_accuracy
 from sb3_hdc.threads import check_n_threads, with_own_threads
 
@@ -84,7 +92,8 @@ class HDCImitationPolicy(HDCPolicy):
     state loads into an HDCQ policy unchanged.
 
     :param stop_margin: the margin of :func:`stop_when_unsure` (0: argmax)
-    :param negative_action: the negative action (None: argmax)
+    :param negative_action: the negative action's index, its env action minus the action space's ``start``
+        (None: argmax)
     """
 
     def __init__(self, *args: Any, stop_margin: float = 0.0, negative_action: int | None = 0, **kwargs: Any) -> None:
@@ -92,11 +101,11 @@ class HDCImitationPolicy(HDCPolicy):
         self.stop_margin, self.negative_action = stop_margin, negative_action
 
     def decide(self, encodings: th.Tensor) -> th.Tensor:
-        """Actions for a batch of encodings, ``(B,)``."""
+        """Action indices (env action minus ``start``) for a batch of encodings, ``(B,)``."""
         return stop_when_unsure(self.q_values(encodings), self.negative_action, self.stop_margin)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self.decide(self.encode(observation)).reshape(-1)
+        return self.to_env_actions(self.decide(self.encode(observation)).reshape(-1))
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -122,28 +131,33 @@ class HDCImitation(PolicyLearner):
     the validation accuracies are logged; the epoch with the best plain validation accuracy is kept
     (not the best negative-aware one: a model that always stops scores 100% on that metric).
 
+    Actions are env actions throughout (demonstrations, ``negative_action``, :meth:`predict`): for a
+    ``Discrete(n, start)`` space, ``start..start+n-1``; the action hypervectors are indexed by
+    ``action - start`` (as are the rows and columns of :meth:`evaluate`'s confusion matrix).
+
     :param env: the env (or env id) the demonstrations come from; gives the spaces
     :param observation_space: the observation space, when no env is given
     :param action_space: the (Discrete) action space, when no env is given
-    :param learning_rate: step of the retraining update
-    :param negative_action: the negative class ``H`` (default 0, 'stop'); None for tasks without one
-    :param hard_negative_mining: draw hard negatives before each epoch (Algorithm 1)
-    :param hard_negative_ratio: hard negatives drawn per epoch, in units of ``N~`` (Algorithm 1's ratio;
-        ``alpha`` here is only the replay priority exponent)
-    :param stop_margin: act by :func:`stop_when_unsure` with this margin: choose 'stop' unless the
+    :param learning_rate: step of the retraining update (a finite number > 0)
+    :param negative_action: the negative class ``H`` (default 0, 'stop'), an action of the action space;
+        None for tasks without one
+    :param hard_negative_mining: draw hard negatives before each epoch (Algorithm 1); a bool
+    :param hard_negative_ratio: hard negatives drawn per epoch, in units of ``N~`` (Algorithm 1's ratio, a
+        finite number >= 0; ``alpha`` here is only the replay priority exponent)
+    :param stop_margin: act by :func:`stop_when_unsure` with this margin (a finite number >= 0): choose 'stop' unless the
         best action beats it by ``stop_margin * |its similarity|`` (default 0: the paper's argmax).
         The retraining updates do not use it, but the epoch kept is the one with the best validation
         accuracy when acting by this rule. It can be changed after training (``model.stop_margin =
         0.3``), which changes how the model acts, not which epoch was kept
     :param similarity_weighted: scale each correction by ``1 - cos(Q, A_true)`` (an OnlineHD-style
-        variant; off by default: the paper's rule)
-    :param batch_size: samples classified before their corrections are applied
-    :param validation_fraction: fraction of the episodes held out for validation
+        variant; off by default: the paper's rule); a bool
+    :param batch_size: samples classified before their corrections are applied (an integer >= 1)
+    :param validation_fraction: fraction of the episodes held out for validation, in [0, 1)
     :param policy_kwargs: encoder settings as for HDCQ (``encoder``, ``dim``, ``kappa``, ``history``, ``encoder_kwargs``)
     :param n_threads: torch intra-op threads while the model learns and predicts (default 1, as
         :class:`~sb3_hdc.HDCQ`; the caller's setting is restored afterwards; None leaves it alone)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
-    :param verbose: 0 quiet, 1 per-epoch accuracies
+    :param verbose: 0 quiet, 1 per-epoch accuracies (an integer >= 0)
     :param seed: seed of the encoder bases, the split and the sampling
     :param device: torch device (``"auto"``: cuda if available)
     """
@@ -168,11 +182,21 @@ class HDCImitation(PolicyLearner):
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
+        # refuse bad arguments before anything is built or seeded
+        check_number("learning_rate", learning_rate, 0, low_open=True)
+        check_bool("hard_negative_mining", hard_negative_mining)
+        check_number("hard_negative_ratio", hard_negative_ratio, 0)
+        check_number("stop_margin", stop_margin, 0)
+        check_bool("similarity_weighted", similarity_weighted)
+        batch_size = check_int("batch_size", batch_size, 1)
+        check_number("validation_fraction", validation_fraction, 0, 1, high_open=True)
+        if policy_kwargs is not None and not isinstance(policy_kwargs, dict):
+            raise TypeError(f"policy_kwargs must be a dict or None, got {policy_kwargs!r}")
+        check_n_threads(n_threads)
+        if not isinstance(verbose, bool):
+            check_int("verbose", verbose, 0)
         observation_space, action_space = resolve_spaces(env, observation_space, action_space)
-        if negative_action is not None and not 0 <= negative_action < action_space.n:
-            raise ValueError(f"negative_action must be an action in [0, {action_space.n - 1}] or None, got {negative_action}")
-        if not 0 <= validation_fraction < 1:
-            raise ValueError(f"validation_fraction must be in [0, 1), got {validation_fraction}")
+        check_action("negative_action", negative_action, action_space, allow_none=True)
         self.observation_space, self.action_space = observation_space, action_space
         self.learning_rate, self.negative_action = learning_rate, negative_action
         self.hard_negative_mining = hard_negative_mining and negative_action is not None
@@ -186,7 +210,7 @@ class HDCImitation(PolicyLearner):
             observation_space,
             action_space,
             lambda _: learning_rate,
-            negative_action=negative_action,
+            negative_action=self._negative_index,
             **self.policy_kwargs,
         ).to(self.device)
         self.stop_margin = stop_margin  # checked by the setter
@@ -204,14 +228,15 @@ class HDCImitation(PolicyLearner):
         if not self.hard_negative_mining:
             return rng.permutation(all_indices)
         labels_np = labels.cpu().numpy()
-        is_negative = labels_np == self.negative_action
+        negative = self._negative_index
+        is_negative = labels_np == negative
         negatives, others = all_indices[is_negative], all_indices[~is_negative]
         if len(negatives) == 0 or len(others) == 0:
             return rng.permutation(all_indices)
         counts = np.bincount(labels_np[others], minlength=self.action_space.n)
         n_tilde = counts[counts > 0].mean()
         negative_similarities = similarities[th.as_tensor(negatives, device=similarities.device)]
-        weights = hard_negative_weights(negative_similarities, self.negative_action).cpu().numpy().astype(np.float64)
+        weights = hard_negative_weights(negative_similarities, negative).cpu().numpy().astype(np.float64)  # type: ignore[arg-type]
         drawn = negatives[hard_negatives(weights, int(round(self.hard_negative_ratio * n_tilde)), rng)]
         return rng.permutation(np.concatenate([others, drawn]))
 
@@ -244,15 +269,23 @@ class HDCImitation(PolicyLearner):
 
     @stop_margin.setter
     def stop_margin(self, margin: float) -> None:
-        if not (np.isfinite(margin) and margin >= 0):
-            raise ValueError(f"stop_margin must be a finite number >= 0, got {margin}")
+        check_number("stop_margin", margin, 0)
         self.policy.stop_margin = float(margin)
 
+    @property
+    def _negative_index(self) -> int | None:
+        """The negative action's row of the action hypervectors (``negative_action - start``), or None."""
+        if self.negative_action is None:
+            return None
+        return self.negative_action - int(self.action_space.start)
+
     def _scores(self, similarities: th.Tensor, labels: th.Tensor) -> dict[str, float]:
-        predicted = stop_when_unsure(similarities, self.negative_action, self.policy.stop_margin).cpu().numpy()
+        """Scores of action indices (``labels``: env action minus ``start``)."""
+        negative = self._negative_index
+        predicted = stop_when_unsure(similarities, negative, self.policy.stop_margin).cpu().numpy()
         truth = labels.cpu().numpy()
         return {
-            "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self.negative_action),
+            "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, negative),
             "accuracy": accuracy(truth, predicted),
         }
 
@@ -268,22 +301,27 @@ class HDCImitation(PolicyLearner):
         """
         Learn the action hypervectors from demonstrations.
 
+        A refused call (bad arguments, demonstrations that do not fit) leaves the model as it was.
+
         :param demonstrations: a demonstration file (``.npz`` of :mod:`envs.demonstrations`), a dict
-            with ``observations`` and ``actions`` (and optionally ``episode_starts``), or a
+            with ``observations`` and ``actions`` (env actions; and optionally ``episode_starts``), or a
             ``(observations, actions)`` pair
-        :param epochs: retraining epochs
-        :param progress_bar: show a progress bar over epochs
+        :param epochs: retraining epochs (an integer >= 1)
+        :param progress_bar: show a progress bar over epochs (a bool)
         :param tb_log_name: tensorboard run name
-        :param reset: start from scratch (False: continue from the current hypervectors)
+        :param reset: start from scratch (False: continue from the current hypervectors); a bool
         :raises ValueError: if the demonstrations do not fit the spaces
         """
+        epochs = check_int("epochs", epochs, 1)
+        check_bool("progress_bar", progress_bar)
+        check_bool("reset", reset)
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
         rng = np.random.default_rng(self.seed)
         train_idx, val_idx = split_episodes(data, self.validation_fraction, rng)
         logger = self._logger(tb_log_name)
         start = time.perf_counter()
         encodings = self.policy.encoder.encode_sequence(data.observations)
-        labels = th.as_tensor(data.actions, device=self.device)
+        labels = th.as_tensor(action_indices(data.actions, self.action_space), device=self.device)
         train_enc, train_lab = encodings[train_idx], labels[train_idx]
         val_enc, val_lab = (encodings[val_idx], labels[val_idx]) if len(val_idx) else (train_enc, train_lab)
         self.encoding_seconds = time.perf_counter() - start
@@ -341,13 +379,17 @@ class HDCImitation(PolicyLearner):
     # --- using the model -----------------------------------------------------------------------
 
     def evaluate(self, demonstrations: Any) -> dict[str, Any]:
-        """Negative-aware accuracy, accuracy and confusion matrix on demonstrations."""
+        """
+        Negative-aware accuracy, accuracy and confusion matrix on demonstrations (the matrix's row
+        and column ``i`` are the env action ``start + i``).
+        """
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
+        truth = action_indices(data.actions, self.action_space)
         predicted = self.policy.decide(self.policy.encoder.encode_sequence(data.observations)).cpu().numpy()
         return {
-            "negative_aware_accuracy": negative_aware_accuracy(data.actions, predicted, self.negative_action),
-            "accuracy": accuracy(data.actions, predicted),
-            "confusion_matrix": confusion_matrix(data.actions, predicted, int(self.action_space.n)),
+            "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self._negative_index),
+            "accuracy": accuracy(truth, predicted),
+            "confusion_matrix": confusion_matrix(truth, predicted, int(self.action_space.n)),
         }
 
     def to_hdcq(self, env: gym.Env | str, **hdcq_kwargs: Any) -> Any:
@@ -394,16 +436,23 @@ class HDCImitation(PolicyLearner):
     )
 
     def save(self, path: str | pathlib.Path) -> None:
-        """Save the model (hypervectors, encoder bases, settings) to a zip file."""
+        """Save the model (hypervectors, encoder bases, settings) to a zip file, atomically, without pickle."""
         data = {name: getattr(self, name) for name in self._saved_attributes}
-        save_to_zip_file(path, data=data, params={"policy": self.policy.state_dict()})
+        serialization.write_zip(path, data, {"policy": self.policy.state_dict()})
 
     @classmethod
-    def load(cls, path: str | pathlib.Path, device: th.device | str = "auto") -> "HDCImitation":
-        """Load a model saved with :meth:`save`."""
-        data, params, _ = load_from_zip_file(path, device=device)
-        if data is None or "policy" not in (params or {}):
+    def load(cls, path: str | pathlib.Path, device: th.device | str = "auto", trusted: bool = False) -> "HDCImitation":
+        """
+        Load a model saved with :meth:`save`.
+
+        :param path: the zip file
+        :param device: the device to load onto
+        :param trusted: also unpickle pickled attributes (runs code from the file: only for files you trust)
+        """
+        data, params, _ = serialization.read_zip(path, device=device, trusted=trusted)
+        if "policy" not in params or "hard_negative_mining" not in data:
             raise ValueError(f"{path} is not an HDCImitation model file")
+        serialization.check_finite(params, path)
         missing = [name for name in cls._saved_attributes if name not in data]
         if missing:
             raise ValueError(f"{path} is not a model file of this version of HDCImitation: it lacks {missing}")
