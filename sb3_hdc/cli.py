@@ -13,9 +13,13 @@ The ``sb3-hdc`` command: the everyday jobs.
     sb3-hdc drive policy.hdc --lidar /dev/ttyUSB0 --command motors:drive   # on the robot (numpy + rplidar)
 
 ``python -m sb3_hdc.zoo`` is rl-zoo3's own command line with HDCQ registered.
+
+Exit status 2, with one line on stderr, means the command was asked for something it cannot do
+(an option's value, a missing or wrong file, an unknown env id); a traceback means a bug.
 """
 
 import argparse
+import math
 import runpy
 import sys
 from pathlib import Path
@@ -23,29 +27,112 @@ from typing import Any
 
 import numpy as np
 
+MAX_SEED = 2**32 - 1  # numpy's legacy seeding (SB3's set_random_seed) takes seeds in [0, 2**32 - 1]
+OUR_PACKAGES = ("sb3_hdc", "envs")  # a ValueError raised in these is one of our checks, with a message for the user
+FILE_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
+
+
+TRUSTED_HELP = "also load a file with pickled objects (runs code from it): only for a file you trust, e.g. a plain SB3 save"
+
+
+class CommandLineError(Exception):
+    """A command was asked for something it cannot do: ``main`` prints the message as one line, exit status 2."""
+
+
+class UsageExit(SystemExit):
+    """
+    How :func:`main` ends on a user error: the message has gone to stderr and the exit status is 2
+    (argparse's convention). The message stays the exception's text, for callers of ``main`` in Python.
+
+    :param message: the line printed, ``sb3-hdc COMMAND: what is wrong``
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(2)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _integer(text: str, low: int, high: int | None = None) -> int:
+    """An integer in ``[low, high]`` (``high=None``: no upper bound), else argparse's error naming what is accepted."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < low or (high is not None and value > high):
+        accepted = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+        raise argparse.ArgumentTypeError(f"must be {accepted}, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (counts, budgets, episodes)."""
+    return _integer(text, 1)
+
+
+def _non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    return _integer(text, 0)
+
+
+def _seed(text: str) -> int:
+    """argparse type: a seed, an integer in [0, 2**32 - 1]."""
+    return _integer(text, 0, MAX_SEED)
+
+
+def _finite_float(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
+
 
 def _seeds(text: str) -> tuple[int, ...]:
+    """argparse type: distinct comma-separated seeds, e.g. ``100,101,102``."""
     try:
-        return tuple(int(s) for s in text.split(","))
-    except ValueError as error:
-        raise argparse.ArgumentTypeError(f"seeds must be comma-separated integers, got {text!r}") from error
+        seeds = tuple(int(s) for s in text.split(","))
+    except ValueError:
+        seeds = ()
+    if not seeds or not all(0 <= seed <= MAX_SEED for seed in seeds):
+        raise argparse.ArgumentTypeError(f"must be comma-separated integers in [0, {MAX_SEED}], got {text!r}")
+    if len(set(seeds)) < len(seeds):
+        raise argparse.ArgumentTypeError(f"must be distinct (each seed is one run), got {text!r}")
+    return seeds
 
 
 def _train(args: argparse.Namespace) -> None:
     from sb3_hdc.configs import VARIANTS, load_hyperparameters, make_model
+    from sb3_hdc.serialization import save_algorithm
 
     variants = {name.lower(): name for name in VARIANTS}  # the one table of algorithm names
     if args.algo not in variants:
-        raise SystemExit(f"sb3-hdc train: unknown algorithm {args.algo!r}; choose from {', '.join(variants)}")
+        raise CommandLineError(f"Unknown algorithm {args.algo!r}; choose from {', '.join(variants)}")
     variant = variants[args.algo]
     n_timesteps, _, _ = load_hyperparameters(VARIANTS[variant][0], args.env)
-    timesteps = args.timesteps or n_timesteps or 20_000
+    timesteps = args.timesteps if args.timesteps is not None else n_timesteps or 20_000
     path = Path(args.save_path or f"runs/train/{args.algo}_{args.env}")
     tensorboard_log = args.tensorboard_log or str(path.parent / "tb")  # beside the saved model
     model = make_model(variant, args.env, seed=args.seed, tensorboard_log=tensorboard_log, verbose=args.verbose)
     model.learn(timesteps, tb_log_name=variant, progress_bar=not args.no_progress_bar)
     path.parent.mkdir(parents=True, exist_ok=True)
-    model.save(path)
+    save_algorithm(model, path)  # no pickle, DQN too (sb3_hdc.serialization)
     print(f"trained {variant} on {args.env} for {timesteps:,} steps; saved to {path.with_suffix('.zip')}")
 
 
@@ -55,8 +142,8 @@ def _imitate(args: argparse.Namespace) -> None:
     from sb3_hdc.imitation import BehaviorCloning, HDCImitation, majority_action, scores_on_test_episodes
 
     out = Path(args.out)
+    data = demonstrations.record(args.env, args.episodes, seed=args.seed)  # refuses an env without an expert
     out.mkdir(parents=True, exist_ok=True)
-    data = demonstrations.record(args.env, args.episodes, seed=args.seed)
     demo_path = demonstrations.save(out / f"demos_{args.env}.npz", data)
     print(f"recorded {args.episodes} expert episodes ({len(data['actions'])} samples) -> {demo_path}")
     # test episodes and closed-loop episodes from seeds of their own: neither training nor model selection saw them
@@ -94,15 +181,15 @@ def _imitate(args: argparse.Namespace) -> None:
     print(f"models saved in {out}/ (HDC-IL: HDCImitation.load; BC: BCPolicy.load)")
 
 
-def load_model(path: str, device: str = "auto") -> Any:
-    """Load a model saved by HDCQ, DQN, HDCImitation or a BC policy, telling them apart by the file's content."""
+def load_model(path: str, device: str = "auto", trusted: bool = False) -> Any:
+    """
+    Load a model saved by HDCQ, DQN, HDCImitation or a BC policy, telling them apart by the file's
+    content, which is read without unpickling anything (:mod:`sb3_hdc.serialization`): a file with
+    pickled objects is refused unless ``trusted``.
+    """
     import zipfile
 
-    from stable_baselines3.common.save_util import load_from_zip_file
-
-    from sb3_hdc.hdcq import HDCQ
-    from sb3_hdc.imitation import HDCImitation
-    from sb3_hdc.imitation.baselines import BCPolicy
+    from sb3_hdc import serialization
 
     if not Path(path).exists() and Path(f"{path}.zip").exists():
         path = f"{path}.zip"
@@ -112,25 +199,41 @@ def load_model(path: str, device: str = "auto") -> Any:
         raise ValueError(f"{path} is not a model file (not a zip archive)")
     with zipfile.ZipFile(path) as archive:
         is_sb3_archive = "data" in archive.namelist()
-    if not is_sb3_archive:  # SB3's BasePolicy.save (the BC policy) writes a torch file
-        return BCPolicy.load(path, device=device)
-    data, _, _ = load_from_zip_file(path, device=device, load_data=True)
-    if data is None:
-        raise ValueError(f"{path} holds no model data")
-    if "hard_negative_mining" in data:
-        return HDCImitation.load(path, device=device)
+    if not is_sb3_archive:  # a policy file of SB3's BasePolicy.save (a torch pickle): BCPolicy.load refuses it untrusted
+        from sb3_hdc.imitation.baselines import BCPolicy
+
+        return BCPolicy.load(path, device=device, trusted=trusted)
+    raw = serialization.read_data_json(path)
+    if raw.get("bc_policy") is True:
+        from sb3_hdc.imitation.baselines import BCPolicy
+
+        return BCPolicy.load(path, device=device, trusted=trusted)
+    if "hard_negative_mining" in raw:
+        from sb3_hdc.imitation import HDCImitation
+
+        return HDCImitation.load(path, device=device, trusted=trusted)
+    policy = raw.get("policy_class")
+    name = policy.get("__class__", "") if isinstance(policy, dict) else ""
+    if not name and not trusted:
+        pickled = serialization.pickled_entries(raw)
+        raise serialization.UnsafeFileError(
+            f"{path} names its policy in a pickle ({', '.join(pickled)} are pickled), which would run code when "
+            "loaded; pass --trusted (trusted=True) only for a file you trust"
+        )
     from stable_baselines3 import DQN
     from stable_baselines3.dqn.policies import DQNPolicy
 
-    from sb3_hdc.hdcq import HDCPolicy
+    from sb3_hdc.hdcq import HDCQ, HDCPolicy
 
-    policy_class = data.get("policy_class")
+    policy_class = serialization.safe_classes().get(name) if name else None
+    if policy_class is None and trusted:  # a plain SB3 file: its policy class is pickled
+        policy_class = serialization.read_zip(path, device=device, trusted=True)[0].get("policy_class")
     if isinstance(policy_class, type) and issubclass(policy_class, HDCPolicy):
-        return HDCQ.load(path, device=device)
+        return HDCQ.load(path, device=device, trusted=trusted)
     if isinstance(policy_class, type) and issubclass(policy_class, DQNPolicy):
-        return DQN.load(path, device=device)
-    name = getattr(policy_class, "__name__", policy_class)
-    raise ValueError(f"{path} is not a model sb3-hdc can evaluate (HDCQ, DQN, HDCImitation, BC); its policy is {name!r}")
+        return serialization.load_algorithm(DQN, path, device=device, trusted=trusted)
+    shown = getattr(policy_class, "__name__", name or policy_class)
+    raise ValueError(f"{path} is not a model sb3-hdc can evaluate (HDCQ, DQN, HDCImitation, BC); its policy is {shown!r}")
 
 
 def _evaluate(args: argparse.Namespace) -> None:
@@ -142,7 +245,7 @@ def _evaluate(args: argparse.Namespace) -> None:
     from sb3_hdc.evaluation import FrameRecorder, task_facts
     from sb3_hdc.experiment import episode_scores
 
-    model = load_model(args.model)
+    model = _load(args.model, trusted=args.trusted)
     env_id = args.env or _env_id_of(args.model)
     recording = args.gif or args.video
     env = gym.make(env_id, render_mode="rgb_array") if recording else gym.make(env_id)
@@ -153,11 +256,7 @@ def _evaluate(args: argparse.Namespace) -> None:
     if isinstance(model, DQN) and scored_env.observation_space != model.observation_space:
         # a DQN trained through its config's observation wrappers (ranges scaled to [0, 1]) is scored on what it saw
         scored_env = add_observation_wrappers("dqn", env_id, scored_env)
-        if scored_env.observation_space != model.observation_space:
-            raise SystemExit(
-                f"{args.model} expects observations {model.observation_space}; {env_id} gives "
-                f"{env.observation_space} (and {scored_env.observation_space} through dqn.yml's wrappers)"
-            )
+    _check_spaces(model, scored_env, args.model, env_id, env.observation_space)
     scores = episode_scores(model, env_id, args.episodes, args.seed, scored_env)
     what = task_facts(env).score
     print(f"{env_id}: mean {what} {scores.mean():.2f} ± {scores.std():.2f} over {args.episodes} episodes ({scores.tolist()})")
@@ -172,13 +271,13 @@ def _evaluate(args: argparse.Namespace) -> None:
         try:
             from gymnasium.utils.save_video import save_video
         except ImportError as error:  # pragma: no cover
-            raise SystemExit(f"Video needs gymnasium's save_video: {error}") from error
+            raise CommandLineError(f"Video needs gymnasium's save_video: {error}") from error
         try:
             save_video(
                 frames, str(Path(args.video).parent), name_prefix=Path(args.video).stem, fps=env.metadata.get("render_fps", 8)
             )
         except Exception as error:  # moviepy is an optional gymnasium dependency
-            raise SystemExit(f"Could not write {args.video} ({error}); pip install moviepy, or use --gif") from error
+            raise CommandLineError(f"Could not write {args.video} ({error}); pip install moviepy, or use --gif") from error
         print(f"video of {len(frames)} frames -> {Path(args.video).parent}/{Path(args.video).stem}*.mp4")
 
 
@@ -193,13 +292,80 @@ def _env_id_of(path: str) -> str:
             return part
         except gym.error.Error:
             continue
-    raise SystemExit(f"Cannot tell the env from {path}; pass --env")
+    raise CommandLineError(
+        f"Cannot tell the env from the file name {Path(path).name} (sb3-hdc train saves ALGO_ENV.zip, "
+        "e.g. hdcq_LidarNav2-v0.zip); pass --env"
+    )
+
+
+def _raising_module(error: BaseException) -> str:
+    """The module the error was raised in: that of the innermost frame of its traceback ("" without one)."""
+    frame = error.__traceback__
+    if frame is None:
+        return ""
+    while frame.tb_next is not None:
+        frame = frame.tb_next
+    return frame.tb_frame.f_globals.get("__name__", "")
+
+
+def _raised_in(error: BaseException, packages: tuple[str, ...]) -> bool:
+    """Whether the error was raised in a module of one of these packages."""
+    return _raising_module(error).partition(".")[0] in packages
+
+
+def _load(path: str, **load_kwargs: Any) -> Any:
+    """
+    :func:`load_model`, with a file it cannot read as a model refused as a user error: its
+    ``ValueError`` (the file's content), or the error of torch's file reader (a zip that is no torch file).
+
+    :param load_kwargs: passed to ``load_model``
+    """
+    try:
+        return load_model(path, **load_kwargs)
+    except (ValueError, RuntimeError) as error:
+        if isinstance(error, RuntimeError) and not _raised_in(error, ("torch",)):
+            raise
+        message = " ".join(str(error).split())
+        if path not in message:
+            message = f"{path} is not a model sb3-hdc can load ({message})"
+        raise CommandLineError(message) from error
+
+
+def _check_spaces(model: Any, env: Any, model_path: str, env_id: str, raw_observation_space: Any) -> None:
+    """
+    Refuse to score a model on an env whose spaces are not the model's, naming both.
+
+    :param env: the env the model would be scored on (for a DQN, through its config's observation wrappers)
+    :param raw_observation_space: the env's own observation space, shown too where the wrappers changed it
+    """
+    if env.observation_space == model.observation_space and env.action_space == model.action_space:
+        return
+    seen = env.observation_space
+    observations = str(seen) if seen == raw_observation_space else f"{raw_observation_space} ({seen} through the wrappers)"
+    raise CommandLineError(
+        f"The model {model_path} and the env {env_id} do not match: the model takes observations "
+        f"{model.observation_space} and actions {model.action_space}; {env_id} gives observations {observations} "
+        f"and takes actions {env.action_space}. Pass the env the model was trained on with --env"
+    )
 
 
 def _compare(args: argparse.Namespace) -> None:
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (the robot world's env ids)
+    from sb3_hdc.configs import VARIANTS
     from sb3_hdc.experiment import compare
 
-    variants = tuple(args.variants.split(","))
+    variants = tuple(name.strip() for name in args.variants.split(","))
+    # refused before any training, not once the variants before them have trained
+    unknown = [name for name in variants if name not in VARIANTS]
+    if unknown:
+        raise CommandLineError(
+            f"Unknown variant {', '.join(map(repr, unknown))} in --variants {args.variants!r}; choose from {sorted(VARIANTS)}"
+        )
+    if len(set(variants)) < len(variants):
+        raise CommandLineError(f"--variants {args.variants!r} names a variant twice (each trains once per seed)")
+    gym.spec(args.env)  # an unknown env id, too
     compare(
         args.env,
         args.timesteps,
@@ -222,7 +388,7 @@ def benchmarks_dir() -> Path:
     for candidate in (Path.cwd() / "benchmarks", Path(__file__).resolve().parent.parent / "benchmarks"):
         if (candidate / "__init__.py").exists() and (candidate / "common.py").exists():
             return candidate
-    raise SystemExit("No benchmarks/ package found: run sb3-hdc bench from the sb3-hdc checkout")
+    raise CommandLineError("No benchmarks/ package found: run sb3-hdc bench from the sb3-hdc checkout")
 
 
 def _bench(args: argparse.Namespace, rest: list[str]) -> None:
@@ -234,7 +400,7 @@ def _bench(args: argparse.Namespace, rest: list[str]) -> None:
             print(f"{name:17} {doc}")
         return
     if args.name not in scripts:
-        raise SystemExit(f"No benchmark {args.name!r}; choose from {scripts} (or 'list')")
+        raise CommandLineError(f"No benchmark {args.name!r}; choose from {scripts} (or 'list')")
     # as `python -m benchmarks.NAME` from the checkout's root: the package imported from this checkout
     root = str(folder.parent)
     if sys.path[:1] != [root]:
@@ -246,7 +412,7 @@ def _bench(args: argparse.Namespace, rest: list[str]) -> None:
 def _export(args: argparse.Namespace) -> None:
     from sb3_hdc.deploy import export
 
-    model = load_model(args.model)
+    model = _load(args.model, trusted=args.trusted)
     path = export(model, args.out)
     print(f"exported {type(model).__name__} from {args.model} -> {path} ({path.stat().st_size:,} bytes)")
 
@@ -264,8 +430,10 @@ def _drive(args: argparse.Namespace) -> None:
         drive(controller, scans, command, out=None if args.quiet else sys.stdout, max_scans=args.max_scans)
     except KeyboardInterrupt:
         print("stopped (Ctrl-C)")
-    except (RuntimeError, ValueError, FileNotFoundError) as error:
-        raise SystemExit(f"sb3-hdc drive: {error}") from error
+    except RuntimeError as error:  # the driver's (no rplidar module, no sensor on the port); not the motor command's
+        if not _raised_in(error, OUR_PACKAGES):
+            raise
+        raise CommandLineError(str(error)) from error
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -275,40 +443,43 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train HDCQ or DQN on an env with the zoo config")
     train.add_argument("algo", help="hdcq, dqn, or a variant of sb3_hdc.configs.VARIANTS in lower case (hdcq-uniform, ...)")
     train.add_argument("env", help="env id, e.g. LidarNav2-v0 or CartPole-v1")
-    train.add_argument("--timesteps", type=int, default=None, help="default: the config's n_timesteps (else 20000)")
-    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--timesteps", type=_positive_int, default=None, help="default: the config's n_timesteps (else 20000)")
+    train.add_argument("--seed", type=_seed, default=0)
     train.add_argument("--save-path", default=None, help="default: runs/train/ALGO_ENV.zip")
     train.add_argument("--tensorboard-log", default=None, help="default: a tb folder beside the saved model")
-    train.add_argument("--verbose", type=int, default=0)
+    train.add_argument("--verbose", type=int, choices=(0, 1, 2), default=0, help="SB3's verbose: 0 none, 1 info, 2 debug")
     train.add_argument("--no-progress-bar", action="store_true")
 
     imitate = commands.add_parser("imitate", help="record expert demonstrations, train HDC-IL and BC, score both")
     imitate.add_argument("env", help="a task with a scripted expert, e.g. LidarAvoid-v0")
-    imitate.add_argument("--episodes", type=int, default=20)
-    imitate.add_argument("--epochs", type=int, default=20)
-    imitate.add_argument("--stop-margin", type=float, default=0.0, help="HDC-IL's stop-when-unsure margin (0: argmax)")
-    imitate.add_argument("--test-episodes", type=int, default=5, help="expert episodes recorded for testing only")
-    imitate.add_argument("--eval-episodes", type=int, default=10, help="closed-loop episodes")
-    imitate.add_argument("--seed", type=int, default=0)
+    imitate.add_argument("--episodes", type=_positive_int, default=20, help="expert episodes recorded for training")
+    imitate.add_argument("--epochs", type=_positive_int, default=20, help="HDC-IL's retraining epochs")
+    imitate.add_argument(
+        "--stop-margin", type=_non_negative_float, default=0.0, help="HDC-IL's stop-when-unsure margin, >= 0 (0: argmax)"
+    )
+    imitate.add_argument("--test-episodes", type=_positive_int, default=5, help="expert episodes recorded for testing only")
+    imitate.add_argument("--eval-episodes", type=_positive_int, default=10, help="closed-loop episodes")
+    imitate.add_argument("--seed", type=_seed, default=0)
     imitate.add_argument("--out", default="runs/imitate")
 
     evaluate = commands.add_parser("evaluate", help="score a saved model; optionally record a GIF or video")
     evaluate.add_argument("model", help="a .zip saved by HDCQ, DQN or HDCImitation, or a BC policy file")
+    evaluate.add_argument("--trusted", action="store_true", help=TRUSTED_HELP)
     evaluate.add_argument("--env", default=None, help="env id (default: read from the file name, e.g. hdcq_LidarNav2-v0.zip)")
-    evaluate.add_argument("--episodes", type=int, default=5)
-    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--episodes", type=_positive_int, default=5)
+    evaluate.add_argument("--seed", type=_seed, default=0, help="episode i is played from seed SEED + i")
     evaluate.add_argument("--gif", default=None, help="write the first episode as a GIF (rgb_array frames)")
     evaluate.add_argument("--video", default=None, help="write the first episode as an mp4 (needs moviepy)")
 
     comp = commands.add_parser("compare", help="HDCQ and DQN on one env, seeds and budget: tensorboard, PNG, table")
     comp.add_argument("env", nargs="?", default="LidarEnv")
-    comp.add_argument("--timesteps", type=int, default=20_000)
+    comp.add_argument("--timesteps", type=_positive_int, default=20_000)
     comp.add_argument(
         "--seeds", type=_seeds, default=(100,), help="comma-separated, e.g. 100,101,102 (0 and 1 were tuning seeds)"
     )
     comp.add_argument("--variants", default="HDCQ,DQN", help="comma-separated, of sb3_hdc.configs.VARIANTS (HDCQ, DQN, ...)")
-    comp.add_argument("--eval-freq", type=int, default=4000)
-    comp.add_argument("--eval-episodes", type=int, default=10, help="deterministic episodes per evaluation")
+    comp.add_argument("--eval-freq", type=_positive_int, default=4000, help="steps between evaluations")
+    comp.add_argument("--eval-episodes", type=_positive_int, default=10, help="deterministic episodes per evaluation")
     comp.add_argument("--log-dir", default="runs/compare", help="tensorboard folder (runs go to LOG_DIR/ENV)")
     comp.add_argument("--out", default="runs/compare", help="where compare_ENV.png and .md go")
     comp.add_argument("--no-progress-bar", action="store_true")
@@ -316,6 +487,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp = commands.add_parser("export", help="write a trained HDCQ or HDCImitation as a controller file (numpy only)")
     exp.add_argument("model", help="a .zip saved by HDCQ or HDCImitation (circular encoder)")
     exp.add_argument("out", help="the controller file to write, e.g. policy.hdc")
+    exp.add_argument("--trusted", action="store_true", help=TRUSTED_HELP)
 
     drive = commands.add_parser("drive", help="run a controller file on a recorded scan log or a live RPLidar")
     drive.add_argument("controller", help="a file written by sb3-hdc export")
@@ -328,10 +500,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="MODULE:FUNCTION",
         help="your motor command, called as FUNCTION(action, name)",
     )
-    drive.add_argument("--yaw-offset", type=float, default=0.0, help="sensor's 0 degrees, counter-clockwise from forward")
+    drive.add_argument(
+        "--yaw-offset", type=_finite_float, default=0.0, help="sensor's 0 degrees, counter-clockwise from forward"
+    )
     drive.add_argument("--counter-clockwise", action="store_true", help="the sensor's angles grow counter-clockwise")
-    drive.add_argument("--min-quality", type=int, default=0, help="drop rplidar points of lower quality")
-    drive.add_argument("--max-scans", type=int, default=None, help="stop after this many scans")
+    drive.add_argument("--min-quality", type=_non_negative_int, default=0, help="drop rplidar points of lower quality")
+    drive.add_argument("--max-scans", type=_positive_int, default=None, help="stop after this many scans")
     drive.add_argument("--quiet", action="store_true", help="no line per scan and no summary")
 
     bench = commands.add_parser(
@@ -341,18 +515,63 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _user_error_types() -> tuple[type[Exception], ...]:
+    """
+    The exception types that may be user errors (see :func:`_is_user_error`); gymnasium's only where
+    the command imported gymnasium (``sb3-hdc drive`` runs with numpy alone).
+    """
+    types: tuple[type[Exception], ...] = (CommandLineError, ValueError, *FILE_ERRORS)
+    gym_error = sys.modules.get("gymnasium.error")
+    return types if gym_error is None else (*types, gym_error.Error)
+
+
+def _is_user_error(error: Exception) -> bool:
+    """
+    Whether an error is the user's, told in one line, rather than a bug, told with its traceback:
+    :class:`CommandLineError`; a missing or unreadable file; a ``ValueError`` of our own checks
+    (raised in ``sb3_hdc`` or ``envs``: a ``ValueError`` from inside numpy, torch or SB3 is a bug);
+    gymnasium's refusal of an env id (raised by its registry), a missing optional dependency or an
+    unsupported render mode.
+    """
+    if isinstance(error, (CommandLineError, *FILE_ERRORS)):
+        return True
+    if isinstance(error, ValueError):
+        return _raised_in(error, OUR_PACKAGES)
+    gym_error = sys.modules.get("gymnasium.error")
+    if gym_error is not None and isinstance(error, gym_error.Error):
+        if isinstance(error, (gym_error.DependencyNotInstalled, gym_error.UnsupportedMode)):
+            return True
+        return _raising_module(error) == "gymnasium.envs.registration"
+    return False
+
+
 def main(argv: list[str] | None = None) -> None:
+    """
+    Run the command line.
+
+    :param argv: the arguments (default: ``sys.argv[1:]``)
+    :raises UsageExit: (exit status 2) on a user error, after printing ``sb3-hdc COMMAND: what is wrong``
+        to stderr; argparse's own refusals exit 2 too. Other errors keep their traceback.
+    """
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
     args, rest = parser.parse_known_args(argv)
     if rest and args.command != "bench":
         parser.error(f"unrecognized arguments: {' '.join(rest)}")
-    if args.command == "bench":
-        _bench(args, rest)
-        return
     commands = {"train": _train, "imitate": _imitate, "evaluate": _evaluate, "compare": _compare}
     commands.update(export=_export, drive=_drive)
-    commands[args.command](args)
+    try:
+        if args.command == "bench":
+            _bench(args, rest)
+        else:
+            commands[args.command](args)
+    except _user_error_types() as error:  # evaluated only once something is raised: gymnasium is imported by then
+        if not _is_user_error(error):
+            raise
+        message = " ".join(str(error).split()) or type(error).__name__
+        line = f"{parser.prog} {args.command}: {message}"
+        print(line, file=sys.stderr)
+        raise UsageExit(line) from error
 
 
 if __name__ == "__main__":

@@ -123,7 +123,7 @@ def test_bad_input_is_refused_clearly(tmp_path):
         main(["compare", "CartPole-v1", "--seeds", "a,b"])
     with pytest.raises(FileNotFoundError, match="No model file"):
         load_model(str(tmp_path / "missing.zip"))
-    with pytest.raises(ValueError, match="Unknown variant"):
+    with pytest.raises(SystemExit, match="Unknown variant"):  # exit status 2, the message on stderr
         main(["compare", "CartPole-v1", "--variants", "PPO", "--timesteps", "10", "--out", str(tmp_path)])
     with pytest.raises(SystemExit, match="No benchmark"):
         main(["bench", "nonsense"])
