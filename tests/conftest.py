@@ -1,15 +1,23 @@
 import subprocess
+import tempfile
 from pathlib import Path
 
 import gymnasium as gym
 import pytest
+from hypothesis import settings as hypothesis_settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 import envs  # noqa: F401  (registers the robot world's env ids)
 from tests.lidar_stub import StubLidarEnv
 
+# hypothesis keeps no example database and its cache in a temporary folder, not .hypothesis/ in the checkout
+set_hypothesis_home_dir(tempfile.mkdtemp(prefix="hypothesis-"))
+hypothesis_settings.register_profile("sb3-hdc", database=None)
+hypothesis_settings.load_profile("sb3-hdc")
+
 CHECKOUT = Path(__file__).resolve().parent.parent
 # what a test run may leave in the checkout: caches and the editable install's metadata
-ALLOWED = ("__pycache__", ".pytest_cache", ".ruff_cache", ".egg-info", ".hypothesis")
+ALLOWED = ("__pycache__", ".pytest_cache", ".ruff_cache", ".egg-info")
 
 
 def _checkout_files() -> set[str] | None:
