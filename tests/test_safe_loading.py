@@ -276,3 +276,16 @@ def test_imitation_models_and_bc_policies_save_safely_and_refuse_crafted_files(t
     assert isinstance(load_model(str(tmp_path / "bc.zip")), BCPolicy)
     assert isinstance(load_model(str(tmp_path / "il.zip")), HDCImitation)
     assert not marker.exists()
+
+
+def test_sb3_hdc_evaluate_refuses_a_crafted_file_in_one_line(tmp_path, capsys):
+    from sb3_hdc.cli import main
+
+    model = small_hdcq()
+    model.save(tmp_path / "hdcq_x.zip")
+    marker = tmp_path / "marker"
+    crafted = with_data_entry(tmp_path / "hdcq_x.zip", tmp_path / "hdcq_LidarAvoid-v0.zip", "evil", hostile_entry(marker))
+    with pytest.raises(SystemExit) as exit_info:
+        main(["evaluate", str(crafted), "--episodes", "1"])
+    assert exit_info.value.code == 2 and "pickled objects (evil)" in capsys.readouterr().err
+    assert not marker.exists()
