@@ -6,7 +6,9 @@ from a random start to a random goal (always reachable).
 
 Observation: ``Box(float32, (7,))``: four obstacle flags (1 if the cell up, right, down, left is an
 obstacle or off the grid), the goal direction ``dx / 9`` and ``dy / 9`` in ``[-1, 1]``, and the last
-action (0-3, or 4 before the first move).
+action (0-3, or 4 before the first move). With ``observation="multidiscrete"`` the same features are
+categories, ``MultiDiscrete([2, 2, 2, 2, 19, 19, 5])``: the flags, the goal offset ``dx + 9`` and
+``dy + 9`` in cells, and the last action.
 
 Actions: ``Discrete(4)``: 0 up (+y), 1 right (+x), 2 down, 3 left.
 
@@ -33,7 +35,7 @@ stepping on after ``truncated=True`` goes on (gymnasium leaves it undefined: do 
 Version history: v0: initial version; later within v0: arguments, reset options and actions are
 validated, ``step`` before reset or after termination raises ``RuntimeError``, and a ``robot_pose``
 on an obstacle or on the goal is kept (the obstacle or goal moves) instead of refused; trajectories
-of valid inputs are unchanged.
+of valid inputs are unchanged; ``observation="multidiscrete"`` gives the features as categories.
 """
 
 from collections import deque
@@ -49,6 +51,7 @@ from envs.checks import NO_EPISODE, TERMINATED, InvalidTypeError, check_action, 
 
 MOVES = np.array([(0, 1), (1, 0), (0, -1), (-1, 0)])
 NO_ACTION = 4
+OBSERVATIONS = ("box", "multidiscrete")  # the observation kwarg
 
 
 class GridNavEnv(gym.Env):
@@ -56,11 +59,15 @@ class GridNavEnv(gym.Env):
     :param size: grid side (cells, an integer >= 2)
     :param n_obstacles: obstacles per episode (an integer from 0 to ``size * size - 2``: room for a start and a goal)
     :param render_mode: ``"rgb_array"`` or None
+    :param observation: ``"box"`` (default: the flags, the goal direction scaled to ``[-1, 1]`` and the
+        last action as floats) or ``"multidiscrete"`` (the same seven features as categories)
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "score": "return", "stop_action": None}  # 4 moves, no stop
 
-    def __init__(self, size: int = 10, n_obstacles: int = 15, render_mode: str | None = None) -> None:
+    def __init__(
+        self, size: int = 10, n_obstacles: int = 15, render_mode: str | None = None, observation: str = "box"
+    ) -> None:
         size = check_int("size", size, minimum=2)
         n_obstacles = check_int("n_obstacles", n_obstacles, minimum=0)
         if n_obstacles > size * size - 2:
@@ -70,9 +77,13 @@ class GridNavEnv(gym.Env):
             )
         self.render_mode = check_choice("render_mode", render_mode, (*self.metadata["render_modes"], None))
         self.size, self.n_obstacles = size, n_obstacles
-        low = np.array([0, 0, 0, 0, -1, -1, 0], dtype=np.float32)
-        high = np.array([1, 1, 1, 1, 1, 1, NO_ACTION], dtype=np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation = check_choice("observation", observation, OBSERVATIONS)
+        if self.observation == "box":
+            low = np.array([0, 0, 0, 0, -1, -1, 0], dtype=np.float32)
+            high = np.array([1, 1, 1, 1, 1, 1, NO_ACTION], dtype=np.float32)
+            self.observation_space: spaces.Space = spaces.Box(low, high, dtype=np.float32)
+        else:  # the goal offset dx, dy in cells, shifted to 0..2 (size - 1)
+            self.observation_space = spaces.MultiDiscrete([2, 2, 2, 2, 2 * size - 1, 2 * size - 1, NO_ACTION + 1])
         self.action_space = spaces.Discrete(4)
         self.obstacles: np.ndarray | None = None
         self._step_refusal: str | None = NO_EPISODE  # why step() must not run now; None while an episode runs
@@ -102,7 +113,10 @@ class GridNavEnv(gym.Env):
         return None
 
     def _observation(self) -> np.ndarray:
-        flags = [float(self.blocked(self.position + move)) for move in MOVES]
+        flags = [int(self.blocked(self.position + move)) for move in MOVES]
+        if self.observation == "multidiscrete":
+            dx, dy = self.goal - self.position + (self.size - 1)
+            return np.array([*flags, dx, dy, self.last_action], dtype=np.int64)
         dx, dy = (self.goal - self.position) / (self.size - 1)
         return np.array([*flags, dx, dy, self.last_action], dtype=np.float32)
 

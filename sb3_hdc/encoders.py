@@ -704,6 +704,77 @@ class DiscreteEncoder(HDEncoder):
         return self.codebook[index]
 
 
+class MultiDiscreteEncoder(HDEncoder):
+    """
+    ``MultiDiscrete(nvec, start)`` observations, categorical features (the "discrete" sensor
+    encoding of the older HDC robot work): feature ``i`` with value ``v`` is the binding
+    ``V_(v - start_i) * P_i`` of a value hypervector from a codebook shared by all features and a
+    position hypervector of the feature, and the observation bundles them over the features,
+    ``H = sign(sum_i V_(x_i - start_i) * P_i)`` (ties to +1). Equal observations give equal
+    hypervectors; observations that differ in a few features stay similar (the fewer, the more),
+    and unrelated ones are nearly orthogonal.
+
+    Each value must be an integer in its feature's ``start_i..start_i + nvec_i - 1``; anything else
+    (2.7, NaN, out of range) is refused with a ``ValueError`` naming the feature.
+
+    :param nvec: number of values of each feature (integers >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param start: lowest value of each feature (default 0)
+    """
+
+    def __init__(self, nvec: Any, dim: int = 10_000, start: Any = None) -> None:
+        nvec_arr = np.asarray(nvec)
+        if nvec_arr.ndim != 1 or nvec_arr.size == 0 or not np.issubdtype(nvec_arr.dtype, np.integer) or (nvec_arr < 1).any():
+            raise ValueError(f"nvec must be a non-empty 1-D sequence of integers >= 1, got {nvec!r}")
+        start_arr = np.zeros_like(nvec_arr) if start is None else np.asarray(start)
+        if start_arr.shape != nvec_arr.shape or not np.issubdtype(start_arr.dtype, np.integer):
+            raise ValueError(f"start must be {len(nvec_arr)} integers, one per feature, got {start!r}")
+        super().__init__(dim, 1, (len(nvec_arr),))
+        self.register_buffer("nvec", th.as_tensor(nvec_arr, dtype=th.long))
+        self.register_buffer("start", th.as_tensor(start_arr, dtype=th.long))
+        self.register_buffer("values", random_bipolar(int(nvec_arr.max()), dim))  # V: one per value, shared
+        self.register_buffer("positions", random_bipolar(len(nvec_arr), dim))  # P: one per feature
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "MultiDiscreteEncoder":
+        """A 1-D ``MultiDiscrete`` space: its ``nvec`` and ``start``."""
+        cls._unused(kappa=kappa, history=history)
+        if not isinstance(observation_space, spaces.MultiDiscrete) or observation_space.nvec.ndim != 1:
+            raise ValueError(f"{cls.__name__} needs a 1-D MultiDiscrete observation space, got {observation_space}")
+        return cls(observation_space.nvec, dim=dim, start=observation_space.start, **kwargs)
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        values = frames.reshape(-1, len(self.nvec))
+        if values.is_floating_point():
+            whole = th.isfinite(values) & (values == values.round())
+            if not bool(whole.all()):
+                feature = int(th.nonzero(~whole)[0, 1])
+                raise ValueError(
+                    f"MultiDiscrete observation: feature {feature} is {values[~whole][0].item():g}, not an integer"
+                )
+        index = values.long() - self.start
+        outside = (index < 0) | (index >= self.nvec)
+        if bool(outside.any()):
+            feature = int(th.nonzero(outside)[0, 1])
+            low, high = int(self.start[feature]), int(self.start[feature] + self.nvec[feature] - 1)
+            raise ValueError(
+                f"MultiDiscrete observation: feature {feature} is {int(index[outside][0] + self.start[feature])}, "
+                f"outside its values {low}..{high}"
+            )
+        bound = self.values[index] * self.positions  # (N, n, D): V_(x_i) * P_i
+        return bipolarize(bound.sum(dim=1))
+
+    def extra_repr(self) -> str:
+        return f"{super().extra_repr()}, nvec={self.nvec.tolist()}"
+
+
 class LevelEncoder(HDEncoder):
     """
     The baseline encoding of the older HDC robot work (paper IV-A, [13]):
@@ -859,6 +930,7 @@ ENCODERS: dict[str, type[HDEncoder]] = {
     "rff": RFFEncoder,
     "discrete": DiscreteEncoder,
     "level": LevelEncoder,
+    "multidiscrete": MultiDiscreteEncoder,
 }
 
 
@@ -884,10 +956,14 @@ def check_observation_space(space: spaces.Space) -> None:
         )
     if isinstance(space, spaces.Discrete) or (isinstance(space, spaces.Box) and len(space.shape) in (1, 2)):
         return
+    if isinstance(space, spaces.MultiDiscrete) and space.nvec.ndim == 1:
+        return
+    shown = " ".join(str(space).split())  # one line, for a multi-dimensional space too
     raise ValueError(
-        f"Unsupported observation space {space}. HDC encoders accept: Box of shape (F,) (random Fourier "
-        "features) or (L, F) (LiDAR scan history, circular encoding), and Discrete. Dict, Tuple, "
-        "MultiDiscrete, MultiBinary and image spaces are not supported; flatten them with a wrapper."
+        f"Unsupported observation space {shown}. HDC encoders accept: Box of shape (F,) (random Fourier "
+        "features) or (L, F) (LiDAR scan history, circular encoding), Discrete, and 1-D MultiDiscrete (categorical "
+        "features). Dict, Tuple, MultiBinary, multi-dimensional MultiDiscrete and image spaces are not supported; "
+        "flatten them with a wrapper."
     )
 
 
@@ -903,7 +979,8 @@ def make_encoder(
     Build the encoder for an observation space: the class's :meth:`HDEncoder.from_space`.
 
     ``"auto"`` picks :class:`CircularEncoder` for a 2-D ``Box`` ``(L, F)`` (a stack of LiDAR scans,
-    newest first), :class:`RFFEncoder` for a 1-D ``Box`` and :class:`DiscreteEncoder` for ``Discrete``.
+    newest first), :class:`RFFEncoder` for a 1-D ``Box``, :class:`DiscreteEncoder` for ``Discrete`` and
+    :class:`MultiDiscreteEncoder` for a 1-D ``MultiDiscrete`` (categorical features).
 
     :param observation_space: the environment's observation space
     :param encoder: ``"auto"``, a name from :data:`ENCODERS` or an :class:`HDEncoder` subclass (a user's
@@ -916,7 +993,12 @@ def make_encoder(
     """
     check_observation_space(observation_space)
     if encoder == "auto":
-        encoder = "discrete" if isinstance(observation_space, spaces.Discrete) else AUTO_BY_RANK[len(observation_space.shape)]
+        if isinstance(observation_space, spaces.Discrete):
+            encoder = "discrete"
+        elif isinstance(observation_space, spaces.MultiDiscrete):
+            encoder = "multidiscrete"
+        else:
+            encoder = AUTO_BY_RANK[len(observation_space.shape)]
     encoder_class = ENCODERS.get(encoder) if isinstance(encoder, str) else encoder
     if not (isinstance(encoder_class, type) and issubclass(encoder_class, HDEncoder)):
         raise ValueError(

@@ -9,7 +9,7 @@ that still holds a pickled entry (one saved by plain SB3, or by a model with a c
 callable) is refused unless the caller passes ``trusted=True``. The zip layout stays SB3's.
 
 The tagged forms (``{"__ndarray__": ...}``, ``{"__space__": ...}``, ...) rebuild only numpy arrays,
-gymnasium ``Box``/``Discrete`` spaces, SB3's schedules and ``TrainFreq``, deques, tuples, and classes
+gymnasium ``Box``/``Discrete``/``MultiDiscrete`` spaces, SB3's schedules and ``TrainFreq``, deques, tuples, and classes
 from :data:`SAFE_CLASSES` by name. Nothing else is ever imported or called while loading.
 
 Writes are atomic: a temporary file beside the target, then a rename, so a crash during a save
@@ -124,6 +124,9 @@ def encode(value: Any) -> Any:
         return {"__space__": "Box", "low": encode(value.low), "high": encode(value.high), "dtype": np.dtype(value.dtype).str}
     if isinstance(value, spaces.Discrete):
         return {"__space__": "Discrete", "n": int(value.n), "start": int(value.start)}
+    if isinstance(value, spaces.MultiDiscrete):
+        nvec, start = encode(value.nvec), encode(value.start)
+        return {"__space__": "MultiDiscrete", "nvec": nvec, "start": start, "dtype": value.dtype.str}
     if isinstance(value, TrainFreq):
         return {"__train_freq__": [int(value.frequency), value.unit.value]}
     if isinstance(value, FloatSchedule):
@@ -169,6 +172,8 @@ def decode(value: Any, where: str = "") -> Any:
             return spaces.Box(decode(value["low"]), decode(value["high"]), dtype=np.dtype(value["dtype"]))
         if value["__space__"] == "Discrete":
             return spaces.Discrete(int(value["n"]), start=int(value["start"]))
+        if value["__space__"] == "MultiDiscrete":
+            return spaces.MultiDiscrete(decode(value["nvec"]), dtype=np.dtype(value["dtype"]), start=decode(value["start"]))
         raise ValueError(f"{where}: unknown space {value['__space__']!r}")
     if "__train_freq__" in value:
         frequency, unit = value["__train_freq__"]

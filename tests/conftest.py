@@ -10,9 +10,10 @@ from hypothesis.configuration import set_hypothesis_home_dir
 import envs  # noqa: F401  (registers the robot world's env ids)
 from tests.lidar_stub import StubLidarEnv
 
-# hypothesis keeps no example database and its cache in a temporary folder, not .hypothesis/ in the checkout
+# hypothesis keeps no example database and its cache in a temporary folder, not .hypothesis/ in the checkout,
+# and draws the same examples every run, so that CI is reproducible
 set_hypothesis_home_dir(tempfile.mkdtemp(prefix="hypothesis-"))
-hypothesis_settings.register_profile("sb3-hdc", database=None)
+hypothesis_settings.register_profile("sb3-hdc", database=None, derandomize=True)
 hypothesis_settings.load_profile("sb3-hdc")
 
 CHECKOUT = Path(__file__).resolve().parent.parent

@@ -114,7 +114,7 @@ def test_make_encoder_picks_by_space():
     "space",
     [
         spaces.Dict({"a": spaces.Discrete(2)}),
-        spaces.MultiDiscrete([2, 3]),
+        spaces.MultiDiscrete([[2, 3], [4, 5]]),  # 1-D MultiDiscrete is supported (categorical features)
         spaces.MultiBinary(4),
         spaces.Box(0, 255, (3, 8, 8), np.uint8),
     ],

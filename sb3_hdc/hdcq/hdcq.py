@@ -320,9 +320,10 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             per_action[actions, th.arange(len(step), device=step.device)] = step
             if self.average_per_action:
                 per_action /= th.bincount(actions, minlength=per_action.shape[0]).clamp_(min=1)[:, None]
-            action_hypervectors.addmm_(
-                per_action, encodings, alpha=learning_rate if self.average_per_action else learning_rate / len(step)
-            )
+            alpha = learning_rate if self.average_per_action else learning_rate / len(step)
+            if not abs(alpha) <= th.finfo(action_hypervectors.dtype).max:
+                raise RuntimeError(f"HDCQ diverged: the step {alpha:g} overflows float32; lower the learning rate")
+            action_hypervectors.addmm_(per_action, encodings, alpha=alpha)
             if not th.isfinite(action_hypervectors).all():  # stop here: later steps and priorities would spread it
                 raise RuntimeError(
                     f"HDCQ diverged at update {self._n_updates + len(losses) + 1}: the action hypervectors overflowed "

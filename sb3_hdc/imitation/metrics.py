@@ -51,6 +51,7 @@ def scores_on_test_episodes(
     negative: int | None = 0,
     closed_loop_episodes: int = 10,
     closed_loop_seed: int = 10_000,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, float]:
     """
     What the imitation comparisons report for a trained learner, on data that chose nothing: the
@@ -63,12 +64,13 @@ def scores_on_test_episodes(
     :param env_id: the env for the closed-loop episodes
     :param negative: the 'stop' action for the negative-aware accuracy (None: plain accuracy)
     :param closed_loop_episodes: closed-loop episodes (seeds ``closed_loop_seed``, ``closed_loop_seed + 1``, ...)
+    :param env_kwargs: keyword arguments of the closed-loop env (e.g. ``observation="multidiscrete"`` on GridNav)
     """
     from sb3_hdc.imitation.data import as_demonstrations
 
     data = as_demonstrations(test_demonstrations, model.observation_space, model.action_space)
     predicted = np.asarray(model.predict(data.observations)[0]).reshape(-1)
-    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=closed_loop_seed)
+    closed = closed_loop_score(model, env_id, n_episodes=closed_loop_episodes, seed=closed_loop_seed, env_kwargs=env_kwargs)
     return {
         "negative_aware_accuracy": negative_aware_accuracy(data.actions, predicted, negative),
         "accuracy": accuracy(data.actions, predicted),

@@ -1,0 +1,70 @@
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from envs import demonstrations
+from sb3_hdc import HDCQ, HDCImitation, MultiDiscreteEncoder, make_encoder
+
+SPACE = spaces.MultiDiscrete([2, 2, 2, 2, 19, 19, 5])
+
+
+def test_auto_picks_the_categorical_encoding_and_it_keeps_similarity_by_shared_features():
+    th.manual_seed(0)
+    encoder = make_encoder(SPACE, dim=4096)
+    assert isinstance(encoder, MultiDiscreteEncoder) and encoder.frame_shape == (7,)
+    base = th.tensor([[0, 1, 0, 1, 9, 9, 4]])
+    one_off = th.tensor([[0, 1, 0, 1, 9, 10, 4]])
+    unrelated = th.tensor([[1, 0, 1, 0, 0, 18, 0]])
+    hvs = encoder.encode_frames(th.cat([base, base, one_off, unrelated]))
+    assert set(hvs.unique().tolist()) == {-1.0, 1.0}
+    similarity = (hvs @ hvs.T / 4096).numpy()
+    assert similarity[0, 1] == 1.0 and similarity[0, 2] > 0.4 and abs(similarity[0, 3]) < 0.1
+    # binding value to position: the same values in other features give another hypervector
+    swapped = encoder.encode_frames(th.tensor([[1, 0, 0, 1, 9, 9, 4]]))
+    assert (swapped @ hvs[0]).item() / 4096 < 0.9
+
+
+def test_starts_and_bad_values_are_handled_by_feature():
+    encoder = MultiDiscreteEncoder([3, 4], dim=64, start=[1, -2])
+    assert encoder.encode_frames(th.tensor([[1, -2], [3, 1]])).shape == (2, 64)
+    with pytest.raises(ValueError, match="feature 1 is 2, outside its values -2..1"):
+        encoder.encode_frames(th.tensor([[1, 2]]))
+    with pytest.raises(ValueError, match="feature 0 is 2.7, not an integer"):
+        encoder.encode_frames(th.tensor([[2.7, 0.0]]))
+    with pytest.raises(ValueError, match="nvec must be"):
+        MultiDiscreteEncoder([], dim=64)
+    with pytest.raises(ValueError, match="MultiDiscrete"):
+        make_encoder(spaces.MultiDiscrete([[2, 3], [4, 5]]), dim=64)
+    with pytest.raises(ValueError, match="kappa=3 is not used"):
+        make_encoder(SPACE, dim=64, kappa=3)
+
+
+def test_hdcq_learns_on_the_multidiscrete_gridnav_and_saves_safely(tmp_path):
+    env = gym.make("GridNav-v0", observation="multidiscrete")
+    assert env.observation_space == SPACE
+    model = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=512), learning_starts=50, seed=0)
+    model.learn(300)
+    assert isinstance(model.policy.encoder, MultiDiscreteEncoder) and model._n_updates > 0
+    obs = np.stack([gym.make("GridNav-v0", observation="multidiscrete").reset(seed=s)[0] for s in range(4)])
+    actions = model.predict(obs, deterministic=True)[0]
+    assert all(model.action_space.contains(int(a)) for a in actions)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # nothing pickled: it loads without trusted
+        model.save(tmp_path / "md.zip")
+    loaded = HDCQ.load(tmp_path / "md.zip")
+    assert loaded.observation_space == SPACE and np.array_equal(loaded.predict(obs, deterministic=True)[0], actions)
+
+
+def test_imitation_on_categorical_features_beats_the_majority_class():
+    kwargs = dict(observation="multidiscrete")
+    data = demonstrations.record("GridNav-v0", 20, seed=0, env_kwargs=kwargs)
+    test = demonstrations.record("GridNav-v0", 10, seed=500, env_kwargs=kwargs)
+    model = HDCImitation(gym.make("GridNav-v0", **kwargs), seed=0, negative_action=None, policy_kwargs=dict(dim=2048))
+    model.learn(data, epochs=10)
+    accuracy = float(np.mean(model.predict(test["observations"], deterministic=True)[0] == test["actions"]))
+    majority = float(np.mean(test["actions"] == np.bincount(data["actions"]).argmax()))
+    assert accuracy > majority + 0.1
