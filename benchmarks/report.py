@@ -10,7 +10,8 @@ Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ and DQN w
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
 replay and NAV2 on a new map each episode), ``efficiency`` (Fig. 5c: IL training time, RL
 minibatch update time, decision latency), ``robot`` (the exported controller file: decision time,
-size, load time, memory), ``per`` (Fig. 6: prioritized against uniform replay on
+size, load time, memory), ``categorical`` (GridNav-v0 as MultiDiscrete: HDC-IL with both encodings
+against BC), ``per`` (Fig. 6: prioritized against uniform replay on
 the fixed-map NAV2 at a longer budget), ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
 with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
 MountainCar-v0 at rl-zoo's step budgets; not in the short budget). Every part follows the
@@ -42,6 +43,7 @@ import torch as th
 from tqdm import tqdm
 
 from benchmarks import busy_machine as busy_bench
+from benchmarks import categorical as categorical_bench
 from benchmarks import controller as controller_bench
 from benchmarks import env_speed as env_speed_bench
 from benchmarks import imitation_quality as il_bench
@@ -78,7 +80,7 @@ THRESHOLDS = {
 BUDGETS = {
     "tiny": dict(
         seeds=1,
-        parts=["il", "rl", "efficiency", "robot", "per", "maps", "classic"],
+        parts=["il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
         il_tasks=["GridNav-v0"],
         il_episodes={"GridNav-v0": 6},
         il_test_episodes={"GridNav-v0": 4},
@@ -100,11 +102,12 @@ BUDGETS = {
         il_speed_tasks=["LidarNav2-v0"],
         il_speed_episodes={"LidarNav2-v0": 1},
         il_speed_rounds=1,
+        categorical=dict(seeds=1, episodes=6, test_episodes=4, epochs=2, closed_loop=1),
     ),
     "short": dict(
         seeds=5,
         # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
-        parts=["il", "rl", "efficiency", "robot", "per", "maps"],
+        parts=["il", "rl", "efficiency", "robot", "categorical", "per", "maps"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -137,18 +140,19 @@ BUDGETS = {
         il_speed_tasks=None,
         il_speed_episodes=None,
         il_speed_rounds=2,
+        categorical=dict(seeds=5, episodes=60, test_episodes=40, epochs=20, closed_loop=10),
     ),
 }
 BUDGETS["full"] = {
     **BUDGETS["short"],
-    "parts": ["il", "rl", "efficiency", "robot", "per", "maps", "classic"],
+    "parts": ["il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
     "rl_variants": RL_VARIANTS,
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
     "map_budgets": [25_000, 50_000, 100_000],
 }
-PARTS = ("il", "rl", "efficiency", "robot", "per", "maps", "classic")
+PARTS = ("il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic")
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
 DEFAULT_EVALUATIONS = 10  # points per learning curve where a budget does not say
@@ -298,6 +302,15 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
 
 def part_robot(budget: dict) -> dict:
     return controller_bench.measure(budget["latency_repeats"])
+
+
+def part_categorical(budget: dict) -> dict:
+    b = budget["categorical"]
+    runs = [
+        categorical_bench.run_seed(i, b["episodes"], b["test_episodes"], b["epochs"], b["closed_loop"])
+        for i in range(b["seeds"])
+    ]
+    return {"runs": runs, **b}
 
 
 def part_maps(budget: dict, out: Path, per: dict) -> dict:
@@ -761,6 +774,36 @@ def write_report(parts: dict, out: Path) -> Path:
             f"{max(us['controller_dense'], us['controller_permuted']) / 118e3:.2%} of that period on this machine.",
             "",
         ]
+    if "categorical" in parts:
+        cat = parts["categorical"]
+        runs = cat["runs"]
+        md, rff, bc = "HDC-IL, MultiDiscrete encoding", "HDC-IL, RFF on the Box form", "BC (3x512), Box form"
+        text += [
+            "## Categorical features: GridNav-v0 as MultiDiscrete",
+            "",
+            provenance(cat),
+            "",
+            "`benchmarks/categorical.py`: HDC-IL with the `MultiDiscreteEncoder` on "
+            '`GridNav-v0(observation="multidiscrete")` '
+            "(the seven features as categories) against HDC-IL with random Fourier features and BC (3x512) on the Box form "
+            f"of the same episodes; {len(runs)} seeds, {cat['episodes']} training and {cat['test_episodes']} test episodes, "
+            f"{cat['closed_loop']} closed-loop episodes per seed; mean [95% CI] over seeds.",
+            "",
+            "| | test accuracy % | closed-loop return |",
+            "|---|---|---|",
+        ]
+        for name in runs[0]:
+            accuracy = [100 * run[name]["accuracy"] for run in runs]
+            closed = [run[name]["closed_loop"] for run in runs]
+            text.append(f"| {name} | {evaluation.format_interval(accuracy)} | {evaluation.format_interval(closed, 2)} |")
+        text.append("")
+        for other in (rff, bc):
+            verdicts = [
+                evaluation.verdict([r[md][key] for r in runs], [r[other][key] for r in runs])
+                for key in ("accuracy", "closed_loop")
+            ]
+            text.append(f"- MultiDiscrete HDC-IL against {other}: accuracy {verdicts[0]}, closed-loop return {verdicts[1]}.")
+        text.append("")
     if "per" in parts:
         budget = budget_of(parts["per"])
         text += curves_section(
@@ -855,6 +898,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_efficiency(budget, out, parts.get("il"))
         elif name == "robot":
             parts[name] = part_robot(budget)
+        elif name == "categorical":
+            parts[name] = part_categorical(budget)
         elif name == "maps":
             if "per" not in parts:
                 raise SystemExit("The maps part needs the per part's checkpoints: add per to --parts, or --resume")

@@ -24,7 +24,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--workers", "1"])
     text = (tmp_path / "RESULTS.md").read_text()
     headings = ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "uniform replay on NAV2", "Classic control")
-    for heading in (*headings, "the exported controller file"):
+    for heading in (*headings, "the exported controller file", "Categorical features"):
         assert heading in text
     assert "torch 2.13" in text and "seeds [100]" in text and "budget `tiny`" in text and "--budget tiny" in text
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
