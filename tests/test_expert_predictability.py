@@ -1,0 +1,58 @@
+"""A smoke run of benchmarks/expert_predictability.py: tiny budget, output only under tmp_path."""
+
+import json
+
+import numpy as np
+
+from benchmarks import expert_predictability as bench
+from envs import demonstrations
+
+
+def test_recording_matches_the_demonstrations_and_reads_the_noise_free_decisions():
+    data = bench.record_with_state("LidarTrack-v0", 1, seed=3)
+    reference = demonstrations.record("LidarTrack-v0", 1, seed=3)
+    for key in ("observations", "actions", "episode_starts"):
+        assert np.array_equal(data[key], reference[key]), key
+    assert len(data["states"]) == len(data["snapshots"]) == len(data["actions"]) == data["lengths"].sum()
+    stats = bench.label_statistics(data, {})
+    assert 0 < stats["label_noise"] < 0.1 and 0 < stats["stop_share"] < 1
+    # without delay, hesitation or noise the label is the decision on the current state
+    clean = bench.record_with_state("LidarTrack-v0", 1, seed=3, expert_kwargs=bench.NOISE_FREE)
+    assert np.array_equal(clean["actions"], clean["clean_now"]) and np.array_equal(clean["actions"], clean["clean_delayed"])
+    assert bench.label_statistics(clean, bench.NOISE_FREE)["label_noise"] == 0.0
+
+
+def test_reactive_experts_stop_only_where_the_task_allows():
+    data = bench.record_with_state("LidarAvoid-v0", 1, seed=0, expert_kwargs={"reactive": True} | bench.NOISE_FREE)
+    distance = data["snapshots"][:, -1] - 0.25  # centre distance of the one obstacle, less its radius
+    moves = data["actions"] != 0
+    assert moves.any() and np.all(moves == (distance <= bench.ReactiveAvoidExpert.trigger))
+
+
+def test_smoke_run_writes_tables_and_json(tmp_path, capsys):
+    out = tmp_path / "expert_predictability.json"
+    bench.main(
+        [
+            "--seeds",
+            "1",
+            "--tasks",
+            "LidarAvoid-v0",
+            "--episodes",
+            "2",
+            "--test-episodes",
+            "1",
+            "--closed-loop",
+            "1",
+            "--epochs",
+            "1",
+            "--out",
+            str(out),
+        ]
+    )
+    printed = capsys.readouterr().out
+    assert "Label predictors on the test episodes" in printed and "Closed loop" in printed
+    result = json.loads(out.read_text())
+    rows = result["runs"]["as demonstrated"]["LidarAvoid-v0"][0]["rows"]
+    assert set(bench.LABEL_PREDICTORS) | set(bench.CLOSED_LOOP) <= set(rows)
+    assert rows["noise-free expert, delayed (ceiling)"]["accuracy"] > rows["majority class"]["accuracy"]
+    assert result["protocol"]["seeds"] == [100]
