@@ -16,7 +16,7 @@ import torch as th
 from stable_baselines3 import DQN
 
 from sb3_hdc import HDCQ, HDCImitation, HDCReplayBuffer
-from sb3_hdc.serialization import UnsafeFileError, load_algorithm, save_algorithm
+from sb3_hdc.serialization import UnsafeFileError, load_algorithm, load_buffer, save_algorithm
 from tests.lidar_stub import StubLidarEnv
 
 SMALL = dict(dim=256)
@@ -233,7 +233,12 @@ def test_training_killed_and_resumed_from_checkpoints_keeps_its_transitions(tmp_
             process.kill()
     assert process.returncode == -signal.SIGKILL
     steps = sorted(int(p.name.split("_")[-2]) for p in tmp_path.glob("rl_model_replay_buffer_*_steps.pkl"))
-    assert len(steps) >= 3 and not list(tmp_path.glob("*.tmp"))  # atomic writes: no half-written file
+    assert len(steps) >= 3
+    # atomic writes: a save the kill interrupted leaves at most its hidden temporary file, never a half-written
+    # checkpoint under its real name
+    assert all(p.name.startswith(".") for p in tmp_path.glob("*.tmp"))
+    for buffer_file in tmp_path.glob("rl_model_replay_buffer_*_steps.pkl"):
+        load_buffer(buffer_file)
     step = max(s for s in steps if (tmp_path / f"rl_model_{s}_steps.zip").exists())
     model = HDCQ.load(tmp_path / f"rl_model_{step}_steps.zip", env=StubLidarEnv())
     model.load_replay_buffer(tmp_path / f"rl_model_replay_buffer_{step}_steps.pkl")
