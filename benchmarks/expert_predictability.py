@@ -55,8 +55,8 @@ from gymnasium import spaces
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
-from envs.avoid import OBSTACLE_RADIUS, LidarAvoidEnv
-from envs.experts import AvoidExpert, Expert, TrackExpert, _closest_approach, make_expert
+from envs.avoid import LidarAvoidEnv
+from envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
 from envs.robot import N_ACTIONS, STOP
 from envs.track import LidarTrackEnv
 from sb3_hdc import BehaviorCloning, HDCImitation
@@ -217,19 +217,7 @@ class ReactiveAvoidExpert(AvoidExpert):
     tie: it stops whenever the obstacle's predicted course passes by, which only its velocity tells.)
     """
 
-    def decide(self) -> int:
-        env = self.env
-        if env.obstacle_distance() > self.trigger:
-            return STOP
-        position, speed = env.robot.position, env.robot.speed
-        obstacles = [(np.array(b.position), np.array(b.velocity)) for b in env.obstacles]
-        scores = []
-        for action in range(1, N_ACTIONS):
-            velocity = speed * self._world_direction(action)
-            closest = min(_closest_approach(position - o, velocity - v, self.horizon) for o, v in obstacles) - OBSTACLE_RADIUS
-            room = self._wall_margin(position + velocity * self.horizon)
-            scores.append(min(closest, 1.2) + self.room_weight * min(room, 1.2) + 4 * min(room - 0.45, 0.0))
-        return 1 + int(np.argmax(scores))
+    first_scored = 1  # score the 8 moves only: within the trigger the driver always moves
 
 
 class ReactiveTrackExpert(TrackExpert):

@@ -105,6 +105,7 @@ class AvoidExpert(_LidarExpert):
     env: LidarAvoidEnv
     trigger = 1.5  # m: obstacle distance that makes the driver move
     horizon = 1.5
+    first_scored = STOP  # the lowest action scored within the trigger (STOP: 'stop' too; 1: the moves only)
 
     def decide(self) -> int:
         env = self.env
@@ -113,12 +114,12 @@ class AvoidExpert(_LidarExpert):
         position, speed = env.robot.position, env.robot.speed
         obstacles = [(np.array(b.position), np.array(b.velocity)) for b in env.obstacles]
         scores = []
-        for action in range(N_ACTIONS):
+        for action in range(self.first_scored, N_ACTIONS):
             velocity = speed * self._world_direction(action)
             closest = min(_closest_approach(position - o, velocity - v, self.horizon) for o, v in obstacles) - OBSTACLE_RADIUS
             room = self._wall_margin(position + velocity * self.horizon)
             scores.append(min(closest, 1.2) + self.room_weight * min(room, 1.2) + 4 * min(room - 0.45, 0.0))
-        return int(np.argmax(scores))
+        return self.first_scored + int(np.argmax(scores))
 
     room_weight = 0.6
 
