@@ -62,7 +62,7 @@ from benchmarks.common import RESULTS, ROOT, save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
 from envs import demonstrations
 from envs.avoid import OBSTACLE_RADIUS
-from envs.experts import AvoidExpert, make_expert
+from envs.experts import AvoidExpert
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.encoders import CircularEncoder
@@ -191,31 +191,17 @@ def record_annotated(n_episodes: int, seed: int) -> dict[str, Any]:
     the ``bearing`` (degrees in ``[0, 360)``, robot frame, counter-clockwise from ahead) and ``distance`` (m, robot
     centre to surface) of the nearest obstacle when the robot saw the observation.
     """
-    env = gym.make(AVO)
-    observations, actions, starts, bearings, distances = [], [], [], [], []
-    for episode in range(n_episodes):
-        obs, _ = env.reset(seed=seed + episode)
-        expert = make_expert(env, seed=seed + episode)
-        first = True
-        while True:
-            bearing, distance = nearest_obstacle(env.unwrapped)
-            action = expert.act()
-            observations.append(obs)
-            actions.append(action)
-            starts.append(first)
-            bearings.append(bearing)
-            distances.append(distance)
-            obs, _, terminated, truncated, _ = env.step(action)
-            first = False
-            if terminated or truncated:
-                break
-    env.close()
+
+    def nearest(env: Any) -> dict[str, float]:
+        bearing, distance = nearest_obstacle(env.unwrapped)
+        return {"bearing": bearing, "distance": distance}
+
+    data = demonstrations.record(AVO, n_episodes, seed=seed, annotate=nearest)
     return {
-        "observations": np.asarray(observations, dtype=np.float32),
-        "actions": np.asarray(actions, dtype=np.int64),
-        "episode_starts": np.asarray(starts, dtype=bool),
-        "bearing": np.asarray(bearings),
-        "distance": np.asarray(distances),
+        "observations": data["observations"],
+        "actions": data["actions"],
+        "episode_starts": data["episode_starts"],
+        **data["annotations"],
     }
 
 

@@ -18,6 +18,7 @@ import argparse
 import json
 import zipfile
 import zlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -38,23 +39,29 @@ def record(
     env_kwargs: dict[str, Any] | None = None,
     expert_kwargs: dict[str, Any] | None = None,
     progress_bar: bool = False,
+    annotate: Callable[[gym.Env], dict[str, float]] | None = None,
 ) -> dict[str, Any]:
     """
     Roll the task's expert out for ``n_episodes`` seeded episodes (episode ``i`` uses ``seed + i``).
 
+    :param annotate: called with the env before each action (what the robot saw the observation in),
+        e.g. to read the true state; its values are returned per step as ``annotations[key]``
     :return: the dataset as a dict of arrays (see the module docstring), plus ``episode_returns``
-        and ``episode_successes``
+        and ``episode_successes`` (and ``annotations`` with ``annotate``)
     """
     from envs.experts import make_expert  # the experts need the simulator (pymunk): imported when recording
 
     env_kwargs = dict(env_kwargs or {})
     env = gym.make(env_id, **env_kwargs)
     observations, actions, starts, rewards, returns, successes = [], [], [], [], [], []
+    annotations: list[dict[str, float]] = []
     for episode in tqdm(range(n_episodes), desc=f"{env_id} demonstrations", disable=not progress_bar):
         obs, _ = env.reset(seed=seed + episode)
         expert = make_expert(env, seed=seed + episode, **(expert_kwargs or {}))
         total, first = 0.0, True
         while True:
+            if annotate is not None:
+                annotations.append(annotate(env))
             action = expert.act()
             observations.append(obs)
             actions.append(action)
@@ -67,7 +74,7 @@ def record(
                 returns.append(total)
                 break
     env.close()
-    return {
+    dataset = {
         "observations": np.asarray(observations, dtype=np.float32),
         "actions": np.asarray(actions, dtype=np.int64),
         "episode_starts": np.asarray(starts, dtype=bool),
@@ -79,6 +86,9 @@ def record(
         "episode_returns": np.asarray(returns, dtype=np.float64),
         "episode_successes": np.asarray(successes, dtype=bool),
     }
+    if annotate is not None:
+        dataset["annotations"] = {key: np.asarray([a[key] for a in annotations]) for key in annotations[0]}
+    return dataset
 
 
 def check_demonstrations(
