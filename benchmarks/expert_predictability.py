@@ -28,8 +28,9 @@ same episode counts, the report's seeds from ``FIRST_SEED`` on):
 
 Variants (``--variants``) rerun all of it with other expert or env arguments, to measure a proposed
 change of the experts or the task without editing them: ``noise-free expert`` (demonstrations without
-delay, hesitation or noise), ``reactive experts`` (:class:`ReactiveAvoidExpert`, :class:`ReactiveTrackExpert`:
-'stop' only where one scan shows it is right), ``60 episodes`` (three times the demonstrations),
+delay, hesitation or noise), ``reactive experts`` (AVO's own expert, :class:`ReactiveTrackExpert`:
+'stop' only where one scan shows it is right), ``AVO stop-scoring expert`` (:class:`StopScoringAvoidExpert`:
+AVO's expert before it always moved inside its trigger, the change this script's evidence led to), ``60 episodes`` (three times the demonstrations),
 ``history 2`` (two scans in the observation instead of 7), ``120 beams`` (a coarser LiDAR), ``120 beams,
 60 episodes``, ``TRA one person`` (LidarTrack-v0 with one person walking, not three). Values: mean over
 seeds [95% bootstrap interval]; "met" / "MISSED" only where the whole interval is on one side of the target.
@@ -75,6 +76,7 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], int]] = {
     "120 beams": ({"n_beams": 120}, {}, 1),
     "120 beams, 60 episodes": ({"n_beams": 120}, {}, 3),
     "reactive experts": ({}, {"reactive": True}, 1),
+    "AVO stop-scoring expert": ({}, {"stop_scoring": True}, 1),  # LidarAvoid-v0 only: its expert before the change
     "TRA one person": ({"n_people": 1}, {}, 1),  # LidarTrack-v0 only
 }
 STATE_MLP = (256, 256)
@@ -209,15 +211,14 @@ def label_statistics(data: dict[str, np.ndarray], expert_kwargs: dict[str, Any])
 # --- proposed experts: a decision the observation shows -------------------------------------------------
 
 
-class ReactiveAvoidExpert(AvoidExpert):
+class StopScoringAvoidExpert(AvoidExpert):
     """
-    AVO's expert, but once the obstacle is within ``trigger`` it always moves (the best of the 8 moves):
-    'stop' then means exactly "the obstacle is farther than ``trigger``", which one scan shows. (The task's
-    expert also scores 'stop' there, and since its scores are capped, 'stop', the first action, wins every
-    tie: it stops whenever the obstacle's predicted course passes by, which only its velocity tells.)
+    AVO's expert as it was before it always moved inside ``trigger``: it also scores 'stop' there, and
+    since its scores are capped, 'stop', the first action, wins every tie: it stops whenever the
+    obstacle's predicted course passes by, which only the obstacle's velocity tells.
     """
 
-    first_scored = 1  # score the 8 moves only: within the trigger the driver always moves
+    first_scored = STOP
 
 
 class ReactiveTrackExpert(TrackExpert):
@@ -240,13 +241,20 @@ class ReactiveTrackExpert(TrackExpert):
         return self._best_move(score, range(1, N_ACTIONS))
 
 
-#: the experts of the ``reactive experts`` variant, by task env class
-REACTIVE_EXPERTS: dict[type, type[Expert]] = {LidarAvoidEnv: ReactiveAvoidExpert, LidarTrackEnv: ReactiveTrackExpert}
+#: the experts of the ``reactive experts`` variant, by task env class (AVO's own expert is reactive)
+REACTIVE_EXPERTS: dict[type, type[Expert]] = {LidarAvoidEnv: AvoidExpert, LidarTrackEnv: ReactiveTrackExpert}
 
 
 def build_expert(env: gym.Env, seed: int, expert_kwargs: dict[str, Any]) -> Expert:
-    """The task's expert (:func:`envs.experts.make_expert`), or a reactive one where ``expert_kwargs`` says ``reactive``."""
+    """
+    The task's expert (:func:`envs.experts.make_expert`), a reactive one where ``expert_kwargs`` says
+    ``reactive``, or AVO's former expert where it says ``stop_scoring``.
+    """
     kwargs = dict(expert_kwargs)
+    if kwargs.pop("stop_scoring", False):
+        if not isinstance(env.unwrapped, LidarAvoidEnv):
+            raise ValueError("The 'AVO stop-scoring expert' variant is for LidarAvoid-v0 only")
+        return StopScoringAvoidExpert(env, seed=seed, **kwargs)
     if kwargs.pop("reactive", False):
         return REACTIVE_EXPERTS[type(env.unwrapped)](env, seed=seed, **kwargs)
     return make_expert(env, seed=seed, **kwargs)

@@ -5,6 +5,14 @@ driver hesitates (stops for a step) or picks a neighbouring direction. All of it
 
 ``make_expert(env)`` picks the expert of an env's task; ``expert.reset()`` at every episode start,
 then ``action = expert.act()`` before every ``env.step``.
+
+History: the AVO expert (:class:`AvoidExpert`) used to score 'stop' among its choices inside the
+trigger distance; since its scores are capped, 'stop' won every tie and it stood still whenever the
+obstacle's predicted course passed by, a decision only the obstacle's velocity told. On its
+demonstrations no learner that sees the LiDAR beat predicting 'stop' everywhere (and even an MLP on
+the true positions, without velocities, did not): ``benchmarks/expert_predictability.py``. It now
+always moves inside the trigger (``first_scored = 1``), so 'stop' means what one scan shows, "the
+obstacle is farther than the trigger"; the old expert is ``first_scored = STOP``.
 """
 
 import math
@@ -99,13 +107,14 @@ class AvoidExpert(_LidarExpert):
     """
     AVO: stay stopped while obstacles are far; when one comes within ``trigger``, take the move
     that keeps the obstacle (on its current course) farthest over the next ``horizon`` seconds while
-    leaving room to the walls: corners trap.
+    leaving room to the walls: corners trap. Inside the trigger it always moves (see the module's
+    history for why 'stop' is not among the choices there).
     """
 
     env: LidarAvoidEnv
     trigger = 1.5  # m: obstacle distance that makes the driver move
     horizon = 1.5
-    first_scored = STOP  # the lowest action scored within the trigger (STOP: 'stop' too; 1: the moves only)
+    first_scored = 1  # the lowest action scored within the trigger (1: the moves only; STOP: 'stop' too, as before)
 
     def decide(self) -> int:
         env = self.env

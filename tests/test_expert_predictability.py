@@ -3,9 +3,11 @@
 import json
 
 import numpy as np
+import pytest
 
 from benchmarks import expert_predictability as bench
 from envs import demonstrations
+from envs.experts import AvoidExpert
 
 
 def test_recording_matches_the_demonstrations_and_reads_the_noise_free_decisions():
@@ -22,11 +24,19 @@ def test_recording_matches_the_demonstrations_and_reads_the_noise_free_decisions
     assert bench.label_statistics(clean, bench.NOISE_FREE)["label_noise"] == 0.0
 
 
-def test_reactive_experts_stop_only_where_the_task_allows():
-    data = bench.record_with_state("LidarAvoid-v0", 1, seed=0, expert_kwargs={"reactive": True} | bench.NOISE_FREE)
-    distance = data["snapshots"][:, -1] - 0.25  # centre distance of the one obstacle, less its radius
-    moves = data["actions"] != 0
-    assert moves.any() and np.all(moves == (distance <= bench.ReactiveAvoidExpert.trigger))
+def test_avoid_expert_stops_only_where_one_scan_shows_it_and_the_old_one_did_not():
+    distances = {}
+    for name, kwargs in (("task", {}), ("stop-scoring", {"stop_scoring": True})):
+        data = bench.record_with_state("LidarAvoid-v0", 2, seed=0, expert_kwargs=kwargs | bench.NOISE_FREE)
+        distance = data["snapshots"][:, -1] - 0.25  # centre distance of the one obstacle, less its radius
+        distances[name] = (distance, data["actions"] != 0)
+    distance, moves = distances["task"]
+    assert moves.any() and np.all(moves == (distance <= AvoidExpert.trigger))
+    distance, moves = distances["stop-scoring"]
+    inside = distance <= AvoidExpert.trigger
+    assert not moves[~inside].any() and 0 < moves[inside].mean() < 1  # it also stood still inside the trigger
+    with pytest.raises(ValueError, match="LidarAvoid-v0 only"):
+        bench.record_with_state("LidarTrack-v0", 1, seed=0, expert_kwargs={"stop_scoring": True})
 
 
 def test_smoke_run_writes_tables_and_json(tmp_path, capsys):
