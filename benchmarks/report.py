@@ -17,7 +17,9 @@ with and without PER after several budgets; needs ``per``), ``classic`` (CartPol
 MountainCar-v0 at rl-zoo's step budgets; not in the short budget). Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
 ``FIRST_SEED`` (never used for tuning), 95% bootstrap intervals over seeds. Each part's raw
-results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them).
+results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them); the section of a part
+neither redone nor saved there (a fresh checkout keeps no ``results/``) stays in RESULTS.md as it
+stands, with its own provenance line.
 """
 
 import os
@@ -28,6 +30,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import json
+import re
 import platform
 import subprocess
 import sys
@@ -153,6 +156,17 @@ BUDGETS["full"] = {
     "map_budgets": [25_000, 50_000, 100_000],
 }
 PARTS = ("il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic")
+#: The RESULTS.md section each part writes (a part neither redone nor saved keeps its section as it stands)
+PART_HEADINGS = {
+    "il": "Imitation (Fig. 5a) and its ablations (Fig. 6a)",
+    "rl": "Reinforcement learning on the LiDAR tasks (Fig. 5b)",
+    "efficiency": "Efficiency of HDC over the DNN, side by side (Fig. 5c)",
+    "robot": "On the robot: the exported controller file",
+    "categorical": "Categorical features: GridNav-v0 as MultiDiscrete",
+    "per": "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
+    "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
+    "classic": "Classic control",
+}
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
 DEFAULT_EVALUATIONS = 10  # points per learning curve where a budget does not say
@@ -630,7 +644,7 @@ def write_report(parts: dict, out: Path) -> Path:
         fig_il(il, figures)
         protocol = il.get("protocol", {})
         text += [
-            "## Imitation (Fig. 5a) and its ablations (Fig. 6a)",
+            f"## {PART_HEADINGS['il']}",
             "",
             provenance(il),
             "",
@@ -660,7 +674,7 @@ def write_report(parts: dict, out: Path) -> Path:
         text += curves_section(
             parts["rl"],
             figures,
-            "Reinforcement learning on the LiDAR tasks (Fig. 5b)",
+            PART_HEADINGS["rl"],
             "fig5b_rl.png",
             "Fig. 5b",
             f"{', '.join(budget['rl_variants'])} (HDCQ: prioritized replay by surprise; HDCQ-uniform: uniform replay; "
@@ -683,7 +697,7 @@ def write_report(parts: dict, out: Path) -> Path:
         fig_efficiency(efficiency, figures)
         step, latency = efficiency["train_step"], efficiency["latency"]
         text += [
-            "## Efficiency of HDC over the DNN, side by side (Fig. 5c)",
+            f"## {PART_HEADINGS['efficiency']}",
             "",
             provenance(efficiency),
             "",
@@ -744,7 +758,7 @@ def write_report(parts: dict, out: Path) -> Path:
         robot = parts["robot"]
         us = robot["us"]
         text += [
-            "## On the robot: the exported controller file",
+            f"## {PART_HEADINGS['robot']}",
             "",
             provenance(robot),
             "",
@@ -779,7 +793,7 @@ def write_report(parts: dict, out: Path) -> Path:
         runs = cat["runs"]
         md, rff, bc = "HDC-IL, MultiDiscrete encoding", "HDC-IL, RFF on the Box form", "BC (3x512), Box form"
         text += [
-            "## Categorical features: GridNav-v0 as MultiDiscrete",
+            f"## {PART_HEADINGS['categorical']}",
             "",
             provenance(cat),
             "",
@@ -809,7 +823,7 @@ def write_report(parts: dict, out: Path) -> Path:
         text += curves_section(
             parts["per"],
             figures,
-            "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
+            PART_HEADINGS["per"],
             "fig6_per.png",
             "Fig. 6",
             "HDCQ with the paper's prioritized replay by surprise and with uniform replay (otherwise the same "
@@ -826,7 +840,7 @@ def write_report(parts: dict, out: Path) -> Path:
         budget = budget_of(parts["maps"])
         fig_maps(parts["maps"]["maps"], budget, figures)
         text += [
-            "## Policy maps on fixed-map NAV2 (Fig. 6b-e)",
+            f"## {PART_HEADINGS['maps']}",
             "",
             provenance(parts["maps"]),
             "",
@@ -843,7 +857,7 @@ def write_report(parts: dict, out: Path) -> Path:
         text += curves_section(
             parts["classic"],
             figures,
-            "Classic control",
+            PART_HEADINGS["classic"],
             "classic_control.png",
             "classic control",
             "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per env "
@@ -853,8 +867,31 @@ def write_report(parts: dict, out: Path) -> Path:
             classic_checks,
         )
     path = out / "RESULTS.md"
-    path.write_text("\n".join(text))
+    path.write_text(with_kept_sections("\n".join(text), parts, path))
     return path
+
+
+def sections_of(text: str) -> tuple[str, dict[str, str]]:
+    """The text before its first ``## `` heading, and each ``## `` section's text by its heading."""
+    head, *chunks = re.split(r"^(?=## )", text, flags=re.MULTILINE)
+    return head, {chunk.splitlines()[0][3:].strip(): chunk for chunk in chunks}
+
+
+def with_kept_sections(text: str, parts: dict, path: Path) -> str:
+    """
+    The report ``text`` of the ``parts`` at hand, with the sections of the other parts kept as they stand in
+    the RESULTS.md at ``path`` (each with its own provenance line), in the order of :data:`PARTS`: a part
+    whose saved results are not here (a fresh checkout, where ``results/`` is not kept) is not dropped.
+    """
+    head, fresh = sections_of(text)
+    _, kept = sections_of(path.read_text()) if path.exists() else ("", {})
+    body = []
+    for name in PARTS:
+        heading = PART_HEADINGS[name]
+        section = fresh.get(heading) if name in parts else kept.get(heading)
+        if section is not None:
+            body.append(section.rstrip("\n") + "\n")
+    return head + "\n".join(body)
 
 
 def main(argv: list[str] | None = None) -> None:

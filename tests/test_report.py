@@ -72,3 +72,16 @@ def test_sweep_grid_and_dotted_overrides():
     # the entry's other policy_kwargs are kept; the config itself is not changed
     assert overrides == {"policy_kwargs": {"dim": 10000, "kappa": 10, "encoder_kwargs": {"bandwidth": 0.5}}, "gamma": 0.9}
     assert "encoder_kwargs" not in sweep.load_hyperparameters("hdcq", "LidarNav1-v0")[2]["policy_kwargs"]
+
+
+def test_sections_of_parts_not_at_hand_are_kept_as_they_stand(tmp_path):
+    robot, classic = report.PART_HEADINGS["robot"], report.PART_HEADINGS["classic"]
+    old = f"# old title\n\nold machine\n\n## {classic}\n\nold classic\n\n## {robot}\n\nold robot table\n\n## Withdrawn\n\nx"
+    (tmp_path / "RESULTS.md").write_text(old)
+    text = (tmp_path / "RESULTS.md").read_text()
+    fresh = f"# title\n\nmachine\n\n## {robot}\n\nnew robot table\n"
+    merged = report.with_kept_sections(fresh, {"robot": {}}, tmp_path / "RESULTS.md")
+    # the fresh head and robot section, the classic section kept in PARTS order, the unknown section dropped
+    assert merged == f"# title\n\nmachine\n\n## {robot}\n\nnew robot table\n\n## {classic}\n\nold classic\n"
+    assert report.with_kept_sections(fresh, {}, tmp_path / "missing.md") == "# title\n\nmachine\n\n"
+    assert "old robot table" in report.with_kept_sections(fresh, {}, tmp_path / "RESULTS.md") and text == old
