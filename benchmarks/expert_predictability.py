@@ -29,8 +29,9 @@ same episode counts, the report's seeds from ``FIRST_SEED`` on):
 Variants (``--variants``) rerun all of it with other expert or env arguments, to measure a proposed
 change of the experts or the task without editing them: ``noise-free expert`` (demonstrations without
 delay, hesitation or noise), ``reactive experts`` (AVO's own expert, :class:`ReactiveTrackExpert`:
-'stop' only where one scan shows it is right), ``AVO stop-scoring expert`` (:class:`StopScoringAvoidExpert`:
-AVO's expert before it always moved inside its trigger, the change this script's evidence led to), ``60 episodes`` (three times the demonstrations),
+'stop' only where one scan shows it is right), ``AVO stop-scoring expert``
+(:class:`StopScoringAvoidExpert`: AVO's expert before it always moved inside its trigger, the
+change this script's evidence led to), ``60 episodes`` (three times the demonstrations),
 ``history 2`` (two scans in the observation instead of 7), ``120 beams`` (a coarser LiDAR), ``120 beams,
 60 episodes``, ``TRA one person`` (LidarTrack-v0 with one person walking, not three). Values: mean over
 seeds [95% bootstrap interval]; "met" / "MISSED" only where the whole interval is on one side of the target.

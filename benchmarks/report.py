@@ -30,8 +30,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import json
-import re
 import platform
+import re
 import subprocess
 import sys
 import time
