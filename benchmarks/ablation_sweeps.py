@@ -142,6 +142,23 @@ SWEEPS: dict[str, Sweep] = {
         },
     ),
 }
+
+
+def reduced_sweeps(n_values: int = 2, tasks: Sequence[str] = (AVO, TRA)) -> dict[str, Sweep]:
+    """
+    :data:`SWEEPS` cut down for smoke runs: the first ``n_values`` points of each sweep (kappa: 1 and 10; episodes: 1,
+    2, ...) and only the lines on ``tasks`` (the default leaves out NAV1's long episodes).
+    """
+    cut = {
+        name: sweep._replace(values=sweep.values[:n_values], lines={k: v for k, v in sweep.lines.items() if v[0] in tasks})
+        for name, sweep in SWEEPS.items()
+    }
+    cut["kappa"] = cut["kappa"]._replace(values=(1, 10, *[k for k in KAPPAS if k not in (1, 10)])[:n_values])
+    for name in ("episodes", "mining"):
+        cut[name] = cut[name]._replace(values=tuple(range(1, n_values + 1)))
+    return cut
+
+
 #: the paired differences the tables state: sweep -> pairs of (line, line it is compared against); on the kappa sweep,
 #: every line's kappa=10 against its kappa=1
 CONTRASTS: dict[str, list[tuple[str, str]]] = {

@@ -507,7 +507,7 @@ def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:
     """The three tables (labels, label predictors, closed loop) per variant, and the target lines."""
     lines, checks = [], []
     for variant, tasks in runs.items():
-        lines.append(f"## {variant}\n")
+        lines.append(f"### {variant}\n")
         lines.append(
             "| task | stop share (train) | label noise measured | from the parameters | delay changes the decision "
             "| label differs from the current-state decision |"

@@ -45,10 +45,12 @@ import numpy as np
 import torch as th
 from tqdm import tqdm
 
+from benchmarks import ablation_sweeps as ablation_bench
 from benchmarks import busy_machine as busy_bench
 from benchmarks import categorical as categorical_bench
 from benchmarks import controller as controller_bench
 from benchmarks import env_speed as env_speed_bench
+from benchmarks import expert_predictability as predictability_bench
 from benchmarks import imitation_quality as il_bench
 from benchmarks import imitation_speed as il_speed_bench
 from benchmarks import latency as latency_bench
@@ -83,7 +85,7 @@ THRESHOLDS = {
 BUDGETS = {
     "tiny": dict(
         seeds=1,
-        parts=["il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
+        parts=["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
         il_tasks=["GridNav-v0"],
         il_episodes={"GridNav-v0": 6},
         il_test_episodes={"GridNav-v0": 4},
@@ -106,11 +108,26 @@ BUDGETS = {
         il_speed_episodes={"LidarNav2-v0": 1},
         il_speed_rounds=1,
         categorical=dict(seeds=1, episodes=6, test_episodes=4, epochs=2, closed_loop=1),
+        experts=dict(
+            seeds=1, variants={"as demonstrated": ["LidarAvoid-v0"]}, episodes=2, test_episodes=1, epochs=1, closed_loop=1
+        ),
+        ablations=dict(
+            seeds=1,
+            epochs=1,
+            dim=256,
+            n_values=2,
+            train_episodes=2,
+            test_episodes=1,
+            widths=[180],
+            held_out_episodes={"train": 2, "test": 1},
+            bc_kwargs={"max_epochs": 1},
+            similarity=dict(kappas=[1, 10], shifts=[0, 10], n_encoders=1, n_bearings=2),
+        ),
     ),
     "short": dict(
         seeds=5,
         # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
-        parts=["il", "rl", "efficiency", "robot", "categorical", "per", "maps"],
+        parts=["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -144,21 +161,38 @@ BUDGETS = {
         il_speed_episodes=None,
         il_speed_rounds=2,
         categorical=dict(seeds=5, episodes=60, test_episodes=40, epochs=20, closed_loop=10),
+        # the evidence behind the AVO expert's change, and TRA's; 3 seeds (about 20 min)
+        experts=dict(
+            seeds=3,
+            variants={
+                "as demonstrated": ["LidarAvoid-v0", "LidarTrack-v0"],
+                "AVO stop-scoring expert": ["LidarAvoid-v0"],
+                "TRA one person": ["LidarTrack-v0"],
+            },
+            episodes=None,
+            test_episodes=None,
+            epochs=20,
+            closed_loop=10,
+        ),
+        # benchmarks/ablation_sweeps.py at its defaults (3 seeds, D = 10,000; about 30 min)
+        ablations=dict(seeds=3, epochs=20, dim=10_000),
     ),
 }
 BUDGETS["full"] = {
     **BUDGETS["short"],
-    "parts": ["il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
+    "parts": ["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
     "rl_variants": RL_VARIANTS,
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
     "map_budgets": [25_000, 50_000, 100_000],
 }
-PARTS = ("il", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic")
+PARTS = ("il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic")
 #: The RESULTS.md section each part writes (a part neither redone nor saved keeps its section as it stands)
 PART_HEADINGS = {
     "il": "Imitation (Fig. 5a) and its ablations (Fig. 6a)",
+    "experts": "Can the experts be imitated from the LiDAR? AVO and TRA",
+    "ablations": "Where do the paper's ablations show? Sweeps and held-out bearings",
     "rl": "Reinforcement learning on the LiDAR tasks (Fig. 5b)",
     "efficiency": "Efficiency of HDC over the DNN, side by side (Fig. 5c)",
     "robot": "On the robot: the exported controller file",
@@ -312,6 +346,49 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
             ratios = {task: il["mean"][task]["BC (3x512)"][key] / il["mean"][task]["HDC-IL"][key] for task in lidar}
             result[name] = {"per_task": ratios, "mean": float(np.mean(list(ratios.values())))}
     return result
+
+
+def part_experts(budget: dict) -> dict:
+    """How predictable AVO's and TRA's labels are, and what bounds imitation there (``benchmarks/expert_predictability``)."""
+    b = budget["experts"]
+    runs = {}
+    for variant, tasks in b["variants"].items():
+        episodes, test_episodes = (None if n is None else dict.fromkeys(tasks, n) for n in (b["episodes"], b["test_episodes"]))
+        result = predictability_bench.run(
+            tasks, seeds_of(b), [variant], b["epochs"], b["closed_loop"], episodes, test_episodes
+        )
+        runs.update(result["runs"])
+    return {"runs": runs, **b}
+
+
+def ablation_sweep_defs(b: dict) -> dict:
+    """The sweeps an ``ablations`` budget runs: all of them, or :func:`~benchmarks.ablation_sweeps.reduced_sweeps`."""
+    return ablation_bench.reduced_sweeps(b["n_values"]) if "n_values" in b else ablation_bench.SWEEPS
+
+
+def part_ablations(budget: dict) -> dict:
+    """HDC-IL against kappa, bandwidth, episodes, mining, and on held-out bearings (``benchmarks/ablation_sweeps``)."""
+    b = budget["ablations"]
+    seeds, common = seeds_of(b), {"epochs": b["epochs"], "dim": b["dim"]}
+    episodes = b.get("train_episodes")
+    sweeps = ablation_bench.run_sweeps(
+        seeds,
+        sweep_defs=ablation_sweep_defs(b),
+        train_episodes=None if episodes is None else dict.fromkeys((ablation_bench.AVO, ablation_bench.TRA), episodes),
+        test_episodes=None
+        if episodes is None
+        else dict.fromkeys((ablation_bench.AVO, ablation_bench.TRA), b["test_episodes"]),
+        **common,
+    )
+    held_out = ablation_bench.run_held_out(
+        seeds,
+        widths=b.get("widths", ablation_bench.SECTOR_WIDTHS),
+        episodes=b.get("held_out_episodes"),
+        bc_kwargs=b.get("bc_kwargs"),
+        **common,
+    )
+    similarity = ablation_bench.bearing_similarity(dim=b["dim"], **b.get("similarity", {}))
+    return {"sweeps": sweeps, "held_out": held_out, "similarity": similarity}
 
 
 def part_robot(budget: dict) -> dict:
@@ -669,6 +746,63 @@ def write_report(parts: dict, out: Path) -> Path:
             *[f"- {c}" for c in il["checks"]],
             "",
         ]
+    if "experts" in parts:
+        experts = parts["experts"]
+        tables, checks = predictability_bench.summarize(experts["runs"])
+        variants = ", ".join(f"'{v}' on {', '.join(tasks)}" for v, tasks in experts["variants"].items())
+        text += [
+            f"## {PART_HEADINGS['experts']}",
+            "",
+            provenance(experts),
+            "",
+            "On AVO and TRA, always-stop matched both learners (the first section's checks). "
+            "`benchmarks/expert_predictability.py` asks whether the demonstrations allow better: how far the labels are "
+            "from the expert's own noise-free decision (reaction delay, hesitation, neighbouring-direction noise), and "
+            "how well stronger predictors do on the same test episodes: the noise-free expert (the ceiling), an MLP on the "
+            "true state the expert sees (positions and velocities), the same on a snapshot without velocities (at best what "
+            "one scan shows), a kNN on the observation, BC and HDC-IL. Targets (the issue's): plain accuracy >= majority "
+            "class + 5 points, closed loop >= 1.3x always stop, 'met' only where the whole interval clears it. "
+            f"Variants: {variants}. **The change this led to:** AVO's expert used to score 'stop' among its choices "
+            "inside its 1.5 m trigger, and 'stop' won every tie of its capped scores, so it stood still whenever the "
+            "obstacle's predicted course passed by, which only the obstacle's velocity tells ('AVO stop-scoring expert' "
+            "below). It now always moves inside the trigger (`AvoidExpert.first_scored = 1`, `envs/experts.py`), so "
+            "'stop' means what one scan shows; the first section's AVO rows are on the new expert's demonstrations. TRA "
+            "is unchanged: 'TRA one person' (one walker instead of three) measures whether the crowd is what hides its "
+            f"labels. {experts['seeds']} seeds; mean [95% CI] over seeds.",
+            "",
+            tables,
+            *[f"- {c}" for c in checks],
+            "",
+        ]
+    if "ablations" in parts:
+        ablations = parts["ablations"]
+        defs = ablation_sweep_defs(budget_of(ablations)["ablations"])
+        ablation_bench.plot(
+            ablations["sweeps"], ablations["held_out"], ablations["similarity"], figures / "ablation_sweeps.png", defs
+        )
+        text += [
+            f"## {PART_HEADINGS['ablations']}",
+            "",
+            provenance(ablations),
+            "",
+            "`benchmarks/ablation_sweeps.py` (see its docstring): HDC-IL's test accuracy against the circular "
+            "encoding's `kappa` (`kappa=1`: an independent base hypervector per beam, the 'no circular encoding' "
+            "ablation), the bandwidth, the number of demonstration episodes and hard-negative mining on TRA, each with "
+            "and without early stopping; and the paper's generalisation argument for circular encoding tested directly: "
+            "on AVO the training samples show the obstacle only in some sectors of bearing, the test samples only in the "
+            "others. 'move accuracy' is plain accuracy on the samples the expert labelled with a move, where the stop "
+            "majority cannot hide a difference. The last panel is what the encoding does: the similarity of the "
+            "encodings of one obstacle moved across beams.",
+            "",
+            "![Ablation sweeps](figures/ablation_sweeps.png)",
+            "",
+            ablation_bench.sweep_table(ablations["sweeps"], defs).strip(),
+            "",
+            ablation_bench.held_out_table(ablations["held_out"]).strip(),
+            "",
+            ablation_bench.similarity_table(ablations["similarity"]).strip(),
+            "",
+        ]
     if "rl" in parts:
         budget = budget_of(parts["rl"])
         text += curves_section(
@@ -933,6 +1067,10 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_rl(budget, out, args.workers)
         elif name == "efficiency":
             parts[name] = part_efficiency(budget, out, parts.get("il"))
+        elif name == "experts":
+            parts[name] = part_experts(budget)
+        elif name == "ablations":
+            parts[name] = part_ablations(budget)
         elif name == "robot":
             parts[name] = part_robot(budget)
         elif name == "categorical":

@@ -32,13 +32,7 @@ def test_first_episodes_is_a_shorter_recording() -> None:
 
 
 def test_smoke_run_of_every_part(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
-    tiny_sweeps = {  # two points a sweep, without the (long-episode) NAV1 lines
-        name: s._replace(values=s.values[:2], lines={k: v for k, v in s.lines.items() if v[0] != "LidarNav1-v0"})
-        for name, s in sweeps.SWEEPS.items()
-    }
-    tiny_sweeps["kappa"] = tiny_sweeps["kappa"]._replace(values=(1, 10))
-    for name in ("episodes", "mining"):
-        tiny_sweeps[name] = tiny_sweeps[name]._replace(values=(1, 2))
+    tiny_sweeps = sweeps.reduced_sweeps(2)  # two points a sweep, without the (long-episode) NAV1 lines
     few = {"LidarAvoid-v0": 2, "LidarTrack-v0": 2}
     result = sweeps.run_sweeps([0, 1], sweep_defs=tiny_sweeps, train_episodes=few, test_episodes={t: 1 for t in few}, **TINY)
     assert {r["sweep"] for r in result["runs"]} == set(sweeps.SWEEPS)

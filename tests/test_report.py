@@ -24,7 +24,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--workers", "1"])
     text = (tmp_path / "RESULTS.md").read_text()
     headings = ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "uniform replay on NAV2", "Classic control")
-    for heading in (*headings, "the exported controller file", "Categorical features"):
+    for heading in (*headings, "the exported controller file", "Categorical features", *report.PART_HEADINGS.values()):
         assert heading in text
     assert "torch 2.13" in text and "seeds [100]" in text and "budget `tiny`" in text and "--budget tiny" in text
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
@@ -38,6 +38,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
         "fig6be_policy_maps",
         "fig6_per",
         "classic_control",
+        "ablation_sweeps",
     ):
         assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 10_000
     # --resume redoes one part from the others' saved results (the maps from the saved per checkpoints)
