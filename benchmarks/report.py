@@ -1035,8 +1035,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=2, help="training processes at a time (one thread each)")
     parser.add_argument("--out", default=str(ROOT / "benchmarks"), help="where RESULTS.md and figures/ go")
     parser.add_argument("--resume", action="store_true", help="reuse the saved results of parts not asked for again")
+    parser.add_argument(
+        "--classic-tasks", default=None, help=f"comma-separated, of {', '.join(ZOO_BUDGETS)}: the classic part on these only"
+    )
     args = parser.parse_args(argv)
     budget, out = BUDGETS[args.budget], Path(args.out)
+    if args.classic_tasks is not None:
+        tasks = [task for task in args.classic_tasks.split(",") if task]
+        if not tasks or any(task not in ZOO_BUDGETS for task in tasks):
+            parser.error(f"--classic-tasks takes names of {', '.join(ZOO_BUDGETS)}, got {args.classic_tasks!r}")
+        budget = {**budget, "classic": {task: ZOO_BUDGETS[task] for task in tasks}}
     store = out / "results" / "report"
     store.mkdir(parents=True, exist_ok=True)
     requested = ",".join(budget["parts"]) if args.parts is None else args.parts

@@ -86,3 +86,10 @@ def test_sections_of_parts_not_at_hand_are_kept_as_they_stand(tmp_path):
     assert merged == f"# title\n\nmachine\n\n## {robot}\n\nnew robot table\n\n## {classic}\n\nold classic\n"
     assert report.with_kept_sections(fresh, {}, tmp_path / "missing.md") == "# title\n\nmachine\n\n"
     assert "old robot table" in report.with_kept_sections(fresh, {}, tmp_path / "RESULTS.md") and text == old
+
+
+def test_classic_tasks_are_checked_before_anything_runs(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "classic", "--classic-tasks", "Pendulum-v1"])
+    assert "--classic-tasks takes names of CartPole-v1, Acrobot-v1, MountainCar-v0" in capsys.readouterr().err
+    assert not (tmp_path / "results").exists()
