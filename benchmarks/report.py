@@ -2,19 +2,24 @@
 The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
 figures, every number from runs made by this script.
 
-    python -m benchmarks.report                       # the "short" budget (about 110 min), 2 worker processes
+    python -m benchmarks.report                       # the "short" budget (about 3 h), 2 worker processes
     python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run (the tests use it)
     sb3-hdc bench report --parts per,maps --resume    # redo some parts, reuse the others' results
 
-Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
+Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``experts`` (how predictable the AVO and TRA
+experts' labels are, and what bounds imitation there: ``benchmarks/expert_predictability.py``),
+``ablations`` (HDC-IL against kappa, bandwidth, episodes and mining, and on held-out bearings:
+``benchmarks/ablation_sweeps.py``), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
 replay and NAV2 on a new map each episode), ``efficiency`` (Fig. 5c: IL training time, RL
 minibatch update time, decision latency), ``robot`` (the exported controller file: decision time,
 size, load time, memory), ``categorical`` (GridNav-v0 as MultiDiscrete: HDC-IL with both encodings
 against BC), ``per`` (Fig. 6: prioritized against uniform replay on
-the fixed-map NAV2 at a longer budget), ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
+the fixed-map NAV2 at a longer budget), ``per_sparse`` (the same runs without reward shaping),
+``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
 with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
-MountainCar-v0 at rl-zoo's step budgets; not in the short budget). Every part follows the
+MountainCar-v0 at rl-zoo's step budgets; not in the short budget; ``--classic-tasks`` picks some).
+Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
 ``FIRST_SEED`` (never used for tuning), 95% bootstrap intervals over seeds. Each part's raw
 results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them); the section of a part
@@ -82,10 +87,23 @@ THRESHOLDS = {
     "Acrobot-v1": -100.0,
     "MountainCar-v0": -110.0,
 }
+PARTS = ("il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "per_sparse", "maps", "classic")
 BUDGETS = {
     "tiny": dict(
         seeds=1,
-        parts=["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
+        parts=[
+            "il",
+            "experts",
+            "ablations",
+            "rl",
+            "efficiency",
+            "robot",
+            "categorical",
+            "per",
+            "per_sparse",
+            "maps",
+            "classic",
+        ],
         il_tasks=["GridNav-v0"],
         il_episodes={"GridNav-v0": 6},
         il_test_episodes={"GridNav-v0": 4},
@@ -127,7 +145,7 @@ BUDGETS = {
     "short": dict(
         seeds=5,
         # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
-        parts=["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps"],
+        parts=["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "per_sparse", "maps"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -180,14 +198,25 @@ BUDGETS = {
 }
 BUDGETS["full"] = {
     **BUDGETS["short"],
-    "parts": ["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic"],
+    "parts": [
+        "il",
+        "experts",
+        "ablations",
+        "rl",
+        "efficiency",
+        "robot",
+        "categorical",
+        "per",
+        "per_sparse",
+        "maps",
+        "classic",
+    ],
     "rl_variants": RL_VARIANTS,
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
     "map_budgets": [25_000, 50_000, 100_000],
 }
-PARTS = ("il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "maps", "classic")
 #: The RESULTS.md section each part writes (a part neither redone nor saved keeps its section as it stands)
 PART_HEADINGS = {
     "il": "Imitation (Fig. 5a) and its ablations (Fig. 6a)",
@@ -198,6 +227,7 @@ PART_HEADINGS = {
     "robot": "On the robot: the exported controller file",
     "categorical": "Categorical features: GridNav-v0 as MultiDiscrete",
     "per": "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
+    "per_sparse": "Prioritized against uniform replay without reward shaping",
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
     "classic": "Classic control",
 }
@@ -329,6 +359,18 @@ def part_per(budget: dict, out: Path, workers: int) -> dict:
             job["checkpoint_dir"] = checkpoint_root / f"{job['env_id']}_{job['variant']}"
     references = references_of(list(budget["per_steps"]), seeds, budget["rl_eval_episodes"])
     return {"runs": run_pool(jobs, workers), "checkpoints": str(checkpoint_root), "references": references}
+
+
+def part_per_sparse(budget: dict, workers: int) -> dict:
+    """The per part's runs (same tasks, budgets, seeds) trained on the task's own reward: no reward shaping."""
+    seeds = seeds_of(budget)
+    jobs = training_jobs(
+        budget["per_steps"], ["HDCQ", "HDCQ-uniform"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
+    )
+    for job in jobs:
+        job["reward_wrappers"] = False
+    references = references_of(list(budget["per_steps"]), seeds, budget["rl_eval_episodes"])
+    return {"runs": run_pool(jobs, workers), "references": references}
 
 
 def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
@@ -970,6 +1012,22 @@ def write_report(parts: dict, out: Path) -> Path:
             "reward. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
             per_checks,
         )
+    if "per_sparse" in parts:
+        budget = budget_of(parts["per_sparse"])
+        text += curves_section(
+            parts["per_sparse"],
+            figures,
+            PART_HEADINGS["per_sparse"],
+            "fig6_per_sparse.png",
+            "PER without shaping",
+            "The previous section's runs (the same tasks, budgets, seeds and `zoo_configs/hdcq.yml` entries) trained on "
+            "the task's own reward, without the entry's `envs.shaping.ProgressShaping`: a sparser reward, where the "
+            "transitions that reach a checkpoint are rare and surprising, the textbook case for prioritized replay. "
+            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
+            + f"; each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's reward. "
+            "Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
+            per_checks,
+        )
     if "maps" in parts:
         budget = budget_of(parts["maps"])
         fig_maps(parts["maps"]["maps"], budget, figures)
@@ -1089,6 +1147,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_maps(budget, out, parts["per"])
         elif name == "per":
             parts[name] = part_per(budget, out, args.workers)
+        elif name == "per_sparse":
+            parts[name] = part_per_sparse(budget, args.workers)
         else:
             parts[name] = part_classic(budget, out, args.workers)
         parts[name]["made_by"] = {

@@ -103,6 +103,7 @@ def train_and_evaluate(
     progress_bar: bool = False,
     tb_log_name: str | None = None,
     threshold: float | None = None,
+    reward_wrappers: bool = True,
     **overrides: Any,
 ) -> dict[str, Any]:
     """
@@ -111,11 +112,15 @@ def train_and_evaluate(
     :param tb_log_name: tensorboard run name (default: the variant's name)
     :param threshold: the score whose first crossing gives ``steps_to_threshold`` (default: the env
         spec's ``reward_threshold``; none on the survival tasks)
+    :param reward_wrappers: train through all of the config entry's ``env_wrapper`` (on the navigation
+        tasks, reward shaping); False: through its observation wrappers only, i.e. on the task's own
+        (sparse) reward, as the evaluations score it either way
 
     :return: the learning curve (``steps``, ``train_seconds``, ``scores``, ``updates``: gradient
         steps so far, ``episode_scores``: each evaluation's episodes) and summary figures
     """
-    model = make_model(variant, env_id, seed=seed, tensorboard_log=None if log_dir is None else str(log_dir), **overrides)
+    env = env_id if reward_wrappers else make_eval_env(VARIANTS[variant][0], env_id)
+    model = make_model(variant, env, seed=seed, tensorboard_log=None if log_dir is None else str(log_dir), **overrides)
     if checkpoint_dir is not None:
         Path(checkpoint_dir).mkdir(parents=True, exist_ok=True)
     eval_env = make_eval_env(VARIANTS[variant][0], env_id)
@@ -131,6 +136,7 @@ def train_and_evaluate(
         "variant": variant,
         "env_id": env_id,
         "seed": seed,
+        "reward_wrappers": reward_wrappers,
         "steps": [int(s) for s in steps],
         "train_seconds": [float(s) for s in seconds],
         "scores": [float(s) for s in scores],

@@ -183,6 +183,29 @@ def test_navigation_configs_train_through_progress_shaping():
         make_model("HDCQ", "LidarNav1-v0", gamma=0.9)  # the config's shaping discounts with 0.99
 
 
+@pytest.mark.parametrize("variant", ["HDCQ", "DQN"])
+def test_training_without_reward_wrappers_keeps_the_observation_wrappers(variant):
+    from envs.shaping import ProgressShaping
+    from sb3_hdc.configs import make_eval_env
+    from sb3_hdc.experiment import train_and_evaluate
+
+    overrides = dict(learning_starts=10, buffer_size=100)
+    shaped = train_and_evaluate(variant, "LidarNav1-v0", 40, eval_freq=40, eval_episodes=1, **overrides)
+    sparse = train_and_evaluate(variant, "LidarNav1-v0", 40, eval_freq=40, eval_episodes=1, reward_wrappers=False, **overrides)
+    assert isinstance(shaped["model"].get_env().envs[0], ProgressShaping) and shaped["reward_wrappers"]
+    env, scored = sparse["model"].get_env().envs[0], make_eval_env(variant.lower(), "LidarNav1-v0")
+    assert not sparse["reward_wrappers"] and [type(e) for e in _chain(env)] == [type(e) for e in _chain(scored)]
+    assert not any(isinstance(e, ProgressShaping) for e in _chain(env))
+
+
+def _chain(env):
+    """An env and the envs it wraps, outermost first."""
+    chain = [env]
+    while hasattr(chain[-1], "env"):
+        chain.append(chain[-1].env)
+    return chain
+
+
 def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
     from envs.shaping import ProgressShaping
     from sb3_hdc.configs import load_env_wrappers, make_model

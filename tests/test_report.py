@@ -37,6 +37,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
         "fig6a_ablations",
         "fig6be_policy_maps",
         "fig6_per",
+        "fig6_per_sparse",
         "classic_control",
         "ablation_sweeps",
     ):
