@@ -186,6 +186,7 @@ BUDGETS = {
                 "as demonstrated": ["LidarAvoid-v0", "LidarTrack-v0"],
                 "AVO stop-scoring expert": ["LidarAvoid-v0"],
                 "TRA one person": ["LidarTrack-v0"],
+                "reactive experts": ["LidarTrack-v0"],
             },
             episodes=None,
             test_episodes=None,
@@ -810,7 +811,8 @@ def write_report(parts: dict, out: Path) -> Path:
             "below). It now always moves inside the trigger (`AvoidExpert.first_scored = 1`, `envs/experts.py`), so "
             "'stop' means what one scan shows; the first section's AVO rows are on the new expert's demonstrations. TRA "
             "is unchanged: 'TRA one person' (one walker instead of three) measures whether the crowd is what hides its "
-            f"labels. {experts['seeds']} seeds; mean [95% CI] over seeds.",
+            "labels, and 'reactive experts' a TRA expert that always moves outside its comfort band, aiming at where the "
+            f"person is, not where it will be. {experts['seeds']} seeds; mean [95% CI] over seeds.",
             "",
             tables,
             *[f"- {c}" for c in checks],
