@@ -798,7 +798,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
             provenance(experts),
             "",
-            "On AVO and TRA, always-stop matched both learners (the first section's checks). "
+            "On AVO's and TRA's former demonstrations always-stop matched both learners. "
             "`benchmarks/expert_predictability.py` asks whether the demonstrations allow better: how far the labels are "
             "from the expert's own noise-free decision (reaction delay, hesitation, neighbouring-direction noise), and "
             "how well stronger predictors do on the same test episodes: the noise-free expert (the ceiling), an MLP on the "
