@@ -340,11 +340,32 @@ def part_rl(budget: dict, out: Path, workers: int) -> dict:
     return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
 
 
-def part_classic(budget: dict, out: Path, workers: int) -> dict:
+def part_classic(budget: dict, out: Path, workers: int, variants: list[str], saved: dict | None = None) -> dict:
+    """
+    HDCQ and DQN at rl-zoo's budgets. Only ``variants`` are trained; the runs of the others come from the ``saved``
+    part (``--resume``) where it holds them for the same tasks, budgets and seeds (e.g. DQN's, when only HDCQ's
+    entry changed), and its provenance is kept as ``earlier``.
+    """
     seeds = seeds_of(budget)
-    jobs = training_jobs(budget["classic"], ["HDCQ", "DQN"], seeds, budget["classic_eval_episodes"], {})
+    others = [v for v in ("HDCQ", "DQN") if v not in variants]
+    kept: list[dict] = []
+    if others:  # checked before anything trains
+        if saved is None:
+            raise SystemExit(
+                f"--classic-variants {','.join(variants)} needs the saved classic part's {others} runs: add --resume"
+            )
+        wanted = {(task, v, seed, steps) for task, steps in budget["classic"].items() for v in others for seed in seeds}
+        kept = [r for r in saved["runs"] if (r["env_id"], r["variant"], r["seed"], r.get("timesteps")) in wanted]
+        if len(kept) != len(wanted):
+            raise SystemExit(
+                f"The saved classic part lacks some {others} runs of tasks {list(budget['classic'])}, seeds {seeds}"
+            )
+    jobs = training_jobs(budget["classic"], variants, seeds, budget["classic_eval_episodes"], {})
     references = references_of(list(budget["classic"]), seeds, budget["classic_eval_episodes"])
-    return {"runs": run_pool(jobs, workers), "budgets": budget["classic"], "references": references}
+    part: dict = {"runs": kept + run_pool(jobs, workers), "budgets": budget["classic"], "references": references}
+    if others:
+        part["earlier"] = {"variants": others, "made_by": saved["made_by"]}
+    return part
 
 
 def part_per(budget: dict, out: Path, workers: int) -> dict:
@@ -734,6 +755,18 @@ def provenance(part: dict) -> str:
     )
 
 
+def earlier_runs(part: dict) -> str:
+    """Where a part's runs of some variants were kept from an earlier run of it (``--classic-variants``), say which."""
+    if "earlier" not in part:
+        return ""
+    made = part["earlier"]["made_by"]
+    return (
+        f" {' and '.join(part['earlier']['variants'])}'s runs are kept from an earlier run of this part, "
+        f"`{made.get('command', '?')}` (sb3-hdc commit {made.get('commit', '?')}, {made.get('date', '?')}), "
+        "on the same tasks, budgets and seeds."
+    )
+
+
 def write_report(parts: dict, out: Path) -> Path:
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
@@ -1057,7 +1090,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per env "
             "step as DQN's entry) at rl-zoo's step budgets, scored every tenth of the budget by the mean return of "
             f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: CartPole-v1 500.0, "
-            "Acrobot-v1 -76.6 ± 11.8, MountainCar-v0 -100.8 ± 9.9.",
+            "Acrobot-v1 -76.6 ± 11.8, MountainCar-v0 -100.8 ± 9.9." + earlier_runs(parts["classic"]),
             classic_checks,
         )
     path = out / "RESULTS.md"
@@ -1098,6 +1131,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--classic-tasks", default=None, help=f"comma-separated, of {', '.join(ZOO_BUDGETS)}: the classic part on these only"
     )
+    parser.add_argument(
+        "--classic-variants",
+        default="HDCQ,DQN",
+        help="the classic part trains these only (of HDCQ, DQN); with --resume the others' saved runs are kept",
+    )
     args = parser.parse_args(argv)
     budget, out = BUDGETS[args.budget], Path(args.out)
     if args.classic_tasks is not None:
@@ -1105,6 +1143,9 @@ def main(argv: list[str] | None = None) -> None:
         if not tasks or any(task not in ZOO_BUDGETS for task in tasks):
             parser.error(f"--classic-tasks takes names of {', '.join(ZOO_BUDGETS)}, got {args.classic_tasks!r}")
         budget = {**budget, "classic": {task: ZOO_BUDGETS[task] for task in tasks}}
+    variants = [variant for variant in args.classic_variants.split(",") if variant]
+    if not variants or any(variant not in ("HDCQ", "DQN") for variant in variants):
+        parser.error(f"--classic-variants takes HDCQ and/or DQN, got {args.classic_variants!r}")
     store = out / "results" / "report"
     store.mkdir(parents=True, exist_ok=True)
     requested = ",".join(budget["parts"]) if args.parts is None else args.parts
@@ -1152,7 +1193,8 @@ def main(argv: list[str] | None = None) -> None:
         elif name == "per_sparse":
             parts[name] = part_per_sparse(budget, args.workers)
         else:
-            parts[name] = part_classic(budget, out, args.workers)
+            earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
+            parts[name] = part_classic(budget, out, args.workers, variants, earlier)
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,

@@ -137,6 +137,7 @@ def train_and_evaluate(
         "env_id": env_id,
         "seed": seed,
         "reward_wrappers": reward_wrappers,
+        "timesteps": int(timesteps),  # the budget asked for (the last evaluation may come later: train_freq chunks)
         "steps": [int(s) for s in steps],
         "train_seconds": [float(s) for s in seconds],
         "scores": [float(s) for s in scores],

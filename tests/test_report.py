@@ -94,3 +94,19 @@ def test_classic_tasks_are_checked_before_anything_runs(tmp_path, capsys):
         report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "classic", "--classic-tasks", "Pendulum-v1"])
     assert "--classic-tasks takes names of CartPole-v1, Acrobot-v1, MountainCar-v0" in capsys.readouterr().err
     assert not (tmp_path / "results").exists()
+
+
+def test_classic_variants_keep_the_other_variants_saved_runs(tmp_path):
+    import json
+
+    base = ["--budget", "tiny", "--out", str(tmp_path), "--workers", "1", "--parts", "classic"]
+    with pytest.raises(SystemExit, match="add --resume"):
+        report.main([*base, "--classic-variants", "HDCQ"])
+    report.main([*base, "--classic-variants", "DQN,HDCQ"])
+    first = json.loads((tmp_path / "results" / "report" / "classic.json").read_text())
+    report.main([*base, "--classic-variants", "HDCQ", "--resume"])
+    second = json.loads((tmp_path / "results" / "report" / "classic.json").read_text())
+    dqn = [r for r in second["runs"] if r["variant"] == "DQN"]
+    assert dqn == [r for r in first["runs"] if r["variant"] == "DQN"] and len(second["runs"]) == len(first["runs"])
+    assert second["earlier"]["variants"] == ["DQN"] and second["earlier"]["made_by"] == first["made_by"]
+    assert "DQN's runs are kept from an earlier run of this part" in (tmp_path / "RESULTS.md").read_text()
