@@ -343,27 +343,24 @@ def part_rl(budget: dict, out: Path, workers: int) -> dict:
 def part_classic(budget: dict, out: Path, workers: int, variants: list[str], saved: dict | None = None) -> dict:
     """
     HDCQ and DQN at rl-zoo's budgets. Only ``variants`` are trained; the runs of the others come from the ``saved``
-    part (``--resume``) where it holds them for the same tasks, budgets and seeds (e.g. DQN's, when only HDCQ's
-    entry changed), and its provenance is kept as ``earlier``.
+    part (``--resume``), which must hold them for the same tasks, budgets and seeds (e.g. DQN's, when only HDCQ's
+    entry changed), and its provenance is kept as ``earlier``. Without a saved part, the part has ``variants`` only.
     """
     seeds = seeds_of(budget)
     others = [v for v in ("HDCQ", "DQN") if v not in variants]
     kept: list[dict] = []
-    if others:  # checked before anything trains
-        if saved is None:
-            raise SystemExit(
-                f"--classic-variants {','.join(variants)} needs the saved classic part's {others} runs: add --resume"
-            )
+    if others and saved is not None:  # checked before anything trains
         wanted = {(task, v, seed, steps) for task, steps in budget["classic"].items() for v in others for seed in seeds}
         kept = [r for r in saved["runs"] if (r["env_id"], r["variant"], r["seed"], r.get("timesteps")) in wanted]
         if len(kept) != len(wanted):
             raise SystemExit(
-                f"The saved classic part lacks some {others} runs of tasks {list(budget['classic'])}, seeds {seeds}"
+                f"The saved classic part lacks some {others} runs of tasks {list(budget['classic'])}, seeds {seeds}: "
+                "leave out --resume to train the variants asked for alone"
             )
     jobs = training_jobs(budget["classic"], variants, seeds, budget["classic_eval_episodes"], {})
     references = references_of(list(budget["classic"]), seeds, budget["classic_eval_episodes"])
     part: dict = {"runs": kept + run_pool(jobs, workers), "budgets": budget["classic"], "references": references}
-    if others:
+    if kept:
         part["earlier"] = {"variants": others, "made_by": saved["made_by"]}
     return part
 

@@ -100,13 +100,14 @@ def test_classic_variants_keep_the_other_variants_saved_runs(tmp_path):
     import json
 
     base = ["--budget", "tiny", "--out", str(tmp_path), "--workers", "1", "--parts", "classic"]
-    with pytest.raises(SystemExit, match="add --resume"):
-        report.main([*base, "--classic-variants", "HDCQ"])
-    report.main([*base, "--classic-variants", "DQN,HDCQ"])
+    report.main([*base, "--classic-variants", "DQN"])  # nothing saved: DQN alone
     first = json.loads((tmp_path / "results" / "report" / "classic.json").read_text())
+    assert {r["variant"] for r in first["runs"]} == {"DQN"} and "earlier" not in first
     report.main([*base, "--classic-variants", "HDCQ", "--resume"])
     second = json.loads((tmp_path / "results" / "report" / "classic.json").read_text())
     dqn = [r for r in second["runs"] if r["variant"] == "DQN"]
-    assert dqn == [r for r in first["runs"] if r["variant"] == "DQN"] and len(second["runs"]) == len(first["runs"])
+    assert dqn == first["runs"] and {r["variant"] for r in second["runs"]} == {"HDCQ", "DQN"}
     assert second["earlier"]["variants"] == ["DQN"] and second["earlier"]["made_by"] == first["made_by"]
     assert "DQN's runs are kept from an earlier run of this part" in (tmp_path / "RESULTS.md").read_text()
+    with pytest.raises(SystemExit, match="lacks some"):  # seeds or budgets the saved part does not have
+        report.main([*base, "--classic-variants", "HDCQ", "--resume", "--budget", "full", "--classic-tasks", "Acrobot-v1"])
