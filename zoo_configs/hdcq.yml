@@ -13,9 +13,15 @@
 #   lr 0.5; LidarNav1-v0 2.0 and 2.83 per-action at 0.2 / 0.5. average_per_action stays an option.)
 # - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps, seeds 0-1;
 #   one gradient step per 2 env steps, as rl-zoo's DQN entry (128 per 256).
-# - Acrobot-v1: bandwidth 1 from a hand sweep at its 100k steps (mean return of 10 episodes, seed 0):
-#   bandwidth 0.5: -170, 1: -82 (seed 1: -93), 4: -238. One gradient step per env step (4 per 4,
-#   gradient_steps -1), as rl-zoo's DQN entry.
+# - Acrobot-v1: the best of 50 trials of an optuna sweep on PostgreSQL (2026-12-17; study
+#   'hdcq-acrobot-30k': two workers of `python -m sb3_hdc.zoo train --algo hdcq --env Acrobot-v1
+#   -optimize --storage postgresql+psycopg2://... -n 30000 --n-evaluations 3 --eval-episodes 10
+#   --sampler tpe --pruner median --n-startup-trials 6 --n-trials 25`, tuning seeds 1 and 2;
+#   18 trials finished, 32 pruned; objective: the last evaluation's mean return at 30k steps),
+#   written by `python -m sb3_hdc.zoo best`. Best trial 36: -87.0 at 30k steps; the runners-up
+#   (-95.0, -101.7, -102.2) share its shape: dim 4096, batch 32-64, 16 gradient steps per 16 env
+#   steps, lr 0.06-0.08, per-action averaging, bandwidth 0.2-0.7. The previous entry (hand-tuned
+#   bandwidth 1, lr 0.2, rl-zoo DQN's schedule) got -95.7 at 100k steps on seed 100.
 # - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (Acrobot: 1, above; MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
@@ -36,19 +42,23 @@ CartPole-v1:
   policy_kwargs: "dict(dim=2048, encoder_kwargs=dict(bandwidth=2.0))"
 
 Acrobot-v1:
-  n_timesteps: !!float 1e5
-  policy: 'HDCPolicy'
-  learning_rate: 0.2
+  # best trial (36, value -87) of optuna study 'hdcq-acrobot-30k'
+  n_timesteps: 100000
+  policy: HDCPolicy
+  learning_rate: 0.05765438790132315
   buffer_size: 50000
   learning_starts: 0
-  batch_size: 128
-  gamma: 0.99
-  target_update_interval: 250
-  train_freq: 4
-  gradient_steps: -1
-  exploration_fraction: 0.12
-  exploration_final_eps: 0.1
-  policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=1.0))"
+  batch_size: 64
+  gamma: 0.99881219824371
+  target_update_interval: 154
+  train_freq: 16
+  gradient_steps: 16
+  exploration_fraction: 0.090015852452344
+  exploration_final_eps: 0.0715990669600338
+  policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=0.5910391677409851))"
+  average_per_action: true
+  replay_buffer_kwargs:
+    alpha: 0.14696946148604198
 
 MountainCar-v0:
   n_timesteps: !!float 1.2e5
