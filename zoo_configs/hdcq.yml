@@ -22,6 +22,7 @@
 #   (-95.0, -101.7, -102.2) share its shape: dim 4096, batch 32-64, 16 gradient steps per 16 env
 #   steps, lr 0.06-0.08, per-action averaging, bandwidth 0.2-0.7. The previous entry (hand-tuned
 #   bandwidth 1, lr 0.2, rl-zoo DQN's schedule) got -95.7 at 100k steps on seed 100.
+#   Every trial (parameters, value, state, worker): benchmarks/sweeps/hdcq-acrobot-30k.csv.
 # - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (Acrobot: 1, above; MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
