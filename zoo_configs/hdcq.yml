@@ -23,6 +23,8 @@
 #   steps, lr 0.06-0.08, per-action averaging, bandwidth 0.2-0.7. The previous entry (hand-tuned
 #   bandwidth 1, lr 0.2, rl-zoo DQN's schedule) got -95.7 at 100k steps on seed 100.
 #   Every trial (parameters, value, state, worker): benchmarks/sweeps/hdcq-acrobot-30k.csv.
+#   At rl-zoo's 100k steps, seeds 100-104 (RESULTS.md, Classic control): -107.2 [-118.5, -95.7],
+#   no better than the previous entry: the 30k-step objective did not carry to the full budget.
 # - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (Acrobot: 1, above; MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
