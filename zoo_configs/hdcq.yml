@@ -25,9 +25,9 @@
 #   Every trial (parameters, value, state, worker): benchmarks/sweeps/hdcq-acrobot-30k.csv.
 #   At rl-zoo's 100k steps, seeds 100-104 (RESULTS.md, Classic control): -107.2 [-118.5, -95.7],
 #   no better than the previous entry: the 30k-step objective did not carry to the full budget.
-# - MountainCar-v0, GridNav-v0 (and Acrobot's schedule): not swept. rl-zoo's DQN schedule for the
+# - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
-#   (Acrobot: 1, above; MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
+#   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
 #   features, since its value function changes over small velocity differences).
 # - Classic control's DQN entries are rl-zoo's tuned ones: there DQN had the larger tuning budget.
 # - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
