@@ -91,19 +91,7 @@ PARTS = ("il", "experts", "ablations", "rl", "efficiency", "robot", "categorical
 BUDGETS = {
     "tiny": dict(
         seeds=1,
-        parts=[
-            "il",
-            "experts",
-            "ablations",
-            "rl",
-            "efficiency",
-            "robot",
-            "categorical",
-            "per",
-            "per_sparse",
-            "maps",
-            "classic",
-        ],
+        parts=list(PARTS),
         il_tasks=["GridNav-v0"],
         il_episodes={"GridNav-v0": 6},
         il_test_episodes={"GridNav-v0": 4},
@@ -145,7 +133,7 @@ BUDGETS = {
     "short": dict(
         seeds=5,
         # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
-        parts=["il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "per_sparse", "maps"],
+        parts=[part for part in PARTS if part != "classic"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -199,25 +187,14 @@ BUDGETS = {
 }
 BUDGETS["full"] = {
     **BUDGETS["short"],
-    "parts": [
-        "il",
-        "experts",
-        "ablations",
-        "rl",
-        "efficiency",
-        "robot",
-        "categorical",
-        "per",
-        "per_sparse",
-        "maps",
-        "classic",
-    ],
+    "parts": list(PARTS),
     "rl_variants": RL_VARIANTS,
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
     "map_budgets": [25_000, 50_000, 100_000],
 }
+CLASSIC_VARIANTS = ("HDCQ", "DQN")  # the classic part's learners (--classic-variants picks some)
 #: The RESULTS.md section each part writes (a part neither redone nor saved keeps its section as it stands)
 PART_HEADINGS = {
     "il": "Imitation (Fig. 5a) and its ablations (Fig. 6a)",
@@ -347,7 +324,7 @@ def part_classic(budget: dict, out: Path, workers: int, variants: list[str], sav
     entry changed), and its provenance is kept as ``earlier``. Without a saved part, the part has ``variants`` only.
     """
     seeds = seeds_of(budget)
-    others = [v for v in ("HDCQ", "DQN") if v not in variants]
+    others = [v for v in CLASSIC_VARIANTS if v not in variants]
     kept: list[dict] = []
     if others and saved is not None:  # checked before anything trains
         wanted = {(task, v, seed, steps) for task, steps in budget["classic"].items() for v in others for seed in seeds}
@@ -365,13 +342,22 @@ def part_classic(budget: dict, out: Path, workers: int, variants: list[str], sav
     return part
 
 
+def per_jobs(budget: dict) -> list[dict]:
+    """The jobs of the PER comparison: HDCQ with prioritized and with uniform replay on ``per_steps``."""
+    return training_jobs(
+        budget["per_steps"],
+        ["HDCQ", "HDCQ-uniform"],
+        seeds_of(budget),
+        budget["rl_eval_episodes"],
+        budget.get("rl_evaluations", {}),
+    )
+
+
 def part_per(budget: dict, out: Path, workers: int) -> dict:
     """PER against uniform replay; the first seed's runs keep checkpoints for the policy maps (Fig. 6b-e)."""
     checkpoint_root = out / "results" / "report" / "checkpoints"
     seeds = seeds_of(budget)
-    jobs = training_jobs(
-        budget["per_steps"], ["HDCQ", "HDCQ-uniform"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
-    )
+    jobs = per_jobs(budget)
     for job in jobs:
         if job["seed"] == seeds[0]:
             job["checkpoints"] = tuple(budget["map_budgets"])
@@ -382,13 +368,8 @@ def part_per(budget: dict, out: Path, workers: int) -> dict:
 
 def part_per_sparse(budget: dict, workers: int) -> dict:
     """The per part's runs (same tasks, budgets, seeds) trained on the task's own reward: no reward shaping."""
-    seeds = seeds_of(budget)
-    jobs = training_jobs(
-        budget["per_steps"], ["HDCQ", "HDCQ-uniform"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
-    )
-    for job in jobs:
-        job["reward_wrappers"] = False
-    references = references_of(list(budget["per_steps"]), seeds, budget["rl_eval_episodes"])
+    jobs = [{**job, "reward_wrappers": False} for job in per_jobs(budget)]
+    references = references_of(list(budget["per_steps"]), seeds_of(budget), budget["rl_eval_episodes"])
     return {"runs": run_pool(jobs, workers), "references": references}
 
 
@@ -431,15 +412,10 @@ def part_ablations(budget: dict) -> dict:
     """HDC-IL against kappa, bandwidth, episodes, mining, and on held-out bearings (``benchmarks/ablation_sweeps``)."""
     b = budget["ablations"]
     seeds, common = seeds_of(b), {"epochs": b["epochs"], "dim": b["dim"]}
-    episodes = b.get("train_episodes")
+    tasks = (ablation_bench.AVO, ablation_bench.TRA)  # those of reduced_sweeps; the full sweeps keep their defaults
+    train, test = (None if n is None else dict.fromkeys(tasks, n) for n in (b.get("train_episodes"), b.get("test_episodes")))
     sweeps = ablation_bench.run_sweeps(
-        seeds,
-        sweep_defs=ablation_sweep_defs(b),
-        train_episodes=None if episodes is None else dict.fromkeys((ablation_bench.AVO, ablation_bench.TRA), episodes),
-        test_episodes=None
-        if episodes is None
-        else dict.fromkeys((ablation_bench.AVO, ablation_bench.TRA), b["test_episodes"]),
-        **common,
+        seeds, sweep_defs=ablation_sweep_defs(b), train_episodes=train, test_episodes=test, **common
     )
     held_out = ablation_bench.run_held_out(
         seeds,
@@ -1130,7 +1106,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument(
         "--classic-variants",
-        default="HDCQ,DQN",
+        default=",".join(CLASSIC_VARIANTS),
         help="the classic part trains these only (of HDCQ, DQN); with --resume the others' saved runs are kept",
     )
     args = parser.parse_args(argv)
@@ -1141,7 +1117,7 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"--classic-tasks takes names of {', '.join(ZOO_BUDGETS)}, got {args.classic_tasks!r}")
         budget = {**budget, "classic": {task: ZOO_BUDGETS[task] for task in tasks}}
     variants = [variant for variant in args.classic_variants.split(",") if variant]
-    if not variants or any(variant not in ("HDCQ", "DQN") for variant in variants):
+    if not variants or any(variant not in CLASSIC_VARIANTS for variant in variants):
         parser.error(f"--classic-variants takes HDCQ and/or DQN, got {args.classic_variants!r}")
     store = out / "results" / "report"
     store.mkdir(parents=True, exist_ok=True)
