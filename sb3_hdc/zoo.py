@@ -16,7 +16,8 @@ Run rl-zoo3 with the HDC algorithms registered (rl-zoo3 has no plugin mechanism)
 Everything after ``train`` / ``enjoy`` goes to rl-zoo3's own command line. What the wrapper adds
 unless given: ``-conf zoo_configs/ALGO.yml`` (our configs, for ``train``) and
 ``--gym-packages envs`` (the robot world). ``-optimize`` samples HDCQ's hyperparameters with
-:func:`sample_hdcq_params` and notes on each trial which worker ran it (the user attribute
+:func:`sample_hdcq_params` (``--search-space q-function``, the wrapper's own option: only those of
+HDCQ's Q-function, keeping the entry's schedule) and notes on each trial which worker ran it (the user attribute
 ``"worker"``, ``host:pid``). ``--storage`` is what rl-zoo3 takes: an SQLAlchemy URL for optuna's
 RDB storage (``postgresql://...``, which needs ``psycopg2``; ``sqlite:///file.db``), or a path
 ending in ``.log`` for optuna's journal file. ``best`` is ours: :func:`best_trial_config` and
@@ -25,6 +26,7 @@ ending in ``.log`` for optuna's journal file. ``best`` is ours: :func:`best_tria
 
 import argparse
 import ast
+import functools
 import os
 import random
 import re
@@ -38,33 +40,57 @@ from typing import Any
 from sb3_hdc.configs import OUR_ALGORITHMS
 
 
-def sample_hdcq_params(trial: Any, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+def sample_hdcq_params(
+    trial: Any, n_actions: int, n_envs: int, additional_args: dict, search_space: str = "all"
+) -> dict[str, Any]:
     """
-    rl-zoo3's sampler for HDCQ (``-optimize``): the closed-form step and how it is averaged
+    rl-zoo3's sampler for HDCQ (``-optimize``).
+
+    ``search_space="all"`` samples the closed-form step and how it is averaged
     (``average_per_action``), the hypervector dimension and encoder bandwidth, the priority
-    exponent, and DQN's schedule parameters.
+    exponent, and DQN's schedule parameters. ``"q-function"`` samples only what HDCQ has and DQN
+    has not (step, averaging, dimension, bandwidth, ``kappa``, priority exponent) and keeps the
+    config entry's schedule (buffer, batch, train frequency, target interval, exploration, gamma):
+    on the LiDAR tasks that schedule is DQN's, so a q-function sweep leaves the two algorithms
+    differing only in the Q-function.
 
     It samples a bandwidth, which the RFF and circular encoders take: use it on ``Box``
     observations (LiDAR tasks, classic control). rl-zoo3 replaces the config's ``policy_kwargs``
-    with the sampled ones, so a trial runs with the default ``kappa`` and ``history``.
+    with the sampled ones, so a trial of ``"all"`` runs with the default ``kappa`` and ``history``
+    (``"q-function"`` samples ``kappa``).
 
     :param trial: the optuna trial
+    :param search_space: ``"all"`` (default) or ``"q-function"`` (see above)
     :return: HDCQ constructor arguments
+    :raises ValueError: for another ``search_space``
     """
+    if search_space not in SEARCH_SPACES:
+        raise ValueError(f"search_space must be one of {list(SEARCH_SPACES)}, not {search_space!r}")
     params = {
-        "learning_rate": trial.suggest_float("learning_rate", 0.01, 1.0, log=True),
+        "learning_rate": trial.suggest_float("learning_rate", 0.01, 1.0 if search_space == "all" else 3.0, log=True),
         "dim": trial.suggest_categorical("dim", [2048, 4096, 10000]),
         "bandwidth": trial.suggest_float("bandwidth", 0.05, 5.0, log=True),
-        "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.001, 0.05, log=True),
-        "batch_size_pow": trial.suggest_int("batch_size_pow", 5, 8),
-        "train_freq": trial.suggest_categorical("train_freq", [1, 4, 8, 16]),
-        "target_update_interval": trial.suggest_int("target_update_interval", 50, 5000, log=True),
-        "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.5),
-        "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.1),
-        "alpha": trial.suggest_float("alpha", 0.0, 1.0),
-        "average_per_action": trial.suggest_categorical("average_per_action", [False, True]),
     }
+    if search_space == "all":
+        params.update(
+            {
+                "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.001, 0.05, log=True),
+                "batch_size_pow": trial.suggest_int("batch_size_pow", 5, 8),
+                "train_freq": trial.suggest_categorical("train_freq", [1, 4, 8, 16]),
+                "target_update_interval": trial.suggest_int("target_update_interval", 50, 5000, log=True),
+                "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.5),
+                "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.1),
+            }
+        )
+    else:
+        params["kappa"] = trial.suggest_categorical("kappa", [1, 5, 10, 20])
+    params["alpha"] = trial.suggest_float("alpha", 0.0, 1.0)
+    params["average_per_action"] = trial.suggest_categorical("average_per_action", [False, True])
     return convert_hdcq_params(params)
+
+
+# what -optimize may sample (the wrapper's --search-space)
+SEARCH_SPACES = ("all", "q-function")
 
 
 def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
@@ -90,6 +116,8 @@ def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
     policy_kwargs: dict[str, Any] = {}
     if "dim" in params:
         policy_kwargs["dim"] = params["dim"]
+    if "kappa" in params:
+        policy_kwargs["kappa"] = params["kappa"]
     if "bandwidth" in params:
         policy_kwargs["encoder_kwargs"] = {"bandwidth": params["bandwidth"]}
     if policy_kwargs:
@@ -105,6 +133,7 @@ HDCQ_PARAM_NAMES = frozenset(
         "learning_rate",
         "dim",
         "bandwidth",
+        "kappa",
         "one_minus_gamma",
         "batch_size_pow",
         "train_freq",
@@ -122,10 +151,16 @@ def worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def _sample_hdcq_params_of_worker(trial: Any, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """:func:`sample_hdcq_params`, noting on the trial which worker ran it (user attribute ``"worker"``)."""
+def _sample_hdcq_params_of_worker(
+    trial: Any, n_actions: int, n_envs: int, additional_args: dict, search_space: str = "all"
+) -> dict[str, Any]:
+    """
+    :func:`sample_hdcq_params`, noting on the trial which worker ran it (user attribute ``"worker"``)
+    and in which search space (``"search_space"``).
+    """
     trial.set_user_attr("worker", worker_name())
-    return sample_hdcq_params(trial, n_actions, n_envs, additional_args)
+    trial.set_user_attr("search_space", search_space)
+    return sample_hdcq_params(trial, n_actions, n_envs, additional_args, search_space=search_space)
 
 
 def _shown(storage: str) -> str:
@@ -456,8 +491,16 @@ def best_main(argv: list[str]) -> None:
         print(f"Wrote {args.env}'s entry to {args.out}", file=sys.stderr)
 
 
-def register() -> None:
-    """Add the HDC algorithms (and HDCQ's hyperparameter sampler) to rl-zoo3's tables."""
+def register(search_space: str = "all") -> None:
+    """
+    Add the HDC algorithms (and HDCQ's hyperparameter sampler) to rl-zoo3's tables.
+
+    :param search_space: what HDCQ's sampler draws (:func:`sample_hdcq_params`): ``"all"`` (default)
+        or ``"q-function"``
+    :raises ValueError: for another ``search_space``
+    """
+    if search_space not in SEARCH_SPACES:
+        raise ValueError(f"--search-space must be one of {list(SEARCH_SPACES)}, not {search_space!r}")
     try:
         import rl_zoo3
     except ImportError as error:  # pragma: no cover - depends on the optional extra
@@ -470,7 +513,7 @@ def register() -> None:
         import rl_zoo3.hyperparams_opt as hyperparams_opt
     except ImportError:  # pragma: no cover - optuna missing: only -optimize needs it
         return
-    hyperparams_opt.HYPERPARAMS_SAMPLER["hdcq"] = _sample_hdcq_params_of_worker
+    hyperparams_opt.HYPERPARAMS_SAMPLER["hdcq"] = functools.partial(_sample_hdcq_params_of_worker, search_space=search_space)
     hyperparams_opt.HYPERPARAMS_CONVERTER["hdcq"] = convert_hdcq_params
 
 
@@ -483,6 +526,21 @@ def _option(arguments: list[str], *names: str) -> str | None:
             if argument.startswith(f"{name}="):
                 return argument.split("=", 1)[1]
     return None
+
+
+def _without_option(arguments: list[str], name: str) -> tuple[list[str], str | None]:
+    """``arguments`` without the option ``name`` (``--name value`` or ``--name=value``), and its value (None if absent)."""
+    value = _option(arguments, name)
+    kept: list[str] = []
+    skip = False
+    for argument in arguments:
+        if skip:
+            skip = False
+        elif argument == name:
+            skip = True
+        elif not argument.startswith(f"{name}="):
+            kept.append(argument)
+    return kept, value
 
 
 def _with_storage_driver(arguments: list[str]) -> list[str]:
@@ -532,10 +590,14 @@ def main(argv: list[str] | None = None) -> None:
         arguments = _with_storage_driver(argv[1:])
     except ImportError as error:
         raise SystemExit(f"error: {error}") from error
+    arguments, search_space = _without_option(arguments, "--search-space")
     storage = _option(arguments, "--storage")
     if argv[0] == "train" and storage is not None and {"-optimize", "--optimize-hyperparameters"} & set(arguments):
         create_tables(storage)
-    register()
+    try:
+        register("all" if search_space is None else search_space)
+    except ValueError as error:
+        raise SystemExit(f"error: {error}") from error
     sys.argv = [f"rl_zoo3 {argv[0]}", *_with_defaults(argv[0], arguments)]
     if argv[0] == "train":
         import rl_zoo3.train
