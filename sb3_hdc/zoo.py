@@ -41,7 +41,12 @@ from sb3_hdc.configs import OUR_ALGORITHMS
 
 
 def sample_hdcq_params(
-    trial: Any, n_actions: int, n_envs: int, additional_args: dict, search_space: str = "all"
+    trial: Any,
+    n_actions: int,
+    n_envs: int,
+    additional_args: dict,
+    search_space: str = "all",
+    sample_kappa: bool = False,
 ) -> dict[str, Any]:
     """
     rl-zoo3's sampler for HDCQ (``-optimize``).
@@ -57,10 +62,12 @@ def sample_hdcq_params(
     It samples a bandwidth, which the RFF and circular encoders take: use it on ``Box``
     observations (LiDAR tasks, classic control). rl-zoo3 replaces the config's ``policy_kwargs``
     with the sampled ones, so a trial of ``"all"`` runs with the default ``kappa`` and ``history``
-    (``"q-function"`` samples ``kappa``).
+    (``sample_kappa`` samples it: only the circular encoder of LiDAR scans takes it).
 
     :param trial: the optuna trial
     :param search_space: ``"all"`` (default) or ``"q-function"`` (see above)
+    :param sample_kappa: also sample ``kappa`` (default False); the wrapper sets it for an env whose
+        observation is a stack of scans (a 2-D ``Box``, which ``"auto"`` encodes with pivots)
     :return: HDCQ constructor arguments
     :raises ValueError: for another ``search_space``
     """
@@ -82,7 +89,7 @@ def sample_hdcq_params(
                 "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.1),
             }
         )
-    else:
+    if sample_kappa:
         params["kappa"] = trial.suggest_categorical("kappa", [1, 5, 10, 20])
     params["alpha"] = trial.suggest_float("alpha", 0.0, 1.0)
     params["average_per_action"] = trial.suggest_categorical("average_per_action", [False, True])
@@ -152,7 +159,12 @@ def worker_name() -> str:
 
 
 def _sample_hdcq_params_of_worker(
-    trial: Any, n_actions: int, n_envs: int, additional_args: dict, search_space: str = "all"
+    trial: Any,
+    n_actions: int,
+    n_envs: int,
+    additional_args: dict,
+    search_space: str = "all",
+    sample_kappa: bool = False,
 ) -> dict[str, Any]:
     """
     :func:`sample_hdcq_params`, noting on the trial which worker ran it (user attribute ``"worker"``)
@@ -160,7 +172,7 @@ def _sample_hdcq_params_of_worker(
     """
     trial.set_user_attr("worker", worker_name())
     trial.set_user_attr("search_space", search_space)
-    return sample_hdcq_params(trial, n_actions, n_envs, additional_args, search_space=search_space)
+    return sample_hdcq_params(trial, n_actions, n_envs, additional_args, search_space, sample_kappa)
 
 
 def _shown(storage: str) -> str:
@@ -491,12 +503,13 @@ def best_main(argv: list[str]) -> None:
         print(f"Wrote {args.env}'s entry to {args.out}", file=sys.stderr)
 
 
-def register(search_space: str = "all") -> None:
+def register(search_space: str = "all", sample_kappa: bool = False) -> None:
     """
     Add the HDC algorithms (and HDCQ's hyperparameter sampler) to rl-zoo3's tables.
 
     :param search_space: what HDCQ's sampler draws (:func:`sample_hdcq_params`): ``"all"`` (default)
         or ``"q-function"``
+    :param sample_kappa: the sampler also draws ``kappa`` (default False)
     :raises ValueError: for another ``search_space``
     """
     if search_space not in SEARCH_SPACES:
@@ -513,7 +526,9 @@ def register(search_space: str = "all") -> None:
         import rl_zoo3.hyperparams_opt as hyperparams_opt
     except ImportError:  # pragma: no cover - optuna missing: only -optimize needs it
         return
-    hyperparams_opt.HYPERPARAMS_SAMPLER["hdcq"] = functools.partial(_sample_hdcq_params_of_worker, search_space=search_space)
+    hyperparams_opt.HYPERPARAMS_SAMPLER["hdcq"] = functools.partial(
+        _sample_hdcq_params_of_worker, search_space=search_space, sample_kappa=sample_kappa
+    )
     hyperparams_opt.HYPERPARAMS_CONVERTER["hdcq"] = convert_hdcq_params
 
 
@@ -526,6 +541,23 @@ def _option(arguments: list[str], *names: str) -> str | None:
             if argument.startswith(f"{name}="):
                 return argument.split("=", 1)[1]
     return None
+
+
+def _scans_env(arguments: list[str]) -> bool:
+    """Whether the ``--env`` of rl-zoo3 ``arguments`` observes a stack of scans (a 2-D ``Box``, pivots' encoding)."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the robot's envs)
+
+    try:
+        env = gym.make(_option(arguments, "--env") or "CartPole-v1")
+    except gym.error.Error:  # an env of another --gym-packages: rl-zoo3 imports those (and names a wrong id)
+        return False
+    try:
+        space = env.observation_space
+        return isinstance(space, gym.spaces.Box) and len(space.shape) == 2
+    finally:
+        env.close()
 
 
 def _without_option(arguments: list[str], name: str) -> tuple[list[str], str | None]:
@@ -595,7 +627,8 @@ def main(argv: list[str] | None = None) -> None:
     if argv[0] == "train" and storage is not None and {"-optimize", "--optimize-hyperparameters"} & set(arguments):
         create_tables(storage)
     try:
-        register("all" if search_space is None else search_space)
+        search_space = "all" if search_space is None else search_space
+        register(search_space, sample_kappa=search_space == "q-function" and _scans_env(arguments))
     except ValueError as error:
         raise SystemExit(f"error: {error}") from error
     sys.argv = [f"rl_zoo3 {argv[0]}", *_with_defaults(argv[0], arguments)]

@@ -56,6 +56,46 @@ def test_hdcq_sampler_gives_constructor_arguments():
     assert model.policy.encoder.dim == 2048 and model.replay_buffer.alpha == 0.5 and model.average_per_action
 
 
+def test_q_function_search_space_keeps_the_entrys_schedule():
+    optuna = pytest.importorskip("optuna")
+    from sb3_hdc.zoo import sample_hdcq_params
+
+    trial = optuna.trial.FixedTrial(
+        {"learning_rate": 2.0, "dim": 4096, "bandwidth": 0.5, "kappa": 5, "alpha": 0.3, "average_per_action": False}
+    )
+    kwargs = sample_hdcq_params(trial, 9, 1, {}, search_space="q-function", sample_kappa=True)
+    assert kwargs["policy_kwargs"] == {"dim": 4096, "kappa": 5, "encoder_kwargs": {"bandwidth": 0.5}}
+    # nothing of DQN's schedule: the config entry's stays
+    assert not {"gamma", "batch_size", "train_freq", "gradient_steps", "target_update_interval"} & set(kwargs)
+    assert kwargs["learning_rate"] == 2.0 and kwargs["replay_buffer_kwargs"] == {"alpha": 0.3}
+    with pytest.raises(ValueError, match="search_space must be one of \\['all', 'q-function'\\]"):
+        sample_hdcq_params(trial, 9, 1, {}, search_space="schedule")
+
+
+def test_zoo_search_space_option_reaches_the_sampler_and_bad_ones_are_refused(tmp_path):
+    pytest.importorskip("optuna")
+    import optuna
+
+    from sb3_hdc.zoo import _scans_env
+    from sb3_hdc.zoo import main as zoo
+
+    storage = str(tmp_path / "study.log")
+    arguments = ["train", "--algo", "hdcq", "--env", "CartPole-v1", "-n", "200", "-f", str(tmp_path), "-optimize"]
+    arguments += ["--n-trials", "1", "--n-evaluations", "1", "--eval-episodes", "1", "--n-startup-trials", "1"]
+    arguments += ["--storage", storage, "--study-name", "hdcq-q", "--seed", "0", "--no-optim-plots"]
+    zoo([*arguments, "--search-space", "q-function"])
+    study = optuna.load_study(
+        study_name="hdcq-q", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    )
+    (trial,) = study.trials
+    # CartPole's features are RFF-encoded, which takes no kappa
+    assert "learning_rate" in trial.params and not {"kappa", "train_freq"} & set(trial.params)
+    assert trial.user_attrs["search_space"] == "q-function"
+    assert _scans_env(["--env", "LidarNav2Fixed-v0"]) and not _scans_env(["--env", "CartPole-v1"])
+    with pytest.raises(SystemExit, match="--search-space must be one of"):
+        zoo([*arguments, "--search-space=everything"])
+
+
 def test_zoo_optimize_shares_a_study_through_storage(tmp_path):
     pytest.importorskip("optuna")
     import optuna
