@@ -11,7 +11,8 @@ experts' labels are, and what bounds imitation there: ``benchmarks/expert_predic
 ``ablations`` (HDC-IL against kappa, bandwidth, episodes and mining, and on held-out bearings:
 ``benchmarks/ablation_sweeps.py``), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
-replay and NAV2 on a new map each episode), ``efficiency`` (Fig. 5c: IL training time, RL
+replay and NAV2 on a new map each episode), ``nav2`` (HDCQ and DQN on both NAV2s at the rl part's
+budget, drawn maps through the map curriculum of ``envs/curriculum.py``), ``efficiency`` (Fig. 5c: IL training time, RL
 minibatch update time, decision latency), ``robot`` (the exported controller file: decision time,
 size, load time, memory), ``categorical`` (GridNav-v0 as MultiDiscrete: HDC-IL with both encodings
 against BC), ``per`` (Fig. 6: prioritized against uniform replay on
@@ -87,7 +88,20 @@ THRESHOLDS = {
     "Acrobot-v1": -100.0,
     "MountainCar-v0": -110.0,
 }
-PARTS = ("il", "experts", "ablations", "rl", "efficiency", "robot", "categorical", "per", "per_sparse", "maps", "classic")
+PARTS = (
+    "il",
+    "experts",
+    "ablations",
+    "rl",
+    "nav2",
+    "efficiency",
+    "robot",
+    "categorical",
+    "per",
+    "per_sparse",
+    "maps",
+    "classic",
+)
 BUDGETS = {
     "tiny": dict(
         seeds=1,
@@ -101,6 +115,8 @@ BUDGETS = {
         rl_steps={"LidarNav1-v0": 1_200},
         rl_evaluations={"LidarNav1-v0": 2},
         rl_eval_episodes=1,
+        nav2_steps={"LidarNav2-v0": 600},
+        nav2_evaluations=1,
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -153,6 +169,9 @@ BUDGETS = {
         # points per learning curve; the navigation tasks' 10-episode evaluations cost up to 8,000 steps each
         rl_evaluations={"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 5, "LidarNav2Fixed-v0": 5},
         rl_eval_episodes=10,
+        # NAV2 at the rl part's budget, both maps: the swept fixed-map entry, drawn maps through the map curriculum
+        nav2_steps={"LidarNav2Fixed-v0": 20_000, "LidarNav2-v0": 20_000},
+        nav2_evaluations=5,
         map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
         # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
@@ -204,11 +223,13 @@ PART_HEADINGS = {
     "efficiency": "Efficiency of HDC over the DNN, side by side (Fig. 5c)",
     "robot": "On the robot: the exported controller file",
     "categorical": "Categorical features: GridNav-v0 as MultiDiscrete",
+    "nav2": "NAV2 at the report's budget: the swept entry, and drawn maps with a curriculum",
     "per": "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
     "per_sparse": "Prioritized against uniform replay without reward shaping",
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
     "classic": "Classic control",
 }
+NAV2_TARGET = 1.0  # the learning-quality issue's bar for NAV2: HDCQ's final return, mean over seeds
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
 DEFAULT_EVALUATIONS = 10  # points per learning curve where a budget does not say
@@ -315,6 +336,29 @@ def part_rl(budget: dict, out: Path, workers: int) -> dict:
     tasks = list(budget["rl_steps"])
     jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
     return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+
+
+def part_nav2(budget: dict, workers: int) -> dict:
+    """HDCQ and DQN on both NAV2s at ``nav2_steps`` (the rl part's budget), DQN's runs first as in the rl part."""
+    seeds = seeds_of(budget)
+    tasks = list(budget["nav2_steps"])
+    evaluations = {task: budget["nav2_evaluations"] for task in tasks}
+    jobs = training_jobs(budget["nav2_steps"], ["DQN", "HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
+    return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+
+
+def nav2_checks(grouped: dict, references: dict) -> list[str]:
+    """:func:`rl_checks`, and the NAV2 target: HDCQ's final return >= NAV2_TARGET and >= DQN's (means over seeds)."""
+    lines = rl_checks(grouped, references)
+    for task, variants in grouped.items():
+        if {"HDCQ", "DQN"} <= set(variants):
+            hdcq, dqn = float(np.mean(finals(variants["HDCQ"]))), float(np.mean(finals(variants["DQN"])))
+            met = hdcq >= NAV2_TARGET and hdcq >= dqn
+            lines.append(
+                f"{task}: target HDCQ final return >= {NAV2_TARGET:g} and >= DQN's (means): HDCQ {hdcq:.2f}, "
+                f"DQN {dqn:.2f}: **{'met' if met else 'missed'}**"
+            )
+    return lines
 
 
 def part_classic(budget: dict, out: Path, workers: int, variants: list[str], saved: dict | None = None) -> dict:
@@ -1002,6 +1046,25 @@ def write_report(parts: dict, out: Path) -> Path:
             ]
             text.append(f"- MultiDiscrete HDC-IL against {other}: accuracy {verdicts[0]}, closed-loop return {verdicts[1]}.")
         text.append("")
+    if "nav2" in parts:
+        budget = budget_of(parts["nav2"])
+        text += curves_section(
+            parts["nav2"],
+            figures,
+            PART_HEADINGS["nav2"],
+            "nav2.png",
+            "NAV2",
+            "HDCQ and DQN (3x512 MLP) on "
+            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_steps"].items())
+            + f" ({budget['nav2_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} deterministic "
+            "episodes of the task's own reward), hyperparameters from `zoo_configs/`. Both train through "
+            "`envs.shaping.ProgressShaping`. HDCQ's NAV2 entries take the Q-function of the q-function sweep on the fixed "
+            "map (study 'hdcq-nav2fixed-20k', tuning seeds 1 and 2; the schedule stays DQN's; see `zoo_configs/hdcq.yml`). "
+            "On drawn maps both also train through `envs.curriculum.MapCurriculum`: the first maps hold a share of the "
+            "task's objects that grows with the steps taken, the task's own maps from 10,000 steps; evaluations are on "
+            "the task's own maps. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
+            nav2_checks,
+        )
     if "per" in parts:
         budget = budget_of(parts["per"])
         text += curves_section(
@@ -1163,6 +1226,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_maps(budget, out, parts["per"])
         elif name == "per":
             parts[name] = part_per(budget, out, args.workers)
+        elif name == "nav2":
+            parts[name] = part_nav2(budget, args.workers)
         elif name == "per_sparse":
             parts[name] = part_per_sparse(budget, args.workers)
         else:

@@ -384,6 +384,42 @@ def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
         ProgressShaping(gym.make("LidarNav1-v0"), gamma=0.0)
 
 
+def test_map_curriculum_adds_objects_with_the_steps_taken_up_to_the_tasks_own():
+    from envs.curriculum import MapCurriculum
+
+    curriculum = MapCurriculum(gym.make("LidarNav2-v0"), ramp_steps=100, start=0.25)
+    task = curriculum.unwrapped
+    counts = []
+    for episode in range(4):
+        _, info = curriculum.reset(seed=episode)
+        counts.append((task.n_boxes, task.n_posts, info["curriculum_level"]))
+        assert len(task.obstacle_shapes()) == 4 + task.n_boxes + task.n_posts  # the arena's walls and the objects
+        for _ in range(50):
+            *_, terminated, truncated, _ = curriculum.step(0)  # standing still: only steps pass
+    assert counts == [(2, 1, 0.25), (5, 2, 0.625), (8, 4, 1.0), (8, 4, 1.0)]  # 8 boxes, 4 posts as registered
+    assert curriculum.steps_taken == 200
+
+
+def test_map_curriculum_is_a_training_aid_of_drawn_map_nav2_only():
+    from envs.curriculum import MapCurriculum
+    from sb3_hdc.configs import make_eval_env, make_model
+
+    for variant in ("HDCQ", "DQN"):  # both learners get it, and no evaluation does
+        env = make_model(variant, "LidarNav2-v0", seed=0, learning_starts=10, buffer_size=100).get_env().envs[0]
+        assert isinstance(env, MapCurriculum) and env.ramp_steps == 10_000 and env.level() == 0.0
+        scored = make_eval_env(variant.lower(), "LidarNav2-v0")
+        while isinstance(scored, gym.Wrapper):
+            assert not isinstance(scored, MapCurriculum)
+            scored = scored.env
+    with pytest.raises(ValueError, match="one fixed map \\(layout_seed=0, e.g. LidarNav2Fixed-v0\\)"):
+        MapCurriculum(gym.make("LidarNav2Fixed-v0"))
+    with pytest.raises(ValueError, match="needs drawn-map NAV2 \\(LidarNav2-v0\\), got LidarNav1Env"):
+        MapCurriculum(gym.make("LidarNav1-v0"))
+    for bad in ({"ramp_steps": 0}, {"ramp_steps": 1.5}, {"start": 1.5}, {"start": float("nan")}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            MapCurriculum(gym.make("LidarNav2-v0"), **bad)
+
+
 def test_nav2_fixed_map_is_the_same_every_episode():
     fixed = gym.make("LidarNav2Fixed-v0")
     outlines = []

@@ -30,6 +30,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
     assert "95% CI" in text and "not shown to have learned" in text
+    assert "LidarNav2-v0: target HDCQ final return >= 1 and >= DQN's (means)" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
@@ -38,6 +39,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
         "fig6be_policy_maps",
         "fig6_per",
         "fig6_per_sparse",
+        "nav2",
         "classic_control",
         "ablation_sweeps",
     ):
@@ -61,6 +63,19 @@ def test_per_check_needs_uniform_to_fail_or_be_clearly_slower():
     assert verdict([0, 4, 5, 5], [0, 0, 0, 4]).endswith("met)")  # 2,000 against 4,000 steps
     assert verdict([0, 0, 5, 5], [0, 0, 0, 4.5]).endswith("MISSED)")  # 3,000 against 4,000: not clearly faster
     assert verdict([0, 0, 1, 1], [5, 5, 5, 5]).endswith("MISSED)")
+
+
+def test_nav2_target_needs_hdcq_at_one_and_at_least_dqn():
+    def run(final):
+        return dict(steps=[1000, 2000], scores=[0.0, final], final_score=final, updates_total=500, train_seconds_total=1.0)
+
+    def target(hdcq, dqn):
+        lines = report.nav2_checks({"Nav": {"HDCQ": [run(x) for x in hdcq], "DQN": [run(x) for x in dqn]}}, {})
+        return lines[-1]
+
+    assert target([1.0, 1.5], [0.5, 1.0]).endswith("HDCQ 1.25, DQN 0.75: **met**")
+    assert target([0.5, 1.0], [0.0, 0.0]).endswith("**missed**")  # ahead of DQN, under 1.0
+    assert target([2.0, 2.0], [2.5, 2.5]).endswith("**missed**")  # over 1.0, behind DQN
 
 
 def test_sweep_grid_and_dotted_overrides():

@@ -103,6 +103,14 @@ LidarNav1-v0: &nav
 
 LidarNav2-v0:
   <<: *nav
+  # a curriculum of map difficulty (envs/curriculum.py): the first maps sparser, the task's own from 10k steps
+  env_wrapper:
+    - envs.scaling.ScaleRanges
+    - envs.shaping.ProgressShaping:
+        coef: 5.0
+        gamma: 0.99
+    - envs.curriculum.MapCurriculum:
+        ramp_steps: 10000
 
 # NAV2 on one fixed map, as the paper's robot in its room (the RL benchmark's NAV2)
 LidarNav2Fixed-v0:
