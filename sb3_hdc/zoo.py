@@ -327,6 +327,26 @@ def _base_entry(env_id: str, base_config: str | Path | None) -> dict[str, Any]:
     return dict(entries.get(env_id, entries.get("default")) or {})
 
 
+def best_of(study: Any) -> Any:
+    """
+    The best finished trial of a maximizing study: the highest value; among trials tied at it (a sweep
+    whose best trials all reach a task's ceiling), the one whose reported evaluations (optuna's
+    intermediate values) have the highest mean, i.e. the one that got there soonest; then the
+    earliest. optuna's own ``best_trial`` takes the first trial at the highest value.
+    """
+    from optuna.trial import TrialState
+
+    finished = [trial for trial in study.get_trials(deepcopy=False) if trial.state == TrialState.COMPLETE]
+    top = max(trial.value for trial in finished)
+    tied = [trial for trial in finished if trial.value == top]
+
+    def soonest(trial: Any) -> tuple[float, int]:
+        reported = list(trial.intermediate_values.values())
+        return (sum(reported) / len(reported) if reported else top, -trial.number)
+
+    return max(tied, key=soonest)
+
+
 def best_trial_config(
     storage: Any,
     study_name: str,
@@ -335,7 +355,7 @@ def best_trial_config(
     base_config: str | Path | None = None,
 ) -> dict[str, dict[str, Any]]:
     """
-    The best trial of an rl-zoo3 sweep of HDCQ (``-optimize``) as a ``zoo_configs`` entry: the entry
+    The best trial (:func:`best_of`) of an rl-zoo3 sweep of HDCQ (``-optimize``) as a ``zoo_configs`` entry: the entry
     the trials ran on (``env_id``'s entry of ``base_config``) with the trial's hyperparameters
     (:func:`convert_hdcq_params`) in place, as rl-zoo3 ran the trial (the sampled ``policy_kwargs``
     replace the entry's whole, so e.g. a ``kappa`` of the entry is not kept).
@@ -371,7 +391,7 @@ def best_trial_config(
             f"Study {study_name!r} has no finished trial yet ({len(trials)} trials{': ' if states else ''}"
             f"{', '.join(states)}): run a sweep on it first (python -m sb3_hdc.zoo train --algo hdcq -optimize ...)"
         )
-    best = study.best_trial
+    best = best_of(study)
     foreign = sorted(set(best.params) - HDCQ_PARAM_NAMES)
     if foreign:
         raise ValueError(
@@ -493,7 +513,7 @@ def best_main(argv: list[str]) -> None:
     args = parser.parse_args(argv)
     try:
         entry = best_trial_config(args.storage, args.study_name, args.env, args.n_timesteps, args.conf_file)
-        best = load_study(args.storage, args.study_name).best_trial
+        best = best_of(load_study(args.storage, args.study_name))
     except (ValueError, FileNotFoundError, ImportError) as error:
         raise SystemExit(f"error: {error}") from error
     comment = f"best trial ({best.number}, value {best.value:g}) of optuna study {args.study_name!r}"

@@ -187,8 +187,8 @@ def test_two_workers_share_a_postgres_study_and_its_best_trial_becomes_a_zoo_ent
     print(f"two workers' sweep: {sweep_seconds:.1f} s")
 
 
-def _hdcq_trial(study: Any, value: float, **params: Any) -> None:
-    """Add a finished trial with HDCQ's sampler's parameters (those given) to a study."""
+def _hdcq_trial(study: Any, value: float, reported: dict[int, float] | None = None, **params: Any) -> None:
+    """Add a finished trial with HDCQ's sampler's parameters (those given) and evaluations (``reported``) to a study."""
     distributions = {
         "learning_rate": optuna.distributions.FloatDistribution(0.01, 1.0, log=True),
         "dim": optuna.distributions.CategoricalDistribution([2048, 4096, 10000]),
@@ -197,7 +197,12 @@ def _hdcq_trial(study: Any, value: float, **params: Any) -> None:
         "n_steps": optuna.distributions.IntDistribution(8, 2048),  # PPO's, not HDCQ's
     }
     study.add_trial(
-        optuna.trial.create_trial(params=params, distributions={key: distributions[key] for key in params}, value=value)
+        optuna.trial.create_trial(
+            params=params,
+            distributions={key: distributions[key] for key in params},
+            value=value,
+            intermediate_values=reported or {},
+        )
     )
 
 
@@ -206,9 +211,12 @@ def test_best_trial_config_reads_journal_studies_and_refuses_unusable_ones(tmp_p
     from sb3_hdc.zoo import main as zoo
 
     # the parameter names the check below relies on are those the sampler draws
-    trial = optuna.create_study().ask()
-    sample_hdcq_params(trial, 2, 1, {})
-    assert set(trial.params) == HDCQ_PARAM_NAMES
+    drawn = set()
+    for space in ("all", "q-function"):
+        trial = optuna.create_study().ask()
+        sample_hdcq_params(trial, 2, 1, {}, search_space=space, sample_kappa=True)
+        drawn |= set(trial.params)
+    assert drawn == HDCQ_PARAM_NAMES
 
     journal = str(tmp_path / "sweep.log")
     storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(journal))
@@ -247,6 +255,15 @@ def test_best_trial_config_reads_journal_studies_and_refuses_unusable_ones(tmp_p
         journal, "sweep", "CartPole-v1"
     )
     assert 'policy_kwargs: "dict(dim=2048, encoder_kwargs=dict(bandwidth=0.5))"' in printed  # as hdcq.yml writes it
+
+    # trials tied at the best value (a task's ceiling): the one whose evaluations got there soonest
+    tied = optuna.create_study(storage=storage, study_name="tied", direction="maximize")
+    _hdcq_trial(tied, 5.0, {1000: 0.0, 2000: 5.0}, learning_rate=0.3)
+    _hdcq_trial(tied, 5.0, {1000: 4.0, 2000: 5.0}, learning_rate=0.2)
+    _hdcq_trial(tied, 4.0, {1000: 4.5, 2000: 4.0}, learning_rate=0.1)
+    assert best_trial_config(journal, "tied", "CartPole-v1")["CartPole-v1"]["learning_rate"] == 0.2
+    zoo(["best", "--storage", journal, "--study-name", "tied", "--env", "CartPole-v1"])
+    assert capsys.readouterr().out.startswith("# best trial (1, value 5)")
 
     minimizing = optuna.create_study(storage=storage, study_name="minimizing")
     _hdcq_trial(minimizing, 1.0, learning_rate=0.3)
