@@ -229,6 +229,7 @@ PART_HEADINGS = {
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
     "classic": "Classic control",
 }
+NO_CURRICULUM = "HDCQ, no curriculum"  # the nav2 part's HDCQ runs on drawn maps without envs.curriculum.MapCurriculum
 NAV2_TARGET = 1.0  # the learning-quality issue's bar for NAV2: HDCQ's final return, mean over seeds
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
@@ -344,7 +345,15 @@ def part_nav2(budget: dict, workers: int) -> dict:
     tasks = list(budget["nav2_steps"])
     evaluations = {task: budget["nav2_evaluations"] for task in tasks}
     jobs = training_jobs(budget["nav2_steps"], ["DQN", "HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
-    return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+    if "LidarNav2-v0" in budget["nav2_steps"]:  # what the curriculum brings HDCQ: the same runs without it
+        drawn = {"LidarNav2-v0": budget["nav2_steps"]["LidarNav2-v0"]}
+        ablation = training_jobs(drawn, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
+        jobs += [{**job, "without_wrappers": ("MapCurriculum",)} for job in ablation]
+    runs = run_pool(jobs, workers)
+    for run in runs:
+        if run.get("without_wrappers"):
+            run["variant"] = NO_CURRICULUM
+    return {"runs": runs, "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
 
 
 def nav2_checks(grouped: dict, references: dict) -> list[str]:
@@ -357,6 +366,12 @@ def nav2_checks(grouped: dict, references: dict) -> list[str]:
             lines.append(
                 f"{task}: target HDCQ final return >= {NAV2_TARGET:g} and >= DQN's (means): HDCQ {hdcq:.2f}, "
                 f"DQN {dqn:.2f}: **{'met' if met else 'missed'}**"
+            )
+        if {"HDCQ", NO_CURRICULUM} <= set(variants):
+            with_it, without = finals(variants["HDCQ"]), finals(variants[NO_CURRICULUM])
+            lines.append(
+                f"{task}: HDCQ with the map curriculum vs without, final return: **{evaluation.verdict(with_it, without)}** "
+                f"({evaluation.format_interval(with_it)} vs {evaluation.format_interval(without)})"
             )
     return lines
 
@@ -1059,10 +1074,14 @@ def write_report(parts: dict, out: Path) -> Path:
             + f" ({budget['nav2_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} deterministic "
             "episodes of the task's own reward), hyperparameters from `zoo_configs/`. Both train through "
             "`envs.shaping.ProgressShaping`. HDCQ's NAV2 entries take the Q-function of the q-function sweep on the fixed "
-            "map (study 'hdcq-nav2fixed-20k', tuning seeds 1 and 2; the schedule stays DQN's; see `zoo_configs/hdcq.yml`). "
+            "map (study 'hdcq-nav2fixed-20k', tuning seeds 1 and 2; the schedule stays DQN's; see `zoo_configs/hdcq.yml`; "
+            "an rl section made before commit f37c2bb has HDCQ's earlier fixed-map entry). "
             "On drawn maps both also train through `envs.curriculum.MapCurriculum`: the first maps hold a share of the "
             "task's objects that grows with the steps taken, the task's own maps from 10,000 steps; evaluations are on "
-            "the task's own maps. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
+            "the task's own maps; the row '"
+            + NO_CURRICULUM
+            + "' is HDCQ on drawn maps without it. Lines: mean over seeds; bands: 95% bootstrap interval; "
+            "dashed: the reference policies.",
             nav2_checks,
         )
     if "per" in parts:

@@ -143,7 +143,9 @@ def load_env_wrappers(algo: str, env_id: str) -> list[tuple[type[gym.Wrapper], d
     return wrappers
 
 
-def make_training_env(algo: str, env_id: str, gamma: float | None = None) -> gym.Env | str:
+def make_training_env(
+    algo: str, env_id: str, gamma: float | None = None, without_wrappers: tuple[str, ...] = ()
+) -> gym.Env | str:
     """
     The env a model of ``algo`` trains on: the env id itself, or, where the config names an
     ``env_wrapper``, ``wrapper(Monitor(gym.make(env_id)))`` (Monitor innermost, as SB3's
@@ -151,9 +153,17 @@ def make_training_env(algo: str, env_id: str, gamma: float | None = None) -> gym
 
     :param gamma: the algorithm's discount, given to wrappers that take a ``gamma`` (reward
         shaping must discount as the learner does)
-    :raises ValueError: if a wrapper's configured ``gamma`` differs from the algorithm's
+    :param without_wrappers: class names of the config's wrappers to leave out (e.g.
+        ``("MapCurriculum",)``, to measure what one training aid brings)
+    :raises ValueError: if a wrapper's configured ``gamma`` differs from the algorithm's, or a name
+        of ``without_wrappers`` is not among the entry's wrappers
     """
     wrappers = load_env_wrappers(algo, env_id)
+    unknown = sorted(set(without_wrappers) - {wrapper_class.__name__ for wrapper_class, _ in wrappers})
+    if unknown:
+        names = [wrapper_class.__name__ for wrapper_class, _ in wrappers]
+        raise ValueError(f"without_wrappers {unknown}: {algo}.yml's {env_id} entry has the wrappers {names}")
+    wrappers = [(w, kwargs) for w, kwargs in wrappers if w.__name__ not in without_wrappers]
     if not wrappers:
         return env_id
     env: gym.Env = Monitor(gym.make(env_id))
@@ -186,7 +196,12 @@ def make_eval_env(algo: str, env_id: str) -> gym.Env:
 
 
 def make_model(
-    variant: str, env: gym.Env | str, seed: int | None = None, tensorboard_log: str | None = None, **overrides: Any
+    variant: str,
+    env: gym.Env | str,
+    seed: int | None = None,
+    tensorboard_log: str | None = None,
+    without_wrappers: tuple[str, ...] = (),
+    **overrides: Any,
 ) -> BaseAlgorithm:
     """
     A model of one of :data:`VARIANTS` with its zoo-config hyperparameters for the env.
@@ -195,6 +210,8 @@ def make_model(
         ``encoder_kwargs`` are merged into the config's ``policy_kwargs``)
     :param env: env id (the config's ``env_wrapper``, if any, is applied: :func:`make_training_env`),
         or an env, used as given (its spec id picks the config entry)
+    :param without_wrappers: for an env id, class names of the config's wrappers to leave out
+        (:func:`make_training_env`)
     :param overrides: constructor arguments that replace the config's
     """
     if variant not in VARIANTS:
@@ -213,5 +230,7 @@ def make_model(
     policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
     if isinstance(env, str):
         gamma = hyperparameters.get("gamma", inspect.signature(ALGORITHMS[algo]).parameters["gamma"].default)
-        env = make_training_env(algo, env, gamma)
+        env = make_training_env(algo, env, gamma, tuple(without_wrappers))
+    elif without_wrappers:
+        raise ValueError("without_wrappers applies to an env id, whose config wrappers make_model applies, not to an env")
     return ALGORITHMS[algo](policy, env, seed=seed, tensorboard_log=tensorboard_log, **hyperparameters)

@@ -104,6 +104,7 @@ def train_and_evaluate(
     tb_log_name: str | None = None,
     threshold: float | None = None,
     reward_wrappers: bool = True,
+    without_wrappers: tuple[str, ...] = (),
     **overrides: Any,
 ) -> dict[str, Any]:
     """
@@ -115,12 +116,17 @@ def train_and_evaluate(
     :param reward_wrappers: train through all of the config entry's ``env_wrapper`` (on the navigation
         tasks, reward shaping); False: through its observation wrappers only, i.e. on the task's own
         (sparse) reward, as the evaluations score it either way
+    :param without_wrappers: class names of the config's wrappers to leave out of training (e.g.
+        ``("MapCurriculum",)``); evaluations are unchanged
 
     :return: the learning curve (``steps``, ``train_seconds``, ``scores``, ``updates``: gradient
         steps so far, ``episode_scores``: each evaluation's episodes) and summary figures
     """
     env = env_id if reward_wrappers else make_eval_env(VARIANTS[variant][0], env_id)
-    model = make_model(variant, env, seed=seed, tensorboard_log=None if log_dir is None else str(log_dir), **overrides)
+    if without_wrappers and not reward_wrappers:
+        raise ValueError("without_wrappers leaves some of the config's wrappers out; reward_wrappers=False leaves them all")
+    log = None if log_dir is None else str(log_dir)
+    model = make_model(variant, env, seed=seed, tensorboard_log=log, without_wrappers=tuple(without_wrappers), **overrides)
     if checkpoint_dir is not None:
         Path(checkpoint_dir).mkdir(parents=True, exist_ok=True)
     eval_env = make_eval_env(VARIANTS[variant][0], env_id)
@@ -137,6 +143,7 @@ def train_and_evaluate(
         "env_id": env_id,
         "seed": seed,
         "reward_wrappers": reward_wrappers,
+        "without_wrappers": list(without_wrappers),
         "timesteps": int(timesteps),  # the budget asked for (the last evaluation may come later: train_freq chunks)
         "steps": [int(s) for s in steps],
         "train_seconds": [float(s) for s in seconds],

@@ -411,6 +411,11 @@ def test_map_curriculum_is_a_training_aid_of_drawn_map_nav2_only():
         while isinstance(scored, gym.Wrapper):
             assert not isinstance(scored, MapCurriculum)
             scored = scored.env
+    # leaving it out, to measure what it brings: the other wrappers stay
+    env = make_model("HDCQ", "LidarNav2-v0", seed=0, without_wrappers=("MapCurriculum",)).get_env().envs[0]
+    assert type(env).__name__ == "ProgressShaping"
+    with pytest.raises(ValueError, match="without_wrappers \\['Curriculum'\\]: hdcq.yml's LidarNav2-v0 entry has"):
+        make_model("HDCQ", "LidarNav2-v0", without_wrappers=("Curriculum",))
     with pytest.raises(ValueError, match="one fixed map \\(layout_seed=0, e.g. LidarNav2Fixed-v0\\)"):
         MapCurriculum(gym.make("LidarNav2Fixed-v0"))
     with pytest.raises(ValueError, match="needs drawn-map NAV2 \\(LidarNav2-v0\\), got LidarNav1Env"):

@@ -31,6 +31,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
     assert "95% CI" in text and "not shown to have learned" in text
     assert "LidarNav2-v0: target HDCQ final return >= 1 and >= DQN's (means)" in text
+    assert "LidarNav2-v0: HDCQ with the map curriculum vs without, final return" in text and "| HDCQ, no curriculum |" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
