@@ -135,7 +135,8 @@ LidarNav1-v0: &nav
 # trials, 15 finished, 25 pruned; objective: the task's return at 20k steps). Only HDCQ's own parameters were
 # sampled; the schedule stays the navigation entry's, i.e. DQN's (whose NAV2 entries were not swept). What the
 # ceiling trials share: kappa 20 and a bandwidth of 0.05-0.16 (a smoother kernel than the default 1.0). Every
-# trial: benchmarks/sweeps/hdcq-nav2fixed-20k.csv.
+# trial: benchmarks/sweeps/hdcq-nav2fixed-20k.csv. At 20k steps, seeds 100-104 (RESULTS.md, NAV2 section): final
+# return 4.08 on the fixed map (DQN 3.72; the earlier entry had 0.8) and 0.23 on drawn maps (DQN 0.24).
 LidarNav2Fixed-v0: &nav2
   <<: *nav
   learning_rate: 0.29829981854398524
