@@ -221,6 +221,13 @@ def make_model(
     _, policy, hyperparameters = load_hyperparameters(algo, env_id)
     extra = dict(extra)
     encoder_kwargs = extra.pop("encoder_kwargs", None)
+    if "replay_buffer_class" in extra and hyperparameters.get("replay_buffer_kwargs"):
+        # a variant with another buffer (HDCQ-uniform): the entry's settings of the buffer it replaces that this
+        # one has no use for (the priority exponent of prioritized replay) do not apply
+        taken = inspect.signature(extra["replay_buffer_class"]).parameters
+        hyperparameters["replay_buffer_kwargs"] = {
+            key: value for key, value in hyperparameters["replay_buffer_kwargs"].items() if key in taken
+        }
     hyperparameters.update(extra)
     if encoder_kwargs:
         policy_kwargs = dict(hyperparameters.get("policy_kwargs") or {})

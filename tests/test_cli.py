@@ -269,6 +269,18 @@ def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):
     assert "envs.shaping.ProgressShaping" in (run / "LidarNav1-v0" / "config.yml").read_text()
 
 
+def test_uniform_variant_drops_the_entrys_priority_settings_only():
+    from sb3_hdc.buffers import HDCReplayBuffer
+    from sb3_hdc.configs import load_hyperparameters, make_model
+
+    assert load_hyperparameters("hdcq", "LidarNav2Fixed-v0")[2]["replay_buffer_kwargs"]["alpha"] > 0.9  # the swept entry's
+    uniform = make_model("HDCQ-uniform", "LidarNav2Fixed-v0", seed=0, buffer_size=100, learning_starts=10)
+    assert type(uniform.replay_buffer) is HDCReplayBuffer
+    assert make_model("HDCQ", "LidarNav2Fixed-v0", seed=0, buffer_size=100).replay_buffer.alpha > 0.9
+    with pytest.raises(TypeError, match="alpha"):  # given by the caller, it is not dropped
+        make_model("HDCQ-uniform", "LidarNav2Fixed-v0", buffer_size=100, replay_buffer_kwargs={"alpha": 0.5})
+
+
 def test_permuted_variant_merges_its_encoder_option_into_the_config():
     from sb3_hdc.configs import load_hyperparameters, make_model
 
