@@ -12,7 +12,8 @@ experts' labels are, and what bounds imitation there: ``benchmarks/expert_predic
 ``benchmarks/ablation_sweeps.py``), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
 replay and NAV2 on a new map each episode), ``nav2`` (HDCQ and DQN on both NAV2s at the rl part's
-budget, drawn maps through the map curriculum of ``envs/curriculum.py``), ``efficiency`` (Fig. 5c: IL training time, RL
+budget, drawn maps through the map curriculum of ``envs/curriculum.py``), ``nav2_long`` (HDCQ on drawn
+maps at five times that budget), ``efficiency`` (Fig. 5c: IL training time, RL
 minibatch update time, decision latency), ``robot`` (the exported controller file: decision time,
 size, load time, memory), ``categorical`` (GridNav-v0 as MultiDiscrete: HDC-IL with both encodings
 against BC), ``per`` (Fig. 6: prioritized against uniform replay on
@@ -94,6 +95,7 @@ PARTS = (
     "ablations",
     "rl",
     "nav2",
+    "nav2_long",
     "efficiency",
     "robot",
     "categorical",
@@ -117,6 +119,8 @@ BUDGETS = {
         rl_eval_episodes=1,
         nav2_steps={"LidarNav2-v0": 600},
         nav2_evaluations=1,
+        nav2_long_steps={"LidarNav2-v0": 600},
+        nav2_long_evaluations=1,
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -172,6 +176,9 @@ BUDGETS = {
         # NAV2 at the rl part's budget, both maps: the swept fixed-map entry, drawn maps through the map curriculum
         nav2_steps={"LidarNav2Fixed-v0": 20_000, "LidarNav2-v0": 20_000},
         nav2_evaluations=5,
+        # the budget lever on drawn maps: HDCQ alone at 5x (DQN's 100k-step NAV2 runs take about 40 min each here)
+        nav2_long_steps={"LidarNav2-v0": 100_000},
+        nav2_long_evaluations=10,
         map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
         # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
@@ -224,6 +231,7 @@ PART_HEADINGS = {
     "robot": "On the robot: the exported controller file",
     "categorical": "Categorical features: GridNav-v0 as MultiDiscrete",
     "nav2": "NAV2 at the report's budget: the swept entry, and drawn maps with a curriculum",
+    "nav2_long": "Drawn-map NAV2 at five times the budget",
     "per": "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
     "per_sparse": "Prioritized against uniform replay without reward shaping",
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
@@ -354,6 +362,41 @@ def part_nav2(budget: dict, workers: int) -> dict:
         if run.get("without_wrappers"):
             run["variant"] = NO_CURRICULUM
     return {"runs": runs, "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+
+
+def part_nav2_long(budget: dict, workers: int) -> dict:
+    """HDCQ alone on ``nav2_long_steps`` (drawn maps, its zoo entry, curriculum included): does the budget help?"""
+    seeds, steps = seeds_of(budget), budget["nav2_long_steps"]
+    jobs = training_jobs(
+        steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], dict.fromkeys(steps, budget["nav2_long_evaluations"])
+    )
+    return {"runs": run_pool(jobs, workers), "references": references_of(list(steps), seeds, budget["rl_eval_episodes"])}
+
+
+def score_at(run: dict, steps: int) -> float:
+    """A run's score at its first evaluation at or after ``steps`` env steps (its final score if none)."""
+    return next((score for at, score in zip(run["steps"], run["scores"]) if at >= steps), run["final_score"])
+
+
+def nav2_long_checks(grouped: dict, references: dict, shorter: int = 20_000) -> list[str]:
+    """:func:`rl_checks`; HDCQ's final return against NAV2_TARGET, and against its own score at ``shorter`` steps."""
+    lines = rl_checks(grouped, references)
+    for task, variants in grouped.items():
+        if "HDCQ" not in variants:
+            continue
+        runs = variants["HDCQ"]
+        early, final = [score_at(run, shorter) for run in runs], finals(runs)
+        mean = float(np.mean(final))
+        lines.append(
+            f"{task}: HDCQ's final return against the target of {NAV2_TARGET:g} (mean): {mean:.2f}: "
+            f"**{'reached' if mean >= NAV2_TARGET else 'not reached'}** (DQN not run at this budget)"
+        )
+        lines.append(
+            f"{task}: HDCQ at the final evaluation vs at {shorter:,} steps (the nav2 part's budget): "
+            f"**{evaluation.verdict(final, early)}** ({evaluation.format_interval(final)} vs "
+            f"{evaluation.format_interval(early)})"
+        )
+    return lines
 
 
 def nav2_checks(grouped: dict, references: dict) -> list[str]:
@@ -1084,6 +1127,23 @@ def write_report(parts: dict, out: Path) -> Path:
             "dashed: the reference policies.",
             nav2_checks,
         )
+    if "nav2_long" in parts:
+        budget = budget_of(parts["nav2_long"])
+        text += curves_section(
+            parts["nav2_long"],
+            figures,
+            PART_HEADINGS["nav2_long"],
+            "nav2_long.png",
+            "NAV2, longer budget",
+            "The budget lever on drawn maps: HDCQ with its `zoo_configs/hdcq.yml` entry (progress shaping and the map "
+            "curriculum, as in the previous section) on "
+            + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_long_steps"].items())
+            + f" ({budget['nav2_long_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} "
+            "deterministic episodes of the task's own reward). DQN is not run here: at this budget its runs take about "
+            "40 minutes each on one core. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference "
+            "policies.",
+            nav2_long_checks,
+        )
     if "per" in parts:
         budget = budget_of(parts["per"])
         text += curves_section(
@@ -1249,6 +1309,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_nav2(budget, args.workers)
         elif name == "per_sparse":
             parts[name] = part_per_sparse(budget, args.workers)
+        elif name == "nav2_long":
+            parts[name] = part_nav2_long(budget, args.workers)
         else:
             earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
             parts[name] = part_classic(budget, out, args.workers, variants, earlier)

@@ -41,6 +41,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
         "fig6_per",
         "fig6_per_sparse",
         "nav2",
+        "nav2_long",
         "classic_control",
         "ablation_sweeps",
     ):
@@ -77,6 +78,20 @@ def test_nav2_target_needs_hdcq_at_one_and_at_least_dqn():
     assert target([1.0, 1.5], [0.5, 1.0]).endswith("HDCQ 1.25, DQN 0.75: **met**")
     assert target([0.5, 1.0], [0.0, 0.0]).endswith("**missed**")  # ahead of DQN, under 1.0
     assert target([2.0, 2.0], [2.5, 2.5]).endswith("**missed**")  # over 1.0, behind DQN
+
+
+def test_nav2_long_checks_the_target_and_the_gain_over_the_shorter_budget():
+    def run(at_20k, final):
+        return dict(steps=[10_000, 20_000, 30_000], scores=[0.0, at_20k, final], final_score=final)
+
+    lines = report.nav2_long_checks({"Nav": {"HDCQ": [run(0.1, 1.2), run(0.2, 1.4), run(0.1, 1.3)]}}, {})
+    assert (
+        lines[-2] == "Nav: HDCQ's final return against the target of 1 (mean): 1.30: **reached** (DQN not run at this budget)"
+    )
+    assert lines[-1].startswith("Nav: HDCQ at the final evaluation vs at 20,000 steps (the nav2 part's budget): **ahead**")
+    lines = report.nav2_long_checks({"Nav": {"HDCQ": [run(0.3, 0.2), run(0.2, 0.3), run(0.2, 0.2)]}}, {})
+    assert "**not reached**" in lines[-2] and "**level**" in lines[-1]
+    assert report.score_at(run(0.5, 0.7), 15_000) == 0.5 and report.score_at(run(0.5, 0.7), 40_000) == 0.7
 
 
 def test_sweep_grid_and_dotted_overrides():
