@@ -1,0 +1,156 @@
+"""
+What NAV2 allows, by hand-written policies on the report's evaluation episodes: is drawn-map NAV2 out of
+reach for a learner because of what its LiDAR observation holds, or because of the learning?
+
+    python -m benchmarks.nav2_ceiling                       # both NAV2s, seeds 100-104, 10 episodes each
+    python -m benchmarks.nav2_ceiling --tasks LidarNav2-v0 --seeds 1 --episodes 2
+
+Policies, each scored on the task's own reward with :func:`sb3_hdc.evaluation.run_episodes`' seeding
+(episode ``i`` of seed ``s`` from ``reset(seed=s + i)``, the learners' evaluation episodes):
+
+- ``path expert``: :class:`envs.experts.Nav2Expert` without its human noise (no delay, hesitation or
+  slips): it follows the env's shortest path, which it reads from the env, not from the scan. The ceiling.
+- ``reactive, goal bearing known``: :class:`ReactiveNav`, which sees obstacles only through the newest
+  scan, with one fact no observation holds: the bearing of the goal from where the robot is.
+- ``reactive, scan only``: the same rule aiming at 45 degrees (up-right) throughout: the goal's
+  direction from the start, which holds in every NAV2 map since the robot's heading stays 0. It uses
+  nothing a learner does not see, so what it scores a learner can score.
+- ``always stop``, ``random``: the report's reference rows.
+
+A learner near always-stop where the scan-only rule scores well is held back by its learning (budget,
+exploration, credit over hundreds of steps), not by its observation.
+"""
+
+import argparse
+import math
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import envs  # noqa: F401  (registers the tasks)
+from envs.experts import Nav2Expert
+from envs.robot import LENGTH, STOP, WIDTH
+from sb3_hdc import evaluation
+
+TASKS = ("LidarNav2-v0", "LidarNav2Fixed-v0")
+FIRST_SEED = 100
+
+
+class ReactiveNav:
+    """
+    Head for a bearing, sidestepping what the newest scan shows: of the 8 moves whose corridor (the
+    robot's half-diagonal plus ``margin`` to each side) is free for at least ``clearance`` m, the one
+    closest in angle to the bearing; stop when none is free.
+
+    :param env: the NAV2 env (read only for the goal's bearing, and only when ``goal_known``)
+    :param goal_known: aim at the goal from the robot's true position; otherwise at ``bearing``
+    :param bearing: the fixed aim (rad, world frame) when the goal is not known
+    :param clearance: free corridor length a move needs (m)
+    :param margin: extra half-width of the corridor (m)
+    """
+
+    def __init__(
+        self, env: gym.Env, goal_known: bool, bearing: float = math.pi / 4, clearance: float = 0.35, margin: float = 0.05
+    ) -> None:
+        self.env = env.unwrapped
+        self.goal_known, self.bearing, self.clearance = goal_known, bearing, clearance
+        self.half_width = math.hypot(LENGTH, WIDTH) / 2 + margin
+        n_beams = self.env.observation_space.shape[-1]
+        self.beam_angles = 2 * math.pi * np.arange(n_beams) / n_beams  # beam 0 ahead, counter-clockwise
+
+    def free_distance(self, ranges: np.ndarray, move_angle: float) -> float:
+        """How far a corridor along ``move_angle`` (robot frame) runs before a scan point falls inside it."""
+        seen = np.isfinite(ranges)  # a dropped beam (inf) blocks nothing
+        offset, ranges = self.beam_angles[seen] - move_angle, ranges[seen]
+        along, across = ranges * np.cos(offset), np.abs(ranges * np.sin(offset))
+        blocking = (along > 0) & (across < self.half_width)
+        return float(along[blocking].min()) if blocking.any() else math.inf
+
+    def aim(self) -> float:
+        """The bearing to head for (rad, robot frame)."""
+        if not self.goal_known:
+            return self.bearing - self.env.robot.heading
+        to_goal = self.env.goal - self.env.robot.position
+        return math.atan2(to_goal[1], to_goal[0]) - self.env.robot.heading
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True):
+        ranges = np.asarray(observation, dtype=np.float64).reshape(-1, len(self.beam_angles))[0]
+        aim, best, best_gap = self.aim(), STOP, math.inf
+        for move in range(1, 9):
+            angle = (move - 1) * math.pi / 4
+            gap = abs(math.remainder(angle - aim, 2 * math.pi))
+            if gap < best_gap and self.free_distance(ranges, angle) >= self.clearance:
+                best, best_gap = move, gap
+        return np.int64(best), None
+
+
+class PathExpertPolicy:
+    """:class:`envs.experts.Nav2Expert` without its human noise, as an SB3-style policy (true state, not the scan)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        self.expert = Nav2Expert(env, reaction_delay=0, hesitation=0.0, noise=0.0)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True):
+        return np.int64(self.expert.decide() if self.expert.env.path is not None else STOP), None
+
+
+def policies_for(env: gym.Env, env_id: str, seed: int) -> dict[str, Any]:
+    """The policies of the module docstring, on ``env``."""
+    references = evaluation.reference_policies(env_id, seed=seed)
+    return {
+        "path expert": PathExpertPolicy(env),
+        "reactive, goal bearing known": ReactiveNav(env, goal_known=True),
+        "reactive, scan only": ReactiveNav(env, goal_known=False),
+        **references,
+    }
+
+
+def measure(tasks: tuple[str, ...] = TASKS, seeds: int = 5, episodes: int = 10) -> dict:
+    """Per task and policy, per seed: mean return, success share and checkpoints passed over ``episodes`` episodes."""
+    result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
+    for env_id in tasks:
+        per_policy: dict[str, dict[str, list[float]]] = {}
+        for seed in result["seeds"]:
+            env = gym.make(env_id)
+            for name, policy in policies_for(env, env_id, seed).items():
+                scores = evaluation.run_episodes(policy, env, episodes, seed)
+                row = per_policy.setdefault(name, {"returns": [], "successes": []})
+                row["returns"].append(float(scores["returns"].mean()))
+                row["successes"].append(float(scores["successes"].mean()))
+            env.close()
+        result["tasks"][env_id] = per_policy
+    return result
+
+
+def table(result: dict) -> list[str]:
+    """Markdown: one table per task, mean over seeds [95% bootstrap interval]."""
+    lines = []
+    for env_id, per_policy in result["tasks"].items():
+        lines += [f"| {env_id} | return [95% CI] | goal reached % |", "|---|---|---|"]
+        for name, row in per_policy.items():
+            success = 100 * float(np.mean(row["successes"]))
+            lines.append(f"| {name} | {evaluation.format_interval(row['returns'], 2)} | {success:.0f} |")
+        lines.append("")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    parser.add_argument("--tasks", default=",".join(TASKS), help="comma-separated NAV2 env ids")
+    parser.add_argument("--seeds", type=int, default=5, help=f"seeds from {FIRST_SEED} on")
+    parser.add_argument("--episodes", type=int, default=10, help="episodes per seed")
+    args = parser.parse_args(argv)
+    tasks = tuple(task for task in args.tasks.split(",") if task)
+    unknown = set(tasks) - set(TASKS)
+    if unknown:
+        parser.error(f"--tasks takes {', '.join(TASKS)}, got {sorted(unknown)}")
+    start = time.perf_counter()
+    result = measure(tasks, args.seeds, args.episodes)
+    print("\n".join(table(result)))
+    print(f"({args.seeds} seeds x {args.episodes} episodes, {time.perf_counter() - start:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""``benchmarks/nav2_ceiling.py``: the hand-written NAV2 policies that bound what a learner can score."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from benchmarks import nav2_ceiling
+from envs.robot import STOP
+
+
+@pytest.fixture
+def env():
+    env = gym.make("LidarNav2Fixed-v0")
+    env.reset(seed=0)
+    yield env
+    env.close()
+
+
+def scan_with_wall_ahead(n_beams: int, distance: float) -> np.ndarray:
+    """Open space everywhere (12 m) but a wall across the robot's front at ``distance`` m."""
+    angles = 2 * math.pi * np.arange(n_beams) / n_beams
+    ranges = np.full(n_beams, 12.0)
+    ahead = np.cos(angles) > 0.05
+    ranges[ahead] = np.minimum(12.0, distance / np.cos(angles[ahead]))
+    return ranges
+
+
+def test_free_distance_reads_the_corridor_of_a_move(env):
+    rule = nav2_ceiling.ReactiveNav(env, goal_known=False)
+    ranges = scan_with_wall_ahead(rule.beam_angles.size, 0.6)
+    assert rule.free_distance(ranges, 0.0) == pytest.approx(0.6, abs=0.01)  # straight into the wall
+    assert rule.free_distance(ranges, math.pi / 2) > 5  # along it, to the left: the wall never enters the corridor
+    ranges[::7] = np.inf  # dropped beams (the sensor reads nothing) block nothing
+    assert rule.free_distance(ranges, 0.0) == pytest.approx(0.6, abs=0.01)
+
+
+def test_reactive_rule_sidesteps_toward_its_aim_and_stops_when_boxed_in(env):
+    rule = nav2_ceiling.ReactiveNav(env, goal_known=False, bearing=0.0)  # aims straight ahead
+    n_beams = rule.beam_angles.size
+    assert rule.predict(np.full((7, n_beams), 12.0))[0] == 1  # open space: straight on
+    action = int(rule.predict(scan_with_wall_ahead(n_beams, 0.3)[None])[0])
+    assert action in (3, 7)  # a wall 0.3 m ahead: the closest free moves to 0 degrees are left and right
+    # 0.15 m from it, sliding along it would scrape it (the corridor is the robot's half-diagonal wide): back off
+    assert int(rule.predict(scan_with_wall_ahead(n_beams, 0.15)[None])[0]) in (4, 5, 6)
+    assert rule.predict(np.full((1, n_beams), 0.2))[0] == STOP  # boxed in
+
+
+def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
+    result = nav2_ceiling.measure(("LidarNav2Fixed-v0",), seeds=1, episodes=1)
+    rows = result["tasks"]["LidarNav2Fixed-v0"]
+    assert set(rows) == {"path expert", "reactive, goal bearing known", "reactive, scan only", "always stop", "random"}
+    assert rows["path expert"]["successes"] == [1.0] and rows["path expert"]["returns"][0] >= 1.5
+    assert rows["always stop"]["returns"] == [0.0] and rows["always stop"]["successes"] == [0.0]
+    text = "\n".join(nav2_ceiling.table(result))
+    assert "| path expert | " in text and "| goal reached % |" in text
+
+
+def test_unknown_tasks_are_refused():
+    with pytest.raises(SystemExit):
+        nav2_ceiling.main(["--tasks", "LidarNav1-v0"])
