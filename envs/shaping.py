@@ -18,6 +18,14 @@ task's plus the progress made on each leg it started. It cannot be farmed (check
 in order, once each) and it keeps the potential at termination, so a collision pays for the
 distance it left.
 
+``towards="goal"`` measures progress towards the goal instead, in a straight line (NAV2 only): a fixed
+potential ``Phi(s) = -coef * |robot(s) - goal|``, so exactly Ng et al.'s shaping, with no re-basing.
+On drawn maps the checkpoints (the turning points of the env's shortest path) are not in the LiDAR
+observation, while the goal sits up-right of the start in every map and the walls place the robot:
+a rule that sees obstacles only through the scan and aims at 45 degrees throughout reaches the goal
+on 60% of the report's drawn-map episodes (``benchmarks/nav2_ceiling.py``). Checkpoint progress then
+rewards a direction the learner cannot see; goal progress rewards what that rule does.
+
 Two alternatives lost in 20k-step HDCQ probes on NAV1 and the fixed NAV2 map: a true potential
 (``-coef`` times the distance still to go along all checkpoints; coef 1 and 5) drove faster but
 crashed after the second checkpoint (task return 0 on NAV2 against 0.5-1.0 with this one), and
@@ -48,9 +56,14 @@ class ProgressShaping(gym.Wrapper):
         whose ``unwrapped`` has ``checkpoints``, ``next_checkpoint`` and ``robot`` after reset)
     :param coef: reward per metre of progress towards the next checkpoint (default 5.0)
     :param gamma: the learner's discount factor (default 0.99)
+    :param towards: ``"checkpoint"`` (the default): progress towards the next checkpoint, re-based at
+        each pass; ``"goal"``: progress towards the task's goal in a straight line (a task with a
+        ``goal``: ``LidarNav2-v0``, ``LidarNav2Fixed-v0``)
     """
 
-    def __init__(self, env: gym.Env, coef: float = 5.0, gamma: float = 0.99) -> None:
+    TOWARDS = ("checkpoint", "goal")
+
+    def __init__(self, env: gym.Env, coef: float = 5.0, gamma: float = 0.99, towards: str = "checkpoint") -> None:
         super().__init__(env)
         if not isinstance(env.unwrapped, LidarWorldEnv):
             raise ValueError(
@@ -61,7 +74,9 @@ class ProgressShaping(gym.Wrapper):
             raise ValueError(f"coef must be finite and >= 0, got {coef}")
         if not 0 < gamma <= 1:
             raise ValueError(f"gamma must be in (0, 1], got {gamma}")
-        self.coef, self.gamma = float(coef), float(gamma)
+        if towards not in self.TOWARDS:
+            raise ValueError(f"towards must be one of {self.TOWARDS}, got {towards!r}")
+        self.coef, self.gamma, self.towards = float(coef), float(gamma), towards
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         observation, info = self.env.reset(**kwargs)
@@ -69,6 +84,11 @@ class ProgressShaping(gym.Wrapper):
             raise ValueError(
                 "ProgressShaping needs a checkpoint task (LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0); "
                 f"{type(self.env.unwrapped).__name__} has no checkpoints"
+            )
+        if self.towards == "goal" and getattr(self.env.unwrapped, "goal", None) is None:
+            raise ValueError(
+                "ProgressShaping(towards='goal') needs a task with a goal (LidarNav2-v0, LidarNav2Fixed-v0); "
+                f"{type(self.env.unwrapped).__name__} has none (use towards='checkpoint')"
             )
         return observation, info
 
@@ -78,9 +98,11 @@ class ProgressShaping(gym.Wrapper):
         return min(task.next_checkpoint, len(task.checkpoints) - 1)
 
     def potential(self, k: int) -> float:
-        """``Phi_k``: ``-coef`` times the distance from the robot to checkpoint ``k``."""
+        """``Phi_k``: ``-coef`` times the distance from the robot to checkpoint ``k`` (to the goal, whatever
+        ``k``, with ``towards="goal"``)."""
         task = self.env.unwrapped
-        return -self.coef * float(np.hypot(*(np.asarray(task.robot.position) - task.checkpoints[k])))
+        target = task.goal if self.towards == "goal" else task.checkpoints[k]
+        return -self.coef * float(np.hypot(*(np.asarray(task.robot.position) - target)))
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         k = self.heading_for()

@@ -371,6 +371,30 @@ def test_progress_shaping_rewards_progress_towards_the_next_checkpoint(env_id):
     assert task.next_checkpoint >= 1
 
 
+def test_goal_progress_shaping_is_a_fixed_potential_of_the_distance_to_the_goal():
+    from envs.shaping import ProgressShaping
+
+    gamma, coef = 0.9, 2.0
+    shaped = ProgressShaping(gym.make("LidarNav2-v0"), coef=coef, gamma=gamma, towards="goal")
+    shaped.reset(seed=1)
+    task, expert = shaped.unwrapped, make_expert(shaped, seed=0)
+    total, start = 0.0, -coef * np.hypot(*(np.asarray(task.robot.position) - task.goal))
+    for t in range(120):
+        before = np.hypot(*(np.asarray(task.robot.position) - task.goal))
+        _, reward, terminated, truncated, info = shaped.step(expert.act())
+        after = np.hypot(*(np.asarray(task.robot.position) - task.goal))
+        assert reward - info["task_reward"] == pytest.approx(coef * (before - gamma * after))
+        total += gamma**t * (reward - info["task_reward"])
+        if terminated or truncated:
+            break
+    # no re-basing at checkpoints: the added terms telescope over the whole episode
+    assert task.next_checkpoint >= 1 and total == pytest.approx(gamma ** (t + 1) * -coef * after - start)
+    with pytest.raises(ValueError, match="towards='goal'.*LidarNav1Env has none"):
+        ProgressShaping(gym.make("LidarNav1-v0"), towards="goal").reset(seed=0)
+    with pytest.raises(ValueError, match="towards must be one of"):
+        ProgressShaping(gym.make("LidarNav2-v0"), towards="corner")
+
+
 def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
     from envs.shaping import ProgressShaping
 
