@@ -12,7 +12,8 @@ experts' labels are, and what bounds imitation there: ``benchmarks/expert_predic
 ``benchmarks/ablation_sweeps.py``), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
 replay and NAV2 on a new map each episode), ``nav2`` (HDCQ and DQN on both NAV2s at the rl part's
-budget, drawn maps through the map curriculum of ``envs/curriculum.py``), ``nav2_long`` (HDCQ on drawn
+budget, drawn maps through the map curriculum of ``envs/curriculum.py``), ``nav2_ceiling``
+(what hand-written policies score on NAV2: ``benchmarks/nav2_ceiling.py``), ``nav2_long`` (HDCQ on drawn
 maps at five times that budget), ``efficiency`` (Fig. 5c: IL training time, RL
 minibatch update time, decision latency), ``robot`` (the exported controller file: decision time,
 size, load time, memory), ``categorical`` (GridNav-v0 as MultiDiscrete: HDC-IL with both encodings
@@ -61,6 +62,7 @@ from benchmarks import expert_predictability as predictability_bench
 from benchmarks import imitation_quality as il_bench
 from benchmarks import imitation_speed as il_speed_bench
 from benchmarks import latency as latency_bench
+from benchmarks import nav2_ceiling as nav2_ceiling_bench
 from benchmarks import train_step as train_step_bench
 from benchmarks.common import ROOT
 from sb3_hdc import HDCQ, evaluation
@@ -95,6 +97,7 @@ PARTS = (
     "ablations",
     "rl",
     "nav2",
+    "nav2_ceiling",
     "nav2_long",
     "efficiency",
     "robot",
@@ -121,6 +124,7 @@ BUDGETS = {
         nav2_evaluations=1,
         nav2_long_steps={"LidarNav2-v0": 600},
         nav2_long_evaluations=1,
+        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1),
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -179,6 +183,8 @@ BUDGETS = {
         # the budget lever on drawn maps: HDCQ alone at 5x (DQN's 100k-step NAV2 runs take about 40 min each here)
         nav2_long_steps={"LidarNav2-v0": 100_000},
         nav2_long_evaluations=10,
+        # benchmarks/nav2_ceiling.py on the learners' evaluation episodes (about 5 min)
+        nav2_ceiling=dict(tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10),
         map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
         # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
@@ -231,6 +237,7 @@ PART_HEADINGS = {
     "robot": "On the robot: the exported controller file",
     "categorical": "Categorical features: GridNav-v0 as MultiDiscrete",
     "nav2": "NAV2 at the report's budget: the swept entry, and drawn maps with a curriculum",
+    "nav2_ceiling": "What NAV2 allows: hand-written policies on the learners' episodes",
     "nav2_long": "Drawn-map NAV2 at five times the budget",
     "per": "Prioritized against uniform replay on NAV2, longer budget (Fig. 6)",
     "per_sparse": "Prioritized against uniform replay without reward shaping",
@@ -362,6 +369,25 @@ def part_nav2(budget: dict, workers: int) -> dict:
         if run.get("without_wrappers"):
             run["variant"] = NO_CURRICULUM
     return {"runs": runs, "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+
+
+def part_nav2_ceiling(budget: dict) -> dict:
+    b = budget["nav2_ceiling"]
+    return nav2_ceiling_bench.measure(tuple(b["tasks"]), b["seeds"], b["episodes"])
+
+
+def nav2_ceiling_checks(result: dict) -> list[str]:
+    """The scan-only rule against always stop and against the NAV2 target, per task."""
+    lines = []
+    for task, rows in result["tasks"].items():
+        rule, stop = rows["reactive, scan only"]["returns"], rows["always stop"]["returns"]
+        lines.append(
+            f"{task}: the scan-only rule against always stop: **{evaluation.verdict(rule, stop)}** "
+            f"({evaluation.format_interval(rule, 2)} vs {evaluation.format_interval(stop, 2)}); its mean "
+            f"{float(np.mean(rule)):.2f} against the learners' target of {NAV2_TARGET:g}: "
+            f"**{'above' if np.mean(rule) >= NAV2_TARGET else 'below'}**"
+        )
+    return lines
 
 
 def part_nav2_long(budget: dict, workers: int) -> dict:
@@ -1127,6 +1153,27 @@ def write_report(parts: dict, out: Path) -> Path:
             "dashed: the reference policies.",
             nav2_checks,
         )
+    if "nav2_ceiling" in parts:
+        ceiling = parts["nav2_ceiling"]
+        text += [
+            f"## {PART_HEADINGS['nav2_ceiling']}",
+            "",
+            provenance(ceiling),
+            "",
+            "`benchmarks/nav2_ceiling.py`: is drawn-map NAV2 out of the learners' reach because of what their LiDAR "
+            "observation holds? Hand-written policies on the learners' evaluation episodes (seeds "
+            f"{ceiling['seeds'][0]}-{ceiling['seeds'][-1]}, {ceiling['episodes']} episodes each, the task's own reward): "
+            "the shortest-path expert without its human noise (it reads the path from the env: the ceiling); a "
+            "reactive rule that sees obstacles only through the newest scan and takes, of the moves whose corridor is "
+            "free for 0.35 m, the one closest to its aim, once aiming at the goal's true bearing (a fact no observation "
+            "holds) and once at 45 degrees throughout ('scan only': the goal's direction from the start in every map, "
+            "the robot's heading staying 0), which uses nothing a learner does not see. Mean over seeds [95% CI]; "
+            "goal reached: share of episodes.",
+            "",
+            *nav2_ceiling_bench.table(ceiling),
+            *[f"- {line}" for line in nav2_ceiling_checks(ceiling)],
+            "",
+        ]
     if "nav2_long" in parts:
         budget = budget_of(parts["nav2_long"])
         text += curves_section(
@@ -1311,6 +1358,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_per_sparse(budget, args.workers)
         elif name == "nav2_long":
             parts[name] = part_nav2_long(budget, args.workers)
+        elif name == "nav2_ceiling":
+            parts[name] = part_nav2_ceiling(budget)
         else:
             earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
             parts[name] = part_classic(budget, out, args.workers, variants, earlier)

@@ -94,6 +94,14 @@ def test_nav2_long_checks_the_target_and_the_gain_over_the_shorter_budget():
     assert report.score_at(run(0.5, 0.7), 15_000) == 0.5 and report.score_at(run(0.5, 0.7), 40_000) == 0.7
 
 
+def test_nav2_ceiling_checks_put_the_scan_only_rule_against_always_stop_and_the_target():
+    rows = {"reactive, scan only": {"returns": [1.5, 1.7, 1.6]}, "always stop": {"returns": [0.1, 0.0, 0.1]}}
+    (line,) = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})
+    assert "against always stop: **ahead**" in line and "its mean 1.60 against the learners' target of 1: **above**" in line
+    rows["reactive, scan only"]["returns"] = [0.1, 0.0, 0.2]
+    assert "**level**" in report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[0]
+
+
 def test_sweep_grid_and_dotted_overrides():
     assert sweep.parse_grid(["learning_rate=0.2,0.5", "average_per_action=True"]) == {
         "learning_rate": [0.2, 0.5],
