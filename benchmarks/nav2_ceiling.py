@@ -5,8 +5,9 @@ reach for a learner because of what its LiDAR observation holds, or because of t
     python -m benchmarks.nav2_ceiling                       # both NAV2s, seeds 100-104, 10 episodes each
     python -m benchmarks.nav2_ceiling --tasks LidarNav2-v0 --seeds 1 --episodes 2
 
-Policies, each scored on the task's own reward with :func:`sb3_hdc.evaluation.run_episodes`' seeding
-(episode ``i`` of seed ``s`` from ``reset(seed=s + i)``, the learners' evaluation episodes):
+Policies, each scored on the task's own reward on the learners' evaluation episodes, the report's
+reference rows' too (episode ``i`` of seed ``s`` from ``reset(seed=s + EVAL_SEED_OFFSET + i)``,
+:mod:`sb3_hdc.experiment`):
 
 - ``path expert``: :class:`envs.experts.Nav2Expert` without its human noise (no delay, hesitation or
   slips): it follows the env's shortest path, which it reads from the env, not from the scan. The ceiling.
@@ -33,6 +34,7 @@ import envs  # noqa: F401  (registers the tasks)
 from envs.experts import Nav2Expert
 from envs.robot import LENGTH, STOP, WIDTH
 from sb3_hdc import evaluation
+from sb3_hdc.experiment import EVAL_SEED_OFFSET
 
 TASKS = ("LidarNav2-v0", "LidarNav2Fixed-v0")
 FIRST_SEED = 100
@@ -115,7 +117,7 @@ def measure(tasks: tuple[str, ...] = TASKS, seeds: int = 5, episodes: int = 10) 
         for seed in result["seeds"]:
             env = gym.make(env_id)
             for name, policy in policies_for(env, env_id, seed).items():
-                scores = evaluation.run_episodes(policy, env, episodes, seed)
+                scores = evaluation.run_episodes(policy, env, episodes, seed + EVAL_SEED_OFFSET)
                 row = per_policy.setdefault(name, {"returns": [], "successes": []})
                 row["returns"].append(float(scores["returns"].mean()))
                 row["successes"].append(float(scores["successes"].mean()))

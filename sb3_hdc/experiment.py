@@ -21,6 +21,9 @@ from sb3_hdc import evaluation
 from sb3_hdc.configs import VARIANTS, make_eval_env, make_model
 from sb3_hdc.serialization import save_algorithm
 
+#: A run of seed ``s`` is scored on the episodes of seeds from ``s + EVAL_SEED_OFFSET``, apart from its training ones
+EVAL_SEED_OFFSET = 1000
+
 
 def episode_scores(model: Any, env_id: str, n_episodes: int, seed: int, env: gym.Env | None = None) -> np.ndarray:
     """
@@ -44,7 +47,7 @@ class LearningCurve(BaseCallback):
     :param env_id: the env to evaluate on
     :param eval_freq: steps between evaluations
     :param n_eval_episodes: episodes per evaluation
-    :param seed: evaluation episodes use seeds from ``seed + 1000``
+    :param seed: evaluation episodes use seeds from ``seed + EVAL_SEED_OFFSET``
     :param checkpoints: step counts at which to save the model into ``checkpoint_dir``
     :param checkpoint_dir: where checkpoints go (``steps_N.zip``)
     :param eval_env: the env to score on (default ``Monitor(gym.make(env_id))``; see :func:`make_eval_env`)
@@ -82,7 +85,7 @@ class LearningCurve(BaseCallback):
 
     def evaluate(self) -> None:
         started = time.perf_counter()
-        scores = episode_scores(self.model, self.env_id, self.n_eval_episodes, self.seed + 1000, self.eval_env)
+        scores = episode_scores(self.model, self.env_id, self.n_eval_episodes, self.seed + EVAL_SEED_OFFSET, self.eval_env)
         train_seconds = started - self.start - self.eval_seconds  # earlier evaluations excluded
         self.eval_seconds += time.perf_counter() - started
         self.points.append((self.num_timesteps, train_seconds, float(scores.mean()), self.model._n_updates, scores.tolist()))
@@ -164,14 +167,14 @@ def train_and_evaluate(
 def reference_runs(env_id: str, seeds: list[int] | tuple[int, ...], eval_episodes: int) -> dict[str, list[dict[str, Any]]]:
     """
     The do-nothing and random policies (:func:`sb3_hdc.evaluation.reference_policies`) scored as
-    :class:`LearningCurve` scores a run of each seed: the same episodes (seeds from ``seed + 1000``).
+    :class:`LearningCurve` scores a run of each seed: the same episodes (seeds from ``seed + EVAL_SEED_OFFSET``).
 
     :return: runs shaped like :func:`train_and_evaluate`'s (``final_score``, ``episode_scores``), by policy name
     """
     runs: dict[str, list[dict[str, Any]]] = {}
     for seed in seeds:
         for name, policy in evaluation.reference_policies(env_id, seed).items():
-            scores = episode_scores(policy, env_id, eval_episodes, seed + 1000)
+            scores = episode_scores(policy, env_id, eval_episodes, seed + EVAL_SEED_OFFSET)
             runs.setdefault(name, []).append(
                 {
                     "variant": name,
