@@ -23,8 +23,9 @@ potential ``Phi(s) = -coef * |robot(s) - goal|``, so exactly Ng et al.'s shaping
 On drawn maps the checkpoints (the turning points of the env's shortest path) are not in the LiDAR
 observation, while the goal sits up-right of the start in every map and the walls place the robot:
 a rule that sees obstacles only through the scan and aims at 45 degrees throughout reaches the goal
-on 60% of the report's drawn-map episodes (``benchmarks/nav2_ceiling.py``). Checkpoint progress then
-rewards a direction the learner cannot see; goal progress rewards what that rule does. It did not
+on 42% of the learners' drawn-map evaluation episodes, return 1.13 (``benchmarks/nav2_ceiling.py``).
+Checkpoint progress then rewards a direction the learner cannot see; goal progress rewards what that
+rule does. It did not
 carry over to learning: in a 20k-step probe of HDCQ's drawn-map entry (tuning seeds 1 and 2,
 ``benchmarks/sweep.py``) it gave a final return of 0.33 (0.15 and 0.50; always stop scores about 0.1),
 no clear gain over checkpoint progress (0.23 on the report's seeds), so the configs keep the default.
