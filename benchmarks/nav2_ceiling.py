@@ -16,6 +16,9 @@ reference rows' too (episode ``i`` of seed ``s`` from ``reset(seed=s + EVAL_SEED
 - ``reactive, scan only``: the same rule aiming at 45 degrees (up-right) throughout: the goal's
   direction from the start, which holds in every NAV2 map since the robot's heading stays 0. It uses
   nothing a learner does not see, so what it scores a learner can score.
+- ``HDC-IL on the scan-only rule``: :class:`sb3_hdc.imitation.HDCImitation` with the imitation part's
+  settings, trained on the scan-only rule's demonstrations (episodes apart from the evaluation ones;
+  drawn maps only): whether an HDC policy on the learners' encoder can represent what the rule does.
 - ``always stop``, ``random``: the report's reference rows.
 
 A learner near always-stop where the scan-only rule scores well is held back by its learning (budget,
@@ -29,15 +32,19 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 
 import envs  # noqa: F401  (registers the tasks)
 from envs.experts import Nav2Expert
 from envs.robot import LENGTH, STOP, WIDTH
 from sb3_hdc import evaluation
 from sb3_hdc.experiment import EVAL_SEED_OFFSET
+from sb3_hdc.imitation import HDCImitation
 
 TASKS = ("LidarNav2-v0", "LidarNav2Fixed-v0")
 FIRST_SEED = 100
+DEMO_SEED_BASE = 100_000  # the rule's demonstrations: far from the evaluation episodes' seeds (seed + 1000 on)
+IMITATION = "HDC-IL on the scan-only rule"
 
 
 class ReactiveNav:
@@ -98,25 +105,65 @@ class PathExpertPolicy:
         return np.int64(self.expert.decide() if self.expert.env.path is not None else STOP), None
 
 
-def policies_for(env: gym.Env, env_id: str, seed: int) -> dict[str, Any]:
-    """The policies of the module docstring, on ``env``."""
-    references = evaluation.reference_policies(env_id, seed=seed)
+def rule_demonstrations(env: gym.Env, n_episodes: int, seed: int) -> dict[str, np.ndarray]:
+    """The scan-only rule's demonstrations: ``n_episodes`` episodes, episode ``i`` from ``reset(seed=seed + i)``."""
+    rule = ReactiveNav(env, goal_known=False)
+    observations, actions, starts = [], [], []
+    for episode in range(n_episodes):
+        observation, _ = env.reset(seed=seed + episode)
+        done, first = False, True
+        while not done:
+            action = int(rule.predict(observation)[0])
+            observations.append(observation)
+            actions.append(action)
+            starts.append(first)
+            observation, _, terminated, truncated, _ = env.step(action)
+            done, first = terminated or truncated, False
+    return {
+        "observations": np.asarray(observations, np.float32),
+        "actions": np.asarray(actions, np.int64),
+        "episode_starts": np.asarray(starts),
+    }
+
+
+def policies_for(env: gym.Env, env_id: str, seed: int, learned: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The policies of the module docstring, on ``env``: the hand-written ones, ``learned``, the reference rows."""
     return {
         "path expert": PathExpertPolicy(env),
         "reactive, goal bearing known": ReactiveNav(env, goal_known=True),
         "reactive, scan only": ReactiveNav(env, goal_known=False),
-        **references,
+        **(learned or {}),
+        **evaluation.reference_policies(env_id, seed=seed),
     }
 
 
-def measure(tasks: tuple[str, ...] = TASKS, seeds: int = 5, episodes: int = 10) -> dict:
-    """Per task and policy, per seed: mean return, success share and checkpoints passed over ``episodes`` episodes."""
+def measure(
+    tasks: tuple[str, ...] = TASKS,
+    seeds: int = 5,
+    episodes: int = 10,
+    imitate: tuple[str, ...] = ("LidarNav2-v0",),
+    il_episodes: int = 12,
+    il_epochs: int = 20,
+) -> dict:
+    """
+    Per task and policy, per seed: mean return and goal-reached share over ``episodes`` evaluation episodes.
+
+    :param imitate: tasks where HDC-IL also learns from ``il_episodes`` of the scan-only rule's episodes
+        (seeds from ``DEMO_SEED_BASE + 1000 * seed``), ``il_epochs`` epochs
+    """
     result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
+    result["imitation"] = {"tasks": list(imitate), "episodes": il_episodes, "epochs": il_epochs}
     for env_id in tasks:
         per_policy: dict[str, dict[str, list[float]]] = {}
         for seed in result["seeds"]:
             env = gym.make(env_id)
-            for name, policy in policies_for(env, env_id, seed).items():
+            learned = {}
+            if env_id in imitate:
+                th.set_num_threads(1)
+                data = rule_demonstrations(env, il_episodes, DEMO_SEED_BASE + 1000 * seed)
+                negative = evaluation.task_facts(env_id).stop_action
+                learned[IMITATION] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
+            for name, policy in policies_for(env, env_id, seed, learned).items():
                 scores = evaluation.run_episodes(policy, env, episodes, seed + EVAL_SEED_OFFSET)
                 row = per_policy.setdefault(name, {"returns": [], "successes": []})
                 row["returns"].append(float(scores["returns"].mean()))

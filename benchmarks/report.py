@@ -124,7 +124,7 @@ BUDGETS = {
         nav2_evaluations=1,
         nav2_long_steps={"LidarNav2-v0": 600},
         nav2_long_evaluations=1,
-        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1),
+        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1, il_episodes=1, il_epochs=1),
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -183,8 +183,8 @@ BUDGETS = {
         # the budget lever on drawn maps: HDCQ alone at 5x (DQN's 100k-step NAV2 runs take about 40 min each here)
         nav2_long_steps={"LidarNav2-v0": 100_000},
         nav2_long_evaluations=10,
-        # benchmarks/nav2_ceiling.py on the learners' evaluation episodes (about 5 min)
-        nav2_ceiling=dict(tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10),
+        # benchmarks/nav2_ceiling.py on the learners' evaluation episodes (about 10 min)
+        nav2_ceiling=dict(tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10, il_episodes=12, il_epochs=20),
         map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
         # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
@@ -373,7 +373,9 @@ def part_nav2(budget: dict, workers: int) -> dict:
 
 def part_nav2_ceiling(budget: dict) -> dict:
     b = budget["nav2_ceiling"]
-    return nav2_ceiling_bench.measure(tuple(b["tasks"]), b["seeds"], b["episodes"])
+    return nav2_ceiling_bench.measure(
+        tuple(b["tasks"]), b["seeds"], b["episodes"], il_episodes=b["il_episodes"], il_epochs=b["il_epochs"]
+    )
 
 
 def nav2_ceiling_checks(result: dict) -> list[str]:
@@ -1167,8 +1169,10 @@ def write_report(parts: dict, out: Path) -> Path:
             "reactive rule that sees obstacles only through the newest scan and takes, of the moves whose corridor is "
             "free for 0.35 m, the one closest to its aim, once aiming at the goal's true bearing (a fact no observation "
             "holds) and once at 45 degrees throughout ('scan only': the goal's direction from the start in every map, "
-            "the robot's heading staying 0), which uses nothing a learner does not see. Mean over seeds [95% CI]; "
-            "goal reached: share of episodes.",
+            "the robot's heading staying 0), which uses nothing a learner does not see; and, on drawn maps, HDC-IL "
+            f"(the imitation part's settings) trained on {ceiling.get('imitation', {}).get('episodes', '?')} episodes of "
+            "the scan-only rule's demonstrations (other seeds): can an HDC policy on the learners' encoder represent what "
+            "the rule does? Mean over seeds [95% CI]; goal reached: share of episodes.",
             "",
             *nav2_ceiling_bench.table(ceiling),
             *[f"- {line}" for line in nav2_ceiling_checks(ceiling)],

@@ -47,10 +47,28 @@ def test_reactive_rule_sidesteps_toward_its_aim_and_stops_when_boxed_in(env):
     assert rule.predict(np.full((1, n_beams), 0.2))[0] == STOP  # boxed in
 
 
+def test_rule_demonstrations_are_the_rules_actions_episode_by_episode(env):
+    data = nav2_ceiling.rule_demonstrations(env, 2, seed=5)
+    n = len(data["actions"])
+    assert data["observations"].shape == (n, 7, 720) and data["episode_starts"].sum() == 2 and data["episode_starts"][0]
+    rule = nav2_ceiling.ReactiveNav(env, goal_known=False)
+    assert all(rule.predict(o)[0] == a for o, a in zip(data["observations"][:20], data["actions"][:20]))
+
+
 def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
-    result = nav2_ceiling.measure(("LidarNav2Fixed-v0",), seeds=1, episodes=1)
+    result = nav2_ceiling.measure(
+        ("LidarNav2Fixed-v0",), seeds=1, episodes=1, imitate=("LidarNav2Fixed-v0",), il_episodes=1, il_epochs=1
+    )
     rows = result["tasks"]["LidarNav2Fixed-v0"]
-    assert set(rows) == {"path expert", "reactive, goal bearing known", "reactive, scan only", "always stop", "random"}
+    names = {
+        "path expert",
+        "reactive, goal bearing known",
+        "reactive, scan only",
+        nav2_ceiling.IMITATION,
+        "always stop",
+        "random",
+    }
+    assert set(rows) == names
     assert rows["path expert"]["successes"] == [1.0] and rows["path expert"]["returns"][0] >= 1.5
     assert rows["always stop"]["returns"] == [0.0] and rows["always stop"]["successes"] == [0.0]
     text = "\n".join(nav2_ceiling.table(result))
