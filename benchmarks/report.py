@@ -389,6 +389,13 @@ def nav2_ceiling_checks(result: dict) -> list[str]:
             f"{float(np.mean(rule)):.2f} against the learners' target of {NAV2_TARGET:g}: "
             f"**{'above' if np.mean(rule) >= NAV2_TARGET else 'below'}**"
         )
+        if nav2_ceiling_bench.IMITATION in rows:
+            imitated = rows[nav2_ceiling_bench.IMITATION]["returns"]
+            lines.append(
+                f"{task}: HDC-IL on the scan-only rule's demonstrations against the rule: "
+                f"**{evaluation.verdict(imitated, rule)}** ({evaluation.format_interval(imitated, 2)} vs "
+                f"{evaluation.format_interval(rule, 2)}); against always stop: **{evaluation.verdict(imitated, stop)}**"
+            )
     return lines
 
 

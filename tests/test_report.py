@@ -98,6 +98,9 @@ def test_nav2_ceiling_checks_put_the_scan_only_rule_against_always_stop_and_the_
     rows = {"reactive, scan only": {"returns": [1.5, 1.7, 1.6]}, "always stop": {"returns": [0.1, 0.0, 0.1]}}
     (line,) = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})
     assert "against always stop: **ahead**" in line and "its mean 1.60 against the learners' target of 1: **above**" in line
+    rows["HDC-IL on the scan-only rule"] = {"returns": [-0.3, -0.2, -0.4]}
+    imitated = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[1]
+    assert "against the rule: **behind**" in imitated and imitated.endswith("against always stop: **behind**")
     rows["reactive, scan only"]["returns"] = [0.1, 0.0, 0.2]
     assert "**level**" in report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[0]
 
