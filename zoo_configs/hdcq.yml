@@ -146,7 +146,10 @@ LidarNav2Fixed-v0: &nav2
     alpha: 0.9915916837173292
 
 # NAV2 on a new map each episode: the fixed map's Q-function, and a curriculum of map difficulty
-# (envs/curriculum.py: the first maps sparser, the task's own from 10k steps), as in dqn.yml
+# (envs/curriculum.py: the first maps sparser, the task's own from 10k steps), as in dqn.yml.
+# Seeds 100-104 (RESULTS.md): 0.23 at 20k steps, 0.42 at 100k; a reactive rule on the scan alone
+# scores 1.13 (benchmarks/nav2_ceiling.py), so the gap is the learning's. Goal-progress shaping
+# (ProgressShaping towards: goal) gave 0.33 at 20k on tuning seeds 1-2: not taken.
 LidarNav2-v0:
   <<: *nav2
   env_wrapper:
