@@ -190,7 +190,11 @@ def test_prioritized_update_weights_each_sample_by_its_importance(average_per_ac
     assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
     # and the sampled transitions' priorities become (|q_true - q_pred| + epsilon) ** alpha
     surprise = (q_true - q_pred).abs().double().numpy()
-    assert np.allclose(buffer.tree[batch.indices], (surprise + buffer.epsilon) ** buffer.alpha, rtol=1e-5)
+    # float32 rounding of the Q-values (dot products of random normal hypervectors, summed in another order by
+    # train()) reaches 1e-5 of their size; a wrong rule (no epsilon, the updated A) differs by 0.01 or more
+    scale = float(q_true.abs().max() + q_pred.abs().max())
+    expected_priorities = (surprise + buffer.epsilon) ** buffer.alpha
+    assert np.allclose(buffer.tree[batch.indices], expected_priorities, rtol=1e-5, atol=1e-5 * scale)
 
 
 def test_predict_shapes_and_epsilon_greedy():
