@@ -26,8 +26,10 @@
 #   steps, lr 0.06-0.08, per-action averaging, bandwidth 0.2-0.7. The previous entry (hand-tuned
 #   bandwidth 1, lr 0.2, rl-zoo DQN's schedule) got -95.7 at 100k steps on seed 100.
 #   Every trial (parameters, value, state, worker): benchmarks/sweeps/hdcq-acrobot-30k.csv.
-#   At rl-zoo's 100k steps, seeds 100-104 (RESULTS.md, Classic control): -107.2 [-118.5, -95.7],
+#   At rl-zoo's 100k steps, seeds 100-104: -107.2 [-118.5, -95.7] in a first run and -123.9
+#   [-157.3, -106.1] in a rerun (RESULTS.md, Classic control; DQN -75.4 [-77.7, -73.4]: behind),
 #   no better than the previous entry: the 30k-step objective did not carry to the full budget.
+#   Why the same seeds gave two scores is open (3,000-step runs repeat exactly across processes).
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
