@@ -35,6 +35,7 @@ import numpy as np
 import torch as th
 
 import envs  # noqa: F401  (registers the tasks)
+from envs import demonstrations
 from envs.experts import Nav2Expert
 from envs.robot import LENGTH, STOP, WIDTH
 from sb3_hdc import evaluation
@@ -42,7 +43,6 @@ from sb3_hdc.experiment import EVAL_SEED_OFFSET
 from sb3_hdc.imitation import HDCImitation
 
 TASKS = ("LidarNav2-v0", "LidarNav2Fixed-v0")
-FIRST_SEED = 100
 DEMO_SEED_BASE = 100_000  # the rule's demonstrations: far from the evaluation episodes' seeds (seed + 1000 on)
 IMITATION = "HDC-IL on the scan-only rule"
 
@@ -102,28 +102,12 @@ class PathExpertPolicy:
         self.expert = Nav2Expert(env, reaction_delay=0, hesitation=0.0, noise=0.0)
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True):
-        return np.int64(self.expert.decide() if self.expert.env.path is not None else STOP), None
+        return np.int64(self.expert.decide()), None
 
 
-def rule_demonstrations(env: gym.Env, n_episodes: int, seed: int) -> dict[str, np.ndarray]:
+def rule_demonstrations(env_id: str, n_episodes: int, seed: int) -> dict[str, Any]:
     """The scan-only rule's demonstrations: ``n_episodes`` episodes, episode ``i`` from ``reset(seed=seed + i)``."""
-    rule = ReactiveNav(env, goal_known=False)
-    observations, actions, starts = [], [], []
-    for episode in range(n_episodes):
-        observation, _ = env.reset(seed=seed + episode)
-        done, first = False, True
-        while not done:
-            action = int(rule.predict(observation)[0])
-            observations.append(observation)
-            actions.append(action)
-            starts.append(first)
-            observation, _, terminated, truncated, _ = env.step(action)
-            done, first = terminated or truncated, False
-    return {
-        "observations": np.asarray(observations, np.float32),
-        "actions": np.asarray(actions, np.int64),
-        "episode_starts": np.asarray(starts),
-    }
+    return demonstrations.record(env_id, n_episodes, seed, make_policy=lambda env: ReactiveNav(env, goal_known=False))
 
 
 def policies_for(env: gym.Env, env_id: str, seed: int, learned: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -151,16 +135,19 @@ def measure(
     :param imitate: tasks where HDC-IL also learns from ``il_episodes`` of the scan-only rule's episodes
         (seeds from ``DEMO_SEED_BASE + 1000 * seed``), ``il_epochs`` epochs
     """
+    from benchmarks.report import FIRST_SEED  # here, not at the top: the report imports this module
+
     result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
     result["imitation"] = {"tasks": list(imitate), "episodes": il_episodes, "epochs": il_epochs}
+    if imitate:
+        th.set_num_threads(1)  # HDC-IL on one thread, as in the imitation part
     for env_id in tasks:
         per_policy: dict[str, dict[str, list[float]]] = {}
         for seed in result["seeds"]:
             env = gym.make(env_id)
             learned = {}
             if env_id in imitate:
-                th.set_num_threads(1)
-                data = rule_demonstrations(env, il_episodes, DEMO_SEED_BASE + 1000 * seed)
+                data = rule_demonstrations(env_id, il_episodes, DEMO_SEED_BASE + 1000 * seed)
                 negative = evaluation.task_facts(env_id).stop_action
                 learned[IMITATION] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
             for name, policy in policies_for(env, env_id, seed, learned).items():
@@ -188,7 +175,7 @@ def table(result: dict) -> list[str]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
     parser.add_argument("--tasks", default=",".join(TASKS), help="comma-separated NAV2 env ids")
-    parser.add_argument("--seeds", type=int, default=5, help=f"seeds from {FIRST_SEED} on")
+    parser.add_argument("--seeds", type=int, default=5, help="seeds from the report's FIRST_SEED (100) on")
     parser.add_argument("--episodes", type=int, default=10, help="episodes per seed")
     args = parser.parse_args(argv)
     tasks = tuple(task for task in args.tasks.split(",") if task)

@@ -40,10 +40,13 @@ def record(
     expert_kwargs: dict[str, Any] | None = None,
     progress_bar: bool = False,
     annotate: Callable[[gym.Env], dict[str, float]] | None = None,
+    make_policy: Callable[[gym.Env], Any] | None = None,
 ) -> dict[str, Any]:
     """
     Roll the task's expert out for ``n_episodes`` seeded episodes (episode ``i`` uses ``seed + i``).
 
+    :param make_policy: instead of the task's scripted expert, build a demonstrator on the recording env
+        (anything with SB3's ``predict``, acting on the observation); ``expert_kwargs`` then do not apply
     :param annotate: called with the env before each action (what the robot saw the observation in),
         e.g. to read the true state; its values are returned per step as ``annotations[key]``
     :return: the dataset as a dict of arrays (see the module docstring), plus ``episode_returns``
@@ -53,16 +56,18 @@ def record(
 
     env_kwargs = dict(env_kwargs or {})
     env = gym.make(env_id, **env_kwargs)
+    demonstrator = None if make_policy is None else make_policy(env)
     observations, actions, starts, rewards, returns, successes = [], [], [], [], [], []
     annotations: list[dict[str, float]] = []
     for episode in tqdm(range(n_episodes), desc=f"{env_id} demonstrations", disable=not progress_bar):
         obs, _ = env.reset(seed=seed + episode)
-        expert = make_expert(env, seed=seed + episode, **(expert_kwargs or {}))
+        if make_policy is None:
+            expert = make_expert(env, seed=seed + episode, **(expert_kwargs or {}))
         total, first = 0.0, True
         while True:
             if annotate is not None:
                 annotations.append(annotate(env))
-            action = expert.act()
+            action = expert.act() if make_policy is None else int(demonstrator.predict(obs)[0])
             observations.append(obs)
             actions.append(action)
             starts.append(first)

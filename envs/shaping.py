@@ -25,10 +25,10 @@ observation, while the goal sits up-right of the start in every map and the wall
 a rule that sees obstacles only through the scan and aims at 45 degrees throughout reaches the goal
 on 42% of the learners' drawn-map evaluation episodes, return 1.13 (``benchmarks/nav2_ceiling.py``).
 Checkpoint progress then rewards a direction the learner cannot see; goal progress rewards what that
-rule does. It did not
-carry over to learning: in a 20k-step probe of HDCQ's drawn-map entry (tuning seeds 1 and 2,
-``benchmarks/sweep.py``) it gave a final return of 0.33 (0.15 and 0.50; always stop scores about 0.1),
-no clear gain over checkpoint progress (0.23 on the report's seeds), so the configs keep the default.
+rule does. It did not carry over to learning: in a 20k-step probe of HDCQ's drawn-map entry (tuning
+seeds 1 and 2, ``benchmarks/sweep.py``) it gave a final return of 0.33 (0.15 and 0.50; always stop
+scores about 0.1), no clear gain over checkpoint progress (0.23 on the report's seeds), so the configs
+keep the default.
 
 Two alternatives lost in 20k-step HDCQ probes on NAV1 and the fixed NAV2 map: a true potential
 (``-coef`` times the distance still to go along all checkpoints; coef 1 and 5) drove faster but

@@ -48,7 +48,7 @@ def test_reactive_rule_sidesteps_toward_its_aim_and_stops_when_boxed_in(env):
 
 
 def test_rule_demonstrations_are_the_rules_actions_episode_by_episode(env):
-    data = nav2_ceiling.rule_demonstrations(env, 2, seed=5)
+    data = nav2_ceiling.rule_demonstrations("LidarNav2Fixed-v0", 2, seed=5)
     n = len(data["actions"])
     assert data["observations"].shape == (n, 7, 720) and data["episode_starts"].sum() == 2 and data["episode_starts"][0]
     rule = nav2_ceiling.ReactiveNav(env, goal_known=False)
