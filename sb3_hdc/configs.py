@@ -17,6 +17,7 @@ import yaml
 from stable_baselines3 import DQN
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_hdc.buffers import HDCReplayBuffer
 from sb3_hdc.hdcq import HDCQ
@@ -95,6 +96,31 @@ def _zoo_entry(algo: str, env_id: str) -> tuple[Path, dict[str, Any]]:
     return path, dict(read_entries(path).get(env_id, {}))
 
 
+def parse_schedules(hyperparameters: dict[str, Any], source: str) -> dict[str, Any]:
+    """
+    rl-zoo's schedule strings, in place: ``learning_rate: lin_0.06`` is a step size falling linearly
+    from 0.06 at the start of training to 0 at its end (rl-zoo's ``linear_schedule``, as SB3's
+    :class:`~stable_baselines3.common.utils.LinearSchedule`, which pickles and saves with the model).
+
+    :param source: where the values came from, for the error message
+    :raises ValueError: for a string that is not ``lin_<number>``
+    """
+    value = hyperparameters.get("learning_rate")
+    if isinstance(value, str):
+        kind, _, initial = value.partition("_")
+        try:
+            start = float(initial)
+        except ValueError:
+            start = None
+        if kind != "lin" or start is None:
+            raise ValueError(
+                f"{source}: learning_rate {value!r} is not understood; give a number or rl-zoo's 'lin_<initial value>' "
+                "(a linear decay to 0 over training)"
+            )
+        hyperparameters["learning_rate"] = LinearSchedule(start, 0.0, 1.0)
+    return hyperparameters
+
+
 def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None, dict[str, Any]]:
     """
     The entry of ``zoo_configs/ALGO.yml`` for an env id, as rl-zoo reads it.
@@ -118,6 +144,7 @@ def load_hyperparameters(algo: str, env_id: str) -> tuple[int | None, str | None
         entry["policy_kwargs"] = eval(entry["policy_kwargs"], {"dict": dict})  # rl-zoo's convention
     if isinstance(entry.get("train_freq"), list):
         entry["train_freq"] = tuple(entry["train_freq"])  # e.g. [1, "episode"], as rl-zoo does
+    parse_schedules(entry, f"{path.name}'s {env_id} entry")
     return (int(n_timesteps) if n_timesteps is not None else None), policy, entry
 
 
@@ -212,7 +239,8 @@ def make_model(
         or an env, used as given (its spec id picks the config entry)
     :param without_wrappers: for an env id, class names of the config's wrappers to leave out
         (:func:`make_training_env`)
-    :param overrides: constructor arguments that replace the config's
+    :param overrides: constructor arguments that replace the config's (``learning_rate`` may be
+        rl-zoo's ``"lin_<initial value>"``, as in the config: :func:`parse_schedules`)
     """
     if variant not in VARIANTS:
         raise ValueError(f"Unknown variant {variant!r}; choose from {sorted(VARIANTS)}")
@@ -233,7 +261,7 @@ def make_model(
         policy_kwargs = dict(hyperparameters.get("policy_kwargs") or {})
         policy_kwargs["encoder_kwargs"] = {**policy_kwargs.get("encoder_kwargs", {}), **encoder_kwargs}
         hyperparameters["policy_kwargs"] = policy_kwargs
-    hyperparameters.update(overrides)
+    hyperparameters.update(parse_schedules(dict(overrides), "make_model's overrides"))
     policy = policy or ("HDCPolicy" if algo == "hdcq" else "MlpPolicy")
     if isinstance(env, str):
         gamma = hyperparameters.get("gamma", inspect.signature(ALGORITHMS[algo]).parameters["gamma"].default)

@@ -260,6 +260,24 @@ def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
     assert isinstance(env.envs[0], ProgressShaping) and env.envs[0].gamma == 0.95
 
 
+def test_rl_zoo_linear_schedule_strings_are_read_as_rl_zoo_reads_them(tmp_path, monkeypatch):
+    from sb3_hdc.configs import load_hyperparameters, make_model
+
+    (tmp_path / "hdcq.yml").write_text("CartPole-v1:\n  learning_rate: lin_0.3\n")
+    monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))
+    schedule = load_hyperparameters("hdcq", "CartPole-v1")[2]["learning_rate"]
+    assert [schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([0.3, 0.15, 0.0])
+    model = make_model("HDCQ", "CartPole-v1", seed=0, buffer_size=100, learning_rate="lin_0.1")
+    assert model.lr_schedule(0.25) == pytest.approx(0.025)
+    model.save(tmp_path / "model.zip")  # the schedule pickles with the model
+    assert type(model).load(tmp_path / "model.zip").lr_schedule(0.25) == pytest.approx(0.025)
+    with pytest.raises(ValueError, match="'lin_<initial value>'"):
+        make_model("HDCQ", "CartPole-v1", learning_rate="exp_0.1")
+    (tmp_path / "hdcq.yml").write_text("CartPole-v1:\n  learning_rate: lin_fast\n")
+    with pytest.raises(ValueError, match="hdcq.yml's CartPole-v1 entry: learning_rate 'lin_fast'"):
+        load_hyperparameters("hdcq", "CartPole-v1")
+
+
 def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):
     from sb3_hdc.zoo import main as zoo
 
