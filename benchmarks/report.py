@@ -848,10 +848,26 @@ def machine() -> str:
     import stable_baselines3
 
     return (
-        f"{platform.platform()}, {os.cpu_count()} CPUs ({platform.processor() or platform.machine()}), no GPU used; "
+        f"{platform.platform()}, {os.cpu_count()} CPUs ({cpu()}), no GPU used; "
         f"Python {platform.python_version()}, torch {th.__version__}, stable-baselines3 {stable_baselines3.__version__}, "
         f"gymnasium {gymnasium.__version__}, pymunk {pymunk.version}, numpy {np.__version__}"
     )
+
+
+def cpu() -> str:
+    """
+    The processor and the float paths torch and MKL take on it. Seeded runs repeat exactly on one
+    machine; on another CPU (another vector width) sums round differently and RL runs diverge, unless
+    the paths are pinned (README, "Reproducibility"), so each part records the CPU it ran on.
+    """
+    model = platform.processor() or platform.machine()
+    try:
+        names = [line for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")]
+        model = names[0].split(":", 1)[1].strip() if names else model
+    except OSError:
+        pass
+    pinned = [f"{name}={os.environ[name]}" for name in ("ATEN_CPU_CAPABILITY", "MKL_CBWR") if name in os.environ]
+    return f"{model}, torch kernels {th.backends.cpu.get_cpu_capability()}" + (f" ({', '.join(pinned)})" if pinned else "")
 
 
 def provenance(part: dict) -> str:
@@ -861,7 +877,7 @@ def provenance(part: dict) -> str:
     return (
         f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, seeds {made.get('seeds', '?')}, "
         f"{made.get('workers', '?')} worker processes, sb3-hdc commit {made.get('commit', '?')}) on {made.get('date', '?')} "
-        f"in {minutes:.0f} min; machine as above.*"
+        f"in {minutes:.0f} min; machine as above{', CPU ' + made['cpu'] if 'cpu' in made else ''}.*"
     )
 
 
@@ -1383,6 +1399,7 @@ def main(argv: list[str] | None = None) -> None:
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "minutes": (time.perf_counter() - start) / 60,
             "protocol": PROTOCOL,
+            "cpu": cpu(),
         }
         saved.write_text(json.dumps(parts[name], default=float))
     path = write_report(parts, out)

@@ -409,3 +409,34 @@ def test_learn_and_predict_run_on_the_models_threads_and_restore_the_callers(n_t
 def test_bad_thread_counts_are_refused(bad):
     with pytest.raises(ValueError, match="n_threads"):
         small_model(n_threads=bad)
+
+
+_TRAIN_AND_DIGEST = """
+import hashlib
+from sb3_hdc import HDCQ
+model = HDCQ("HDCPolicy", "CartPole-v1", seed=0, learning_starts=50, buffer_size=1000, batch_size=32,
+             policy_kwargs=dict(dim=512))
+model.learn(400)
+print(hashlib.sha256(model.policy.action_hypervectors.numpy().tobytes()).hexdigest())
+"""
+
+
+@pytest.mark.skipif(not th.backends.mkl.is_available(), reason="MKL's instruction sets are what differ between CPUs here")
+def test_pinned_float_paths_repeat_a_seeded_run_across_instruction_sets():
+    # A seeded run repeats exactly on one CPU; another CPU's vector width rounds sums differently
+    # (MKL_ENABLE_INSTRUCTIONS stands in for it). The README's pins make the run the same on both.
+    import os
+    import subprocess
+    import sys
+
+    def digest(instructions: str, pinned: bool) -> str:
+        env = {**os.environ, "MKL_ENABLE_INSTRUCTIONS": instructions, "OMP_NUM_THREADS": "1"}
+        env.pop("MKL_CBWR", None), env.pop("ATEN_CPU_CAPABILITY", None)
+        if pinned:
+            env.update(MKL_CBWR="COMPATIBLE", ATEN_CPU_CAPABILITY="default")
+        run = subprocess.run([sys.executable, "-c", _TRAIN_AND_DIGEST], env=env, capture_output=True, text=True, check=True)
+        return run.stdout.split()[-1]
+
+    if digest("SSE4_2", pinned=False) == digest("AVX2", pinned=False):
+        pytest.skip("this CPU rounds the same on both instruction sets: nothing to pin")
+    assert digest("SSE4_2", pinned=True) == digest("AVX2", pinned=True)
