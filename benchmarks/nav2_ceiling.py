@@ -19,6 +19,11 @@ reference rows' too (episode ``i`` of seed ``s`` from ``reset(seed=s + EVAL_SEED
 - ``HDC-IL on the scan-only rule``: :class:`sb3_hdc.imitation.HDCImitation` with the imitation part's
   settings, trained on the scan-only rule's demonstrations (episodes apart from the evaluation ones;
   drawn maps only): whether an HDC policy on the learners' encoder can represent what the rule does.
+- ``BC on the scan-only rule``: :class:`sb3_hdc.imitation.baselines.BehaviorCloning` (the paper's 3 x 512
+  MLP, DQN's input scaling) on the same demonstrations: whether a network does better on them.
+  For both, the share of the rule's actions they match on held-out rule episodes (``accuracy``, next
+  to the majority action's share) tells a policy that cannot fit the rule from one that fits it
+  but drifts off the rule's states when it drives.
 - ``always stop``, ``random``: the report's reference rows.
 
 A learner near always-stop where the scan-only rule scores well is held back by its learning (budget,
@@ -41,10 +46,13 @@ from envs.robot import LENGTH, STOP, WIDTH
 from sb3_hdc import evaluation
 from sb3_hdc.experiment import EVAL_SEED_OFFSET
 from sb3_hdc.imitation import HDCImitation
+from sb3_hdc.imitation.baselines import BehaviorCloning
 
 TASKS = ("LidarNav2-v0", "LidarNav2Fixed-v0")
 DEMO_SEED_BASE = 100_000  # the rule's demonstrations: far from the evaluation episodes' seeds (seed + 1000 on)
 IMITATION = "HDC-IL on the scan-only rule"
+BC_IMITATION = "BC on the scan-only rule"
+TEST_SEED_SHIFT = 500  # the held-out rule episodes of a seed: DEMO_SEED_BASE + 1000 * seed + 500 on
 
 
 class ReactiveNav:
@@ -128,33 +136,53 @@ def measure(
     imitate: tuple[str, ...] = ("LidarNav2-v0",),
     il_episodes: int = 12,
     il_epochs: int = 20,
+    il_test_episodes: int = 4,
 ) -> dict:
     """
-    Per task and policy, per seed: mean return and goal-reached share over ``episodes`` evaluation episodes.
+    Per task and policy, per seed: mean return and goal-reached share over ``episodes`` evaluation
+    episodes; for the imitators, also ``accuracy``: the share of the rule's actions they match on
+    ``il_test_episodes`` held-out rule episodes (``result["imitation"]["majority"]``: the majority
+    action's share there, per task and seed).
 
-    :param imitate: tasks where HDC-IL also learns from ``il_episodes`` of the scan-only rule's episodes
-        (seeds from ``DEMO_SEED_BASE + 1000 * seed``), ``il_epochs`` epochs
+    :param imitate: tasks where HDC-IL (``il_epochs`` epochs) and BC also learn from ``il_episodes``
+        of the scan-only rule's episodes (seeds from ``DEMO_SEED_BASE + 1000 * seed``)
     """
     from benchmarks.report import FIRST_SEED  # here, not at the top: the report imports this module
 
     result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
-    result["imitation"] = {"tasks": list(imitate), "episodes": il_episodes, "epochs": il_epochs}
+    result["imitation"] = {
+        "tasks": list(imitate),
+        "episodes": il_episodes,
+        "epochs": il_epochs,
+        "test_episodes": il_test_episodes,
+        "majority": {},
+    }
     if imitate:
         th.set_num_threads(1)  # HDC-IL on one thread, as in the imitation part
     for env_id in tasks:
         per_policy: dict[str, dict[str, list[float]]] = {}
         for seed in result["seeds"]:
             env = gym.make(env_id)
-            learned = {}
+            learned, accuracy = {}, {}
             if env_id in imitate:
                 data = rule_demonstrations(env_id, il_episodes, DEMO_SEED_BASE + 1000 * seed)
+                test = rule_demonstrations(env_id, il_test_episodes, DEMO_SEED_BASE + 1000 * seed + TEST_SEED_SHIFT)
                 negative = evaluation.task_facts(env_id).stop_action
                 learned[IMITATION] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
+                learned[BC_IMITATION] = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
+                for name, model in learned.items():
+                    accuracy[name] = float(
+                        (model.predict(test["observations"], deterministic=True)[0] == test["actions"]).mean()
+                    )
+                majority = np.bincount(test["actions"]).max() / len(test["actions"])
+                result["imitation"]["majority"].setdefault(env_id, []).append(float(majority))
             for name, policy in policies_for(env, env_id, seed, learned).items():
                 scores = evaluation.run_episodes(policy, env, episodes, seed + EVAL_SEED_OFFSET)
                 row = per_policy.setdefault(name, {"returns": [], "successes": []})
                 row["returns"].append(float(scores["returns"].mean()))
                 row["successes"].append(float(scores["successes"].mean()))
+                if name in accuracy:
+                    row.setdefault("accuracy", []).append(accuracy[name])
             env.close()
         result["tasks"][env_id] = per_policy
     return result
@@ -164,10 +192,13 @@ def table(result: dict) -> list[str]:
     """Markdown: one table per task, mean over seeds [95% bootstrap interval]."""
     lines = []
     for env_id, per_policy in result["tasks"].items():
-        lines += [f"| {env_id} | return [95% CI] | goal reached % |", "|---|---|---|"]
+        majority = result.get("imitation", {}).get("majority", {}).get(env_id)
+        header = f" rule's held-out actions matched % (majority {100 * np.mean(majority):.0f}) |" if majority else ""
+        lines += [f"| {env_id} | return [95% CI] | goal reached % |{header}", "|---|---|---|" + ("---|" if header else "")]
         for name, row in per_policy.items():
             success = 100 * float(np.mean(row["successes"]))
-            lines.append(f"| {name} | {evaluation.format_interval(row['returns'], 2)} | {success:.0f} |")
+            matched = f" {100 * np.mean(row['accuracy']):.0f} |" if "accuracy" in row else " |" if header else ""
+            lines.append(f"| {name} | {evaluation.format_interval(row['returns'], 2)} | {success:.0f} |{matched}")
         lines.append("")
     return lines
 

@@ -124,7 +124,7 @@ BUDGETS = {
         nav2_evaluations=1,
         nav2_long_steps={"LidarNav2-v0": 600},
         nav2_long_evaluations=1,
-        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1, il_episodes=1, il_epochs=1),
+        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1, il_episodes=1, il_epochs=1, il_test_episodes=1),
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -184,7 +184,9 @@ BUDGETS = {
         nav2_long_steps={"LidarNav2-v0": 100_000},
         nav2_long_evaluations=10,
         # benchmarks/nav2_ceiling.py on the learners' evaluation episodes (about 10 min)
-        nav2_ceiling=dict(tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10, il_episodes=12, il_epochs=20),
+        nav2_ceiling=dict(
+            tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10, il_episodes=12, il_epochs=20, il_test_episodes=4
+        ),
         map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
         # the paper's Fig. 6 claim (PER learns NAV2, uniform replay is slower or fails) at 2.5x the rl budget
@@ -374,7 +376,12 @@ def part_nav2(budget: dict, workers: int) -> dict:
 def part_nav2_ceiling(budget: dict) -> dict:
     b = budget["nav2_ceiling"]
     return nav2_ceiling_bench.measure(
-        tuple(b["tasks"]), b["seeds"], b["episodes"], il_episodes=b["il_episodes"], il_epochs=b["il_epochs"]
+        tuple(b["tasks"]),
+        b["seeds"],
+        b["episodes"],
+        il_episodes=b["il_episodes"],
+        il_epochs=b["il_epochs"],
+        il_test_episodes=b.get("il_test_episodes", 4),
     )
 
 
@@ -389,13 +396,23 @@ def nav2_ceiling_checks(result: dict) -> list[str]:
             f"{float(np.mean(rule)):.2f} against the learners' target of {NAV2_TARGET:g}: "
             f"**{'above' if np.mean(rule) >= NAV2_TARGET else 'below'}**"
         )
-        if nav2_ceiling_bench.IMITATION in rows:
-            imitated = rows[nav2_ceiling_bench.IMITATION]["returns"]
-            lines.append(
-                f"{task}: HDC-IL on the scan-only rule's demonstrations against the rule: "
+        majority = result.get("imitation", {}).get("majority", {}).get(task)
+        for name, learner in ((nav2_ceiling_bench.IMITATION, "HDC-IL"), (nav2_ceiling_bench.BC_IMITATION, "BC")):
+            if name not in rows:
+                continue
+            imitated = rows[name]["returns"]
+            line = (
+                f"{task}: {learner} on the scan-only rule's demonstrations against the rule: "
                 f"**{evaluation.verdict(imitated, rule)}** ({evaluation.format_interval(imitated, 2)} vs "
                 f"{evaluation.format_interval(rule, 2)}); against always stop: **{evaluation.verdict(imitated, stop)}**"
             )
+            if majority and "accuracy" in rows[name]:
+                matched = 100 * np.asarray(rows[name]["accuracy"])
+                line += (
+                    f"; it matches {evaluation.format_interval(matched, 0)}% of the rule's actions on held-out rule "
+                    f"episodes (majority action {100 * np.mean(majority):.0f}%)"
+                )
+            lines.append(line)
     return lines
 
 
@@ -1193,9 +1210,12 @@ def write_report(parts: dict, out: Path) -> Path:
             "free for 0.35 m, the one closest to its aim, once aiming at the goal's true bearing (a fact no observation "
             "holds) and once at 45 degrees throughout ('scan only': the goal's direction from the start in every map, "
             "the robot's heading staying 0), which uses nothing a learner does not see; and, on drawn maps, HDC-IL "
-            f"(the imitation part's settings) trained on {ceiling.get('imitation', {}).get('episodes', '?')} episodes of "
-            "the scan-only rule's demonstrations (other seeds): can an HDC policy on the learners' encoder represent what "
-            "the rule does? Mean over seeds [95% CI]; goal reached: share of episodes.",
+            "(the imitation part's settings) and BC (the paper's 3 x 512 MLP) trained on "
+            f"{ceiling.get('imitation', {}).get('episodes', '?')} episodes of the scan-only rule's demonstrations (other "
+            "seeds): can a policy on the learners' observation represent what the rule does? Their share of the rule's "
+            f"actions on {ceiling.get('imitation', {}).get('test_episodes', 'a few')} held-out rule episodes tells not "
+            "fitting the rule apart from fitting it but drifting off its states when driving. Mean over seeds [95% CI]; "
+            "goal reached: share of episodes.",
             "",
             *nav2_ceiling_bench.table(ceiling),
             *[f"- {line}" for line in nav2_ceiling_checks(ceiling)],

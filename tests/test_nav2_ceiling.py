@@ -57,7 +57,13 @@ def test_rule_demonstrations_are_the_rules_actions_episode_by_episode(env):
 
 def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
     result = nav2_ceiling.measure(
-        ("LidarNav2Fixed-v0",), seeds=1, episodes=1, imitate=("LidarNav2Fixed-v0",), il_episodes=1, il_epochs=1
+        ("LidarNav2Fixed-v0",),
+        seeds=1,
+        episodes=1,
+        imitate=("LidarNav2Fixed-v0",),
+        il_episodes=1,
+        il_epochs=1,
+        il_test_episodes=1,
     )
     rows = result["tasks"]["LidarNav2Fixed-v0"]
     names = {
@@ -65,14 +71,19 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
         "reactive, goal bearing known",
         "reactive, scan only",
         nav2_ceiling.IMITATION,
+        nav2_ceiling.BC_IMITATION,
         "always stop",
         "random",
     }
     assert set(rows) == names
     assert rows["path expert"]["successes"] == [1.0] and rows["path expert"]["returns"][0] >= 1.5
     assert rows["always stop"]["returns"] == [0.0] and rows["always stop"]["successes"] == [0.0]
+    for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION):  # scored against the rule's held-out actions
+        assert len(rows[learner]["accuracy"]) == 1 and 0.0 <= rows[learner]["accuracy"][0] <= 1.0
+    assert "accuracy" not in rows["path expert"]
+    assert 0.0 < result["imitation"]["majority"]["LidarNav2Fixed-v0"][0] <= 1.0
     text = "\n".join(nav2_ceiling.table(result))
-    assert "| path expert | " in text and "| goal reached % |" in text
+    assert "| path expert | " in text and "| goal reached % | rule's held-out actions matched % (majority" in text
 
 
 def test_unknown_tasks_are_refused():

@@ -101,6 +101,10 @@ def test_nav2_ceiling_checks_put_the_scan_only_rule_against_always_stop_and_the_
     rows["HDC-IL on the scan-only rule"] = {"returns": [-0.3, -0.2, -0.4]}
     imitated = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[1]
     assert "against the rule: **behind**" in imitated and imitated.endswith("against always stop: **behind**")
+    rows["BC on the scan-only rule"] = {"returns": [0.2, 0.1, 0.3], "accuracy": [0.5, 0.6, 0.7]}
+    bc = report.nav2_ceiling_checks({"tasks": {"Nav": rows}, "imitation": {"majority": {"Nav": [0.4, 0.4, 0.4]}}})[2]
+    assert bc.startswith("Nav: BC on the scan-only rule's") and bc.endswith("(majority action 40%)")
+    assert "it matches 60 [" in bc
     rows["reactive, scan only"]["returns"] = [0.1, 0.0, 0.2]
     assert "**level**" in report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[0]
 
