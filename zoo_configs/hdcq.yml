@@ -29,7 +29,7 @@
 #   At rl-zoo's 100k steps, seeds 100-104: -107.2 [-118.5, -95.7] in a first run and -123.9
 #   [-157.3, -106.1] in a rerun (RESULTS.md, Classic control; DQN -75.4 [-77.7, -73.4]: behind),
 #   no better than the previous entry: the 30k-step objective did not carry to the full budget.
-#   Why the same seeds gave two scores is open (3,000-step runs repeat exactly across processes).
+#   The two runs were on different machines: a seed repeats a run exactly only on one CPU (README, Reproducibility).
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
