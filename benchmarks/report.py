@@ -894,7 +894,8 @@ def provenance(part: dict) -> str:
     return (
         f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, seeds {made.get('seeds', '?')}, "
         f"{made.get('workers', '?')} worker processes, sb3-hdc commit {made.get('commit', '?')}) on {made.get('date', '?')} "
-        f"in {minutes:.0f} min; machine as above{', CPU ' + made['cpu'] if 'cpu' in made else ''}.*"
+        f"in {minutes:.0f} min; machine as above, "
+        f"{'CPU ' + made['cpu'] if 'cpu' in made else 'its CPU not recorded (parts made before 2e14330)'}.*"
     )
 
 
@@ -916,7 +917,9 @@ def write_report(parts: dict, out: Path) -> Path:
     text = [
         "# ReactHD on our simulator: the paper's evaluation, reproduced",
         "",
-        f"Machine: {machine()}. Training runs go several at a time in separate processes of one thread each, so "
+        f"Machine: {machine()}. Each section was made on a machine of this kind (a fresh one per work session); "
+        "its CPU is named under it where it was recorded, since a seed repeats a run exactly only on one CPU "
+        "(README, Reproducibility). Training runs go several at a time in separate processes of one thread each, so "
         "wall-clock figures compare runs on one core each. Every number below comes from the runs named under each "
         "section; where HDC loses, the text says so.",
         "",
