@@ -157,6 +157,9 @@ LidarNav2Fixed-v0: &nav2
 # Seeds 100-104 (RESULTS.md): 0.23 at 20k steps, 0.42 at 100k; a reactive rule on the scan alone
 # scores 1.13 (benchmarks/nav2_ceiling.py), so the gap is the learning's. Goal-progress shaping
 # (ProgressShaping towards: goal) gave 0.33 at 20k on tuning seeds 1-2: not taken.
+# The exploration schedule (2026-12-17, `python -m benchmarks.sweep --env LidarNav2-v0 --steps 20000 --seeds 1 2
+# --eval-episodes 10 --grid exploration_fraction=0.1,0.3,0.6 exploration_final_eps=0.05,0.2`): every setting
+# between -0.05 and 0.28 (this entry's 0.3 / 0.05: 0.20), within the seeds' spread: not changed.
 LidarNav2-v0:
   <<: *nav2
   env_wrapper:
