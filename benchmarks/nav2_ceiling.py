@@ -165,8 +165,9 @@ def measure(
             env = gym.make(env_id)
             learned, accuracy = {}, {}
             if env_id in imitate:
-                data = rule_demonstrations(env_id, il_episodes, DEMO_SEED_BASE + 1000 * seed)
-                test = rule_demonstrations(env_id, il_test_episodes, DEMO_SEED_BASE + 1000 * seed + TEST_SEED_SHIFT)
+                demo_seed = DEMO_SEED_BASE + 1000 * seed
+                data = rule_demonstrations(env_id, il_episodes, demo_seed)
+                test = rule_demonstrations(env_id, il_test_episodes, demo_seed + TEST_SEED_SHIFT)
                 negative = evaluation.task_facts(env_id).stop_action
                 learned[IMITATION] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
                 learned[BC_IMITATION] = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)

@@ -381,7 +381,7 @@ def part_nav2_ceiling(budget: dict) -> dict:
         b["episodes"],
         il_episodes=b["il_episodes"],
         il_epochs=b["il_epochs"],
-        il_test_episodes=b.get("il_test_episodes", 4),
+        il_test_episodes=b["il_test_episodes"],
     )
 
 
