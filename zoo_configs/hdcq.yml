@@ -34,9 +34,8 @@
 #   --seeds 1 2 --eval-episodes 10 --evaluations 10`, tuning seeds): constant 0.0577 -103.5 (-86.4, -120.6), lin_0.0577
 #   -110.5, lin_0.1 -105.6: no gain, the entry keeps its constant step.
 #   More features, same command: dim 10000 at bandwidth 0.59 -101.3 (-86.6, -116.0), at 1.2 -105.6: no gain either
-#   (dim 4096: -103.5). gamma 0.99 (DQN's) -112.5 (-105.9, -119.0); a Double-Q target (tried in a scratch change,
-#   not kept) -182.8 (-112.9, -252.6). The linear read-out over random features plateaus near -100 where DQN's MLP
-#   reaches -75.
+#   (dim 4096: -103.5). gamma 0.99 (DQN's) -112.5 (-105.9, -119.0). The linear read-out over random features
+#   plateaus near -100 where DQN's MLP reaches -75.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
