@@ -90,6 +90,11 @@ class HDCReplayBuffer(ReplayBuffer):
     :param n_envs: number of parallel environments (an integer >= 1)
     :param optimize_memory_usage: not supported (frames are already shared); must be False
     :param handle_timeout_termination: treat ``TimeLimit.truncated`` as non-terminal (bootstrap), as SB3 does
+    :param n_steps: sample ``n_steps``-step returns, as SB3's ``NStepReplayBuffer`` (an integer >= 1; 1, the
+        default, is the one-step transition). A sample's reward is ``sum_k gamma^k r_(t+k)`` up to the first
+        end of episode (termination or truncation) or the newest stored step, its next encoding is that last
+        step's, and its ``discounts`` are ``gamma^k`` for the ``k`` steps taken
+    :param gamma: the discount of the n-step return (finite, in [0, 1]; HDCQ passes its own ``gamma``)
     """
 
     observations: None  # type: ignore[assignment]
@@ -105,8 +110,12 @@ class HDCReplayBuffer(ReplayBuffer):
         n_envs: int = 1,
         optimize_memory_usage: bool = False,
         handle_timeout_termination: bool = True,
+        n_steps: int = 1,
+        gamma: float = 0.99,
     ) -> None:
         check_int("buffer_size", buffer_size, 1)
+        check_int("n_steps", n_steps, 1)
+        check_number("gamma", gamma, 0, 1)
         check_int("n_envs", n_envs, 1)
         if check_bool("optimize_memory_usage", optimize_memory_usage):
             raise ValueError(
@@ -120,6 +129,8 @@ class HDCReplayBuffer(ReplayBuffer):
         self.buffer_size = max(buffer_size // n_envs, 1)
         self.optimize_memory_usage = False
         self.handle_timeout_termination = handle_timeout_termination
+        self.n_steps = int(n_steps)
+        self.gamma = float(gamma)
         self.observations = None
         self.next_observations = None
         self.actions = np.zeros((self.buffer_size, self.n_envs, self.action_dim), dtype=np.int64)
@@ -391,17 +402,23 @@ class HDCReplayBuffer(ReplayBuffer):
 
     # --- sampling ------------------------------------------------------------------------------
 
-    def encodings(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[th.Tensor, th.Tensor]:
+    def encodings(
+        self, batch_inds: np.ndarray, env_indices: np.ndarray, last_inds: np.ndarray | None = None
+    ) -> tuple[th.Tensor, th.Tensor]:
         """
         Rebuild ``E_t`` and ``E_(t+1)`` of stored transitions from their packed frames
         (:func:`~sb3_hdc.hypervectors.twice_positive_counts`), without re-encoding any scan. Within an
         episode ``E_(t+1)`` slides from ``E_t`` (one frame in, one out), exactly, in integers.
 
+        :param batch_inds: positions of the transitions
+        :param env_indices: their envs
+        :param last_inds: positions whose next observations to take (n-step returns); None: ``batch_inds``
         :return: two float tensors ``(B, D)`` on the buffer's device
         """
         encoder = self._require_encoder()
+        last_inds = batch_inds if last_inds is None else last_inds
         obs_serials = self.obs_serials[batch_inds, env_indices] % len(self.frames)
-        next_serials = self.next_serials[batch_inds, env_indices] % len(self.frames)
+        next_serials = self.next_serials[last_inds, env_indices] % len(self.frames)
         history = obs_serials.shape[1]
         counts = twice_positive_counts(self.frames[obs_serials])
         next_counts = np.empty_like(counts)
@@ -426,17 +443,47 @@ class HDCReplayBuffer(ReplayBuffer):
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
         return self._samples(batch_inds, env_indices)
 
+    def n_step_returns(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        The n-step returns of stored transitions, as SB3's ``NStepReplayBuffer`` computes them.
+
+        A return runs over ``k <= n_steps`` stored steps and stops at the first that ends its
+        episode (terminated or truncated) or at the newest stored step (the ring's next position
+        holds an older episode, or nothing yet).
+
+        :param batch_inds: positions of the transitions
+        :param env_indices: their envs
+        :return: ``sum_(j<k) gamma^j r_(t+j)`` as ``(B,)``, ``gamma^k`` as ``(B,)``, and the
+            positions of the last steps, ``t + k - 1`` (in the ring), as ``(B,)``
+        """
+        steps = np.arange(self.n_steps)
+        indices = (batch_inds[:, None] + steps) % self.buffer_size  # (B, n_steps)
+        envs = env_indices[:, None]
+        newest = (self.pos - 1) % self.buffer_size
+        ends = (self.dones[indices, envs] > 0) | (self.timeouts[indices, envs] > 0) | (indices == newest)
+        taken = np.where(ends.any(axis=1), ends.argmax(axis=1), self.n_steps - 1) + 1  # k, the steps summed
+        in_return = steps[None] < taken[:, None]
+        discounted = self.rewards[indices, envs] * (self.gamma**steps)[None] * in_return
+        last_inds = indices[np.arange(len(batch_inds)), taken - 1]
+        return discounted.sum(axis=1, dtype=np.float32), (self.gamma**taken).astype(np.float32), last_inds
+
     def _samples(
         self, batch_inds: np.ndarray, env_indices: np.ndarray, weights: th.Tensor | None = None
     ) -> HDCReplayBufferSamples:
-        encodings, next_encodings = self.encodings(batch_inds, env_indices)
-        dones = self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])
+        if self.n_steps == 1:
+            rewards, discounts, last_inds = self.rewards[batch_inds, env_indices], None, batch_inds
+        else:
+            rewards, step_discounts, last_inds = self.n_step_returns(batch_inds, env_indices)
+            discounts = self.to_torch(step_discounts.reshape(-1, 1))
+        encodings, next_encodings = self.encodings(batch_inds, env_indices, last_inds)
+        dones = self.dones[last_inds, env_indices] * (1 - self.timeouts[last_inds, env_indices])
         return HDCReplayBufferSamples(
             encodings=encodings,
             actions=self.to_torch(self.actions[batch_inds, env_indices]),
             next_encodings=next_encodings,
             dones=self.to_torch(dones.reshape(-1, 1)),
-            rewards=self.to_torch(self.rewards[batch_inds, env_indices].reshape(-1, 1)),
+            rewards=self.to_torch(rewards.reshape(-1, 1)),
+            discounts=discounts,
             weights=weights,
             indices=batch_inds * self.n_envs + env_indices,
         )
@@ -493,6 +540,10 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         beta is HDCQ's learning rate, as in the paper)
     :param importance_exponent_final: the importance-sampling exponent at the end of training, in [0, 1]
     :param epsilon: added to the surprise so that no transition has zero probability (finite, > 0)
+    :param n_steps: n-step returns (see :class:`HDCReplayBuffer`). A transition's priority at insertion is its
+        one-step surprise (the later rewards of its return are not stored yet); the updates after each
+        train step use the n-step surprise
+    :param gamma: the discount of the n-step return (see :class:`HDCReplayBuffer`)
     """
 
     def __init__(
@@ -508,13 +559,23 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         importance_exponent: float = 0.4,
         importance_exponent_final: float = 1.0,
         epsilon: float = 1e-2,
+        n_steps: int = 1,
+        gamma: float = 0.99,
     ) -> None:
         check_number("alpha", alpha, 0)
         check_number("importance_exponent", importance_exponent, 0, 1)
         check_number("importance_exponent_final", importance_exponent_final, 0, 1)
         check_number("epsilon", epsilon, 0, low_open=True)
         super().__init__(
-            buffer_size, observation_space, action_space, device, n_envs, optimize_memory_usage, handle_timeout_termination
+            buffer_size,
+            observation_space,
+            action_space,
+            device,
+            n_envs,
+            optimize_memory_usage,
+            handle_timeout_termination,
+            n_steps=n_steps,
+            gamma=gamma,
         )
         self.alpha = alpha
         self.importance_exponent_initial = importance_exponent

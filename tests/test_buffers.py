@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.buffers import NStepReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_hdc import HDCQ, HDCReplayBuffer, PrioritizedHDCReplayBuffer
@@ -396,3 +397,42 @@ def test_frames_stay_live_while_a_transition_holds_them_across_wraps():
     assert th.allclose(encodings, encoder(th.as_tensor(obs)), atol=1e-5)
     assert th.allclose(next_encodings, encoder(th.as_tensor(next_obs)), atol=1e-5)
     assert np.all(np.diff(buffer.oldest_serials[np.r_[buffer.pos : 5, : buffer.pos]]) >= 0)  # insertion order
+
+
+@pytest.mark.parametrize("buffer_class", [HDCReplayBuffer, PrioritizedHDCReplayBuffer])
+def test_n_step_samples_are_those_of_sb3s_n_step_buffer(buffer_class):
+    # two envs, stacked scans, episodes ending by termination (env 0) and truncation (env 1), a wrapped ring
+    n_envs, size, n_steps, gamma = 2, 30, 4, 0.9
+    th.manual_seed(0)
+    encoder = CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0)
+    ours = buffer_class(size * n_envs, OBS_SPACE, spaces.Discrete(9), "cpu", n_envs, n_steps=n_steps, gamma=gamma)
+    ours.attach(encoder)
+    theirs = NStepReplayBuffer(size * n_envs, OBS_SPACE, spaces.Discrete(9), "cpu", n_envs, n_steps=n_steps, gamma=gamma)
+    rng = np.random.default_rng(3)
+    for obs, next_obs, dones in stacked_stream(rng, 47, n_envs, (6, 5)):
+        actions, rewards = rng.integers(0, 9, (n_envs, 1)), rng.normal(size=n_envs).astype(np.float32)
+        infos = [{}, {"TimeLimit.truncated": bool(dones[1])}]
+        for buffer in (ours, theirs):
+            buffer.add(obs, next_obs, actions, rewards, dones, infos)
+    batch_inds = np.arange(size)
+    np.random.seed(7)
+    expected = theirs._get_samples(batch_inds)
+    np.random.seed(7)
+    got = ours._samples(batch_inds, np.random.randint(0, n_envs, size=size))
+    assert th.allclose(got.rewards, expected.rewards, atol=1e-6)
+    assert th.allclose(got.discounts, expected.discounts)
+    assert th.equal(got.dones, expected.dones)
+    assert th.equal(got.actions, expected.actions)
+    assert th.allclose(got.encodings, encoder(expected.observations), atol=1e-5)
+    assert th.allclose(got.next_encodings, encoder(expected.next_observations), atol=1e-5)
+    # returns of every length occur: cut by an end of episode, by the newest step, and full
+    assert set(np.round(np.log(got.discounts.numpy().ravel()) / np.log(gamma)).astype(int)) == {1, 2, 3, 4}
+
+
+def test_one_step_samples_have_no_discounts_and_n_step_arguments_are_checked():
+    buffer, _, _ = filled_buffer(size=40, n_steps=10)
+    assert buffer.sample(8).discounts is None  # HDCQ bootstraps with its own gamma, as before n-step returns
+    with pytest.raises(ValueError, match="n_steps"):
+        HDCReplayBuffer(10, OBS_SPACE, spaces.Discrete(3), n_steps=0)
+    with pytest.raises(ValueError, match="gamma"):
+        PrioritizedHDCReplayBuffer(10, OBS_SPACE, spaces.Discrete(3), n_steps=3, gamma=1.5)

@@ -127,6 +127,41 @@ def test_update_rule_matches_the_paper_equation():
     assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
 
 
+@pytest.mark.parametrize("buffer_class", [HDCReplayBuffer, PrioritizedHDCReplayBuffer])
+def test_n_step_update_bootstraps_from_the_last_step_of_the_return(buffer_class):
+    model = small_model(learning_starts=0, batch_size=1, replay_buffer_class=buffer_class, n_steps=3, learning_rate=0.3)
+    assert model.replay_buffer.n_steps == 3 and model.replay_buffer.gamma == model.gamma
+    model.learn(30)
+    policy = model.policy
+    before, batch = one_gradient_step(model, batch_size=1)
+    e_t, e_last = batch.encodings[0], batch.next_encodings[0]
+    a, r, done, discount = int(batch.actions), float(batch.rewards), float(batch.dones), float(batch.discounts)
+    assert min(abs(discount - model.gamma**k) for k in (1, 2, 3)) < 1e-6
+    q_true = r + discount * (1 - done) * (policy.target_action_hypervectors @ e_last).max()
+    weight = 1.0 if batch.weights is None else float(batch.weights)
+    expected = before.clone()
+    expected[a] += 0.3 * weight * (q_true - before[a] @ e_t) * e_t
+    assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
+
+
+def test_n_steps_reach_the_buffer_and_survive_save_load(tmp_path):
+    model = small_model(n_steps=4, gamma=0.95, seed=2)
+    model.learn(60)
+    model.save(tmp_path / "hdcq")
+    loaded = HDCQ.load(tmp_path / "hdcq", env=StubLidarEnv())
+    assert loaded.n_steps == 4 and loaded.replay_buffer.n_steps == 4 and loaded.replay_buffer.gamma == 0.95
+    loaded = HDCQ.load(tmp_path / "hdcq", env=StubLidarEnv(), custom_objects={"gamma": 0.9})
+    assert loaded.replay_buffer.gamma == 0.9  # the returns are discounted as the model bootstraps
+    # SB3's way for a custom buffer class: n_steps in replay_buffer_kwargs
+    assert small_model(replay_buffer_kwargs={"n_steps": 2}).n_steps == 2
+    with pytest.raises(ValueError, match="disagree"):
+        small_model(n_steps=3, replay_buffer_kwargs={"n_steps": 2})
+    with pytest.raises(ValueError, match="gamma"):
+        small_model(gamma=0.9, replay_buffer_kwargs={"gamma": 0.99})
+    with pytest.raises(ValueError, match="n_steps"):
+        small_model(n_steps=0)
+
+
 @pytest.mark.parametrize("average_per_action", [False, True])
 def test_batch_update_averages_over_the_batch_or_each_action(average_per_action):
     model = small_model(

@@ -68,6 +68,28 @@ def check_train_freq(train_freq: int | tuple[int, str]) -> int | tuple[int, str]
     return check_int("train_freq", train_freq, 1, accepted=accepted)
 
 
+def n_step_kwargs(replay_buffer_kwargs: dict[str, Any] | None, n_steps: int, gamma: float) -> dict[str, Any]:
+    """
+    The replay buffer's kwargs with HDCQ's ``n_steps`` and ``gamma`` (the buffer computes the n-step returns).
+
+    ``replay_buffer_kwargs`` may already name them (SB3's way for a custom buffer class): its ``n_steps`` is
+    taken when the ``n_steps`` argument is left at 1; any other disagreement is refused, since the returns
+    would be discounted or cut otherwise than HDCQ bootstraps them.
+    """
+    kwargs = dict(replay_buffer_kwargs or {})
+    given = kwargs.get("n_steps", n_steps)
+    if n_steps != 1 and given != n_steps:
+        raise ValueError(f"n_steps={n_steps} and replay_buffer_kwargs['n_steps']={given!r} disagree; give one of them")
+    kwargs["n_steps"] = check_int("replay_buffer_kwargs['n_steps']", given, 1)
+    if kwargs.get("gamma", gamma) != gamma:
+        raise ValueError(
+            f"replay_buffer_kwargs['gamma']={kwargs['gamma']!r} differs from gamma={gamma}: the n-step returns "
+            "must be discounted by HDCQ's gamma; leave it out of replay_buffer_kwargs"
+        )
+    kwargs["gamma"] = gamma
+    return kwargs
+
+
 class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
     """
     HDC Q-learning (ReactHD's HDC-RL, paper section IV-C).
@@ -113,6 +135,11 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         store encodings; SB3's ``ReplayBuffer`` of raw observations is refused.
     :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation
         (e.g. ``alpha``, ``importance_exponent`` of the prioritized buffer).
+    :param n_steps: learn from ``n_steps``-step returns, as DQN's ``n_steps`` (an integer >= 1; 1, the default, is
+        the paper's one-step rule): ``q_true = sum_(j<k) gamma^j r_(t+j) + gamma^k max_a <A'_a, E_(t+k)>``
+        over ``k <= n_steps`` steps, cut at the end of an episode. Both HDC buffers compute it (HDCQ passes
+        ``n_steps`` and ``gamma`` to them); ``replay_buffer_kwargs`` may name the same ``n_steps`` and ``gamma``
+        but not others.
     :param target_update_interval: update the target hypervectors ``A' <- A`` every
         ``target_update_interval`` environment steps (an integer >= 1).
     :param exploration_fraction: fraction of entire training period over which the exploration rate is reduced,
@@ -155,6 +182,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         gradient_steps: int = 1,
         replay_buffer_class: type[HDCReplayBuffer] | None = None,
         replay_buffer_kwargs: dict[str, Any] | None = None,
+        n_steps: int = 1,
         target_update_interval: int = 500,
         exploration_fraction: float = 0.1,
         exploration_initial_eps: float = 1.0,
@@ -185,6 +213,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             -1,
             accepted="an integer >= 0, or -1 (as many gradient steps as env steps in the rollout)",
         )
+        n_steps = check_int("n_steps", n_steps, 1)
         target_update_interval = check_int("target_update_interval", target_update_interval, 1)
         check_number("exploration_fraction", exploration_fraction, 0, 1)
         check_number("exploration_initial_eps", exploration_initial_eps, 0, 1)
@@ -196,6 +225,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         for name, kwargs in (("policy_kwargs", policy_kwargs), ("replay_buffer_kwargs", replay_buffer_kwargs)):
             if kwargs is not None and not isinstance(kwargs, dict):
                 raise TypeError(f"{name} must be a dict or None, got {kwargs!r}")
+        replay_buffer_kwargs = n_step_kwargs(replay_buffer_kwargs, n_steps, gamma)
         n_threads = check_n_threads(n_threads)
         if replay_buffer_class is None:
             replay_buffer_class = PrioritizedHDCReplayBuffer
@@ -219,6 +249,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             replay_buffer_class=replay_buffer_class,
             replay_buffer_kwargs=replay_buffer_kwargs,
             optimize_memory_usage=False,
+            n_steps=replay_buffer_kwargs["n_steps"],
             policy_kwargs=policy_kwargs,
             stats_window_size=stats_window_size,
             tensorboard_log=tensorboard_log,
@@ -245,7 +276,12 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
 
     def _setup_model(self) -> None:
         check_observation_space(self.observation_space)
-        super()._setup_model()
+        # set here too, for models loaded with another gamma (custom_objects); __init__ checked the user's kwargs
+        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_steps": self.n_steps, "gamma": self.gamma}
+        with warnings.catch_warnings():
+            # SB3 warns that n_steps is ignored by any replay_buffer_class; the HDC buffers take it in their kwargs
+            warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored because a custom")
+            super()._setup_model()
         self._attach_replay_buffer()
         self.exploration_schedule = LinearSchedule(
             self.exploration_initial_eps,
