@@ -31,7 +31,10 @@ def parse_grid(items: list[str]) -> dict[str, list[Any]]:
         key, sep, values = item.partition("=")
         if not sep or not values:
             raise SystemExit(f"--grid items look like key=v1,v2; got {item!r}")
-        grid[key] = [ast.literal_eval(value) for value in values.split(",")]
+        try:  # one Python list of literals, so that a value may itself be a list: bandwidth=[0.3,1.2],[1,2]
+            grid[key] = list(ast.literal_eval(f"[{values}]"))
+        except (ValueError, SyntaxError) as error:
+            raise SystemExit(f"--grid {key}: values must be Python literals separated by commas, got {values!r}") from error
     return grid
 
 

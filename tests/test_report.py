@@ -116,6 +116,13 @@ def test_sweep_grid_and_dotted_overrides():
     }
     with pytest.raises(SystemExit, match="key=v1,v2"):
         sweep.parse_grid(["learning_rate"])
+    # a value may be a list (its commas do not split it), or a quoted string
+    assert sweep.parse_grid(["bandwidth=[0.3,1.2],[1,2]", "learning_rate='lin_0.1'"]) == {
+        "bandwidth": [[0.3, 1.2], [1, 2]],
+        "learning_rate": ["lin_0.1"],
+    }
+    with pytest.raises(SystemExit, match="literals"):
+        sweep.parse_grid(["learning_rate=lin_0.1"])
     overrides = sweep.overrides_for("HDCQ", "LidarNav1-v0", {"policy_kwargs.encoder_kwargs.bandwidth": 0.5, "gamma": 0.9})
     # the entry's other policy_kwargs are kept; the config itself is not changed
     assert overrides == {"policy_kwargs": {"dim": 10000, "kappa": 10, "encoder_kwargs": {"bandwidth": 0.5}}, "gamma": 0.9}
