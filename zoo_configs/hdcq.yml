@@ -36,6 +36,10 @@
 #   More features, same command: dim 10000 at bandwidth 0.59 -101.3 (-86.6, -116.0), at 1.2 -105.6: no gain either
 #   (dim 4096: -103.5). gamma 0.99 (DQN's) -112.5 (-105.9, -119.0). The linear read-out over random features
 #   plateaus near -100 where DQN's MLP reaches -75.
+#   n-step returns (HDCQ's n_steps, as DQN's; same command, --grid n_steps=...): n_steps 3 -93.9 (-98.3, -89.4),
+#   5 -90.1 (-90.6, -89.6), 8 -95.5, 16 -98.3, against -103.5 one-step: the entry takes n_steps 5. With it, RFF features
+#   at two bandwidths (half the dimensions each, a scratch change to RFFEncoder) gave -94.4 at [0.3, 1.2] and -100.9
+#   at [0.59, 2.0]: no gain, not kept.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
@@ -56,7 +60,7 @@ CartPole-v1:
   policy_kwargs: "dict(dim=2048, encoder_kwargs=dict(bandwidth=2.0))"
 
 Acrobot-v1:
-  # best trial (36, value -87) of optuna study 'hdcq-acrobot-30k'
+  # best trial (36, value -87) of optuna study 'hdcq-acrobot-30k', with n_steps 5 (hand probe, above)
   n_timesteps: 100000
   policy: HDCPolicy
   learning_rate: 0.05765438790132315
@@ -71,6 +75,7 @@ Acrobot-v1:
   exploration_final_eps: 0.0715990669600338
   policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=0.5910391677409851))"
   average_per_action: true
+  n_steps: 5
   replay_buffer_kwargs:
     alpha: 0.14696946148604198
 
