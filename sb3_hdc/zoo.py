@@ -53,9 +53,10 @@ def sample_hdcq_params(
 
     ``search_space="all"`` samples the closed-form step and how it is averaged
     (``average_per_action``), the hypervector dimension and encoder bandwidth, the priority
-    exponent, and DQN's schedule parameters. ``"q-function"`` samples only what HDCQ has and DQN
-    has not (step, averaging, dimension, bandwidth, ``kappa``, priority exponent) and keeps the
-    config entry's schedule (buffer, batch, train frequency, target interval, exploration, gamma):
+    exponent, and DQN's schedule parameters and n-step return length (``n_steps``).
+    ``"q-function"`` samples only what HDCQ has and DQN has not (step, averaging, dimension,
+    bandwidth, ``kappa``, priority exponent) and keeps the config entry's schedule (buffer, batch,
+    train frequency, target interval, exploration, gamma):
     on the LiDAR tasks that schedule is DQN's, so a q-function sweep leaves the two algorithms
     differing only in the Q-function.
 
@@ -87,6 +88,7 @@ def sample_hdcq_params(
                 "target_update_interval": trial.suggest_int("target_update_interval", 50, 5000, log=True),
                 "exploration_fraction": trial.suggest_float("exploration_fraction", 0.05, 0.5),
                 "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.0, 0.1),
+                "n_steps": trial.suggest_categorical("n_steps", [1, 3, 5, 8]),
             }
         )
     if sample_kappa:
@@ -111,6 +113,7 @@ def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
             "exploration_fraction",
             "exploration_final_eps",
             "average_per_action",
+            "n_steps",
         )
         if key in params
     }
@@ -149,6 +152,7 @@ HDCQ_PARAM_NAMES = frozenset(
         "exploration_final_eps",
         "alpha",
         "average_per_action",
+        "n_steps",
     }
 )
 

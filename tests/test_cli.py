@@ -48,12 +48,14 @@ def test_hdcq_sampler_gives_constructor_arguments():
             "exploration_final_eps": 0.05,
             "alpha": 0.5,
             "average_per_action": True,
+            "n_steps": 3,
         }
     )
     kwargs = sample_hdcq_params(trial, 2, 1, {})
     assert kwargs["gamma"] == pytest.approx(0.99) and kwargs["batch_size"] == 64 and kwargs["gradient_steps"] == 4
     model = HDCQ("HDCPolicy", "CartPole-v1", **kwargs)
     assert model.policy.encoder.dim == 2048 and model.replay_buffer.alpha == 0.5 and model.average_per_action
+    assert model.replay_buffer.n_steps == 3
 
 
 def test_q_function_search_space_keeps_the_entrys_schedule():
@@ -66,7 +68,7 @@ def test_q_function_search_space_keeps_the_entrys_schedule():
     kwargs = sample_hdcq_params(trial, 9, 1, {}, search_space="q-function", sample_kappa=True)
     assert kwargs["policy_kwargs"] == {"dim": 4096, "kappa": 5, "encoder_kwargs": {"bandwidth": 0.5}}
     # nothing of DQN's schedule: the config entry's stays
-    assert not {"gamma", "batch_size", "train_freq", "gradient_steps", "target_update_interval"} & set(kwargs)
+    assert not {"gamma", "batch_size", "train_freq", "gradient_steps", "target_update_interval", "n_steps"} & set(kwargs)
     assert kwargs["learning_rate"] == 2.0 and kwargs["replay_buffer_kwargs"] == {"alpha": 0.3}
     with pytest.raises(ValueError, match="search_space must be one of \\['all', 'q-function'\\]"):
         sample_hdcq_params(trial, 9, 1, {}, search_space="schedule")

@@ -194,7 +194,7 @@ def _hdcq_trial(study: Any, value: float, reported: dict[int, float] | None = No
         "dim": optuna.distributions.CategoricalDistribution([2048, 4096, 10000]),
         "bandwidth": optuna.distributions.FloatDistribution(0.05, 5.0, log=True),
         "alpha": optuna.distributions.FloatDistribution(0.0, 1.0),
-        "n_steps": optuna.distributions.IntDistribution(8, 2048),  # PPO's, not HDCQ's
+        "gae_lambda": optuna.distributions.FloatDistribution(0.8, 1.0),  # PPO's, not HDCQ's
     }
     study.add_trial(
         optuna.trial.create_trial(
@@ -270,8 +270,8 @@ def test_best_trial_config_reads_journal_studies_and_refuses_unusable_ones(tmp_p
     with pytest.raises(ValueError, match="rl-zoo3 maximizes"):
         best_trial_config(journal, "minimizing", "CartPole-v1")
     ppo = optuna.create_study(storage=storage, study_name="ppo", direction="maximize")
-    _hdcq_trial(ppo, 1.0, learning_rate=0.3, n_steps=64)
-    with pytest.raises(ValueError, match=r"\['n_steps'\] that HDCQ's sampler does not draw"):
+    _hdcq_trial(ppo, 1.0, learning_rate=0.3, gae_lambda=0.95)
+    with pytest.raises(ValueError, match=r"\['gae_lambda'\] that HDCQ's sampler does not draw"):
         best_trial_config(journal, "ppo", "CartPole-v1")
 
 
