@@ -749,21 +749,27 @@ def per_checks(grouped: dict, references: dict) -> list[str]:
     return lines
 
 
-def classic_checks(grouped: dict, references: dict) -> list[str]:
-    """HDCQ against rl-zoo's tuned DQN per classic-control task: final return (intervals), updates, wall-clock."""
+def classic_checks(grouped: dict, references: dict, earlier: dict | None = None) -> list[str]:
+    """
+    HDCQ against rl-zoo's tuned DQN per classic-control task: final return (intervals), updates, and wall-clock when
+    both ran in one run of the part (``earlier``: the provenance of runs kept from another run; then no ratio).
+    """
     lines = []
     for task, variants in grouped.items():
         for name, runs in variants.items():
             lines.append(f"{task}: {against_do_nothing(name, runs, references.get(task, {}))}")
         if {"HDCQ", "DQN"} <= set(variants):
             hdcq, dqn = variants["HDCQ"], variants["DQN"]
-            clock = mean_of(dqn, "train_seconds_total") / mean_of(hdcq, "train_seconds_total")
+            if earlier is None:
+                clock = f"{mean_of(dqn, 'train_seconds_total') / mean_of(hdcq, 'train_seconds_total'):.2f}x"
+            else:  # a ratio of two runs, maybe on two machines, would not be a measurement
+                clock = f"not compared ({', '.join(earlier['variants'])} from another run of the part)"
             lines.append(
                 f"{task}: HDCQ vs DQN, final return: **{evaluation.verdict(finals(hdcq), finals(dqn))}** "
                 f"({evaluation.format_interval(finals(hdcq))} vs {evaluation.format_interval(finals(dqn))}); first "
                 f"evaluation at >= {THRESHOLDS[task]:g}: HDCQ {steps_to_threshold(hdcq, THRESHOLDS[task])}, DQN "
                 f"{steps_to_threshold(dqn, THRESHOLDS[task])}; gradient steps per env step HDCQ {updates_per_step(hdcq):.2f}, "
-                f"DQN {updates_per_step(dqn):.2f}; wall-clock DQN / HDCQ = {clock:.2f}x"
+                f"DQN {updates_per_step(dqn):.2f}; wall-clock DQN / HDCQ = {clock}"
             )
     return lines
 
@@ -1303,7 +1309,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "step as DQN's entry) at rl-zoo's step budgets, scored every tenth of the budget by the mean return of "
             f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: CartPole-v1 500.0, "
             "Acrobot-v1 -76.6 ± 11.8, MountainCar-v0 -100.8 ± 9.9." + earlier_runs(parts["classic"]),
-            classic_checks,
+            lambda grouped, references: classic_checks(grouped, references, parts["classic"].get("earlier")),
         )
     path = out / "RESULTS.md"
     path.write_text(with_kept_sections("\n".join(text), parts, path))

@@ -161,6 +161,28 @@ def test_classic_variants_keep_the_other_variants_saved_runs(tmp_path):
     dqn = [r for r in second["runs"] if r["variant"] == "DQN"]
     assert dqn == first["runs"] and {r["variant"] for r in second["runs"]} == {"HDCQ", "DQN"}
     assert second["earlier"]["variants"] == ["DQN"] and second["earlier"]["made_by"] == first["made_by"]
-    assert "DQN's runs are kept from an earlier run of this part" in (tmp_path / "RESULTS.md").read_text()
+    text = (tmp_path / "RESULTS.md").read_text()
+    assert "DQN's runs are kept from an earlier run of this part" in text
+    # no wall-clock ratio across two runs (maybe two machines)
+    assert "wall-clock DQN / HDCQ = not compared (DQN from another run of the part)" in text
     with pytest.raises(SystemExit, match="lacks some"):  # seeds or budgets the saved part does not have
         report.main([*base, "--classic-variants", "HDCQ", "--resume", "--budget", "full", "--classic-tasks", "Acrobot-v1"])
+
+
+def test_classic_wall_clock_ratio_only_within_one_run():
+    def runs(seconds):
+        return [
+            {
+                "final_score": -80.0 - s,
+                "scores": [-90.0, -80.0 - s],
+                "steps": [5, 10],
+                "train_seconds_total": seconds,
+                "updates_total": 10,
+            }
+            for s in range(3)
+        ]
+
+    grouped = {"Acrobot-v1": {"HDCQ": runs(2.0), "DQN": runs(5.0)}}
+    assert "wall-clock DQN / HDCQ = 2.50x" in report.classic_checks(grouped, {})[-1]
+    kept = report.classic_checks(grouped, {}, {"variants": ["DQN"], "made_by": {}})[-1]
+    assert "wall-clock DQN / HDCQ = not compared (DQN from another run of the part)" in kept and "2.50x" not in kept

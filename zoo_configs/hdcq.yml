@@ -39,7 +39,9 @@
 #   n-step returns (HDCQ's n_steps, as DQN's; same command, --grid n_steps=...): n_steps 3 -93.9 (-98.3, -89.4),
 #   5 -90.1 (-90.6, -89.6), 8 -95.5, 16 -98.3, against -103.5 one-step: the entry takes n_steps 5. With it, RFF features
 #   at two bandwidths (half the dimensions each, a scratch change to RFFEncoder) gave -94.4 at [0.3, 1.2] and -100.9
-#   at [0.59, 2.0]: no gain, not kept.
+#   at [0.59, 2.0]: no gain, not kept. The report's seeds with n_steps 5 (RESULTS.md, Classic control, 2026-12-17 18:16,
+#   commit 583bd73): -102.4 [-113.2, -92.6], against -123.9 one-step on this CPU; it reaches -100 by 10k steps (DQN at
+#   30k) and stays there: behind DQN's -75.4.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
