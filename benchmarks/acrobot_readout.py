@@ -38,6 +38,7 @@ from sb3_hdc.experiment import EVAL_SEED_OFFSET, episode_scores
 ENV_ID = "Acrobot-v1"
 LABEL_SEED_BASE = 50_000  # the labelled episodes: far from the evaluation episodes (seed + EVAL_SEED_OFFSET on)
 RIDGES = (1e-4, 1e-3, 1e-2, 1e-1, 1.0)
+POLICIES = ("DQN (the teacher)", "read-out of DQN's Q on HDCQ's hypervectors")
 
 
 def ridge_readout(encodings: th.Tensor, q_values: th.Tensor, ridge: float) -> th.Tensor:
@@ -119,13 +120,13 @@ def run(seed: int, dqn_steps: int, n_episodes: int, eval_episodes: int, label_ep
         "bandwidth": encoder.bandwidth,
         "samples": len(train_e) + len(test_e),
         "ridge": best,
-        "agreement_by_ridge": agreement,
+        "agreement_by_ridge": {str(ridge): share for ridge, share in agreement.items()},  # JSON keys are strings
         "agreement": agreement[best],
         "held_out_r2": r2,
         "dqn_seconds": dqn_seconds,
         "scores": {
-            "DQN (the teacher)": episode_scores(dqn, ENV_ID, eval_episodes, eval_seed).tolist(),
-            "read-out of DQN's Q on HDCQ's hypervectors": episode_scores(hdcq, ENV_ID, eval_episodes, eval_seed).tolist(),
+            name: episode_scores(policy, ENV_ID, eval_episodes, eval_seed).tolist()
+            for name, policy in zip(POLICIES, (dqn, hdcq))
         },
     }
 

@@ -21,7 +21,9 @@ against BC), ``per`` (Fig. 6: prioritized against uniform replay on
 the fixed-map NAV2 at a longer budget), ``per_sparse`` (the same runs without reward shaping),
 ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
 with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
-MountainCar-v0 at rl-zoo's step budgets; not in the short budget; ``--classic-tasks`` picks some).
+MountainCar-v0 at rl-zoo's step budgets; not in the short budget; ``--classic-tasks`` picks some),
+``acrobot_readout`` (can HDCQ's hypervectors hold DQN's Acrobot policy: ``benchmarks/acrobot_readout.py``;
+not in the short budget).
 Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
 ``FIRST_SEED`` (never used for tuning), 95% bootstrap intervals over seeds. Each part's raw
@@ -54,6 +56,7 @@ import torch as th
 from tqdm import tqdm
 
 from benchmarks import ablation_sweeps as ablation_bench
+from benchmarks import acrobot_readout as acrobot_readout_bench
 from benchmarks import busy_machine as busy_bench
 from benchmarks import categorical as categorical_bench
 from benchmarks import controller as controller_bench
@@ -106,6 +109,7 @@ PARTS = (
     "per_sparse",
     "maps",
     "classic",
+    "acrobot_readout",
 )
 BUDGETS = {
     "tiny": dict(
@@ -130,6 +134,7 @@ BUDGETS = {
         per_steps={"LidarNav1-v0": 1_200},
         classic={"CartPole-v1": 1_200},
         classic_eval_episodes=1,
+        acrobot_readout=dict(dqn_steps=200, episodes=2, eval_episodes=1, label_eps=0.1),
         latency_repeats=50,
         train_step_fill=500,
         busy_steps=200,
@@ -156,8 +161,9 @@ BUDGETS = {
     ),
     "short": dict(
         seeds=5,
-        # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more
-        parts=[part for part in PARTS if part != "classic"],
+        # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more (the
+        # Acrobot read-out, which trains one DQN at rl-zoo's budget, 20 minutes)
+        parts=[part for part in PARTS if part not in ("classic", "acrobot_readout")],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -193,6 +199,8 @@ BUDGETS = {
         per_steps={"LidarNav2Fixed-v0": 50_000},
         classic=ZOO_BUDGETS,
         classic_eval_episodes=10,
+        # benchmarks/acrobot_readout.py at its defaults, on the report's first seed (about 20 min)
+        acrobot_readout=dict(dqn_steps=100_000, episodes=40, eval_episodes=20, label_eps=0.1),
         latency_repeats=500,
         train_step_fill=train_step_bench.FILL,
         busy_steps=3_000,
@@ -245,6 +253,7 @@ PART_HEADINGS = {
     "per_sparse": "Prioritized against uniform replay without reward shaping",
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
     "classic": "Classic control",
+    "acrobot_readout": "What holds HDCQ back on Acrobot: its hypervectors or its learning",
 }
 NO_CURRICULUM = "HDCQ, no curriculum"  # the nav2 part's HDCQ runs on drawn maps without envs.curriculum.MapCurriculum
 NAV2_TARGET = 1.0  # the learning-quality issue's bar for NAV2: HDCQ's final return, mean over seeds
@@ -494,6 +503,27 @@ def part_classic(budget: dict, out: Path, workers: int, variants: list[str], sav
     if kept:
         part["earlier"] = {"variants": others, "made_by": saved["made_by"]}
     return part
+
+
+def part_acrobot_readout(budget: dict) -> dict:
+    b = budget["acrobot_readout"]
+    return acrobot_readout_bench.run(FIRST_SEED, b["dqn_steps"], b["episodes"], b["eval_episodes"], b["label_eps"])
+
+
+def acrobot_readout_checks(result: dict) -> list[str]:
+    """The read-out against its teacher (episode scores), and what that says of the gap."""
+    dqn, readout = (result["scores"][name] for name in acrobot_readout_bench.POLICIES)
+    said = evaluation.verdict(readout, dqn)
+    meaning = (
+        "a linear read-out of the hypervectors acts as DQN does: HDCQ's gap is in its learning (TD targets, closed-form steps)"
+        if said != "behind"
+        else "the encoder cannot hold DQN's policy as a linear read-out: HDCQ's gap is (at least partly) its features"
+    )
+    return [
+        f"Acrobot-v1: the read-out of DQN's Q on HDCQ's hypervectors against DQN: **{said}** "
+        f"({evaluation.format_interval(readout)} vs {evaluation.format_interval(dqn)}); it keeps "
+        f"{100 * result['agreement']:.0f}% of DQN's greedy actions on held-out states: {meaning}"
+    ]
 
 
 def per_jobs(budget: dict) -> list[dict]:
@@ -1311,6 +1341,26 @@ def write_report(parts: dict, out: Path) -> Path:
             "Acrobot-v1 -76.6 ± 11.8, MountainCar-v0 -100.8 ± 9.9." + earlier_runs(parts["classic"]),
             lambda grouped, references: classic_checks(grouped, references, parts["classic"].get("earlier")),
         )
+    if "acrobot_readout" in parts:
+        readout = parts["acrobot_readout"]
+        text += [
+            f"## {PART_HEADINGS['acrobot_readout']}",
+            "",
+            provenance(readout),
+            "",
+            "`benchmarks/acrobot_readout.py`: HDCQ's Q-function is linear in its hypervectors, and on Acrobot-v1 it stays "
+            "behind DQN (previous section). Could any action hypervectors over HDCQ's own encoder (its entry's dimension, "
+            "bandwidth and input scaling) act as well as DQN? DQN is trained with its entry at the budget below; the "
+            f"states it visits with {100 * budget_of(readout)['acrobot_readout']['label_eps']:.0f}% random actions are "
+            "labelled with its Q-values; action hypervectors are fitted to them by ridge regression (the ridge that best "
+            "keeps DQN's greedy action on held-out labelled episodes), and both policies are scored on the same "
+            "deterministic evaluation episodes. Return: mean over episodes [95% CI].",
+            "",
+            *acrobot_readout_bench.table(readout).splitlines(),
+            "",
+            *[f"- {line}" for line in acrobot_readout_checks(readout)],
+            "",
+        ]
     path = out / "RESULTS.md"
     path.write_text(with_kept_sections("\n".join(text), parts, path))
     return path
@@ -1416,6 +1466,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_nav2_long(budget, args.workers)
         elif name == "nav2_ceiling":
             parts[name] = part_nav2_ceiling(budget)
+        elif name == "acrobot_readout":
+            parts[name] = part_acrobot_readout(budget)
         else:
             earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
             parts[name] = part_classic(budget, out, args.workers, variants, earlier)

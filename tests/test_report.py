@@ -32,6 +32,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     assert "95% CI" in text and "not shown to have learned" in text
     assert "LidarNav2-v0: target HDCQ final return >= 1 and >= DQN's (means)" in text
     assert "LidarNav2-v0: HDCQ with the map curriculum vs without, final return" in text and "| HDCQ, no curriculum |" in text
+    assert "Acrobot-v1: the read-out of DQN's Q on HDCQ's hypervectors against DQN: **" in text
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
