@@ -441,9 +441,11 @@ class HDCReplayBuffer(ReplayBuffer):
                 "observation normalization; use VecNormalize(norm_obs=False) or none"
             )
         env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
-        return self._samples(batch_inds, env_indices)
+        return self._samples(batch_inds, env_indices, env=env)
 
-    def n_step_returns(self, batch_inds: np.ndarray, env_indices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def n_step_returns(
+        self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """
         The n-step returns of stored transitions, as SB3's ``NStepReplayBuffer`` computes them.
 
@@ -453,6 +455,7 @@ class HDCReplayBuffer(ReplayBuffer):
 
         :param batch_inds: positions of the transitions
         :param env_indices: their envs
+        :param env: a ``VecNormalize`` wrapper whose reward normalization applies to each ``r``, or None
         :return: ``sum_(j<k) gamma^j r_(t+j)`` as ``(B,)``, ``gamma^k`` as ``(B,)``, and the
             positions of the last steps, ``t + k - 1`` (in the ring), as ``(B,)``
         """
@@ -463,17 +466,26 @@ class HDCReplayBuffer(ReplayBuffer):
         ends = (self.dones[indices, envs] > 0) | (self.timeouts[indices, envs] > 0) | (indices == newest)
         taken = np.where(ends.any(axis=1), ends.argmax(axis=1), self.n_steps - 1) + 1  # k, the steps summed
         in_return = steps[None] < taken[:, None]
-        discounted = self.rewards[indices, envs] * (self.gamma**steps)[None] * in_return
+        discounted = self._normalize_reward(self.rewards[indices, envs], env) * (self.gamma**steps)[None] * in_return
         last_inds = indices[np.arange(len(batch_inds)), taken - 1]
         return discounted.sum(axis=1, dtype=np.float32), (self.gamma**taken).astype(np.float32), last_inds
 
     def _samples(
-        self, batch_inds: np.ndarray, env_indices: np.ndarray, weights: th.Tensor | None = None
+        self,
+        batch_inds: np.ndarray,
+        env_indices: np.ndarray,
+        weights: th.Tensor | None = None,
+        env: VecNormalize | None = None,
     ) -> HDCReplayBufferSamples:
+        # rewards are stored as the env gave them; VecNormalize(norm_reward=True) scales them here, as in SB3
         if self.n_steps == 1:
-            rewards, discounts, last_inds = self.rewards[batch_inds, env_indices], None, batch_inds
+            rewards, discounts, last_inds = (
+                self._normalize_reward(self.rewards[batch_inds, env_indices], env),
+                None,
+                batch_inds,
+            )
         else:
-            rewards, step_discounts, last_inds = self.n_step_returns(batch_inds, env_indices)
+            rewards, step_discounts, last_inds = self.n_step_returns(batch_inds, env_indices, env)
             discounts = self.to_torch(step_discounts.reshape(-1, 1))
         encodings, next_encodings = self.encodings(batch_inds, env_indices, last_inds)
         dones = self.dones[last_inds, env_indices] * (1 - self.timeouts[last_inds, env_indices])
@@ -666,7 +678,7 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
             raise ValueError("Cannot sample from an empty replay buffer")
         flat, weights = self.draw(batch_size)
         batch_inds, env_indices = np.divmod(flat, self.n_envs)
-        return self._samples(batch_inds, env_indices, self.to_torch(weights.reshape(-1, 1).astype(np.float32)))
+        return self._samples(batch_inds, env_indices, self.to_torch(weights.reshape(-1, 1).astype(np.float32)), env)
 
     def draw(self, batch_size: int) -> tuple[np.ndarray, np.ndarray]:
         """

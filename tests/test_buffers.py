@@ -38,10 +38,12 @@ def stacked_stream(rng, n_steps, n_envs, episode_length):
         yield np.stack(obs), np.stack(next_obs), np.array(dones, dtype=np.float32)
 
 
-def filled_buffer(buffer_class=HDCReplayBuffer, n_envs=2, size=40, n_steps=100, episode_length=(7, 1), **kwargs):
+def filled_buffer(
+    buffer_class=HDCReplayBuffer, n_envs=2, size=40, n_steps=100, episode_length=(7, 1), n_steps_kwargs=None, **kwargs
+):
     th.manual_seed(0)
     encoder = CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0)
-    buffer = buffer_class(size, OBS_SPACE, spaces.Discrete(9), device="cpu", n_envs=n_envs, **kwargs)
+    buffer = buffer_class(size, OBS_SPACE, spaces.Discrete(9), device="cpu", n_envs=n_envs, **(n_steps_kwargs or {}), **kwargs)
     buffer.attach(encoder)
     rng = np.random.default_rng(0)
     raw = []
@@ -436,3 +438,24 @@ def test_one_step_samples_have_no_discounts_and_n_step_arguments_are_checked():
         HDCReplayBuffer(10, OBS_SPACE, spaces.Discrete(3), n_steps=0)
     with pytest.raises(ValueError, match="gamma"):
         PrioritizedHDCReplayBuffer(10, OBS_SPACE, spaces.Discrete(3), n_steps=3, gamma=1.5)
+
+
+@pytest.mark.parametrize("n_steps", [1, 3])
+def test_vec_normalize_reward_scaling_applies_to_sampled_rewards(n_steps):
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("CartPole-v1")]), norm_obs=False, norm_reward=True)
+    venv.reset()
+    for _ in range(50):  # the return statistics move away from 1
+        venv.step(np.array([venv.action_space.sample()]))
+    assert abs(float(venv.normalize_reward(np.ones(1))[0]) - 1.0) > 0.05
+    for buffer_class in (HDCReplayBuffer, PrioritizedHDCReplayBuffer):
+        buffer, _, _ = filled_buffer(buffer_class, size=40, n_steps=30, n_steps_kwargs={"n_steps": n_steps, "gamma": 0.5})
+        inds, envs = np.arange(10), np.zeros(10, dtype=np.int64)
+        factor = float(venv.normalize_reward(np.ones(1))[0])  # the stored rewards are all 1
+        raw = buffer._samples(inds, envs).rewards
+        assert th.allclose(buffer._samples(inds, envs, env=venv).rewards, raw * factor, atol=1e-5)
+        np.random.seed(0)
+        drawn = buffer.sample(8).rewards
+        np.random.seed(0)  # the same draw, through sample() as HDCQ calls it
+        assert th.allclose(buffer.sample(8, env=venv).rewards, drawn * factor, atol=1e-5)

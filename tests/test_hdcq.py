@@ -475,3 +475,21 @@ def test_pinned_float_paths_repeat_a_seeded_run_across_instruction_sets():
     if digest("SSE4_2", pinned=False) == digest("AVX2", pinned=False):
         pytest.skip("this CPU rounds the same on both instruction sets: nothing to pin")
     assert digest("SSE4_2", pinned=True) == digest("AVX2", pinned=True)
+
+
+def test_surprise_at_insertion_sees_the_rewards_as_vec_normalize_scales_them():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("CartPole-v1")]), norm_obs=False, norm_reward=True)
+    model = HDCQ("HDCPolicy", venv, policy_kwargs=SMALL, learning_starts=10, buffer_size=300, seed=0)
+    model.learn(200)  # reward statistics, and hypervectors, from training
+    batch = model.replay_buffer.sample(8, env=venv)
+    raw = th.ones(8, 1)  # CartPole pays 1 per step; the buffer stores it as given
+    factor = float(venv.normalize_reward(np.ones(1))[0])
+    assert abs(factor - 1.0) > 0.05
+    got = model._surprise(batch.encodings, batch.actions, raw, batch.dones, batch.next_encodings)
+    expected = model.policy.td_errors(
+        batch.encodings, batch.actions, raw * factor, batch.dones, batch.next_encodings, model.gamma
+    )
+    assert th.allclose(got, expected.abs(), atol=1e-5)
+    assert th.allclose(batch.rewards, raw * factor, atol=1e-5)  # what train() learns from

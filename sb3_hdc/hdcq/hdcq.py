@@ -310,7 +310,13 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         dones: th.Tensor,
         next_encodings: th.Tensor,
     ) -> th.Tensor:
-        """The paper's surprise ``|q_true - q_pred|`` of transitions, with the current ``A`` and ``A'``."""
+        """
+        The paper's surprise ``|q_true - q_pred|`` of transitions, with the current ``A`` and ``A'`` (the
+        stored rewards scaled as training sees them, under ``VecNormalize(norm_reward=True)``).
+        """
+        if self._vec_normalize_env is not None and self._vec_normalize_env.norm_reward:
+            scaled = self._vec_normalize_env.normalize_reward(rewards.cpu().numpy())
+            rewards = th.as_tensor(scaled, dtype=rewards.dtype, device=rewards.device)
         return self.policy.td_errors(encodings, actions, rewards, dones, next_encodings, self.gamma).abs()
 
     def _on_step(self) -> None:
