@@ -41,7 +41,11 @@
 #   at two bandwidths (half the dimensions each, a scratch change to RFFEncoder) gave -94.4 at [0.3, 1.2] and -100.9
 #   at [0.59, 2.0]: no gain, not kept. The report's seeds with n_steps 5 (RESULTS.md, Classic control, 2026-12-17 18:16,
 #   commit 583bd73): -102.4 [-113.2, -92.6], against -123.9 one-step on this CPU; it reaches -100 by 10k steps (DQN at
-#   30k) and stays there: behind DQN's -75.4.
+#   30k) and stays there: behind DQN's -75.4. With n_steps 5, target_update_interval 600 -92.9, 2400 -104.8: no gain.
+#   Not the encoder: a ridge read-out of a trained DQN's Q-values over this entry's hypervectors acts as DQN does
+#   (`python -m benchmarks.acrobot_readout`, seed 1: -76.0 [-79.6, -72.8] against DQN's -75.8 [-78.3, -73.4] on the
+#   same 20 episodes; through the report, seed 100: -80.0 [-87.0, -73.5] against -75.6 [-84.5, -68.8], level; RESULTS.md,
+#   "What holds HDCQ back on Acrobot"): the gap is in HDCQ's learning rule.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
