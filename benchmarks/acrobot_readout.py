@@ -100,16 +100,14 @@ def run(seed: int, dqn_steps: int, n_episodes: int, eval_episodes: int, label_ep
     train_e, train_q = encode(train)
     test_e, test_q = encode(test)
     dqn_greedy = test_q.argmax(dim=1)
-    agreement = {}
-    for ridge in RIDGES:
-        readout = ridge_readout(train_e, train_q, ridge)
-        agreement[ridge] = float(((test_e @ readout.T).argmax(dim=1) == dqn_greedy).float().mean())
+    held_out_q = {ridge: test_e @ ridge_readout(train_e, train_q, ridge).T for ridge in RIDGES}
+    agreement = {ridge: float((q.argmax(dim=1) == dqn_greedy).float().mean()) for ridge, q in held_out_q.items()}
     best = max(RIDGES, key=lambda r: agreement[r])
     readout = ridge_readout(*encode(episodes), best)  # refit on every labelled episode
     with th.no_grad():
         hdcq.policy.action_hypervectors.copy_(readout)
         hdcq.policy.target_action_hypervectors.copy_(readout)
-    fitted = test_e @ ridge_readout(train_e, train_q, best).T
+    fitted = held_out_q[best]
     r2 = 1.0 - float(((fitted - test_q) ** 2).sum() / ((test_q - test_q.mean(dim=0)) ** 2).sum())
 
     eval_seed = seed + EVAL_SEED_OFFSET
@@ -140,7 +138,7 @@ def table(result: dict[str, Any]) -> str:
         "|---|---|---|",
     ]
     for name, scores in result["scores"].items():
-        share = "" if name.startswith("DQN") else f"{100 * result['agreement']:.0f}% (Q's R^2 {result['held_out_r2']:.2f})"
+        share = "" if name == POLICIES[0] else f"{100 * result['agreement']:.0f}% (Q's R^2 {result['held_out_r2']:.2f})"
         lines.append(f"| {name} | {evaluation.format_interval(scores)} | {share} |")
     return "\n".join(lines)
 

@@ -479,11 +479,8 @@ class HDCReplayBuffer(ReplayBuffer):
     ) -> HDCReplayBufferSamples:
         # rewards are stored as the env gave them; VecNormalize(norm_reward=True) scales them here, as in SB3
         if self.n_steps == 1:
-            rewards, discounts, last_inds = (
-                self._normalize_reward(self.rewards[batch_inds, env_indices], env),
-                None,
-                batch_inds,
-            )
+            rewards = self._normalize_reward(self.rewards[batch_inds, env_indices], env)
+            discounts, last_inds = None, batch_inds
         else:
             rewards, step_discounts, last_inds = self.n_step_returns(batch_inds, env_indices, env)
             discounts = self.to_torch(step_discounts.reshape(-1, 1))

@@ -68,26 +68,25 @@ def check_train_freq(train_freq: int | tuple[int, str]) -> int | tuple[int, str]
     return check_int("train_freq", train_freq, 1, accepted=accepted)
 
 
-def n_step_kwargs(replay_buffer_kwargs: dict[str, Any] | None, n_steps: int, gamma: float) -> dict[str, Any]:
+def check_n_steps(replay_buffer_kwargs: dict[str, Any] | None, n_steps: int, gamma: float) -> int:
     """
-    The replay buffer's kwargs with HDCQ's ``n_steps`` and ``gamma`` (the buffer computes the n-step returns).
+    HDCQ's n-step return length, from the ``n_steps`` argument or from ``replay_buffer_kwargs``.
 
-    ``replay_buffer_kwargs`` may already name them (SB3's way for a custom buffer class): its ``n_steps`` is
-    taken when the ``n_steps`` argument is left at 1; any other disagreement is refused, since the returns
-    would be discounted or cut otherwise than HDCQ bootstraps them.
+    ``replay_buffer_kwargs`` may name ``n_steps`` and ``gamma`` (SB3's way for a custom buffer class): its
+    ``n_steps`` is taken when the ``n_steps`` argument is left at 1; any other disagreement is refused, since
+    the returns would be discounted or cut otherwise than HDCQ bootstraps them. (``_setup_model`` gives the
+    buffer HDCQ's ``n_steps`` and ``gamma``.)
     """
-    kwargs = dict(replay_buffer_kwargs or {})
+    kwargs = replay_buffer_kwargs or {}
     given = kwargs.get("n_steps", n_steps)
     if n_steps != 1 and given != n_steps:
         raise ValueError(f"n_steps={n_steps} and replay_buffer_kwargs['n_steps']={given!r} disagree; give one of them")
-    kwargs["n_steps"] = check_int("replay_buffer_kwargs['n_steps']", given, 1)
     if kwargs.get("gamma", gamma) != gamma:
         raise ValueError(
             f"replay_buffer_kwargs['gamma']={kwargs['gamma']!r} differs from gamma={gamma}: the n-step returns "
             "must be discounted by HDCQ's gamma; leave it out of replay_buffer_kwargs"
         )
-    kwargs["gamma"] = gamma
-    return kwargs
+    return check_int("replay_buffer_kwargs['n_steps']", given, 1)
 
 
 class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
@@ -225,7 +224,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         for name, kwargs in (("policy_kwargs", policy_kwargs), ("replay_buffer_kwargs", replay_buffer_kwargs)):
             if kwargs is not None and not isinstance(kwargs, dict):
                 raise TypeError(f"{name} must be a dict or None, got {kwargs!r}")
-        replay_buffer_kwargs = n_step_kwargs(replay_buffer_kwargs, n_steps, gamma)
+        n_steps = check_n_steps(replay_buffer_kwargs, n_steps, gamma)
         n_threads = check_n_threads(n_threads)
         if replay_buffer_class is None:
             replay_buffer_class = PrioritizedHDCReplayBuffer
@@ -249,7 +248,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             replay_buffer_class=replay_buffer_class,
             replay_buffer_kwargs=replay_buffer_kwargs,
             optimize_memory_usage=False,
-            n_steps=replay_buffer_kwargs["n_steps"],
+            n_steps=n_steps,
             policy_kwargs=policy_kwargs,
             stats_window_size=stats_window_size,
             tensorboard_log=tensorboard_log,
@@ -276,7 +275,8 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
 
     def _setup_model(self) -> None:
         check_observation_space(self.observation_space)
-        # set here too, for models loaded with another gamma (custom_objects); __init__ checked the user's kwargs
+        # the buffer computes the returns; set here, so that a model loaded with another gamma (custom_objects)
+        # discounts them as it bootstraps (__init__ checked the user's kwargs)
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_steps": self.n_steps, "gamma": self.gamma}
         with warnings.catch_warnings():
             # SB3 warns that n_steps is ignored by any replay_buffer_class; the HDC buffers take it in their kwargs
@@ -314,9 +314,8 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         The paper's surprise ``|q_true - q_pred|`` of transitions, with the current ``A`` and ``A'`` (the
         stored rewards scaled as training sees them, under ``VecNormalize(norm_reward=True)``).
         """
-        if self._vec_normalize_env is not None and self._vec_normalize_env.norm_reward:
-            scaled = self._vec_normalize_env.normalize_reward(rewards.cpu().numpy())
-            rewards = th.as_tensor(scaled, dtype=rewards.dtype, device=rewards.device)
+        if self._vec_normalize_env is not None:  # VecNormalize.normalize_reward scales only with norm_reward=True
+            rewards = th.as_tensor(self._vec_normalize_env.normalize_reward(rewards.cpu().numpy()), device=rewards.device)
         return self.policy.td_errors(encodings, actions, rewards, dones, next_encodings, self.gamma).abs()
 
     def _on_step(self) -> None:
