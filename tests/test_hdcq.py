@@ -11,6 +11,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_hdc import HDCQ, CircularEncoder, HDCPolicy, HDCReplayBuffer, PrioritizedHDCReplayBuffer, RFFEncoder
 from sb3_hdc.encoders import DiscreteEncoder
+from sb3_hdc.hdcq.hdcq import td_loss
 from tests.lidar_stub import StubLidarEnv
 
 SMALL = dict(dim=256)
@@ -230,6 +231,56 @@ def test_prioritized_update_weights_each_sample_by_its_importance(average_per_ac
     scale = float(q_true.abs().max() + q_pred.abs().max())
     expected_priorities = (surprise + buffer.epsilon) ** buffer.alpha
     assert np.allclose(buffer.tree[batch.indices], expected_priorities, rtol=1e-5, atol=1e-5 * scale)
+
+
+def test_huber_delta_clips_the_td_error_in_the_step_but_not_in_the_surprise():
+    model = small_model(
+        learning_starts=0,
+        batch_size=16,
+        exploration_final_eps=1.0,
+        replay_buffer_kwargs=dict(alpha=1.0),
+        huber_delta=1.5,
+    )
+    model.learn(40)
+    buffer, policy = model.replay_buffer, model.policy
+    before, batch = one_gradient_step(model, batch_size=16)
+    actions = batch.actions.long().reshape(-1)
+    q_pred = (before[actions] * batch.encodings).sum(dim=1)
+    next_q = (batch.next_encodings @ policy.target_action_hypervectors.T).max(dim=1).values
+    td_errors = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q - q_pred
+    assert (td_errors.abs() > 1.5).any() and (td_errors.abs() < 1.5).any()  # the clip bites on some samples only
+    step = batch.weights.reshape(-1) * td_errors.clamp(-1.5, 1.5)
+    expected = before.clone()
+    for a in actions.unique():
+        mine = actions == a
+        expected[a] += model.learning_rate * (step[mine, None] * batch.encodings[mine]).sum(0) / len(actions)
+    assert th.allclose(policy.action_hypervectors, expected, atol=1e-5)
+    # the surprise that sets the priorities is the unclipped |q_true - q_pred|
+    scale = float(td_errors.abs().max() + q_pred.abs().max())
+    expected_priorities = (td_errors.abs().double().numpy() + buffer.epsilon) ** buffer.alpha
+    assert np.allclose(buffer.tree[batch.indices], expected_priorities, rtol=1e-5, atol=1e-5 * scale)
+    # train/loss is the Huber loss: quadratic within the threshold, linear beyond
+    small, large = th.tensor([0.3, -0.3]), th.tensor([2.0, -2.0])
+    assert th.allclose(td_loss(small, 0.5), 0.5 * small**2) and th.allclose(
+        td_loss(large, 0.5), th.full((2,), 0.5 * (2.0 - 0.25))
+    )
+    assert th.allclose(td_loss(large, None), 0.5 * large**2)
+
+
+def test_huber_delta_is_checked_and_survives_save_load(tmp_path):
+    for bad in (0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="huber_delta"):
+            small_model(huber_delta=bad)
+    with pytest.raises(TypeError, match="huber_delta"):
+        small_model(huber_delta="1")
+    model = small_model(huber_delta=2, learning_starts=0, seed=3)
+    assert model.huber_delta == 2.0 and small_model().huber_delta is None  # the paper's rule by default
+    model.learn(50)
+    model.save(tmp_path / "hdcq")
+    assert HDCQ.load(tmp_path / "hdcq").huber_delta == 2.0
+    # a huge threshold never clips: the same run as the paper's rule
+    runs = [small_model(learning_starts=0, seed=4, huber_delta=delta).learn(60) for delta in (None, 1e30)]
+    assert th.equal(runs[0].policy.action_hypervectors, runs[1].policy.action_hypervectors)
 
 
 def test_predict_shapes_and_epsilon_greedy():

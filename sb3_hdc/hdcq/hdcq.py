@@ -68,6 +68,20 @@ def check_train_freq(train_freq: int | tuple[int, str]) -> int | tuple[int, str]
     return check_int("train_freq", train_freq, 1, accepted=accepted)
 
 
+def td_loss(td_errors: th.Tensor, huber_delta: float | None) -> th.Tensor:
+    """
+    The loss whose gradient steps HDCQ takes, per sample: ``(q_true - q_pred)^2 / 2`` (the paper's rule,
+    ``huber_delta=None``), or the Huber loss with threshold ``delta`` (DQN's smooth L1 loss is ``delta=1``):
+    quadratic within ``[-delta, delta]``, linear beyond.
+
+    :param td_errors: ``q_true - q_pred``
+    :param huber_delta: the Huber threshold, or None for the squared error
+    """
+    if huber_delta is None:
+        return 0.5 * td_errors**2
+    return th.nn.functional.huber_loss(td_errors, th.zeros_like(td_errors), reduction="none", delta=huber_delta)
+
+
 def check_n_steps(replay_buffer_kwargs: dict[str, Any] | None, n_steps: int, gamma: float) -> int:
     """
     HDCQ's n-step return length, from the ``n_steps`` argument or from ``replay_buffer_kwargs``.
@@ -104,8 +118,10 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
 
     with ``beta`` the learning rate and ``w`` the importance-sampling weight. Averaging over the
     mini-batch makes this SGD on ``mean(w * (q_true - q_pred)^2) / 2``; with ``batch_size=1`` it
-    is exactly the paper's per-sample rule. With ``average_per_action=True`` each ``A_a`` takes
-    the mean over the samples of action ``a`` instead: an action drawn once in the mini-batch
+    is exactly the paper's per-sample rule. With ``huber_delta=c`` the step takes the TD error clipped
+    to ``[-c, c]``, which makes it SGD on the Huber loss, as DQN's smooth L1 loss is; the surprise that
+    prioritizes replay stays the unclipped ``|q_true - q_pred|``. With ``average_per_action=True`` each
+    ``A_a`` takes the mean over the samples of action ``a`` instead: an action drawn once in the mini-batch
     moves by the paper's full per-sample step rather than ``1 / batch_size`` of it, so the
     actions that epsilon-greedy seldom takes learn as fast as the greedy one (a role Adam's
     per-weight step sizes play for DQN's output layer). ``E`` is scaled to unit norm (see
@@ -147,6 +163,10 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
     :param exploration_final_eps: final value of random action probability, in [0, 1]
     :param average_per_action: average each action's update over its own samples in the mini-batch
         (True) instead of over the whole mini-batch (False, the default); a bool
+    :param huber_delta: None (the default, the paper's rule): the step is proportional to the TD error, SGD on
+        the squared error; a finite number ``c > 0``: the TD error is clipped to ``[-c, c]`` in the step, SGD on
+        the Huber loss with threshold ``c`` (DQN's smooth L1 loss is ``c = 1``), so that a few large errors
+        (the first bootstraps, rare terminations) do not swamp the step. ``train/loss`` logs the loss stepped on
     :param n_threads: torch intra-op threads while the model learns and predicts (default 1: HDC's
         operations are small, extra threads only wait, and on a loaded machine they wait for a core).
         The caller's setting is restored afterwards; None leaves torch's setting alone
@@ -187,6 +207,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         exploration_initial_eps: float = 1.0,
         exploration_final_eps: float = 0.05,
         average_per_action: bool = False,
+        huber_delta: float | None = None,
         n_threads: int | None = 1,
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
@@ -218,6 +239,9 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         check_number("exploration_initial_eps", exploration_initial_eps, 0, 1)
         check_number("exploration_final_eps", exploration_final_eps, 0, 1)
         check_bool("average_per_action", average_per_action)
+        if huber_delta is not None:
+            check_number("huber_delta (or None)", huber_delta, 0, low_open=True)
+            huber_delta = float(huber_delta)
         stats_window_size = check_int("stats_window_size", stats_window_size, 1)
         if not isinstance(verbose, bool):  # verbose=True reads as 1, as in SB3
             check_int("verbose", verbose, 0)
@@ -264,6 +288,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         self.exploration_fraction = exploration_fraction
         self.target_update_interval = target_update_interval
         self.average_per_action = average_per_action
+        self.huber_delta = huber_delta
         self.n_threads = n_threads
         # For updating the target hypervectors with multiple envs:
         self._n_calls = 0
@@ -352,8 +377,10 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             td_errors = self.policy.td_errors(
                 encodings, replay_data.actions, replay_data.rewards, replay_data.dones, next_encodings, discounts
             )
+            # the gradient of the Huber loss is the TD error clipped to [-delta, delta]
+            clipped = td_errors if self.huber_delta is None else td_errors.clamp(-self.huber_delta, self.huber_delta)
             weights = replay_data.weights
-            step = td_errors if weights is None else td_errors * weights.reshape(-1)
+            step = clipped if weights is None else clipped * weights.reshape(-1)
             # A_(a_t) += beta * w * (q_true - q_pred) * E_t, averaged over the mini-batch (or over
             # each action's samples): one matmul, (n_actions, B) step per action and sample @ (B, D)
             actions = replay_data.actions.long().reshape(-1)
@@ -372,7 +399,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
                     "learning rate; the model's hypervectors are no longer usable"
                 )
             self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
-            losses.append(0.5 * float((td_errors**2).mean()))
+            losses.append(float(td_loss(td_errors, self.huber_delta).mean()))
             surprises.append(float(td_errors.abs().mean()))
 
         self._n_updates += gradient_steps
