@@ -51,12 +51,12 @@ def sample_hdcq_params(
     """
     rl-zoo3's sampler for HDCQ (``-optimize``).
 
-    ``search_space="all"`` samples the closed-form step and how it is averaged
-    (``average_per_action``), the hypervector dimension and encoder bandwidth, the priority
+    ``search_space="all"`` samples the closed-form step, how it is averaged (``average_per_action``)
+    and clipped (``huber_delta``), the hypervector dimension and encoder bandwidth, the priority
     exponent, and DQN's schedule parameters and n-step return length (``n_steps``).
-    ``"q-function"`` samples only what HDCQ has and DQN has not (step, averaging, dimension,
-    bandwidth, ``kappa``, priority exponent) and keeps the config entry's schedule (buffer, batch,
-    train frequency, target interval, exploration, gamma):
+    ``"q-function"`` samples only what HDCQ has and DQN has not (step, averaging, the Huber threshold
+    of the step or none, dimension, bandwidth, ``kappa``, priority exponent) and keeps the config
+    entry's schedule (buffer, batch, train frequency, target interval, exploration, gamma):
     on the LiDAR tasks that schedule is DQN's, so a q-function sweep leaves the two algorithms
     differing only in the Q-function.
 
@@ -95,6 +95,7 @@ def sample_hdcq_params(
         params["kappa"] = trial.suggest_categorical("kappa", [1, 5, 10, 20])
     params["alpha"] = trial.suggest_float("alpha", 0.0, 1.0)
     params["average_per_action"] = trial.suggest_categorical("average_per_action", [False, True])
+    params["huber_delta"] = trial.suggest_categorical("huber_delta", [None, 0.5, 1.0, 2.0])
     return convert_hdcq_params(params)
 
 
@@ -113,6 +114,7 @@ def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
             "exploration_fraction",
             "exploration_final_eps",
             "average_per_action",
+            "huber_delta",
             "n_steps",
         )
         if key in params
@@ -152,6 +154,7 @@ HDCQ_PARAM_NAMES = frozenset(
         "exploration_final_eps",
         "alpha",
         "average_per_action",
+        "huber_delta",
         "n_steps",
     }
 )

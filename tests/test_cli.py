@@ -48,6 +48,7 @@ def test_hdcq_sampler_gives_constructor_arguments():
             "exploration_final_eps": 0.05,
             "alpha": 0.5,
             "average_per_action": True,
+            "huber_delta": 1.0,
             "n_steps": 3,
         }
     )
@@ -55,7 +56,7 @@ def test_hdcq_sampler_gives_constructor_arguments():
     assert kwargs["gamma"] == pytest.approx(0.99) and kwargs["batch_size"] == 64 and kwargs["gradient_steps"] == 4
     model = HDCQ("HDCPolicy", "CartPole-v1", **kwargs)
     assert model.policy.encoder.dim == 2048 and model.replay_buffer.alpha == 0.5 and model.average_per_action
-    assert model.replay_buffer.n_steps == 3
+    assert model.replay_buffer.n_steps == 3 and model.huber_delta == 1.0
 
 
 def test_q_function_search_space_keeps_the_entrys_schedule():
@@ -63,7 +64,15 @@ def test_q_function_search_space_keeps_the_entrys_schedule():
     from sb3_hdc.zoo import sample_hdcq_params
 
     trial = optuna.trial.FixedTrial(
-        {"learning_rate": 2.0, "dim": 4096, "bandwidth": 0.5, "kappa": 5, "alpha": 0.3, "average_per_action": False}
+        {
+            "learning_rate": 2.0,
+            "dim": 4096,
+            "bandwidth": 0.5,
+            "kappa": 5,
+            "alpha": 0.3,
+            "average_per_action": False,
+            "huber_delta": None,
+        }
     )
     kwargs = sample_hdcq_params(trial, 9, 1, {}, search_space="q-function", sample_kappa=True)
     assert kwargs["policy_kwargs"] == {"dim": 4096, "kappa": 5, "encoder_kwargs": {"bandwidth": 0.5}}
