@@ -46,6 +46,12 @@
 #   (`python -m benchmarks.acrobot_readout`, seed 1: -76.0 [-79.6, -72.8] against DQN's -75.8 [-78.3, -73.4] on the
 #   same 20 episodes; through the report, seed 100: -80.0 [-87.0, -73.5] against -75.6 [-84.5, -68.8], level; RESULTS.md,
 #   "What holds HDCQ back on Acrobot"): the gap is in HDCQ's learning rule.
+#   The learning rule (2026-12-17, same command): an exact solve in place of the steps (fitted Q: every 1000
+#   steps, 10 rounds of ridge regression of the TD targets on every stored encoding, uniform replay; a scratch
+#   script) scored -140 to -250 at 8k-20k steps on seed 1 (ridge 1e-4 or 1e-5 per sample) where the steps reach
+#   -100 by 10k: no gain. DQN's Huber loss (huber_delta, the TD error clipped in the step): 1.0 -82.3 (-85.5,
+#   -79.0), 0.5 -85.5, 2.0 -105.3, against -90.1 without: the entry takes huber_delta 1 (DQN's threshold).
+#   A shared step (every action's hypervector taking 0.7 of the batch-mean step, a scratch change) -97.7: no gain.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
@@ -66,7 +72,7 @@ CartPole-v1:
   policy_kwargs: "dict(dim=2048, encoder_kwargs=dict(bandwidth=2.0))"
 
 Acrobot-v1:
-  # best trial (36, value -87) of optuna study 'hdcq-acrobot-30k', with n_steps 5 (hand probe, above)
+  # best trial (36, value -87) of optuna study 'hdcq-acrobot-30k', with n_steps 5 and huber_delta 1 (hand probes, above)
   n_timesteps: 100000
   policy: HDCPolicy
   learning_rate: 0.05765438790132315
@@ -82,6 +88,7 @@ Acrobot-v1:
   policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=0.5910391677409851))"
   average_per_action: true
   n_steps: 5
+  huber_delta: 1.0
   replay_buffer_kwargs:
     alpha: 0.14696946148604198
 
