@@ -278,6 +278,8 @@ def test_huber_delta_is_checked_and_survives_save_load(tmp_path):
     model.learn(50)
     model.save(tmp_path / "hdcq")
     assert HDCQ.load(tmp_path / "hdcq").huber_delta == 2.0
+    assert 0 <= model.logger.name_to_value["train/clip_fraction"] <= 1
+    assert "train/clip_fraction" not in small_model(learning_starts=0).learn(50).logger.name_to_value
     # a huge threshold never clips: the same run as the paper's rule
     runs = [small_model(learning_starts=0, seed=4, huber_delta=delta).learn(60) for delta in (None, 1e30)]
     assert th.equal(runs[0].policy.action_hypervectors, runs[1].policy.action_hypervectors)

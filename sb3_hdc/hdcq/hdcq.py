@@ -166,7 +166,8 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
     :param huber_delta: None (the default, the paper's rule): the step is proportional to the TD error, SGD on
         the squared error; a finite number ``c > 0``: the TD error is clipped to ``[-c, c]`` in the step, SGD on
         the Huber loss with threshold ``c`` (DQN's smooth L1 loss is ``c = 1``), so that a few large errors
-        (the first bootstraps, rare terminations) do not swamp the step. ``train/loss`` logs the loss stepped on
+        (the first bootstraps, rare terminations) do not swamp the step. ``train/loss`` logs the loss stepped on,
+        ``train/clip_fraction`` the share of samples whose TD error was clipped
     :param n_threads: torch intra-op threads while the model learns and predicts (default 1: HDC's
         operations are small, extra threads only wait, and on a loaded machine they wait for a core).
         The caller's setting is restored afterwards; None leaves torch's setting alone
@@ -369,7 +370,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         self.replay_buffer.anneal(self._current_progress_remaining)
         action_hypervectors = self.policy.action_hypervectors
 
-        losses, surprises = [], []
+        losses, surprises, clipped_shares = [], [], []
         for _ in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             encodings, next_encodings = replay_data.encodings, replay_data.next_encodings
@@ -401,12 +402,16 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
             losses.append(float(td_loss(td_errors, self.huber_delta).mean()))
             surprises.append(float(td_errors.abs().mean()))
+            if self.huber_delta is not None:
+                clipped_shares.append(float((td_errors.abs() > self.huber_delta).float().mean()))
 
         self._n_updates += gradient_steps
         self.logger.record("train/learning_rate", learning_rate)
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", np.mean(losses))
         self.logger.record("train/surprise", np.mean(surprises))
+        if clipped_shares:  # as PPO's clip_fraction: the share of samples whose step the Huber loss clipped
+            self.logger.record("train/clip_fraction", np.mean(clipped_shares))
         self.logger.record("train/action_hv_norm", float(action_hypervectors.norm(dim=1).mean()))
         if self.replay_buffer.importance_exponent is not None:
             self.logger.record("train/importance_exponent", self.replay_buffer.importance_exponent)
