@@ -501,8 +501,24 @@ def part_classic(budget: dict, out: Path, workers: int, variants: list[str], sav
     references = references_of(list(budget["classic"]), seeds, budget["classic_eval_episodes"])
     part: dict = {"runs": kept + run_pool(jobs, workers), "budgets": budget["classic"], "references": references}
     if kept:
-        part["earlier"] = {"variants": others, "made_by": saved["made_by"]}
+        part["earlier"] = {"variants": others, "made_by": made_by_of(saved, others)}
     return part
+
+
+def made_by_of(saved: dict, variants: list[str]) -> dict:
+    """
+    The provenance of the ``variants``' runs in a saved classic part: the run of the part that trained them, which
+    is the saved part's own, or, where it kept them from a run before it (``earlier``), that one's.
+    """
+    origin = saved.get("earlier")
+    if origin is None or not set(variants) & set(origin["variants"]):
+        return saved["made_by"]
+    if not set(variants) <= set(origin["variants"]):
+        raise SystemExit(
+            f"The saved classic part trained some of {variants} and kept the others from an earlier run: their "
+            "runs have no one provenance; leave out --resume to train the variants asked for alone"
+        )
+    return origin["made_by"]
 
 
 def part_acrobot_readout(budget: dict) -> dict:
@@ -1348,10 +1364,12 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
             provenance(readout),
             "",
-            "`benchmarks/acrobot_readout.py`: HDCQ's Q-function is linear in its hypervectors, and on Acrobot-v1 it stays "
-            "behind DQN (previous section). Could any action hypervectors over HDCQ's own encoder (its entry's dimension, "
-            "bandwidth and input scaling) act as well as DQN? DQN is trained with its entry at the budget below; the "
-            f"states it visits with {100 * budget_of(readout)['acrobot_readout']['label_eps']:.0f}% random actions are "
+            "`benchmarks/acrobot_readout.py`: HDCQ's Q-function is linear in its hypervectors, and on Acrobot-v1 it was "
+            "behind DQN with the paper's squared-error step (the history is in the entry's comment in "
+            "`zoo_configs/hdcq.yml`; the previous section has today's entry). Could any action hypervectors over "
+            "HDCQ's own encoder (its entry's dimension, bandwidth and input scaling) act as well as DQN? DQN is "
+            "trained with its entry at the budget below; the states it visits with "
+            f"{100 * budget_of(readout)['acrobot_readout']['label_eps']:.0f}% random actions are "
             "labelled with its Q-values; action hypervectors are fitted to them by ridge regression (the ridge that best "
             "keeps DQN's greedy action on held-out labelled episodes), and both policies are scored on the same "
             "deterministic evaluation episodes. Return: mean over episodes [95% CI].",

@@ -166,6 +166,16 @@ def test_classic_variants_keep_the_other_variants_saved_runs(tmp_path):
     assert "DQN's runs are kept from an earlier run of this part" in text
     # no wall-clock ratio across two runs (maybe two machines)
     assert "wall-clock DQN / HDCQ = not compared (DQN from another run of the part)" in text
+    # a third run keeps DQN's runs again: their provenance is still the run that trained them, not the second
+    report.main([*base, "--classic-variants", "HDCQ", "--resume"])
+    third = json.loads((tmp_path / "results" / "report" / "classic.json").read_text())
+    assert [r for r in third["runs"] if r["variant"] == "DQN"] == first["runs"]
+    assert third["earlier"]["variants"] == ["DQN"] and third["earlier"]["made_by"] == first["made_by"] != second["made_by"]
+    # runs of which some were trained by the saved part and some kept by it have no one provenance
+    saved = {"made_by": second["made_by"], "earlier": {"variants": ["DQN"], "made_by": first["made_by"]}}
+    assert report.made_by_of(saved, ["HDCQ"]) == second["made_by"]
+    with pytest.raises(SystemExit, match="no one provenance"):
+        report.made_by_of(saved, ["HDCQ", "DQN"])
     with pytest.raises(SystemExit, match="lacks some"):  # seeds or budgets the saved part does not have
         report.main([*base, "--classic-variants", "HDCQ", "--resume", "--budget", "full", "--classic-tasks", "Acrobot-v1"])
 
