@@ -52,7 +52,8 @@
 #   -100 by 10k: no gain. DQN's Huber loss (huber_delta, the TD error clipped in the step): 1.0 -82.3 (-85.5,
 #   -79.0), 0.5 -85.5, 2.0 -105.3, against -90.1 without: the entry takes huber_delta 1 (DQN's threshold). With it,
 #   learning_rate 0.03 -85.4 and 0.1 -88.8 against -82.3 at the entry's 0.0577: the step stays; batch_size 32 -82.6,
-#   128 -86.5 (entry: 64); double Q-learning (online argmax, target value; a scratch change) -81.9. The report's seeds
+#   128 -86.5 (entry: 64); n_steps 3 -92.6, 8 -91.2 (entry: 5); double Q-learning (online argmax, target value; a
+#   scratch change) -81.9. The report's seeds
 #   (RESULTS.md, Classic control, 2026-12-17 20:58, commit bcb1a15): -84.6 [-93.9, -75.5], level with DQN's -75.4.
 #   A shared step (every action's hypervector taking 0.7 of the batch-mean step, a scratch change) -97.7: no gain.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
