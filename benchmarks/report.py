@@ -829,10 +829,7 @@ def curves_section(
     fig_rl(grouped, references, figures, figure)
     tables = [summary_table(variants, task, references.get(task), THRESHOLDS.get(task)) for task, variants in grouped.items()]
     return [
-        f"## {heading}",
-        "",
-        provenance(part),
-        "",
+        *section_head(heading, part),
         description,
         "",
         f"![{alt}](figures/{figure})",
@@ -939,6 +936,11 @@ def cpu() -> str:
     return f"{model}, torch kernels {th.backends.cpu.get_cpu_capability()}" + (f" ({', '.join(pinned)})" if pinned else "")
 
 
+def section_head(heading: str, part: dict) -> list[str]:
+    """The lines that open a part's section of RESULTS.md: its heading and how the part was made."""
+    return [f"## {heading}", "", provenance(part), ""]
+
+
 def provenance(part: dict) -> str:
     """The line under each section: the command, budget, seeds and date that made its numbers."""
     made = part.get("made_by", {})
@@ -995,10 +997,7 @@ def write_report(parts: dict, out: Path) -> Path:
         fig_il(il, figures)
         protocol = il.get("protocol", {})
         text += [
-            f"## {PART_HEADINGS['il']}",
-            "",
-            provenance(il),
-            "",
+            *section_head(PART_HEADINGS["il"], il),
             "Scripted experts' demonstrations (`envs.experts`): the same training episodes, validation split (10% of them) "
             "and seeds for every method, and separate test episodes from other seeds ("
             + ", ".join(
@@ -1025,10 +1024,7 @@ def write_report(parts: dict, out: Path) -> Path:
         tables, checks = predictability_bench.summarize(experts["runs"])
         variants = ", ".join(f"'{v}' on {', '.join(tasks)}" for v, tasks in experts["variants"].items())
         text += [
-            f"## {PART_HEADINGS['experts']}",
-            "",
-            provenance(experts),
-            "",
+            *section_head(PART_HEADINGS["experts"], experts),
             "On AVO's and TRA's former demonstrations always-stop matched both learners. "
             "`benchmarks/expert_predictability.py` asks whether the demonstrations allow better: how far the labels are "
             "from the expert's own noise-free decision (reaction delay, hesitation, neighbouring-direction noise), and "
@@ -1056,10 +1052,7 @@ def write_report(parts: dict, out: Path) -> Path:
             ablations["sweeps"], ablations["held_out"], ablations["similarity"], figures / "ablation_sweeps.png", defs
         )
         text += [
-            f"## {PART_HEADINGS['ablations']}",
-            "",
-            provenance(ablations),
-            "",
+            *section_head(PART_HEADINGS["ablations"], ablations),
             "`benchmarks/ablation_sweeps.py` (see its docstring): HDC-IL's test accuracy against the circular "
             "encoding's `kappa` (`kappa=1`: an independent base hypervector per beam, the 'no circular encoding' "
             "ablation), the bandwidth, the number of demonstration episodes and hard-negative mining on TRA, each with "
@@ -1106,10 +1099,7 @@ def write_report(parts: dict, out: Path) -> Path:
         fig_efficiency(efficiency, figures)
         step, latency = efficiency["train_step"], efficiency["latency"]
         text += [
-            f"## {PART_HEADINGS['efficiency']}",
-            "",
-            provenance(efficiency),
-            "",
+            *section_head(PART_HEADINGS["efficiency"], efficiency),
             "![Fig. 5c](figures/fig5c_efficiency.png)",
             "",
             "| measure (one thread) | HDC | DNN (3x512) | HDC speed-up | paper |",
@@ -1167,10 +1157,7 @@ def write_report(parts: dict, out: Path) -> Path:
         robot = parts["robot"]
         us = robot["us"]
         text += [
-            f"## {PART_HEADINGS['robot']}",
-            "",
-            provenance(robot),
-            "",
+            *section_head(PART_HEADINGS["robot"], robot),
             f"`benchmarks/controller.py`: default HDCQ on `LidarEnv` (D = {robot['dim']}, L = 7, F = 720) exported with "
             "`sb3_hdc.deploy.export` and loaded by `HDCController.load`; one decision per new scan on one thread, "
             "against SB3's 3x512 `q_net` in torch and the same MLP in numpy (alternating rounds, best round each). "
@@ -1202,10 +1189,7 @@ def write_report(parts: dict, out: Path) -> Path:
         runs = cat["runs"]
         md, rff, bc = "HDC-IL, MultiDiscrete encoding", "HDC-IL, RFF on the Box form", "BC (3x512), Box form"
         text += [
-            f"## {PART_HEADINGS['categorical']}",
-            "",
-            provenance(cat),
-            "",
+            *section_head(PART_HEADINGS["categorical"], cat),
             "`benchmarks/categorical.py`: HDC-IL with the `MultiDiscreteEncoder` on "
             '`GridNav-v0(observation="multidiscrete")` '
             "(the seven features as categories) against HDC-IL with random Fourier features and BC (3x512) on the Box form "
@@ -1253,10 +1237,7 @@ def write_report(parts: dict, out: Path) -> Path:
     if "nav2_ceiling" in parts:
         ceiling = parts["nav2_ceiling"]
         text += [
-            f"## {PART_HEADINGS['nav2_ceiling']}",
-            "",
-            provenance(ceiling),
-            "",
+            *section_head(PART_HEADINGS["nav2_ceiling"], ceiling),
             "`benchmarks/nav2_ceiling.py`: is drawn-map NAV2 out of the learners' reach because of what their LiDAR "
             "observation holds? Hand-written policies on the learners' evaluation episodes (seeds "
             f"{ceiling['seeds'][0]}-{ceiling['seeds'][-1]}, {ceiling['episodes']} episodes each, the task's own reward): "
@@ -1331,10 +1312,7 @@ def write_report(parts: dict, out: Path) -> Path:
         budget = budget_of(parts["maps"])
         fig_maps(parts["maps"]["maps"], budget, figures)
         text += [
-            f"## {PART_HEADINGS['maps']}",
-            "",
-            provenance(parts["maps"]),
-            "",
+            *section_head(PART_HEADINGS["maps"], parts["maps"]),
             "The greedy action at each point of a grid over the map (seed-0 layout), for HDCQ with and without prioritized "
             f"replay (the per part's first seed, {FIRST_SEED}) after {', '.join(f'{b:,}' for b in budget['map_budgets'])} "
             "steps. The robot is placed at each point with `reset(options={'robot_pose': ...})` and acts on what its LiDAR "
@@ -1360,10 +1338,7 @@ def write_report(parts: dict, out: Path) -> Path:
     if "acrobot_readout" in parts:
         readout = parts["acrobot_readout"]
         text += [
-            f"## {PART_HEADINGS['acrobot_readout']}",
-            "",
-            provenance(readout),
-            "",
+            *section_head(PART_HEADINGS["acrobot_readout"], readout),
             "`benchmarks/acrobot_readout.py`: HDCQ's Q-function is linear in its hypervectors, and on Acrobot-v1 it was "
             "behind DQN with the paper's squared-error step (the history is in the entry's comment in "
             "`zoo_configs/hdcq.yml`; the previous section has today's entry). Could any action hypervectors over "
