@@ -399,11 +399,12 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
                     f"(learning_rate={learning_rate:g}, td errors up to {float(td_errors.abs().max()):.3g}). Lower the "
                     "learning rate; the model's hypervectors are no longer usable"
                 )
-            self.replay_buffer.update_priorities(replay_data.indices, td_errors.abs())  # type: ignore[arg-type]
+            surprise = td_errors.abs()
+            self.replay_buffer.update_priorities(replay_data.indices, surprise)  # type: ignore[arg-type]
             losses.append(float(td_loss(td_errors, self.huber_delta).mean()))
-            surprises.append(float(td_errors.abs().mean()))
+            surprises.append(float(surprise.mean()))
             if self.huber_delta is not None:
-                clipped_shares.append(float((td_errors.abs() > self.huber_delta).float().mean()))
+                clipped_shares.append(float((surprise > self.huber_delta).float().mean()))
 
         self._n_updates += gradient_steps
         self.logger.record("train/learning_rate", learning_rate)
