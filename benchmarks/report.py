@@ -21,7 +21,8 @@ against BC), ``per`` (Fig. 6: prioritized against uniform replay on
 the fixed-map NAV2 at a longer budget), ``per_sparse`` (the same runs without reward shaping),
 ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
 with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
-MountainCar-v0 at rl-zoo's step budgets; not in the short budget; ``--classic-tasks`` picks some),
+MountainCar-v0 at rl-zoo's step budgets, a section per task; not in the short budget; ``--classic-tasks`` picks
+some, and the sections of the others stay as they stand),
 ``acrobot_readout`` (can HDCQ's hypervectors hold DQN's Acrobot policy: ``benchmarks/acrobot_readout.py``;
 not in the short budget).
 Every part follows the
@@ -79,6 +80,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 LIDAR_RL_TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2Fixed-v0", "LidarNav2-v0"]
 RL_VARIANTS = ["HDCQ", "HDCQ-uniform", "DQN"]
 ZOO_BUDGETS = {"CartPole-v1": 50_000, "Acrobot-v1": 100_000, "MountainCar-v0": 120_000}  # rl-zoo's n_timesteps
+#: rl-zoo's published DQN scores at those budgets (its benchmark table), quoted beside ours
+RL_ZOO_DQN = {"CartPole-v1": "500.0", "Acrobot-v1": "-76.6 ± 11.8", "MountainCar-v0": "-100.8 ± 9.9"}
 #: The report's seeds start here: no hyperparameter of zoo_configs/ was chosen on them (the hand probes used 0 and 1).
 FIRST_SEED = 100
 #: Steps-to-score thresholds, fixed before the runs: the first evaluation at or above one (per seed) is "steps to score".
@@ -1322,19 +1325,21 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
         ]
     if "classic" in parts:
-        budget = budget_of(parts["classic"])
-        text += curves_section(
-            parts["classic"],
-            figures,
-            PART_HEADINGS["classic"],
-            "classic_control.png",
-            "classic control",
-            "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per env "
-            "step as DQN's entry) at rl-zoo's step budgets, scored every tenth of the budget by the mean return of "
-            f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: CartPole-v1 500.0, "
-            "Acrobot-v1 -76.6 ± 11.8, MountainCar-v0 -100.8 ± 9.9." + earlier_runs(parts["classic"]),
-            lambda grouped, references: classic_checks(grouped, references, parts["classic"].get("earlier")),
-        )
+        classic = parts["classic"]
+        budget = budget_of(classic)
+        for task in [task for task in ZOO_BUDGETS if task in group(classic["runs"])]:
+            text += curves_section(
+                {**classic, "runs": [run for run in classic["runs"] if run["env_id"] == task]},
+                figures,
+                classic_heading(task),
+                f"classic_{task}.png",
+                f"classic control, {task}",
+                "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per "
+                f"env step as DQN's entry) at rl-zoo's step budget, scored every tenth of it by the mean return of "
+                f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: {task} "
+                f"{RL_ZOO_DQN[task]}." + earlier_runs(classic),
+                lambda grouped, references: classic_checks(grouped, references, classic.get("earlier")),
+            )
     if "acrobot_readout" in parts:
         readout = parts["acrobot_readout"]
         text += [
@@ -1365,20 +1370,35 @@ def sections_of(text: str) -> tuple[str, dict[str, str]]:
     return head, {chunk.splitlines()[0][3:].strip(): chunk for chunk in chunks}
 
 
+def classic_heading(task: str) -> str:
+    """The classic part's section for one task: each task its own, so a run of some tasks keeps the others'."""
+    return f"{PART_HEADINGS['classic']}: {task}"
+
+
+def headings_of(name: str, sections: dict[str, str]) -> list[str]:
+    """The headings among ``sections`` that part ``name`` writes: its own, or, for the classic part, one per task."""
+    if name != "classic":
+        return [PART_HEADINGS[name]] if PART_HEADINGS[name] in sections else []
+    return [classic_heading(task) for task in ZOO_BUDGETS if classic_heading(task) in sections]
+
+
 def with_kept_sections(text: str, parts: dict, path: Path) -> str:
     """
     The report ``text`` of the ``parts`` at hand, with the sections of the other parts kept as they stand in
     the RESULTS.md at ``path`` (each with its own provenance line), in the order of :data:`PARTS`: a part
-    whose saved results are not here (a fresh checkout, where ``results/`` is not kept) is not dropped.
+    whose saved results are not here (a fresh checkout, where ``results/`` is not kept) is not dropped. The
+    classic part writes a section per task, and keeps those of the tasks it did not run.
     """
     head, fresh = sections_of(text)
     _, kept = sections_of(path.read_text()) if path.exists() else ("", {})
     body = []
     for name in PARTS:
-        heading = PART_HEADINGS[name]
-        section = fresh.get(heading) if name in parts else kept.get(heading)
-        if section is not None:
-            body.append(section.rstrip("\n") + "\n")
+        if name not in parts:
+            sections = kept
+        else:  # the classic part keeps the sections of the tasks it did not run
+            sections = {**kept, **fresh} if name == "classic" else fresh
+        for heading in headings_of(name, sections):
+            body.append(sections[heading].rstrip("\n") + "\n")
     return head + "\n".join(body)
 
 

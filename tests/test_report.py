@@ -43,7 +43,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
         "fig6_per_sparse",
         "nav2",
         "nav2_long",
-        "classic_control",
+        "classic_CartPole-v1",
         "ablation_sweeps",
     ):
         assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 10_000
@@ -131,7 +131,7 @@ def test_sweep_grid_and_dotted_overrides():
 
 
 def test_sections_of_parts_not_at_hand_are_kept_as_they_stand(tmp_path):
-    robot, classic = report.PART_HEADINGS["robot"], report.PART_HEADINGS["classic"]
+    robot, classic = report.PART_HEADINGS["robot"], report.classic_heading("Acrobot-v1")
     old = f"# old title\n\nold machine\n\n## {classic}\n\nold classic\n\n## {robot}\n\nold robot table\n\n## Withdrawn\n\nx"
     (tmp_path / "RESULTS.md").write_text(old)
     text = (tmp_path / "RESULTS.md").read_text()
@@ -141,6 +141,17 @@ def test_sections_of_parts_not_at_hand_are_kept_as_they_stand(tmp_path):
     assert merged == f"# title\n\nmachine\n\n## {robot}\n\nnew robot table\n\n## {classic}\n\nold classic\n"
     assert report.with_kept_sections(fresh, {}, tmp_path / "missing.md") == "# title\n\nmachine\n\n"
     assert "old robot table" in report.with_kept_sections(fresh, {}, tmp_path / "RESULTS.md") and text == old
+
+
+def test_classic_part_keeps_the_sections_of_tasks_it_did_not_run(tmp_path):
+    acrobot, cartpole, car = (report.classic_heading(t) for t in ("Acrobot-v1", "CartPole-v1", "MountainCar-v0"))
+    (tmp_path / "RESULTS.md").write_text(f"# t\n\n## {acrobot}\n\nold acrobot\n\n## {car}\n\nold car\n")
+    fresh = f"# t\n\n## {car}\n\nnew car\n\n## {cartpole}\n\nnew cartpole\n"
+    merged = report.with_kept_sections(fresh, {"classic": {}}, tmp_path / "RESULTS.md")
+    # a task run anew replaces its section, a task not run keeps its own; in the order of ZOO_BUDGETS
+    assert merged == f"# t\n\n## {cartpole}\n\nnew cartpole\n\n## {acrobot}\n\nold acrobot\n\n## {car}\n\nnew car\n"
+    # a section of another part that happens to start like the classic part's is not the classic part's
+    assert report.headings_of("classic", {"Classic control of something": ""}) == []
 
 
 def test_classic_tasks_are_checked_before_anything_runs(tmp_path, capsys):
