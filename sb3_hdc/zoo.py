@@ -18,10 +18,11 @@ unless given: ``-conf zoo_configs/ALGO.yml`` (our configs, for ``train``) and
 ``--gym-packages envs`` (the robot world). ``-optimize`` samples HDCQ's hyperparameters with
 :func:`sample_hdcq_params` (``--search-space q-function``, the wrapper's own option: only those of
 HDCQ's Q-function, keeping the entry's schedule) and notes on each trial which worker ran it (the user attribute
-``"worker"``, ``host:pid``). ``--storage`` is what rl-zoo3 takes: an SQLAlchemy URL for optuna's
-RDB storage (``postgresql://...``, which needs ``psycopg2``; ``sqlite:///file.db``), or a path
-ending in ``.log`` for optuna's journal file. ``best`` is ours: :func:`best_trial_config` and
-:func:`write_zoo_config`.
+``"worker"``, ``host:pid``); ``--enqueue-entry`` (ours too) makes the config entry itself the
+study's first trial (:func:`enqueue_entry`), so that a sweep starts from it. ``--storage`` is what
+rl-zoo3 takes: an SQLAlchemy URL for optuna's RDB storage (``postgresql://...``, which needs
+``psycopg2``; ``sqlite:///file.db``), or a path ending in ``.log`` for optuna's journal file.
+``best`` is ours: :func:`best_trial_config` and :func:`write_zoo_config`.
 """
 
 import argparse
@@ -334,6 +335,133 @@ def _base_entry(env_id: str, base_config: str | Path | None) -> dict[str, Any]:
     return dict(entries.get(env_id, entries.get("default")) or {})
 
 
+class _RecordingTrial:
+    """A stand-in for an optuna trial that records the distribution of each parameter asked for."""
+
+    def __init__(self) -> None:
+        self.distributions: dict[str, Any] = {}
+
+    def suggest_float(self, name: str, low: float, high: float, log: bool = False) -> float:
+        from optuna.distributions import FloatDistribution
+
+        self.distributions[name] = FloatDistribution(low, high, log=log)
+        return low
+
+    def suggest_int(self, name: str, low: int, high: int, log: bool = False) -> int:
+        from optuna.distributions import IntDistribution
+
+        self.distributions[name] = IntDistribution(low, high, log=log)
+        return low
+
+    def suggest_categorical(self, name: str, choices: list[Any]) -> Any:
+        from optuna.distributions import CategoricalDistribution
+
+        self.distributions[name] = CategoricalDistribution(choices)
+        return choices[0]
+
+    def set_user_attr(self, key: str, value: Any) -> None:
+        pass
+
+
+def sampler_distributions(search_space: str = "all", sample_kappa: bool = False) -> dict[str, Any]:
+    """The optuna distribution of every parameter :func:`sample_hdcq_params` draws in a search space."""
+    trial = _RecordingTrial()
+    sample_hdcq_params(trial, n_actions=2, n_envs=1, additional_args={}, search_space=search_space, sample_kappa=sample_kappa)
+    return trial.distributions
+
+
+def entry_params(entry: dict[str, Any], search_space: str = "all", sample_kappa: bool = False) -> dict[str, Any]:
+    """
+    The sampler's parameters that a zoo_configs entry sets: the inverse of :func:`convert_hdcq_params`,
+    for ``--enqueue-entry`` (a sweep's first trial is the entry itself, so the study starts from it).
+    Parameters of the search space that the entry leaves to HDCQ's defaults are not set: the sampler
+    draws them.
+
+    :param entry: the entry, as in the yaml file (``policy_kwargs`` a ``"dict(...)"`` string or a dict)
+    :param search_space: ``"all"`` or ``"q-function"`` (:func:`sample_hdcq_params`)
+    :param sample_kappa: the space has ``kappa``
+    :return: parameter name -> value, each inside the sampler's distribution
+    :raises ValueError: for a value the sampler could not draw (out of its range, not among its choices, a
+        schedule string, ``gradient_steps`` other than ``train_freq``, a batch size that is no power of 2)
+    """
+    policy_kwargs = entry.get("policy_kwargs") or {}
+    if isinstance(policy_kwargs, str):
+        policy_kwargs = eval(policy_kwargs, {"dict": dict})  # rl-zoo's convention, as configs.load_hyperparameters
+    found: dict[str, Any] = {
+        key: entry[key]
+        for key in (
+            "learning_rate",
+            "train_freq",
+            "target_update_interval",
+            "exploration_fraction",
+            "exploration_final_eps",
+            "average_per_action",
+            "huber_delta",
+            "n_steps",
+        )
+        if key in entry
+    }
+    if "gamma" in entry:
+        found["one_minus_gamma"] = 1 - entry["gamma"]
+    if "batch_size" in entry:
+        found["batch_size_pow"] = int(entry["batch_size"]).bit_length() - 1
+        if 2 ** found["batch_size_pow"] != entry["batch_size"]:
+            raise ValueError(f"The entry's batch_size {entry['batch_size']} is no power of 2, which the sampler draws")
+    for key in ("dim", "kappa"):
+        if key in policy_kwargs:
+            found[key] = policy_kwargs[key]
+    if "bandwidth" in (policy_kwargs.get("encoder_kwargs") or {}):
+        found["bandwidth"] = policy_kwargs["encoder_kwargs"]["bandwidth"]
+    if "alpha" in (entry.get("replay_buffer_kwargs") or {}):
+        found["alpha"] = entry["replay_buffer_kwargs"]["alpha"]
+    distributions = sampler_distributions(search_space, sample_kappa)
+    if "train_freq" in distributions and "train_freq" in found and entry.get("gradient_steps", 1) != found["train_freq"]:
+        raise ValueError(
+            f"The entry's gradient_steps {entry.get('gradient_steps', 1)} differs from its train_freq "
+            f"{found['train_freq']}; the sampler ties gradient_steps to train_freq"
+        )
+    params = {}
+    for name, value in found.items():
+        if name not in distributions:
+            continue  # the search space keeps it from the entry
+        distribution = distributions[name]
+        if hasattr(distribution, "choices"):
+            inside = value in distribution.choices
+            accepted = f"one of {list(distribution.choices)}"
+        else:
+            inside = isinstance(value, (int, float)) and not isinstance(value, bool)
+            inside = inside and distribution.low <= value <= distribution.high
+            accepted = f"a number in [{distribution.low}, {distribution.high}]"
+        if not inside:
+            raise ValueError(f"The entry's {name} {value!r} is not a value the sampler draws: it draws {accepted}")
+        params[name] = value
+    return params
+
+
+def enqueue_entry(
+    storage: str, study_name: str, env_id: str, base_config: str | Path | None, search_space: str, sample_kappa: bool
+) -> dict[str, Any]:
+    """
+    Enqueue the zoo_configs entry an ``-optimize`` run starts from as the study's next trial (creating the
+    study, maximizing, as rl-zoo3 does), unless the study holds a trial of these parameters already: so
+    each worker of a sweep may pass ``--enqueue-entry``, and the entry is tried once. Start one worker
+    first: workers that start at the same moment may each enqueue it.
+
+    :return: the parameters enqueued (or found there)
+    """
+    import optuna
+
+    params = entry_params(_base_entry(env_id, base_config), search_space, sample_kappa)
+    if storage.endswith(".log"):  # a journal file, created where missing, as rl-zoo3 does
+        Path(storage).parent.mkdir(parents=True, exist_ok=True)
+        opened: Any = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    else:
+        opened = storage_url(storage)
+    study = optuna.create_study(study_name=study_name, storage=opened, direction="maximize", load_if_exists=True)
+    study.enqueue_trial(params, user_attrs={"enqueued": "the zoo_configs entry"}, skip_if_exists=True)
+    return params
+
+
 def best_of(study: Any) -> Any:
     """
     The best finished trial of a maximizing study: the highest value; among trials tied at it (a sweep
@@ -602,6 +730,11 @@ def _without_option(arguments: list[str], name: str) -> tuple[list[str], str | N
     return kept, value
 
 
+def _without_flag(arguments: list[str], name: str) -> tuple[list[str], bool]:
+    """``arguments`` without the flag ``name``, and whether it was there."""
+    return [argument for argument in arguments if argument != name], name in arguments
+
+
 def _with_storage_driver(arguments: list[str]) -> list[str]:
     """rl-zoo3 arguments with the ``--storage`` value (if any) as :func:`storage_url` gives it."""
     arguments = list(arguments)
@@ -650,15 +783,30 @@ def main(argv: list[str] | None = None) -> None:
     except ImportError as error:
         raise SystemExit(f"error: {error}") from error
     arguments, search_space = _without_option(arguments, "--search-space")
-    storage = _option(arguments, "--storage")
-    if argv[0] == "train" and storage is not None and {"-optimize", "--optimize-hyperparameters"} & set(arguments):
+    arguments, enqueue = _without_flag(arguments, "--enqueue-entry")
+    storage, study_name = _option(arguments, "--storage"), _option(arguments, "--study-name")
+    optimize = argv[0] == "train" and bool({"-optimize", "--optimize-hyperparameters"} & set(arguments))
+    if enqueue and not (optimize and storage and study_name):
+        raise SystemExit("error: --enqueue-entry needs train -optimize with --storage and --study-name (the study it starts)")
+    if optimize and storage is not None:
         create_tables(storage)
+    search_space = "all" if search_space is None else search_space
     try:
-        search_space = "all" if search_space is None else search_space
-        register(search_space, sample_kappa=search_space == "q-function" and _scans_env(arguments))
+        sample_kappa = search_space == "q-function" and _scans_env(arguments)
+        register(search_space, sample_kappa=sample_kappa)
     except ValueError as error:
         raise SystemExit(f"error: {error}") from error
-    sys.argv = [f"rl_zoo3 {argv[0]}", *_with_defaults(argv[0], arguments)]
+    arguments = _with_defaults(argv[0], arguments)
+    if enqueue:
+        env_id = _option(arguments, "--env") or "CartPole-v1"
+        try:
+            params = enqueue_entry(
+                storage, study_name, env_id, _option(arguments, "-conf", "--conf-file"), search_space, sample_kappa
+            )
+        except ValueError as error:
+            raise SystemExit(f"error: --enqueue-entry: {error}") from error
+        print(f"The study {study_name!r} starts from {env_id}'s entry: {params}", file=sys.stderr)
+    sys.argv = [f"rl_zoo3 {argv[0]}", *arguments]
     if argv[0] == "train":
         import rl_zoo3.train
 

@@ -124,6 +124,50 @@ def test_zoo_optimize_shares_a_study_through_storage(tmp_path):
     assert len(study.trials) == 1 and "learning_rate" in study.trials[0].params
 
 
+def test_enqueue_entry_makes_the_config_entry_the_first_trial_once(tmp_path):
+    pytest.importorskip("optuna")
+    import optuna
+
+    from sb3_hdc.zoo import entry_params
+    from sb3_hdc.zoo import main as zoo
+
+    (tmp_path / "hdcq.yml").write_text(
+        "CartPole-v1:\n  n_timesteps: 200\n  policy: HDCPolicy\n  learning_rate: 0.3\n  huber_delta: 1.0\n"
+        '  policy_kwargs: "dict(dim=2048, encoder_kwargs=dict(bandwidth=2.0))"\n'
+    )
+    storage = str(tmp_path / "sweeps" / "study.log")  # its folder does not exist yet
+    arguments = ["train", "--algo", "hdcq", "--env", "CartPole-v1", "-n", "200", "-f", str(tmp_path), "-optimize"]
+    arguments += ["--n-trials", "1", "--n-evaluations", "1", "--eval-episodes", "1", "--n-startup-trials", "1"]
+    arguments += ["--storage", storage, "--study-name", "from-entry", "--no-optim-plots", "-conf", str(tmp_path / "hdcq.yml")]
+    arguments += ["--search-space", "q-function", "--enqueue-entry"]
+    for seed in ("0", "1"):  # two workers, one after the other, both asked to enqueue the entry
+        zoo([*arguments, "--seed", seed])
+    study = optuna.load_study(
+        study_name="from-entry", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    )
+    first, second = study.trials
+    assert {k: first.params[k] for k in ("learning_rate", "huber_delta", "dim", "bandwidth")} == {
+        "learning_rate": 0.3,
+        "huber_delta": 1.0,
+        "dim": 2048,
+        "bandwidth": 2.0,
+    }
+    assert first.user_attrs["enqueued"] == "the zoo_configs entry" and "enqueued" not in second.user_attrs
+    assert set(first.params) == {"learning_rate", "huber_delta", "dim", "bandwidth", "alpha", "average_per_action"}
+    # values the sampler could not draw are refused by name, before any trial runs
+    with pytest.raises(ValueError, match="dim 3000 is not a value the sampler draws: it draws one of \\[2048, 4096, 10000\\]"):
+        entry_params({"policy_kwargs": "dict(dim=3000)"}, "q-function")
+    with pytest.raises(ValueError, match="learning_rate 5.0 .* a number in \\[0.01, 1.0\\]"):
+        entry_params({"learning_rate": 5.0}, "all")
+    with pytest.raises(ValueError, match="gradient_steps 1 differs from its train_freq 4"):
+        entry_params({"train_freq": 4}, "all")
+    with pytest.raises(ValueError, match="batch_size 48 is no power of 2"):
+        entry_params({"batch_size": 48}, "all")
+    assert entry_params({"gamma": 0.99, "batch_size": 64, "train_freq": 8, "gradient_steps": 8}, "q-function") == {}
+    with pytest.raises(SystemExit, match="--enqueue-entry needs train -optimize with --storage and --study-name"):
+        zoo(["train", "--algo", "hdcq", "--env", "CartPole-v1", "--enqueue-entry"])
+
+
 def test_compare_writes_both_tensorboard_runs_a_png_and_a_table(tmp_path, capsys):
     main(
         ["compare", "CartPole-v1", "--timesteps", "300", "--eval-freq", "150", "--eval-episodes", "1"]
