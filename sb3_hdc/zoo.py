@@ -359,9 +359,6 @@ class _RecordingTrial:
         self.distributions[name] = CategoricalDistribution(choices)
         return choices[0]
 
-    def set_user_attr(self, key: str, value: Any) -> None:
-        pass
-
 
 def sampler_distributions(search_space: str = "all", sample_kappa: bool = False) -> dict[str, Any]:
     """The optuna distribution of every parameter :func:`sample_hdcq_params` draws in a search space."""
