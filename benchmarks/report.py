@@ -28,9 +28,10 @@ not in the short budget).
 Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
 ``FIRST_SEED`` (never used for tuning), 95% bootstrap intervals over seeds. Each part's raw
-results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them); the section of a part
-neither redone nor saved there (a fresh checkout keeps no ``results/``) stays in RESULTS.md as it
-stands, with its own provenance line.
+results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them; git keeps them, checkpoints
+aside, so a clone can re-render and resume from the parts saved since they were kept); the section of
+a part neither redone nor saved there (parts made before that) stays in RESULTS.md as it stands, with
+its own provenance line.
 """
 
 import os
