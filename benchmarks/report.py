@@ -41,6 +41,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+import functools
 import json
 import platform
 import re
@@ -489,10 +490,15 @@ def part_classic(budget: dict, out: Path, workers: int, variants: list[str], sav
     HDCQ and DQN at rl-zoo's budgets. Only ``variants`` are trained; the runs of the others come from the ``saved``
     part (``--resume``), which must hold them for the same tasks, budgets and seeds (e.g. DQN's, when only HDCQ's
     entry changed), and its provenance is kept as ``earlier``. Without a saved part, the part has ``variants`` only.
+    The saved part's tasks that are not run are kept whole, each with its provenance (``kept_tasks``).
     """
     seeds = seeds_of(budget)
     others = [v for v in CLASSIC_VARIANTS if v not in variants]
     kept: list[dict] = []
+    kept_tasks: dict[str, dict] = {}
+    if saved is not None:
+        saved_tasks = {run["env_id"] for run in saved["runs"]}
+        kept_tasks = {task: provenance_of(saved, task) for task in ZOO_BUDGETS if task in saved_tasks - set(budget["classic"])}
     if others and saved is not None:  # checked before anything trains
         wanted = {(task, v, seed, steps) for task, steps in budget["classic"].items() for v in others for seed in seeds}
         kept = [r for r in saved["runs"] if (r["env_id"], r["variant"], r["seed"], r.get("timesteps")) in wanted]
@@ -501,18 +507,43 @@ def part_classic(budget: dict, out: Path, workers: int, variants: list[str], sav
                 f"The saved classic part lacks some {others} runs of tasks {list(budget['classic'])}, seeds {seeds}: "
                 "leave out --resume to train the variants asked for alone"
             )
+        provenances = [provenance_of(saved, task) for task in budget["classic"]]
+        if any(provenance != provenances[0] for provenance in provenances):
+            raise SystemExit(
+                f"The saved classic part's runs of tasks {list(budget['classic'])} come from different runs of the part: "
+                "keep the other variants' runs of one task at a time (--classic-tasks)"
+            )
     jobs = training_jobs(budget["classic"], variants, seeds, budget["classic_eval_episodes"], {})
     references = references_of(list(budget["classic"]), seeds, budget["classic_eval_episodes"])
-    part: dict = {"runs": kept + run_pool(jobs, workers), "budgets": budget["classic"], "references": references}
+    saved = saved or {"runs": [], "budgets": {}, "references": {}}
+    part: dict = {
+        "runs": [run for run in saved["runs"] if run["env_id"] in kept_tasks] + kept + run_pool(jobs, workers),
+        "budgets": {**{task: saved["budgets"][task] for task in kept_tasks}, **budget["classic"]},
+        "references": {**{task: saved["references"][task] for task in kept_tasks}, **references},
+    }
     if kept:
-        part["earlier"] = {"variants": others, "made_by": made_by_of(saved, others)}
+        part["earlier"] = {"variants": others, "made_by": made_by_of(provenances[0], others)}
+    if kept_tasks:
+        part["kept_tasks"] = kept_tasks
     return part
+
+
+def provenance_of(part: dict, task: str) -> dict:
+    """
+    Which runs of the classic part made its runs of ``task``: ``{"made_by": ...}``, with ``"earlier"`` where some
+    variants' runs were kept from a run before (``--classic-variants``): the part's own, or, where the part kept
+    the task whole from an earlier run of it (a run of other tasks, ``--resume``), that run's.
+    """
+    if task in part.get("kept_tasks", {}):
+        return part["kept_tasks"][task]
+    return {"made_by": part["made_by"], **({"earlier": part["earlier"]} if "earlier" in part else {})}
 
 
 def made_by_of(saved: dict, variants: list[str]) -> dict:
     """
-    The provenance of the ``variants``' runs in a saved classic part: the run of the part that trained them, which
-    is the saved part's own, or, where it kept them from a run before it (``earlier``), that one's.
+    The provenance of the ``variants``' runs in a saved classic part (or one task's :func:`provenance_of` it): the
+    run of the part that trained them, which is the saved part's own, or, where it kept them from a run before it
+    (``earlier``), that one's.
     """
     origin = saved.get("earlier")
     if origin is None or not set(variants) & set(origin["variants"]):
@@ -1329,8 +1360,10 @@ def write_report(parts: dict, out: Path) -> Path:
         classic = parts["classic"]
         budget = budget_of(classic)
         for task in [task for task in ZOO_BUDGETS if task in group(classic["runs"])]:
+            of_task = {key: value for key, value in classic.items() if key not in ("earlier", "kept_tasks")}
+            of_task.update(provenance_of(classic, task), runs=[run for run in classic["runs"] if run["env_id"] == task])
             text += curves_section(
-                {**classic, "runs": [run for run in classic["runs"] if run["env_id"] == task]},
+                of_task,
                 figures,
                 classic_heading(task),
                 f"classic_{task}.png",
@@ -1338,8 +1371,8 @@ def write_report(parts: dict, out: Path) -> Path:
                 "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per "
                 f"env step as DQN's entry) at rl-zoo's step budget, scored every tenth of it by the mean return of "
                 f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: {task} "
-                f"{RL_ZOO_DQN[task]}." + earlier_runs(classic),
-                lambda grouped, references: classic_checks(grouped, references, classic.get("earlier")),
+                f"{RL_ZOO_DQN[task]}." + earlier_runs(of_task),
+                functools.partial(classic_checks, earlier=of_task.get("earlier")),
             )
     if "acrobot_readout" in parts:
         readout = parts["acrobot_readout"]

@@ -191,6 +191,38 @@ def test_classic_variants_keep_the_other_variants_saved_runs(tmp_path):
         report.main([*base, "--classic-variants", "HDCQ", "--resume", "--budget", "full", "--classic-tasks", "Acrobot-v1"])
 
 
+def test_a_classic_run_of_some_tasks_keeps_the_saved_part_s_other_tasks(tmp_path):
+    import json
+
+    base = ["--budget", "tiny", "--out", str(tmp_path), "--workers", "1", "--parts", "classic"]
+    report.main(base)
+    store = tmp_path / "results" / "report" / "classic.json"
+    cartpole = json.loads(store.read_text())
+    # a saved part of another task (Acrobot's, made by another commit): CartPole's runs relabelled
+    acrobot = {
+        "runs": [{**run, "env_id": "Acrobot-v1"} for run in cartpole["runs"]],
+        "budgets": {"Acrobot-v1": 1_200},
+        "references": {"Acrobot-v1": cartpole["references"]["CartPole-v1"]},
+        "made_by": {**cartpole["made_by"], "commit": "0000000"},
+    }
+    store.write_text(json.dumps(acrobot))
+    for _ in range(2):  # a second run keeps Acrobot's provenance: the run that trained it, not the one that kept it
+        report.main([*base, "--resume"])
+        part = json.loads(store.read_text())
+        assert [r for r in part["runs"] if r["env_id"] == "Acrobot-v1"] == acrobot["runs"]
+        assert part["kept_tasks"] == {"Acrobot-v1": {"made_by": acrobot["made_by"]}}
+        assert part["budgets"] == {"Acrobot-v1": 1_200, "CartPole-v1": 1_200}
+        assert set(part["references"]) == set(part["budgets"])
+    sections = report.sections_of((tmp_path / "RESULTS.md").read_text())[1]
+    assert "sb3-hdc commit 0000000" in sections[report.classic_heading("Acrobot-v1")]
+    assert "sb3-hdc commit 0000000" not in sections[report.classic_heading("CartPole-v1")]
+    # keeping the other variants' runs of tasks trained by different runs of the part: no one provenance
+    with pytest.raises(SystemExit, match="come from different runs of the part"):
+        report.part_classic(
+            {**report.BUDGETS["tiny"], "classic": part["budgets"]}, tmp_path, 1, ["HDCQ"], {**part, "made_by": {"x": 1}}
+        )
+
+
 def test_classic_wall_clock_ratio_only_within_one_run():
     def runs(seconds):
         return [
