@@ -15,7 +15,9 @@
 #   steps, final score on LidarNav2Fixed-v0: batch mean 0.33 at lr 0.2, per-action mean 3.67 at
 #   lr 0.5; LidarNav1-v0 2.0 and 2.83 per-action at 0.2 / 0.5. average_per_action stays an option.)
 # - CartPole-v1: dim and bandwidth from a hand sweep (bandwidth 0.5/1/2/4) at 20k steps, seeds 0-1;
-#   one gradient step per 2 env steps, as rl-zoo's DQN entry (128 per 256).
+#   one gradient step per 2 env steps, as rl-zoo's DQN entry (128 per 256). The report's seeds at 50k steps
+#   (RESULTS.md, Classic control: CartPole-v1, 2026-12-17 23:20, commit 5921043): 406.8 [341.4, 472.3] against
+#   DQN's 394.1 [200.5, 500.0]: level.
 # - Acrobot-v1: the best of 50 trials of an optuna sweep on PostgreSQL (2026-12-17; study
 #   'hdcq-acrobot-30k': two workers of `python -m sb3_hdc.zoo train --algo hdcq --env Acrobot-v1
 #   -optimize --storage postgresql+psycopg2://... -n 30000 --n-evaluations 3 --eval-episodes 10
@@ -59,7 +61,10 @@
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
-#   features, since its value function changes over small velocity differences).
+#   features, since its value function changes over small velocity differences). The report's seeds at
+#   120k steps (RESULTS.md, Classic control: MountainCar-v0, 2026-12-17 23:20, commit 5921043): -141.7
+#   [-150.6, -133.2] against DQN's -123.1 [-145.3, -101.0]: level, the mean below, and no seed reaches -110
+#   (DQN's five by 108k). The next classic entry to sweep.
 # - Classic control's DQN entries are rl-zoo's tuned ones: there DQN had the larger tuning budget.
 # - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
 #   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
