@@ -99,8 +99,11 @@ def test_multi_env_update_counts_and_target_copies(vec_env_cls):
     assert target_copies == [8, 16, 24, 32, 40]
 
 
-def one_gradient_step(model, batch_size):
-    """Random A and A', then one train() step; returns A before it and the mini-batch it drew."""
+def one_gradient_step(model, batch_size, before_step=None):
+    """
+    Random A and A', then one train() step; returns A before it and the mini-batch it drew
+    (``before_step(batch)``, if given, is called between the draw and the step).
+    """
     if isinstance(model.replay_buffer, PrioritizedHDCReplayBuffer):
         model.replay_buffer.flush_surprise()  # pending priorities: under the hypervectors they were stored with
         model.replay_buffer.anneal(model._current_progress_remaining)  # the importance exponent train() uses
@@ -109,6 +112,8 @@ def one_gradient_step(model, batch_size):
     before = model.policy.action_hypervectors.clone()
     np.random.seed(0)
     batch = model.replay_buffer.sample(batch_size)
+    if before_step is not None:
+        before_step(batch)
     np.random.seed(0)  # train() draws the same mini-batch
     model.train(gradient_steps=1, batch_size=batch_size)
     return before, batch
@@ -243,13 +248,21 @@ def test_huber_delta_clips_the_td_error_in_the_step_but_not_in_the_surprise():
     )
     model.learn(40)
     buffer, policy = model.replay_buffer, model.policy
-    before, batch = one_gradient_step(model, batch_size=16)
+
+    def errors(batch, action_hypervectors):
+        q_pred = (action_hypervectors[batch.actions.long().reshape(-1)] * batch.encodings).sum(dim=1)
+        next_q = (batch.next_encodings @ policy.target_action_hypervectors.T).max(dim=1).values
+        return batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q - q_pred, q_pred
+
+    def threshold_inside_the_batch(batch):  # the random hypervectors' errors differ between CPUs: a threshold among them
+        model.huber_delta = float(errors(batch, policy.action_hypervectors)[0].abs().median())
+
+    before, batch = one_gradient_step(model, batch_size=16, before_step=threshold_inside_the_batch)
     actions = batch.actions.long().reshape(-1)
-    q_pred = (before[actions] * batch.encodings).sum(dim=1)
-    next_q = (batch.next_encodings @ policy.target_action_hypervectors.T).max(dim=1).values
-    td_errors = batch.rewards.reshape(-1) + model.gamma * (1 - batch.dones.reshape(-1)) * next_q - q_pred
-    assert (td_errors.abs() > 1.5).any() and (td_errors.abs() < 1.5).any()  # the clip bites on some samples only
-    step = batch.weights.reshape(-1) * td_errors.clamp(-1.5, 1.5)
+    td_errors, q_pred = errors(batch, before)
+    delta = model.huber_delta
+    assert (td_errors.abs() > delta).any() and (td_errors.abs() < delta).any()  # the clip bites on some samples only
+    step = batch.weights.reshape(-1) * td_errors.clamp(-delta, delta)
     expected = before.clone()
     for a in actions.unique():
         mine = actions == a
