@@ -58,6 +58,15 @@
 #   scratch change) -81.9. The report's seeds
 #   (RESULTS.md, Classic control, 2026-12-17 20:58, commit bcb1a15): -84.6 [-93.9, -75.5], level with DQN's -75.4.
 #   A shared step (every action's hypervector taking 0.7 of the batch-mean step, a scratch change) -97.7: no gain.
+#   A second optuna study from this entry (2026-12-18, 'hdcq-acrobot-qf-50k', 50 trials, 19 finished and 31 pruned;
+#   two workers on PostgreSQL, tuning seeds 1 and 2, of `python -m sb3_hdc.zoo train --algo hdcq --env Acrobot-v1
+#   -optimize --search-space q-function --enqueue-entry -n 50000 --n-evaluations 5 --eval-episodes 10 --sampler tpe
+#   --pruner median --n-startup-trials 6 --n-trials 50 --max-total-trials 50`; the entry its trial 0; every trial:
+#   benchmarks/sweeps/hdcq-acrobot-qf-50k.csv): the entry -87.3 at 50k steps, best trial 1 -80.6 (lr 0.120,
+#   bandwidth 0.347, alpha 0.330; the runners-up share dim 4096, per-action mean and huber_delta 1). At 100k steps
+#   (`python -m benchmarks.sweep --env Acrobot-v1 --steps 100000 --seeds 1 2 --eval-episodes 10 --evaluations 10`,
+#   one CPU, AMD EPYC): trial 1 -92.0 (-93.8, -90.1) against the entry's -82.1 (-91.2, -72.9): the 50k-step
+#   objective did not carry to the full budget either, and the entry stays.
 # - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
 #   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
 #   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
