@@ -402,8 +402,6 @@ def entry_params(entry: dict[str, Any], search_space: str = "all", sample_kappa:
         found["one_minus_gamma"] = 1 - entry["gamma"]
     if "batch_size" in entry:
         found["batch_size_pow"] = int(entry["batch_size"]).bit_length() - 1
-        if 2 ** found["batch_size_pow"] != entry["batch_size"]:
-            raise ValueError(f"The entry's batch_size {entry['batch_size']} is no power of 2, which the sampler draws")
     for key in ("dim", "kappa"):
         if key in policy_kwargs:
             found[key] = policy_kwargs[key]
@@ -412,6 +410,8 @@ def entry_params(entry: dict[str, Any], search_space: str = "all", sample_kappa:
     if "alpha" in (entry.get("replay_buffer_kwargs") or {}):
         found["alpha"] = entry["replay_buffer_kwargs"]["alpha"]
     distributions = sampler_distributions(search_space, sample_kappa)
+    if "batch_size_pow" in distributions and "batch_size" in entry and 2 ** found["batch_size_pow"] != entry["batch_size"]:
+        raise ValueError(f"The entry's batch_size {entry['batch_size']} is no power of 2, which the sampler draws")
     if "train_freq" in distributions and "train_freq" in found and entry.get("gradient_steps", 1) != found["train_freq"]:
         raise ValueError(
             f"The entry's gradient_steps {entry.get('gradient_steps', 1)} differs from its train_freq "

@@ -163,7 +163,12 @@ def test_enqueue_entry_makes_the_config_entry_the_first_trial_once(tmp_path):
         entry_params({"train_freq": 4}, "all")
     with pytest.raises(ValueError, match="batch_size 48 is no power of 2"):
         entry_params({"batch_size": 48}, "all")
-    assert entry_params({"gamma": 0.99, "batch_size": 64, "train_freq": 8, "gradient_steps": 8}, "q-function") == {}
+    # the schedule is the entry's in the q-function space: nothing of it is enqueued, nor checked
+    assert entry_params({"gamma": 0.99, "batch_size": 48, "train_freq": 8}, "q-function") == {}
+    assert entry_params({"batch_size": 64, "train_freq": 8, "gradient_steps": 8}, "all") == {
+        "batch_size_pow": 6,
+        "train_freq": 8,
+    }
     with pytest.raises(SystemExit, match="--enqueue-entry needs train -optimize with --storage and --study-name"):
         zoo(["train", "--algo", "hdcq", "--env", "CartPole-v1", "--enqueue-entry"])
 
