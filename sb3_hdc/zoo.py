@@ -104,22 +104,22 @@ def sample_hdcq_params(
 SEARCH_SPACES = ("all", "q-function")
 
 
+# the sampler's parameters that are HDCQ constructor arguments of the same name and value
+SAME_NAMED_PARAMS = (
+    "learning_rate",
+    "train_freq",
+    "target_update_interval",
+    "exploration_fraction",
+    "exploration_final_eps",
+    "average_per_action",
+    "huber_delta",
+    "n_steps",
+)
+
+
 def convert_hdcq_params(params: dict[str, Any]) -> dict[str, Any]:
     """The optuna parameters of :func:`sample_hdcq_params` as HDCQ constructor arguments."""
-    hyperparameters = {
-        key: params[key]
-        for key in (
-            "learning_rate",
-            "train_freq",
-            "target_update_interval",
-            "exploration_fraction",
-            "exploration_final_eps",
-            "average_per_action",
-            "huber_delta",
-            "n_steps",
-        )
-        if key in params
-    }
+    hyperparameters = {key: params[key] for key in SAME_NAMED_PARAMS if key in params}
     if "one_minus_gamma" in params:
         hyperparameters["gamma"] = 1 - params["one_minus_gamma"]
     if "batch_size_pow" in params:
@@ -384,20 +384,7 @@ def entry_params(entry: dict[str, Any], search_space: str = "all", sample_kappa:
     policy_kwargs = entry.get("policy_kwargs") or {}
     if isinstance(policy_kwargs, str):
         policy_kwargs = eval(policy_kwargs, {"dict": dict})  # rl-zoo's convention, as configs.load_hyperparameters
-    found: dict[str, Any] = {
-        key: entry[key]
-        for key in (
-            "learning_rate",
-            "train_freq",
-            "target_update_interval",
-            "exploration_fraction",
-            "exploration_final_eps",
-            "average_per_action",
-            "huber_delta",
-            "n_steps",
-        )
-        if key in entry
-    }
+    found: dict[str, Any] = {key: entry[key] for key in SAME_NAMED_PARAMS if key in entry}
     if "gamma" in entry:
         found["one_minus_gamma"] = 1 - entry["gamma"]
     if "batch_size" in entry:
