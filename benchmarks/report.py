@@ -1359,7 +1359,8 @@ def write_report(parts: dict, out: Path) -> Path:
     if "classic" in parts:
         classic = parts["classic"]
         budget = budget_of(classic)
-        for task in [task for task in ZOO_BUDGETS if task in group(classic["runs"])]:
+        ran = {run["env_id"] for run in classic["runs"]}
+        for task in [task for task in ZOO_BUDGETS if task in ran]:
             of_task = {key: value for key, value in classic.items() if key not in ("earlier", "kept_tasks")}
             of_task.update(provenance_of(classic, task), runs=[run for run in classic["runs"] if run["env_id"] == task])
             text += curves_section(
