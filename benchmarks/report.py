@@ -141,7 +141,7 @@ BUDGETS = {
         classic_eval_episodes=1,
         acrobot_readout=dict(dqn_steps=200, episodes=2, eval_episodes=1, label_eps=0.1),
         latency_repeats=50,
-        train_step_fill=500,
+        train_step=dict(fill=500, steps=2, rounds=1),
         busy_steps=200,
         env_speed_steps=200,
         il_speed_tasks=["LidarNav2-v0"],
@@ -207,7 +207,7 @@ BUDGETS = {
         # benchmarks/acrobot_readout.py at its defaults, on the report's first seed (about 20 min)
         acrobot_readout=dict(dqn_steps=100_000, episodes=40, eval_episodes=20, label_eps=0.1),
         latency_repeats=500,
-        train_step_fill=train_step_bench.FILL,
+        train_step=dict(fill=train_step_bench.FILL),
         busy_steps=3_000,
         env_speed_steps=3_000,
         il_speed_tasks=None,
@@ -610,7 +610,7 @@ def part_per_sparse(budget: dict, workers: int) -> dict:
 
 def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
     result: dict = {
-        "train_step": train_step_bench.measure(64, threads=1, fill=budget["train_step_fill"]),
+        "train_step": train_step_bench.measure(64, threads=1, **budget["train_step"]),
         "latency": latency_bench.measure(budget["latency_repeats"]),
         "busy_machine": busy_bench.measure(budget["busy_steps"]),
         "il_speed": il_speed_bench.measure(budget["il_speed_tasks"], budget["il_speed_episodes"], budget["il_speed_rounds"]),

@@ -17,21 +17,26 @@ from sb3_hdc import HDCQ
 FILL = 5000
 
 
-def per_step(model, batch_size: int, steps: int = 20, fill: int = FILL) -> float:
+def per_step(model, batch_size: int, steps: int = 20, fill: int = FILL, rounds: int = 5) -> float:
     model.learn(fill)  # fills the buffer (train is timed below, with gradient_steps=0 here)
-    return time_per_call(lambda: model.train(gradient_steps=steps, batch_size=batch_size), repeats=3, warmup=1) / steps
+    train = lambda: model.train(gradient_steps=steps, batch_size=batch_size)  # noqa: E731
+    return time_per_call(train, repeats=3, warmup=1, rounds=rounds) / steps
 
 
-def measure(batch_size: int = 64, threads: int | None = None, fill: int = FILL) -> dict:
-    """Mean time of one gradient step of HDCQ and of DQN (3x512 and 64x64 MLPs), in ms, from buffers of ``fill`` steps."""
+def measure(batch_size: int = 64, threads: int | None = None, fill: int = FILL, steps: int = 20, rounds: int = 5) -> dict:
+    """
+    Mean time of one gradient step of HDCQ and of DQN (3x512 and 64x64 MLPs), in ms, from buffers of ``fill``
+    steps: the best of ``rounds`` rounds of 3 calls of ``steps`` gradient steps each (smaller values: a smoke run).
+    """
     if threads is not None:
         th.set_num_threads(threads)
     common = dict(buffer_size=fill, batch_size=batch_size, learning_starts=fill, gradient_steps=0, seed=0)
-    hdcq = per_step(HDCQ("HDCPolicy", lidar_env(), policy_kwargs=dict(dim=DIM), **common), batch_size, fill=fill)
+    timing = dict(steps=steps, fill=fill, rounds=rounds)
+    hdcq = per_step(HDCQ("HDCPolicy", lidar_env(), policy_kwargs=dict(dim=DIM), **common), batch_size, **timing)
     dqn_paper = per_step(
-        DQN("MlpPolicy", lidar_env(), policy_kwargs=dict(net_arch=[512, 512, 512]), **common), batch_size, fill=fill
+        DQN("MlpPolicy", lidar_env(), policy_kwargs=dict(net_arch=[512, 512, 512]), **common), batch_size, **timing
     )
-    dqn_default = per_step(DQN("MlpPolicy", lidar_env(), **common), batch_size, fill=fill)
+    dqn_default = per_step(DQN("MlpPolicy", lidar_env(), **common), batch_size, **timing)
     return {
         "batch_size": batch_size,
         "threads": th.get_num_threads(),

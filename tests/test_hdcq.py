@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from gymnasium.wrappers import TimeLimit
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -74,7 +75,9 @@ def test_nothing_is_learned_before_learning_starts():
     [(4, 1, 10), ((2, "step"), 3, 60), (4, -1, 40), ((1, "episode"), 1, None)],
 )
 def test_train_freq_forms(train_freq, gradient_steps, expected):
-    model = small_model(learning_starts=0, train_freq=train_freq, gradient_steps=gradient_steps)
+    # the stub ends an episode only at a crash, which a learned 'stop' can put off for ever: cap its length
+    env = TimeLimit(StubLidarEnv(), max_episode_steps=10)
+    model = small_model(env, learning_starts=0, train_freq=train_freq, gradient_steps=gradient_steps)
     model.learn(40)
     if expected is None:  # one update per finished episode
         assert model._n_updates == model._episode_num or model._n_updates == model._episode_num + 1
