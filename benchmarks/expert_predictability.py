@@ -21,7 +21,9 @@ same episode counts, the report's seeds from ``FIRST_SEED`` on):
   on the true state the expert sees (robot, obstacles or people: positions and velocities, now and one
   step back; a stronger learner with perfect perception, trained like BC); the same MLP on a snapshot of
   the true state (positions and distances, no velocity: at best what one LiDAR scan shows); a kNN on the
-  observation; BC (3x512); HDC-IL (as the imitation benchmark trains it).
+  observation; the same MLP on the observation's closest return (its range and bearing in the newest two
+  scans: a learner on the same scans that is told what to look at); BC (3x512); HDC-IL (as the imitation
+  benchmark trains it).
 - **Closed loop** (steps survived, the protocol's 10 closed-loop episodes): always stop, random, the
   expert as it demonstrates, the noise-free expert (the ceiling of closed-loop imitation), and the
   learners above.
@@ -37,7 +39,7 @@ change this script's evidence led to), ``60 episodes`` (three times the demonstr
 seeds [95% bootstrap interval]; "met" / "MISSED" only where the whole interval is on one side of the target.
 
     python -m benchmarks.expert_predictability [--seeds 3] [--tasks LidarAvoid-v0,LidarTrack-v0]
-        [--variants "as demonstrated,reactive experts"] [--epochs 20] [--closed-loop 10]
+        [--variants "as demonstrated,reactive experts"] [--epochs 20] [--closed-loop 10] [--workers 1]
 
 Writes benchmarks/results/expert_predictability.json (or ``--out PATH``).
 """
@@ -47,6 +49,8 @@ import inspect
 import json
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -79,9 +83,17 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], int]] = {
     "reactive experts": ({}, {"reactive": True}, 1),
     "AVO stop-scoring expert": ({}, {"stop_scoring": True}, 1),  # LidarAvoid-v0 only: its expert before the change
     "TRA one person": ({"n_people": 1}, {}, 1),  # LidarTrack-v0 only
+    "TRA one person (reactive expert)": ({"n_people": 1}, {"reactive": True}, 1),  # LidarTrack-v0 only
+    "TRA 12 m hall": ({"arena": 12.0}, {}, 1),  # LidarTrack-v0 only: walls mostly out of the band the expert keeps
+    "TRA 12 m hall (one person)": ({"arena": 12.0, "n_people": 1}, {}, 1),  # LidarTrack-v0 only
+    # the LiDAR's range cut to 2.5 m (the task loses a person beyond 2 m): walls farther away read as no return
+    "TRA 2.5 m range (one person)": ({"max_range": 2.5, "n_people": 1}, {}, 1),  # LidarTrack-v0 only
+    # both: in most scans the person is the only return
+    "TRA 12 m hall and 2.5 m range (one person)": ({"arena": 12.0, "max_range": 2.5, "n_people": 1}, {}, 1),
 }
 STATE_MLP = (256, 256)
 KNN_CHOICES = (1, 5, 15, 45, 135)  # k chosen on the validation episodes split from the training ones
+CLOSEST_RETURN = "MLP on the scan's closest return"
 LABEL_PREDICTORS = [
     "majority class",
     "noise-free expert, current state",
@@ -89,6 +101,7 @@ LABEL_PREDICTORS = [
     "MLP on the true state",
     "MLP on a true-state snapshot",
     "kNN on the observation",
+    CLOSEST_RETURN,
     "BC (3x512)",
     "HDC-IL",
 ]
@@ -100,6 +113,7 @@ CLOSED_LOOP = [
     "MLP on the true state",
     "MLP on a true-state snapshot",
     "kNN on the observation",
+    CLOSEST_RETURN,
     "BC (3x512)",
     "HDC-IL",
 ]
@@ -305,6 +319,52 @@ class KNNPolicy(protocol.ReferencePolicy):
         return (actions if batch is not None else actions[0]), None
 
 
+def closest_return(observations: np.ndarray, scans: int = 2) -> np.ndarray:
+    """
+    Hand features of LiDAR observations ``(..., L, F)``: for each of the newest ``scans`` scans, the range
+    of its closest return (m) and that beam's bearing (cos, sin; beam 0 ahead,
+    counter-clockwise). Where the nearest thing is, and how it moved since the scan before: what TRA's
+    expert reads from the true state, as far as the scan shows it, without the rest of the scene.
+
+    :return: ``(N, 3 * scans)`` float32 features
+    """
+    frames = np.asarray(observations, dtype=np.float32)
+    frames = frames.reshape(-1, *frames.shape[-2:])[:, :scans]
+    nearest = frames.argmin(axis=-1)
+    bearings = 2 * np.pi * nearest / frames.shape[-1]
+    ranges = np.take_along_axis(frames, nearest[..., None], axis=-1)[..., 0]
+    return np.concatenate([ranges, np.cos(bearings), np.sin(bearings)], axis=1).astype(np.float32)
+
+
+class ClosestReturnPolicy(protocol.ReferencePolicy):
+    """
+    An MLP (:data:`STATE_MLP`, BC's trainer) on the observation's :func:`closest_return` features: a
+    learner on the same scans as BC and HDC-IL that is told what to look at. Where it predicts the labels
+    and they do not, the scans hold what the labels need and the learners' whole-scan input hides it.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete, data: Demonstrations, seed: int) -> None:
+        super().__init__(observation_space, action_space)
+        features = closest_return(data.observations)
+        self.mean, self.std = features.mean(axis=0), features.std(axis=0) + 1e-6
+        space = spaces.Box(-np.inf, np.inf, features.shape[1:], np.float32)
+        self.model = BehaviorCloning(
+            observation_space=space, action_space=action_space, net_arch=STATE_MLP, negative_action=STOP, seed=seed
+        )
+        self.model.learn(
+            {"observations": self._standard(features), "actions": data.actions, "episode_starts": data.episode_starts}
+        )
+
+    def _standard(self, features: np.ndarray) -> np.ndarray:
+        return ((features - self.mean) / self.std).astype(np.float32)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> Any:
+        batch = self._batch_size(observation)
+        features = self._standard(closest_return(observation))
+        actions = np.asarray(self.model.predict(features)[0]).reshape(-1)
+        return (actions if batch is not None else actions[0]), None
+
+
 class StateLearner:
     """
     An MLP (:data:`STATE_MLP`, BC's trainer: Adam, early stopping on validation episodes) on standardized
@@ -422,6 +482,8 @@ def run_task_seed(
         }
     knn = KNNPolicy(env.observation_space, env.action_space, Demonstrations(*demos.values()), seed)
     rows["kNN on the observation"] = {**scores_on_test_episodes(knn, test_demos, task, negative, **cl_kwargs), "k": knn.k}
+    closest = ClosestReturnPolicy(env.observation_space, env.action_space, Demonstrations(*demos.values()), seed)
+    rows[CLOSEST_RETURN] = scores_on_test_episodes(closest, test_demos, task, negative, **cl_kwargs)
     bc = BehaviorCloning(env, seed=seed, negative_action=negative).learn(demos)
     rows["BC (3x512)"] = scores_on_test_episodes(bc, test_demos, task, negative, **cl_kwargs)
     hdc = HDCImitation(env, seed=seed, negative_action=negative).learn(demos, epochs=epochs)
@@ -449,35 +511,57 @@ def run_task_seed(
 # --- all tasks, seeds and variants; tables ------------------------------------------------------------------
 
 
+def _job(job: tuple) -> dict[str, Any]:
+    th.set_num_threads(1)  # every learner on one thread, in whichever process
+    return run_task_seed(*job)
+
+
 def run(
-    tasks: list[str],
+    tasks: list[str] | dict[str, list[str]],
     seeds: list[int],
-    variants: list[str],
+    variants: list[str] | None = None,
     epochs: int = 20,
     closed_loop: int = 10,
     episodes: dict[str, int] | None = None,
     test_episodes: dict[str, int] | None = None,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """
-    Every variant, task and seed (one process, one torch thread).
+    Every variant, task and seed: one job per variant, task and seed, ``workers`` processes of one torch
+    thread at a time (a seed's results do not depend on the process it ran in).
 
+    :param tasks: the tasks of every variant, or a dict variant -> its tasks (then ``variants`` is left None)
     :param seeds: the runs' seeds (each gives disjoint training, test and closed-loop seeds: :func:`seeds_for`)
     :param episodes: training episodes per task before a variant's factor (default the imitation benchmark's)
     :param test_episodes: test episodes per task (default the imitation benchmark's)
+    :param workers: processes at a time (1: all in this process)
     :return: ``runs`` (variant -> task -> per-seed results), ``tables`` (text) and ``checks`` (lines), ``protocol``
     """
-    th.set_num_threads(1)
-    episodes = {t: TASKS[t] for t in tasks} | (episodes or {})
-    test_episodes = {t: TEST_EPISODES[t] for t in tasks} | (test_episodes or {})
-    runs = {
-        variant: {
-            task: [
-                run_task_seed(task, seed, variant, episodes[task], test_episodes[task], epochs, closed_loop) for seed in seeds
-            ]
-            for task in tasks
-        }
-        for variant in variants
-    }
+    if isinstance(tasks, dict):
+        if variants is not None:
+            raise ValueError("give the variants either as the keys of tasks or as variants, not both")
+        variant_tasks = tasks
+    else:
+        variant_tasks = dict.fromkeys(variants or [], list(tasks))
+    variants = list(variant_tasks)
+    every_task = sorted({t for ts in variant_tasks.values() for t in ts})
+    episodes = {t: TASKS[t] for t in every_task} | (episodes or {})
+    test_episodes = {t: TEST_EPISODES[t] for t in every_task} | (test_episodes or {})
+    jobs = [
+        (task, seed, variant, episodes[task], test_episodes[task], epochs, closed_loop)
+        for variant, ts in variant_tasks.items()
+        for task in ts
+        for seed in seeds
+    ]
+    if workers <= 1:
+        th.set_num_threads(1)
+        results = [run_task_seed(*job) for job in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            results = list(pool.map(_job, jobs))
+    runs: dict[str, dict[str, list]] = {}
+    for (task, _, variant, *_), result in zip(jobs, results):
+        runs.setdefault(variant, {}).setdefault(task, []).append(result)
     tables, checks = summarize(runs)
     protocol_facts = {
         "seeds": list(seeds),
@@ -569,6 +653,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--variants", default="as demonstrated", help=f"comma-separated, of: {', '.join(VARIANTS)}")
     parser.add_argument("--epochs", type=int, default=20, help="HDC-IL epochs (the imitation benchmark's)")
     parser.add_argument("--closed-loop", type=int, default=10, help="closed-loop episodes per seed")
+    parser.add_argument("--workers", type=int, default=1, help="processes at a time, one torch thread each")
     parser.add_argument("--episodes", type=int, default=None, help="training episodes per task (default the benchmark's)")
     parser.add_argument("--test-episodes", type=int, default=None, help="test episodes per task (default the benchmark's)")
     parser.add_argument(
@@ -589,6 +674,7 @@ def main(argv: list[str] | None = None) -> None:
         args.closed_loop,
         None if args.episodes is None else {t: args.episodes for t in tasks},
         None if args.test_episodes is None else {t: args.test_episodes for t in tasks},
+        workers=args.workers,
     )
     print("\n" + result["tables"] + "\n" + "\n".join(f"- {c}" for c in result["checks"]))
     if args.out is None:

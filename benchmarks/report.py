@@ -222,6 +222,9 @@ BUDGETS = {
                 "AVO stop-scoring expert": ["LidarAvoid-v0"],
                 "TRA one person": ["LidarTrack-v0"],
                 "reactive experts": ["LidarTrack-v0"],
+                "TRA 12 m hall (one person)": ["LidarTrack-v0"],
+                "TRA 2.5 m range (one person)": ["LidarTrack-v0"],
+                "TRA 12 m hall and 2.5 m range (one person)": ["LidarTrack-v0"],
             },
             episodes=None,
             test_episodes=None,
@@ -625,17 +628,15 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
     return result
 
 
-def part_experts(budget: dict) -> dict:
+def part_experts(budget: dict, workers: int) -> dict:
     """How predictable AVO's and TRA's labels are, and what bounds imitation there (``benchmarks/expert_predictability``)."""
     b = budget["experts"]
-    runs = {}
-    for variant, tasks in b["variants"].items():
-        episodes, test_episodes = (None if n is None else dict.fromkeys(tasks, n) for n in (b["episodes"], b["test_episodes"]))
-        result = predictability_bench.run(
-            tasks, seeds_of(b), [variant], b["epochs"], b["closed_loop"], episodes, test_episodes
-        )
-        runs.update(result["runs"])
-    return {"runs": runs, **b}
+    tasks = {t for ts in b["variants"].values() for t in ts}
+    episodes, test_episodes = (None if n is None else dict.fromkeys(tasks, n) for n in (b["episodes"], b["test_episodes"]))
+    result = predictability_bench.run(
+        b["variants"], seeds_of(b), None, b["epochs"], b["closed_loop"], episodes, test_episodes, workers=workers
+    )
+    return {"runs": result["runs"], **b}
 
 
 def ablation_sweep_defs(b: dict) -> dict:
@@ -1493,7 +1494,7 @@ def main(argv: list[str] | None = None) -> None:
         elif name == "efficiency":
             parts[name] = part_efficiency(budget, out, parts.get("il"))
         elif name == "experts":
-            parts[name] = part_experts(budget)
+            parts[name] = part_experts(budget, args.workers)
         elif name == "ablations":
             parts[name] = part_ablations(budget)
         elif name == "robot":

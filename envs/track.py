@@ -14,13 +14,14 @@ or the robot hits anything.
 Termination: that failure. Truncation: the step limit (300 steps, as registered).
 Score: steps tracked.
 
-Scene: a 7 x 7 m walled arena and ``n_people`` people (discs of radius 0.2 m) walking at
+Scene: a walled square arena, ``arena`` m a side (7 m), and ``n_people`` people (discs of radius 0.2 m) walking at
 ``walk_speed`` (0.25 m/s) between random waypoints, pausing now and then; the robot starts about
 1 m from one of them.
 
 Version history: v0: initial version; later within v0: arguments, reset options and actions are
 validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
-takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
+takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged); the
+``arena`` argument (default 7 m, as before).
 """
 
 from typing import Any
@@ -39,6 +40,8 @@ class LidarTrackEnv(LidarWorldEnv):
     :param walk_speed: their speed (m/s, finite and > 0)
     :param near: closest allowed distance to the closest person (m, finite, > 0 and < ``far``)
     :param far: farthest allowed distance before the person counts as lost (m, finite and > ``near``)
+    :param arena: the side of the square walled arena (m, finite and >= 3); people walk between
+        waypoints at least 1 m from its walls
     :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
     """
 
@@ -47,13 +50,20 @@ class LidarTrackEnv(LidarWorldEnv):
     width = height = 7.0
 
     def __init__(
-        self, n_people: int = 3, walk_speed: float = 0.25, near: float = 0.35, far: float = 2.0, **kwargs: Any
+        self,
+        n_people: int = 3,
+        walk_speed: float = 0.25,
+        near: float = 0.35,
+        far: float = 2.0,
+        arena: float = 7.0,
+        **kwargs: Any,
     ) -> None:
         super().__init__(**kwargs)
         self.n_people = check_int("n_people", n_people, minimum=1)
         self.walk_speed = check_real("walk_speed", walk_speed, low=0.0, low_open=True)
         self.near = check_real("near", near, low=0.0, low_open=True)
         self.far = check_real("far", far, low=0.0, low_open=True)
+        self.width = self.height = check_real("arena", arena, low=3.0)
         if not self.near < self.far:
             raise ValueError(f"near must be below far (0 < near < far, in m), got near={near!r} and far={far!r}")
 

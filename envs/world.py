@@ -63,6 +63,7 @@ from envs.robot import (
 CONTROL_DT = 1 / 8.5  # one LiDAR scan per control step (about 8.5 Hz)
 PHYSICS_SUBSTEPS = 10  # 12 ms: at 0.8 m/s the robot moves under 1 cm between contact checks
 ROBOT_RADIUS = math.hypot(LENGTH, WIDTH) / 2  # circumscribed radius of the footprint
+CLEARANCE_RANGE = 12.0  # the farthest clearance reported (m): the default LiDAR range, whatever the sensor's
 OBSTACLE_FILTER = pymunk.ShapeFilter(categories=OBSTACLE_CATEGORY, mask=OBSTACLE_CATEGORY)  # obstacles only
 
 
@@ -75,6 +76,9 @@ class LidarWorldEnv(gym.Env):
     :param speed: robot speed of the 8 moves (m/s, finite and > 0)
     :param noise: Gaussian range noise on (``True`` or ``False``; False: exact ranges)
     :param dropout: probability of a no-return per beam (in ``[0, 1]``)
+    :param max_range: the LiDAR's range limit and no-return reading (m, finite and > its 0.15 m minimum;
+        12, the RPLidar A1's): a shorter limit reads everything farther as a no-return, as a range-limited
+        sensor setting does
     :param lidar_caster: ``"numpy"`` (vectorized) or ``"pymunk"`` (per-beam queries, slow reference)
     :param render_mode: ``"rgb_array"``, ``"human"`` or None
     """
@@ -93,6 +97,7 @@ class LidarWorldEnv(gym.Env):
         speed: float = 0.35,
         noise: bool = True,
         dropout: float = 0.002,
+        max_range: float = 12.0,
         lidar_caster: str = "numpy",
         render_mode: str | None = None,
     ) -> None:
@@ -106,7 +111,12 @@ class LidarWorldEnv(gym.Env):
         self.history, self.speed = history, speed
         noise_floor, noise_fraction = (0.005, 0.01) if noise else (0.0, 0.0)
         self.lidar = Lidar(
-            n_beams, noise_floor=noise_floor, noise_fraction=noise_fraction, dropout=dropout, caster=lidar_caster
+            n_beams,
+            max_range=max_range,
+            noise_floor=noise_floor,
+            noise_fraction=noise_fraction,
+            dropout=dropout,
+            caster=lidar_caster,
         )
         self.observation_space = spaces.Box(0.0, self.lidar.max_range, (history, n_beams), np.float32)
         self.action_space = spaces.Discrete(N_ACTIONS)
@@ -239,8 +249,8 @@ class LidarWorldEnv(gym.Env):
     def clearance(self, position: np.ndarray | None = None) -> float:
         """Distance from a point (default: the robot's centre) to the nearest obstacle surface."""
         point = self.robot.position if position is None else position
-        nearest = self.space.point_query_nearest(tuple(point), self.lidar.max_range, OBSTACLE_FILTER)
-        return float(nearest.distance) if nearest is not None else self.lidar.max_range
+        nearest = self.space.point_query_nearest(tuple(point), CLEARANCE_RANGE, OBSTACLE_FILTER)
+        return float(nearest.distance) if nearest is not None else CLEARANCE_RANGE
 
     def clearances(self, points: np.ndarray, near: float | None = None) -> np.ndarray:
         """
@@ -251,10 +261,10 @@ class LidarWorldEnv(gym.Env):
 
         :param points: ``(N, 2)`` positions (m)
         :param near: the caller's threshold, or None to ask pymunk nothing
-        :return: ``(N,)`` distances to the nearest obstacle surface, at most the LiDAR's range
+        :return: ``(N,)`` distances to the nearest obstacle surface, at most ``CLEARANCE_RANGE``
         """
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        distance = np.full(len(points), self.lidar.max_range)
+        distance = np.full(len(points), CLEARANCE_RANGE)
         for shape in self.obstacle_shapes():
             distance = np.minimum(distance, _surface_distance(shape, points))
         if near is not None:
