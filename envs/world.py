@@ -22,7 +22,10 @@ Rules every task shares (:mod:`envs.checks` words the errors):
 - ``step`` before ``reset`` (or after a ``reset`` that raised) and ``step`` after the task's own
   termination (``terminated=True``) raise ``RuntimeError``: call ``reset()``. Truncation belongs to
   the ``TimeLimit`` wrapper, which the env does not see, so stepping on after ``truncated=True``
-  goes on (gymnasium leaves it undefined: do not rely on it).
+  goes on (gymnasium leaves it undefined: do not rely on it);
+- ``max_range`` (12 m by default, the RPLidar A1's) limits the LiDAR: returns farther away read as
+  ``max_range``, the no-return value, and the observation space's bound is ``max_range``. Added within
+  v0 of every task; the default leaves every trajectory as it was.
 """
 
 import math

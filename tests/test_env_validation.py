@@ -62,6 +62,9 @@ WORLD_CASES = [
     ("dropout", 1.5, ValueError),
     ("dropout", NAN, ValueError),
     ("dropout", "0.1", TypeError),
+    ("max_range", 0.1, ValueError),  # not above the LiDAR's 0.15 m minimum
+    ("max_range", INF, ValueError),
+    ("max_range", "12", TypeError),
     ("lidar_caster", "opengl", ValueError),
     ("lidar_caster", None, ValueError),
     ("lidar_caster", 0, TypeError),
@@ -99,6 +102,9 @@ TASK_CASES = [
     ("track", "near", 2.0, ValueError),  # not below far (2.0)
     ("track", "far", 0.35, ValueError),  # not above near (0.35)
     ("track", "far", INF, ValueError),
+    ("track", "arena", 2.0, ValueError),
+    ("track", "arena", NAN, ValueError),
+    ("track", "arena", "7", TypeError),
     ("nav2", "n_boxes", -1, ValueError),
     ("nav2", "n_boxes", 2.5, TypeError),
     ("nav2", "n_posts", -1, ValueError),

@@ -492,3 +492,24 @@ def test_vectorized_clearances_equal_pymunk_point_queries():
     # at a threshold the caller names, the comparison decides exactly as pymunk's would
     threshold = float(expected[0])
     assert ((env.clearances(points, near=threshold) > threshold) == (expected > threshold)).all()
+
+
+def test_a_shorter_lidar_range_reads_farther_returns_as_none_and_changes_nothing_else():
+    exact = dict(n_people=1, noise=False, dropout=0.0, n_beams=90, history=2)
+    full, short = gym.make("LidarTrack-v0", **exact), gym.make("LidarTrack-v0", max_range=2.5, **exact)
+    assert short.observation_space.high.max() == 2.5
+    (a, _), (b, _) = full.reset(seed=4), short.reset(seed=4)
+    for action in [1, 3, 0, 5, 7, 2]:
+        assert np.array_equal(b, np.minimum(a, np.float32(2.5))) and (b == 2.5).any() and (b < 2.5).any()
+        a, *_, info_full = full.step(action)
+        b, *_, info_short = short.step(action)
+        assert info_full["target_distance"] == info_short["target_distance"]  # same world, same rules
+
+
+def test_track_arena_side_sets_the_walls_and_the_people_s_waypoints():
+    env = gym.make("LidarTrack-v0", arena=12.0, n_beams=90, history=1).unwrapped
+    env.reset(seed=1)
+    assert env.width == env.height == 12.0
+    points = np.array([env._waypoint() for _ in range(200)])
+    assert points.min() >= 1.0 and points.max() <= 11.0 and points.max() > 7.0  # beyond the default 7 m arena
+    assert gym.make("LidarTrack-v0").unwrapped.width == 7.0

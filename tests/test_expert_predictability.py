@@ -66,3 +66,15 @@ def test_smoke_run_writes_tables_and_json(tmp_path, capsys):
     assert set(bench.LABEL_PREDICTORS) | set(bench.CLOSED_LOOP) <= set(rows)
     assert rows["noise-free expert, delayed (ceiling)"]["accuracy"] > rows["majority class"]["accuracy"]
     assert result["protocol"]["seeds"] == [100]
+
+
+def test_closest_return_reads_the_nearest_beam_of_each_of_the_two_newest_scans():
+    observations = np.full((1, 3, 8), 5.0, np.float32)
+    observations[0, 0, 2] = 1.0  # newest scan: nearest at beam 2 of 8, 90 degrees (left)
+    observations[0, 1, 6] = 2.0  # the scan before: beam 6, 270 degrees
+    observations[0, 2, 0] = 0.5  # older scans are not read
+    features = bench.closest_return(observations)
+    np.testing.assert_allclose(features, [[1.0, 2.0, 0.0, 0.0, 1.0, -1.0]], atol=1e-6)
+    assert bench.closest_return(observations[0]).shape == (1, 6)  # one observation (L, F) is one row
+    with pytest.raises(ValueError, match="not both"):
+        bench.run({"as demonstrated": ["LidarAvoid-v0"]}, [0], ["as demonstrated"])
