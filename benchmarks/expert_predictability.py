@@ -118,6 +118,9 @@ CLOSED_LOOP = [
     "HDC-IL",
 ]
 TARGET_RATIO, TARGET_POINTS = 1.3, 5.0
+#: the rows whose targets are listed under the tables
+CHECKED_PREDICTORS = ("BC (3x512)", "HDC-IL", "MLP on the true state", CLOSEST_RETURN, "noise-free expert, delayed (ceiling)")
+CHECKED_POLICIES = ("BC (3x512)", "HDC-IL", "MLP on the true state", CLOSEST_RETURN, "noise-free expert")
 
 
 # --- the true state the expert acts from ---------------------------------------------------------------
@@ -621,7 +624,7 @@ def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:
                 gap = list(np.subtract(plain, majority))
                 target = "-" if name == "majority class" else _target(gap, TARGET_POINTS)
                 lines.append(f"| {task} | {name} | {_interval(plain)} | {_interval(aware)} | {_interval(gap)} | {target} |")
-                if name in ("BC (3x512)", "HDC-IL", "MLP on the true state", "noise-free expert, delayed (ceiling)"):
+                if name in CHECKED_PREDICTORS:
                     checks.append(
                         f"{variant}, {task}: {name} plain accuracy - majority = {_interval(gap)} points "
                         f"(target >= +5: {target})"
@@ -637,7 +640,7 @@ def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:
                 target = "-" if name == "always stop" else _target(ratio, TARGET_RATIO)
                 verdict = "-" if name == "always stop" else protocol.verdict(scores, stop)
                 lines.append(f"| {task} | {name} | {_interval(scores)} | {_interval(ratio, 2)} | {target} | {verdict} |")
-                if name in ("BC (3x512)", "HDC-IL", "MLP on the true state", "noise-free expert"):
+                if name in CHECKED_POLICIES:
                     checks.append(
                         f"{variant}, {task}: {name} closed loop / always stop = {_interval(ratio, 2)} "
                         f"(target >= 1.3: {target})"

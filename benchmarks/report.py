@@ -1066,16 +1066,25 @@ def write_report(parts: dict, out: Path) -> Path:
             "from the expert's own noise-free decision (reaction delay, hesitation, neighbouring-direction noise), and "
             "how well stronger predictors do on the same test episodes: the noise-free expert (the ceiling), an MLP on the "
             "true state the expert sees (positions and velocities), the same on a snapshot without velocities (at best what "
-            "one scan shows), a kNN on the observation, BC and HDC-IL. Targets (the issue's): plain accuracy >= majority "
+            "one scan shows), a kNN on the observation, the same MLP on the scan's closest return (the range and bearing "
+            "of the nearest return in the two newest scans: a learner on the same scans as BC and HDC-IL that is told "
+            "what to look at), BC and HDC-IL. Targets (the issue's): plain accuracy >= majority "
             "class + 5 points, closed loop >= 1.3x always stop, 'met' only where the whole interval clears it. "
             f"Variants: {variants}. **The change this led to:** AVO's expert used to score 'stop' among its choices "
             "inside its 1.5 m trigger, and 'stop' won every tie of its capped scores, so it stood still whenever the "
             "obstacle's predicted course passed by, which only the obstacle's velocity tells ('AVO stop-scoring expert' "
             "below). It now always moves inside the trigger (`AvoidExpert.first_scored = 1`, `envs/experts.py`), so "
             "'stop' means what one scan shows; the first section's AVO rows are on the new expert's demonstrations. TRA "
-            "is unchanged: 'TRA one person' (one walker instead of three) measures whether the crowd is what hides its "
-            "labels, and 'reactive experts' a TRA expert that always moves outside its comfort band, aiming at where the "
-            f"person is, not where it will be. {experts['seeds']} seeds; mean [95% CI] over seeds.",
+            "is unchanged; its variants look for what hides its labels from the learners: 'TRA one person' (one walker "
+            "instead of three: the crowd), 'reactive experts' (an expert that always moves outside its comfort band, "
+            "aiming at where the person is, not where it will be: the person's velocity), 'TRA 12 m hall (one person)' "
+            "(a 12 m arena instead of 7 m: walls mostly beyond the band the robot keeps), 'TRA 2.5 m range (one person)' "
+            "(the LiDAR limited to 2.5 m, half a metre past where the task loses the person: farther walls read as no "
+            "return) and 'TRA 12 m hall and 2.5 m range (one person)', where in most scans the person is the only "
+            "return. Read the closest-return MLP against BC and HDC-IL: where it clears the majority and they do not, "
+            "the scans hold what the labels need, and what defeats the learners is finding the person among the other "
+            "returns from the whole scan (HDC-IL's encoding is a kernel over the whole scan, as the kNN's distance is). "
+            f"{experts['seeds']} seeds; mean [95% CI] over seeds.",
             "",
             tables,
             *[f"- {c}" for c in checks],
