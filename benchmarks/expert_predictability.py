@@ -34,8 +34,12 @@ delay, hesitation or noise), ``reactive experts`` (AVO's own expert, :class:`Rea
 'stop' only where one scan shows it is right), ``AVO stop-scoring expert``
 (:class:`StopScoringAvoidExpert`: AVO's expert before it always moved inside its trigger, the
 change this script's evidence led to), ``60 episodes`` (three times the demonstrations),
-``history 2`` (two scans in the observation instead of 7), ``120 beams`` (a coarser LiDAR), ``120 beams,
-60 episodes``, ``TRA one person`` (LidarTrack-v0 with one person walking, not three). Values: mean over
+``history 2`` (two scans in the observation instead of 7), ``120 beams`` (a coarser LiDAR), ``120 beams and
+60 episodes``, ``TRA one person`` (LidarTrack-v0 with one person walking, not three), ``TRA one person
+(reactive expert)``, ``TRA 12 m hall`` (a 12 m arena instead of 7 m), ``TRA 12 m hall (one person)``,
+``TRA 2.5 m range (one person)`` (the LiDAR limited to 2.5 m) and ``TRA 12 m hall and 2.5 m range (one
+person)`` (in most scans the person is the only return). Names hold no comma: ``--variants`` splits on
+commas. Values: mean over
 seeds [95% bootstrap interval]; "met" / "MISSED" only where the whole interval is on one side of the target.
 
     python -m benchmarks.expert_predictability [--seeds 3] [--tasks LidarAvoid-v0,LidarTrack-v0]
@@ -79,7 +83,7 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], int]] = {
     "60 episodes": ({}, {}, 3),
     "history 2": ({"history": 2}, {}, 1),
     "120 beams": ({"n_beams": 120}, {}, 1),
-    "120 beams, 60 episodes": ({"n_beams": 120}, {}, 3),
+    "120 beams and 60 episodes": ({"n_beams": 120}, {}, 3),
     "reactive experts": ({}, {"reactive": True}, 1),
     "AVO stop-scoring expert": ({}, {"stop_scoring": True}, 1),  # LidarAvoid-v0 only: its expert before the change
     "TRA one person": ({"n_people": 1}, {}, 1),  # LidarTrack-v0 only

@@ -78,3 +78,7 @@ def test_closest_return_reads_the_nearest_beam_of_each_of_the_two_newest_scans()
     assert bench.closest_return(observations[0]).shape == (1, 6)  # one observation (L, F) is one row
     with pytest.raises(ValueError, match="not both"):
         bench.run({"as demonstrated": ["LidarAvoid-v0"]}, [0], ["as demonstrated"])
+
+
+def test_every_variant_can_be_named_on_the_command_line():
+    assert all("," not in name for name in bench.VARIANTS)  # --variants splits on commas
