@@ -333,7 +333,7 @@ def closest_return(observations: np.ndarray, scans: int = 2) -> np.ndarray:
     counter-clockwise). Where the nearest thing is, and how it moved since the scan before: what TRA's
     expert reads from the true state, as far as the scan shows it, without the rest of the scene.
 
-    :return: ``(N, 3 * scans)`` float32 features
+    :return: ``(N, 3 * min(scans, L))`` float32 features: the ranges, then the cosines, then the sines
     """
     frames = np.asarray(observations, dtype=np.float32)
     frames = frames.reshape(-1, *frames.shape[-2:])[:, :scans]
