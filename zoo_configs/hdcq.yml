@@ -73,7 +73,12 @@
 #   features, since its value function changes over small velocity differences). The report's seeds at
 #   120k steps (RESULTS.md, Classic control: MountainCar-v0, 2026-12-17 23:20, commit 5921043): -141.7
 #   [-150.6, -133.2] against DQN's -123.1 [-145.3, -101.0]: level, the mean below, and no seed reaches -110
-#   (DQN's five by 108k). The next classic entry to sweep.
+#   (DQN's five by 108k). The next classic entry to sweep. A hand probe at 120k steps on tuning seeds 0, 1
+#   (`python -m benchmarks.sweep --env MountainCar-v0 --steps 120000 --seeds 0 1 --eval-episodes 10
+#   --evaluations 10 --grid n_steps=1,3 policy_kwargs.encoder_kwargs.bandwidth=4.0,8.0`, AMD EPYC,
+#   2026-12-18): n_steps 3 with bandwidth 8 -126.8 (-141.9, -111.7), the entry -138.2 (-138.3, -138.1),
+#   n_steps 3 with bandwidth 4 -148.8, n_steps 1 with bandwidth 8 -160.5; two seeds that far apart do not
+#   choose an entry, so it stays: n_steps and the bandwidth go into the sweep.
 # - Classic control's DQN entries are rl-zoo's tuned ones: there DQN had the larger tuning budget.
 # - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
 #   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
