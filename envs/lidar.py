@@ -21,6 +21,8 @@ import pymunk
 
 from envs.checks import check_choice, check_int, check_real
 
+MAX_RANGE = 12.0  # the RPLidar A1's range (m)
+
 
 class Lidar:
     """
@@ -38,7 +40,7 @@ class Lidar:
         self,
         n_beams: int = 720,
         min_range: float = 0.15,
-        max_range: float = 12.0,
+        max_range: float = MAX_RANGE,
         noise_floor: float = 0.005,
         noise_fraction: float = 0.01,
         dropout: float = 0.002,

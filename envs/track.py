@@ -47,8 +47,6 @@ class LidarTrackEnv(LidarWorldEnv):
 
     metadata = {**LidarWorldEnv.metadata, "score": "steps survived"}  # the paper scores AVO and TRA by survival
 
-    width = height = 7.0
-
     def __init__(
         self,
         n_people: int = 3,

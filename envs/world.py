@@ -50,7 +50,7 @@ from envs.checks import (
     check_options,
     check_real,
 )
-from envs.lidar import Lidar
+from envs.lidar import MAX_RANGE, Lidar
 from envs.robot import (
     LENGTH,
     N_ACTIONS,
@@ -66,7 +66,7 @@ from envs.robot import (
 CONTROL_DT = 1 / 8.5  # one LiDAR scan per control step (about 8.5 Hz)
 PHYSICS_SUBSTEPS = 10  # 12 ms: at 0.8 m/s the robot moves under 1 cm between contact checks
 ROBOT_RADIUS = math.hypot(LENGTH, WIDTH) / 2  # circumscribed radius of the footprint
-CLEARANCE_RANGE = 12.0  # the farthest clearance reported (m): the default LiDAR range, whatever the sensor's
+CLEARANCE_RANGE = MAX_RANGE  # the farthest clearance reported (m): the default LiDAR range, whatever the sensor's
 OBSTACLE_FILTER = pymunk.ShapeFilter(categories=OBSTACLE_CATEGORY, mask=OBSTACLE_CATEGORY)  # obstacles only
 
 
@@ -100,7 +100,7 @@ class LidarWorldEnv(gym.Env):
         speed: float = 0.35,
         noise: bool = True,
         dropout: float = 0.002,
-        max_range: float = 12.0,
+        max_range: float = MAX_RANGE,
         lidar_caster: str = "numpy",
         render_mode: str | None = None,
     ) -> None:
