@@ -343,58 +343,58 @@ def closest_return(observations: np.ndarray, scans: int = 2) -> np.ndarray:
     return np.concatenate([ranges, np.cos(bearings), np.sin(bearings)], axis=1).astype(np.float32)
 
 
-class ClosestReturnPolicy(protocol.ReferencePolicy):
+class FeatureMLP:
     """
-    An MLP (:data:`STATE_MLP`, BC's trainer) on the observation's :func:`closest_return` features: a
-    learner on the same scans as BC and HDC-IL that is told what to look at. Where it predicts the labels
-    and they do not, the scans hold what the labels need and the learners' whole-scan input hides it.
+    An MLP (:data:`STATE_MLP`, BC's trainer: Adam, early stopping on validation episodes) on standardized
+    feature vectors, predicting the task's ``N_ACTIONS`` actions: the stronger learners' shared core.
     """
 
-    def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete, data: Demonstrations, seed: int) -> None:
-        super().__init__(observation_space, action_space)
-        features = closest_return(data.observations)
+    def __init__(self, features: np.ndarray, actions: np.ndarray, episode_starts: np.ndarray, seed: int) -> None:
         self.mean, self.std = features.mean(axis=0), features.std(axis=0) + 1e-6
         space = spaces.Box(-np.inf, np.inf, features.shape[1:], np.float32)
         self.model = BehaviorCloning(
-            observation_space=space, action_space=action_space, net_arch=STATE_MLP, negative_action=STOP, seed=seed
+            observation_space=space,
+            action_space=spaces.Discrete(N_ACTIONS),
+            net_arch=STATE_MLP,
+            negative_action=STOP,
+            seed=seed,
         )
-        self.model.learn(
-            {"observations": self._standard(features), "actions": data.actions, "episode_starts": data.episode_starts}
-        )
+        self.model.learn({"observations": self._standard(features), "actions": actions, "episode_starts": episode_starts})
 
     def _standard(self, features: np.ndarray) -> np.ndarray:
         return ((features - self.mean) / self.std).astype(np.float32)
 
+    def predict_features(self, features: np.ndarray) -> np.ndarray:
+        """Actions ``(N,)`` for features ``(N, d)``."""
+        return np.asarray(self.model.predict(self._standard(features))[0]).reshape(-1)
+
+
+class ClosestReturnPolicy(protocol.ReferencePolicy):
+    """
+    A :class:`FeatureMLP` on the observation's :func:`closest_return` features: a learner on the same scans
+    as BC and HDC-IL that is told what to look at. Where it predicts the labels and they do not, the scans
+    hold what the labels need and the learners' whole-scan input hides it.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete, data: Demonstrations, seed: int) -> None:
+        super().__init__(observation_space, action_space)
+        self.mlp = FeatureMLP(closest_return(data.observations), data.actions, data.episode_starts, seed)
+
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> Any:
         batch = self._batch_size(observation)
-        features = self._standard(closest_return(observation))
-        actions = np.asarray(self.model.predict(features)[0]).reshape(-1)
+        actions = self.mlp.predict_features(closest_return(observation))
         return (actions if batch is not None else actions[0]), None
 
 
-class StateLearner:
+class StateLearner(FeatureMLP):
     """
-    An MLP (:data:`STATE_MLP`, BC's trainer: Adam, early stopping on validation episodes) on standardized
-    true states: ``key="states"`` (now and one step back, with velocities) or ``"snapshots"`` (positions now).
+    A :class:`FeatureMLP` on true states: ``key="states"`` (now and one step back, with velocities) or
+    ``"snapshots"`` (positions now).
     """
 
     def __init__(self, data: dict[str, np.ndarray], seed: int, key: str = "states") -> None:
         self.key = key
-        states = data[key]
-        self.mean, self.std = states.mean(axis=0), states.std(axis=0) + 1e-6
-        space = spaces.Box(-np.inf, np.inf, states.shape[1:], np.float32)
-        self.model = BehaviorCloning(
-            observation_space=space, action_space=spaces.Discrete(9), net_arch=STATE_MLP, negative_action=STOP, seed=seed
-        )
-        self.model.learn(
-            {"observations": self._standard(states), "actions": data["actions"], "episode_starts": data["episode_starts"]}
-        )
-
-    def _standard(self, states: np.ndarray) -> np.ndarray:
-        return ((states - self.mean) / self.std).astype(np.float32)
-
-    def predict_states(self, states: np.ndarray) -> np.ndarray:
-        return np.asarray(self.model.predict(self._standard(states))[0]).reshape(-1)
+        super().__init__(data[key], data["actions"], data["episode_starts"], seed)
 
 
 def closed_loop_scores(
@@ -434,9 +434,9 @@ def state_actor(learner: StateLearner) -> Callable[[gym.Env, int], Callable[[Any
 
         def act(obs: Any) -> int:
             if learner.key == "snapshots":
-                return int(learner.predict_states(true_state(env, motion=False)[None])[0])
+                return int(learner.predict_features(true_state(env, motion=False)[None])[0])
             state = true_state(env)
-            action = int(learner.predict_states(np.concatenate([state, memory["previous"]])[None])[0])
+            action = int(learner.predict_features(np.concatenate([state, memory["previous"]])[None])[0])
             memory["previous"] = state
             return action
 
@@ -482,7 +482,7 @@ def run_task_seed(
     for name, key in (("MLP on the true state", "states"), ("MLP on a true-state snapshot", "snapshots")):
         state_learner = StateLearner(train, seed, key)
         rows[name] = {
-            **scored(state_learner.predict_states(test[key])),
+            **scored(state_learner.predict_features(test[key])),
             "closed_loop_score": closed_loop_scores(
                 task, closed_loop, seeds["closed_loop"], state_actor(state_learner), env_kwargs
             ),
@@ -561,8 +561,7 @@ def run(
         for seed in seeds
     ]
     if workers <= 1:
-        th.set_num_threads(1)
-        results = [run_task_seed(*job) for job in jobs]
+        results = [_job(job) for job in jobs]
     else:
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
             results = list(pool.map(_job, jobs))

@@ -19,7 +19,10 @@ FILL = 5000
 
 def per_step(model, batch_size: int, steps: int = 20, fill: int = FILL, rounds: int = 5) -> float:
     model.learn(fill)  # fills the buffer (train is timed below, with gradient_steps=0 here)
-    train = lambda: model.train(gradient_steps=steps, batch_size=batch_size)  # noqa: E731
+
+    def train() -> None:
+        model.train(gradient_steps=steps, batch_size=batch_size)
+
     return time_per_call(train, repeats=3, warmup=1, rounds=rounds) / steps
 
 
