@@ -13,6 +13,8 @@ permutation (paper IV-A, last paragraph)::
 Encoders:
 
 - :class:`CircularEncoder`: the paper's circular encoding of LiDAR scans (IV-A).
+- :class:`NearestReturnEncoder`: LiDAR scans by the range and bearing of their nearest return
+  (ours, for tasks that hinge on one object, such as following a person).
 - :class:`RFFEncoder`: random Fourier features for any flat ``Box`` observation.
 - :class:`DiscreteEncoder`: one random hypervector per value of a ``Discrete`` observation.
 - :class:`LevelEncoder`: the encoding of the older HDC robot work the paper compares against
@@ -368,7 +370,74 @@ def _box_rows(observation_space: spaces.Space, encoder: str, history: int | None
     return rows, n_features, history
 
 
-class CircularEncoder(HDEncoder):
+class ScanEncoder(HDEncoder):
+    """
+    Base of the encoders of LiDAR scan stacks, ``(L, F)`` Box observations (newest scan first) or
+    single ``(F,)`` scans: their frames, the ``max_range`` default and the range checks, in one place.
+
+    Ranges outside ``[0, max_range]`` are clipped to it, with a ``UserWarning`` the first time
+    (once per encoder): a range above ``max_range`` is encoded as ``max_range``, as the robot's
+    runtime controller (:mod:`sb3_hdc.deploy.controller`) does (a sensor reports nothing farther),
+    and a negative range as 0 (noise on a near return; the controller refuses negative ranges
+    instead). A value far out, such as ``1e30`` or ``-1``, usually means a wrong unit or a
+    no-return code: the warning says so. NaN and inf are refused with a ``ValueError`` (replace
+    no-returns by ``max_range``).
+
+    :param n_features: beams per scan ``F`` (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
+    :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
+    """
+
+    def __init__(self, n_features: int, dim: int, history: int, max_range: float) -> None:
+        check_int("n_features", n_features, 1)
+        super().__init__(dim, history, (n_features,))
+        check_number("max_range", max_range, 0, low_open=True)
+        self.n_features = int(n_features)
+        self.max_range = float(max_range)
+        self._warned_clip = False  # ranges outside [0, max_range]: warned once
+
+    @staticmethod
+    def _space_arguments(observation_space: spaces.Space, name: str, history: int | None, kwargs: dict) -> tuple[int, int]:
+        """``(F, L)`` of a scan space, and ``max_range`` (into ``kwargs``) defaulting to its largest finite bound."""
+        _, n_features, history = _box_rows(observation_space, name, history)
+        if "max_range" not in kwargs:
+            high = observation_space.high  # type: ignore[attr-defined]
+            finite_high = high[np.isfinite(high)]
+            kwargs["max_range"] = float(finite_high.max()) if finite_high.size and finite_high.max() > 0 else 1.0
+        return n_features, history
+
+    def frames(self, obs: FrameArray) -> FrameArray:
+        if obs.ndim == 2:  # (B, F): one scan per observation
+            obs = obs[:, None]
+        if obs.ndim != 3 or obs.shape[-1] != self.n_features or obs.shape[1] < self.history:
+            raise ValueError(
+                f"{type(self).__name__} expects scans of shape (B, F={self.n_features}) or stacks "
+                f"(B, rows>={self.history}, F={self.n_features}), got {tuple(obs.shape)}"
+            )
+        return obs[:, : self.history]
+
+    def _in_range(self, frames: th.Tensor) -> th.Tensor:
+        """The scans checked (finite) and clipped to ``[0, max_range]`` (see the class docstring)."""
+        _check_finite(frames, "LiDAR scan")
+        if frames.numel() == 0:
+            return frames
+        lowest, highest = (float(x) for x in th.aminmax(frames))
+        if lowest >= 0 and highest <= self.max_range:
+            return frames
+        if not getattr(self, "_warned_clip", False):
+            self._warned_clip = True
+            warnings.warn(
+                f"LiDAR scan has ranges outside [0, max_range={self.max_range:g}] (min {lowest:g}, max {highest:g}); "
+                "they are clipped to it (ranges above max_range are encoded as max_range, as the runtime controller "
+                "does; negative ones as 0). Values far out usually mean a wrong unit or a no-return code. "
+                "Warned once per encoder.",
+                stacklevel=3,
+            )
+        return frames.clamp(0.0, self.max_range)
+
+
+class CircularEncoder(ScanEncoder):
     """
     The paper's circular encoding of LiDAR scans (section IV-A).
 
@@ -385,13 +454,7 @@ class CircularEncoder(HDEncoder):
     ``cos`` is even and nearly always positive), the input scaling by ``max_range`` and
     ``bandwidth``, and the tie-break ``sign(0) = +1``.
 
-    Ranges outside ``[0, max_range]`` are clipped to it, with a ``UserWarning`` the first time
-    (once per encoder): a range above ``max_range`` is encoded as ``max_range``, as the robot's
-    runtime controller (:mod:`sb3_hdc.deploy.controller`) does (a sensor reports nothing farther),
-    and a negative range as 0 (noise on a near return; the controller refuses negative ranges
-    instead). A value far out, such as ``1e30`` or ``-1``, usually means a wrong unit or a
-    no-return code: the warning says so. NaN and inf are refused with a ``ValueError`` (replace
-    no-returns by ``max_range``).
+    Ranges are checked and clipped as :class:`ScanEncoder` says.
 
     The projection uses the pivot structure (:meth:`projection`): per scan it costs ``C * D + F``
     instead of the ``F * D`` of the dense form (:meth:`reference_projection`).
@@ -428,17 +491,12 @@ class CircularEncoder(HDEncoder):
         max_range: float = 1.0,
         pivot_structure: str = "dense",
     ) -> None:
-        check_int("n_features", n_features, 1)
-        super().__init__(dim, history, (n_features,))
+        super().__init__(n_features, dim, history, max_range)
         check_int("kappa", kappa, 1, n_features, accepted=f"an integer in [1, n_features={n_features}]")
         check_number("bandwidth", bandwidth, 0, low_open=True)
-        check_number("max_range", max_range, 0, low_open=True)
-        self.n_features = int(n_features)
         self.kappa = int(kappa)
         self.n_pivots = math.ceil(n_features / kappa)
         self.bandwidth = float(bandwidth)
-        self.max_range = float(max_range)
-        self._warned_clip = False  # ranges outside [0, max_range]: warned once
         if pivot_structure not in ("dense", "permuted"):
             raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {pivot_structure!r}")
         self.pivot_structure = pivot_structure
@@ -471,22 +529,8 @@ class CircularEncoder(HDEncoder):
         **kwargs: Any,
     ) -> "CircularEncoder":
         """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
-        _, n_features, history = _box_rows(observation_space, cls.__name__, history)
-        if "max_range" not in kwargs:
-            high = observation_space.high  # type: ignore[attr-defined]
-            finite_high = high[np.isfinite(high)]
-            kwargs["max_range"] = float(finite_high.max()) if finite_high.size and finite_high.max() > 0 else 1.0
+        n_features, history = cls._space_arguments(observation_space, cls.__name__, history, kwargs)
         return cls(n_features, dim=dim, kappa=10 if kappa is None else kappa, history=history, **kwargs)
-
-    def frames(self, obs: FrameArray) -> FrameArray:
-        if obs.ndim == 2:  # (B, F): one scan per observation
-            obs = obs[:, None]
-        if obs.ndim != 3 or obs.shape[-1] != self.n_features or obs.shape[1] < self.history:
-            raise ValueError(
-                f"CircularEncoder expects scans of shape (B, F={self.n_features}) or stacks "
-                f"(B, rows>={self.history}, F={self.n_features}), got {tuple(obs.shape)}"
-            )
-        return obs[:, : self.history]
 
     def _segment_sums(self, x: th.Tensor) -> th.Tensor:
         """``W[b, j, k]``: weight of pivot ``j`` on the components of interval ``k``."""
@@ -561,30 +605,98 @@ class CircularEncoder(HDEncoder):
         frames = self._in_range(frames.float())
         return bipolarize(th.add(self.phase, self.projection(frames), alpha=self.bandwidth).cos_())
 
-    def _in_range(self, frames: th.Tensor) -> th.Tensor:
-        """The scans checked (finite) and clipped to ``[0, max_range]`` (see the class docstring)."""
-        _check_finite(frames, "LiDAR scan")
-        if frames.numel() == 0:
-            return frames
-        lowest, highest = (float(x) for x in th.aminmax(frames))
-        if lowest >= 0 and highest <= self.max_range:
-            return frames
-        if not getattr(self, "_warned_clip", False):
-            self._warned_clip = True
-            warnings.warn(
-                f"LiDAR scan has ranges outside [0, max_range={self.max_range:g}] (min {lowest:g}, max {highest:g}); "
-                "they are clipped to it (ranges above max_range are encoded as max_range, as the runtime controller "
-                "does; negative ones as 0). Values far out usually mean a wrong unit or a no-return code. "
-                "Warned once per encoder.",
-                stacklevel=3,
-            )
-        return frames.clamp(0.0, self.max_range)
-
     def extra_repr(self) -> str:
         return (
             f"{super().extra_repr()}, kappa={self.kappa}, pivots={self.n_pivots}, bandwidth={self.bandwidth}, "
             f"pivot_structure={self.pivot_structure!r}"
         )
+
+
+class NearestReturnEncoder(ScanEncoder):
+    """
+    LiDAR scans encoded by where their nearest return is (not in the paper; see below for why).
+
+    For each scan, the range ``r`` of its closest return and that beam's bearing ``theta``
+    (beam ``i`` at ``2 pi i / F``: beam 0 ahead, counter-clockwise) are mapped to random Fourier
+    features of ``z = (r / range_scale, cos theta, sin theta)``::
+
+        H = sign(cos(bandwidth * z W + b)),     W ~ N(0, 1)^(3 x D),  b ~ U[0, 2 pi)^D
+
+    so that ``<H, H'> / D`` falls with ``|z - z'|`` (the signs of random Fourier features of a
+    Gaussian kernel): scans whose nearest returns lie at nearby ranges and bearings get similar
+    hypervectors, and bearing is circular
+    (beams ``0`` and ``F - 1`` are neighbours). Frames are bundled over time with permutation, as by
+    every encoder. Ties of the minimum go to the lowest beam index; a scan with no return within
+    ``max_range`` reads as its beam 0 at ``max_range``.
+
+    Why: the circular encoding is a kernel over the whole scan, so two scans are similar when most
+    of their 720 ranges agree, that is when the walls and the clutter agree. Where the right action
+    hinges on one small object (TRA's expert follows the closest person), the walls dominate that
+    similarity and the learners fall back to the majority action, while the same scans' nearest
+    return alone makes the labels predictable (``benchmarks/expert_predictability.py``, RESULTS.md
+    "Can the experts be imitated from the LiDAR?"). This encoder keeps only that.
+
+    Ranges are checked and clipped as :class:`ScanEncoder` says.
+
+    :param n_features: beams per scan ``F`` (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
+    :param bandwidth: inverse kernel length scale in units of ``z`` (finite and > 0); the default 3.0
+        resolves about a third of ``range_scale`` in range and about 20 degrees in bearing
+    :param range_scale: metres that count as one unit of ``z`` (finite and > 0, default 1.0)
+    :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
+    """
+
+    def __init__(
+        self,
+        n_features: int,
+        dim: int = 10_000,
+        history: int = 1,
+        bandwidth: float = 3.0,
+        range_scale: float = 1.0,
+        max_range: float = 1.0,
+    ) -> None:
+        super().__init__(n_features, dim, history, max_range)
+        check_number("bandwidth", bandwidth, 0, low_open=True)
+        check_number("range_scale", range_scale, 0, low_open=True)
+        self.bandwidth = float(bandwidth)
+        self.range_scale = float(range_scale)
+        self.register_buffer("projection_matrix", th.randn(3, dim))
+        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
+        bearings = 2 * math.pi * th.arange(n_features, dtype=th.float64) / n_features
+        self.register_buffer("bearings", th.stack([bearings.cos(), bearings.sin()], dim=1).float())  # (F, 2)
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "NearestReturnEncoder":
+        """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
+        cls._unused(kappa=kappa)
+        n_features, history = cls._space_arguments(observation_space, cls.__name__, history, kwargs)
+        return cls(n_features, dim=dim, history=history, **kwargs)
+
+    def nearest_returns(self, frames: th.Tensor) -> th.Tensor:
+        """
+        ``z`` of each scan: ``(r / range_scale, cos theta, sin theta)`` of its closest return.
+
+        :param frames: ``(N, F)`` ranges, in ``[0, max_range]``
+        :return: ``(N, 3)``
+        """
+        nearest = frames.argmin(dim=1)  # the first of equal minima
+        ranges = frames.gather(1, nearest[:, None]) / self.range_scale
+        return th.cat([ranges, self.bearings[nearest]], dim=1)
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        z = self.nearest_returns(self._in_range(frames.float()))
+        return bipolarize(th.add(self.phase, z @ self.projection_matrix, alpha=self.bandwidth).cos_())
+
+    def extra_repr(self) -> str:
+        return f"{super().extra_repr()}, bandwidth={self.bandwidth}, range_scale={self.range_scale}"
 
 
 class RFFEncoder(HDEncoder):
@@ -927,6 +1039,7 @@ class TemporalWindow:
 AUTO_BY_RANK = {1: "rff", 2: "circular"}
 ENCODERS: dict[str, type[HDEncoder]] = {
     "circular": CircularEncoder,
+    "nearest": NearestReturnEncoder,
     "rff": RFFEncoder,
     "discrete": DiscreteEncoder,
     "level": LevelEncoder,

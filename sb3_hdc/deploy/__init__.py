@@ -6,6 +6,6 @@ stable-baselines3, gymnasium or pymunk), so it runs where only numpy is installe
 """
 
 from sb3_hdc.deploy.controller import HDCController, export
-from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor
+from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyNearestReturnEncoder, NumpyStreamingActor
 
-__all__ = ["HDCController", "NumpyCircularEncoder", "NumpyStreamingActor", "export"]
+__all__ = ["HDCController", "NumpyCircularEncoder", "NumpyNearestReturnEncoder", "NumpyStreamingActor", "export"]

@@ -2,9 +2,10 @@
 A trained HDC policy as one file that a robot loads with numpy alone, and the controller that acts on it.
 
 The file (``.hdc``) is a numpy ``.npz`` read with ``allow_pickle=False``: a JSON header (format
-version, encoder settings, ``F``, ``L``, ``D``, ``kappa``, max range, action count and names), the
-arrays (pivots or the permuted structure, phase, action hypervectors) and a SHA-256 checksum of the
-header and the arrays, so a truncated or edited file is refused.
+version, the encoder and its settings, ``F``, ``L``, ``D``, max range, action count and names), the
+arrays (the encoder's: pivots or the permuted structure and phase for ``"circular"``, projection
+matrix and phase for ``"nearest"``; the action hypervectors) and a SHA-256 checksum of the header
+and the arrays, so a truncated or edited file is refused.
 """
 
 import hashlib
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyStreamingActor, _as_array
+from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyNearestReturnEncoder, NumpyStreamingActor, _as_array
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
 TIE_TOLERANCE = 1e-5  # relative: scores this close are a tie (float32 rounding differs between numpy and torch)
@@ -48,9 +49,15 @@ def _write(path: str | Path, header: dict[str, Any], arrays: dict[str, np.ndarra
         raise
 
 
+#: the encoders a controller file can hold: the torch class's name -> the header's ``"encoder"``
+FILE_ENCODERS = {"CircularEncoder": "circular", "NearestReturnEncoder": "nearest"}
+COMMON_KEYS = ("n_features", "history", "dim", "max_range", "n_actions")
+ENCODER_KEYS = {"circular": ("kappa", "bandwidth", "pivot_structure"), "nearest": ("bandwidth", "range_scale")}
+
+
 def export(model: Any, path: str | Path) -> Path:
     """
-    Write a trained ``HDCQ`` or ``HDCImitation`` (circular encoder) as a controller file.
+    Write a trained ``HDCQ`` or ``HDCImitation`` (circular or nearest-return encoder) as a controller file.
 
     :param model: the model (its ``policy`` holds the encoder and the action hypervectors)
     :param path: the file to write (conventionally ``.hdc``)
@@ -58,29 +65,32 @@ def export(model: Any, path: str | Path) -> Path:
     """
     policy = getattr(model, "policy", None)
     encoder = getattr(policy, "encoder", None)
-    if type(encoder).__name__ != "CircularEncoder":
-        raise ValueError(f"export needs a model with the circular encoder (LiDAR scans); got {type(encoder).__name__}")
+    kind = FILE_ENCODERS.get(type(encoder).__name__)
+    if kind is None:
+        raise ValueError(
+            "export needs a model with a LiDAR scan encoder, the circular encoder (CircularEncoder) or the "
+            f"nearest-return encoder (NearestReturnEncoder); got {type(encoder).__name__}"
+        )
     n_actions = int(policy.action_hypervectors.shape[0])
     from envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names to the robot
 
-    structure = getattr(encoder, "pivot_structure", "dense")
     header = {
         "format": FORMAT,
         "version": VERSION,
-        "encoder": "circular",
+        "encoder": kind,
         "n_features": encoder.n_features,
         "history": encoder.history,
         "dim": encoder.dim,
-        "kappa": encoder.kappa,
-        "bandwidth": encoder.bandwidth,
         "max_range": encoder.max_range,
-        "pivot_structure": structure,
         "n_actions": n_actions,
         "action_names": list(ACTION_NAMES) if n_actions == len(ACTION_NAMES) else [str(a) for a in range(n_actions)],
         "correction_rate": float(getattr(model, "learning_rate", 1.0)) if type(model).__name__ == "HDCImitation" else 1.0,
     }
+    header.update({key: getattr(encoder, key) for key in ENCODER_KEYS[kind]})
     arrays = {"phase": _as_array(encoder.phase), "action_hypervectors": _as_array(policy.action_hypervectors)}
-    if structure == "permuted":
+    if kind == "nearest":
+        arrays["projection_matrix"] = _as_array(encoder.projection_matrix)
+    elif encoder.pivot_structure == "permuted":
         arrays.update(
             pivot_block=_as_array(encoder.pivot_block),
             pivot_signs=_as_array(encoder.pivot_signs),
@@ -92,19 +102,17 @@ def export(model: Any, path: str | Path) -> Path:
     return Path(path)
 
 
-HEADER_KEYS = ("n_features", "history", "dim", "kappa", "bandwidth", "max_range", "pivot_structure", "n_actions")
-
-
-def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
-    """Refuse a header and arrays that do not make one controller (shapes, counts, finite values)."""
-    missing = [key for key in (*HEADER_KEYS, "action_names") if key not in header]
-    if missing:
-        raise ValueError(f"The controller header lacks {missing}")
-    n_features, dim, kappa, n_actions = (header[key] for key in ("n_features", "dim", "kappa", "n_actions"))
+def _expected_arrays(header: dict[str, Any]) -> dict[str, tuple[int, ...]]:
+    """The shape of every array a controller with this header holds."""
+    n_features, dim, n_actions = (header[key] for key in ("n_features", "dim", "n_actions"))
+    expected = {"phase": (dim,), "action_hypervectors": (n_actions, dim)}
+    if header["encoder"] == "nearest":
+        expected["projection_matrix"] = (3, dim)
+        return expected
+    kappa = header["kappa"]
     n_pivots = -(-n_features // kappa)
     cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
     block_length = max(cuts[k] - cuts[k + 1] for k in range(kappa))  # as CircularEncoder lays the blocks out
-    expected = {"phase": (dim,), "action_hypervectors": (n_actions, dim)}
     if header["pivot_structure"] == "permuted":
         expected.update(
             pivot_block=(n_pivots, block_length), pivot_signs=(kappa, n_pivots), pivot_permutations=(kappa, n_pivots)
@@ -113,17 +121,51 @@ def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
         expected["pivots"] = (n_pivots, dim)
     else:
         raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {header['pivot_structure']!r}")
-    for name, shape in expected.items():
+    return expected
+
+
+def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """Refuse a header and arrays that do not make one controller (encoder, shapes, counts, finite values)."""
+    kind = header.get("encoder", "circular")  # files of the first release named no other encoder
+    if kind not in ENCODER_KEYS:
+        raise ValueError(f"The controller's encoder is {kind!r}; this runtime reads {' or '.join(map(repr, ENCODER_KEYS))}")
+    missing = [key for key in (*COMMON_KEYS, *ENCODER_KEYS[kind], "action_names") if key not in header]
+    if missing:
+        raise ValueError(f"The controller header lacks {missing}")
+    n_actions = header["n_actions"]
+    for name, shape in _expected_arrays({**header, "encoder": kind}).items():
         if name not in arrays:
             raise ValueError(f"The controller file lacks the array {name!r}")
         if arrays[name].shape != shape:
-            raise ValueError(
-                f"The array {name!r} has shape {arrays[name].shape}; F={n_features}, D={dim}, kappa={kappa} need {shape}"
-            )
+            names = {"n_features": "F", "dim": "D", "kappa": "kappa"}
+            settings = ", ".join(f"{short}={header[key]}" for key, short in names.items() if key in header)
+            raise ValueError(f"The array {name!r} has shape {arrays[name].shape}; {settings} need {shape}")
         if arrays[name].dtype.kind == "f" and not np.isfinite(arrays[name]).all():
             raise ValueError(f"The array {name!r} holds NaN or inf")
     if len(header["action_names"]) != n_actions or n_actions < 1:
         raise ValueError(f"{n_actions} actions but {len(header['action_names'])} action names")
+
+
+def _numpy_encoder(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
+    """The numpy scan encoder a validated controller file describes."""
+    if header.get("encoder", "circular") == "nearest":
+        return NumpyNearestReturnEncoder(
+            arrays["projection_matrix"],
+            arrays["phase"],
+            header["n_features"],
+            header["bandwidth"],
+            header["range_scale"],
+            header["max_range"],
+        )
+    permuted = None
+    if header["pivot_structure"] == "permuted":
+        permuted = (arrays["pivot_block"], arrays["pivot_signs"], arrays["pivot_permutations"])
+        pivots = np.empty((arrays["pivot_block"].shape[0], header["dim"]), dtype=np.float32)
+    else:
+        pivots = arrays["pivots"]
+    return NumpyCircularEncoder(
+        pivots, arrays["phase"], header["n_features"], header["kappa"], header["bandwidth"], header["max_range"], permuted
+    )
 
 
 class HDCController:
@@ -150,15 +192,7 @@ class HDCController:
         self.n_features, self.history, self.n_actions = header["n_features"], header["history"], header["n_actions"]
         self.correction_rate = float(header.get("correction_rate", 1.0))
         self._max_range = np.float32(header["max_range"])
-        permuted = None
-        if header["pivot_structure"] == "permuted":
-            permuted = (arrays["pivot_block"], arrays["pivot_signs"], arrays["pivot_permutations"])
-            pivots = np.empty((arrays["pivot_block"].shape[0], header["dim"]), dtype=np.float32)
-        else:
-            pivots = arrays["pivots"]
-        encoder = NumpyCircularEncoder(
-            pivots, arrays["phase"], header["n_features"], header["kappa"], header["bandwidth"], header["max_range"], permuted
-        )
+        encoder = _numpy_encoder(header, arrays)
         self._arrays = dict(arrays)
         self.action_hypervectors = np.array(arrays["action_hypervectors"], dtype=np.float32)
         self.actor = NumpyStreamingActor(encoder, self.action_hypervectors, self.history)

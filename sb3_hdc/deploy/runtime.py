@@ -173,6 +173,107 @@ class NumpyCircularEncoder:
         return np.cos(angle, out=angle) >= 0
 
 
+class NumpyNearestReturnEncoder:
+    """
+    The nearest-return encoding of one scan, as :class:`sb3_hdc.encoders.NearestReturnEncoder`
+    computes it: ``H = sign(cos(bandwidth * z W + b))`` with ``z = (r / range_scale, cos theta,
+    sin theta)`` of the scan's closest return (the first of equal minima). ``F`` comparisons and
+    ``3 * D`` multiply-adds per scan.
+
+    :param projection_matrix: ``(3, D)`` Gaussian ``W``
+    :param phase: ``(D,)`` phase offsets ``b``
+    :param n_features: beams per scan ``F``
+    :param bandwidth: multiplies the projection
+    :param range_scale: metres per unit of ``z``'s range
+    :param max_range: the sensor's range limit (scans are expected clipped to it, as the controller does)
+    """
+
+    def __init__(
+        self,
+        projection_matrix: np.ndarray,
+        phase: np.ndarray,
+        n_features: int,
+        bandwidth: float,
+        range_scale: float,
+        max_range: float,
+    ) -> None:
+        projection_matrix, phase = np.asarray(projection_matrix, np.float32), np.asarray(phase, np.float32)
+        dim = phase.shape[0] if phase.ndim == 1 else -1
+        if projection_matrix.shape != (3, dim):
+            raise ValueError(f"projection_matrix {projection_matrix.shape} and phase {phase.shape} must be (3, D) and (D,)")
+        self.n_features, self.dim = int(n_features), dim
+        self.bandwidth, self.range_scale, self.max_range = float(bandwidth), float(range_scale), float(max_range)
+        self.phase = phase
+        # bandwidth folded in: the range row also takes 1 / range_scale, so z's range is the raw metres
+        self._weights = projection_matrix * np.float32(self.bandwidth)
+        self._weights[0] /= np.float32(self.range_scale)
+        # the torch encoder divides the range by range_scale before its product; rounding differs by ~1e-7
+        bearings = 2 * np.pi * np.arange(n_features, dtype=np.float64) / n_features
+        self._bearings = np.stack([np.cos(bearings), np.sin(bearings)], axis=1).astype(np.float32)
+        self._clipped = np.empty(n_features, dtype=np.float32)
+        self._z = np.empty(3, dtype=np.float32)
+        self._angles = np.empty(dim, dtype=np.float32)
+
+    @classmethod
+    def from_encoder(cls, encoder: Any) -> "NumpyNearestReturnEncoder":
+        """The numpy twin of a trained :class:`sb3_hdc.encoders.NearestReturnEncoder`."""
+        if type(encoder).__name__ != "NearestReturnEncoder":
+            raise ValueError(f"Expected a NearestReturnEncoder, got {type(encoder).__name__}")
+        return cls(
+            _as_array(encoder.projection_matrix),
+            _as_array(encoder.phase),
+            encoder.n_features,
+            encoder.bandwidth,
+            encoder.range_scale,
+            encoder.max_range,
+        )
+
+    def nearest_return(self, scan: np.ndarray) -> tuple[float, int]:
+        """
+        The range (m) and beam index of the scan's closest return, on the scan clipped to
+        ``[0, max_range]`` as the torch encoder clips it (so that ties, e.g. no return anywhere, go to
+        the same beam).
+        """
+        clipped = np.clip(scan, 0.0, self.max_range, out=self._clipped)
+        beam = int(np.argmin(clipped))
+        return float(clipped[beam]), beam
+
+    def encode(self, scan: np.ndarray) -> np.ndarray:
+        """
+        The frame hypervector of one scan as booleans, ``H > 0`` (``sign(0) = +1``).
+
+        :param scan: ``(F,)`` ranges in metres, finite
+        :return: ``(D,)`` bool
+        """
+        scan = np.asarray(scan)
+        if scan.shape != (self.n_features,):
+            raise ValueError(f"Expected one scan of {self.n_features} ranges, got shape {scan.shape}")
+        if not np.isfinite(scan).all():
+            raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
+        distance, beam = self.nearest_return(scan)
+        z = self._z
+        z[0] = distance
+        z[1:] = self._bearings[beam]
+        angle = np.matmul(z, self._weights, out=self._angles)
+        angle += self.phase
+        return np.cos(angle, out=angle) >= 0
+
+
+#: the numpy twin of each torch scan encoder, by the torch class's name
+NUMPY_ENCODERS: dict[str, Any] = {"CircularEncoder": NumpyCircularEncoder, "NearestReturnEncoder": NumpyNearestReturnEncoder}
+
+
+def numpy_encoder(encoder: Any) -> Any:
+    """The numpy twin of a trained torch scan encoder (circular or nearest-return)."""
+    twin = NUMPY_ENCODERS.get(type(encoder).__name__)
+    if twin is None:
+        raise ValueError(
+            "The numpy runtime encodes LiDAR scans with the circular encoder (CircularEncoder) or the nearest-return "
+            f"encoder (NearestReturnEncoder); got {type(encoder).__name__}"
+        )
+    return twin.from_encoder(encoder)
+
+
 class NumpyStreamingActor:
     """
     Greedy decisions for a stream of scans: ``argmax_a <A_a, E_t>`` with
@@ -186,12 +287,14 @@ class NumpyStreamingActor:
         action = actor.reset(first_observation)  # (L, F) stack, newest scan first
         action = actor.act(new_scan)  # (F,) newest scan only
 
-    :param encoder: the scan encoder
+    :param encoder: the scan encoder (:class:`NumpyCircularEncoder` or :class:`NumpyNearestReturnEncoder`)
     :param action_hypervectors: ``(n_actions, D)``
     :param history: scans ``L`` bundled per decision
     """
 
-    def __init__(self, encoder: NumpyCircularEncoder, action_hypervectors: np.ndarray, history: int) -> None:
+    def __init__(
+        self, encoder: "NumpyCircularEncoder | NumpyNearestReturnEncoder", action_hypervectors: np.ndarray, history: int
+    ) -> None:
         action_hypervectors = np.asarray(action_hypervectors, dtype=np.float32)
         if action_hypervectors.ndim != 2 or action_hypervectors.shape[1] != encoder.dim:
             raise ValueError(f"action_hypervectors must be (n_actions, D={encoder.dim}), got {action_hypervectors.shape}")
@@ -208,8 +311,7 @@ class NumpyStreamingActor:
     @classmethod
     def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
         """The numpy twin of a trained :class:`~sb3_hdc.HDCPolicy` (a snapshot of its action hypervectors)."""
-        encoder = NumpyCircularEncoder.from_encoder(policy.encoder)
-        return cls(encoder, _as_array(policy.action_hypervectors), policy.encoder.history)
+        return cls(numpy_encoder(policy.encoder), _as_array(policy.action_hypervectors), policy.encoder.history)
 
     def _rotate_in(self, frame: np.ndarray, lag_time: int, sign: int) -> None:
         """Add (``sign=1``) or remove (``-1``) ``rho^(t - lag_time)(H)`` of a frame that arrived at ``lag_time``."""

@@ -1,0 +1,180 @@
+"""The nearest-return encoder: its features, kernel, checks, learners, numpy twin and controller file."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from envs import demonstrations
+from sb3_hdc import HDCQ, HDCImitation, NearestReturnEncoder, make_encoder
+from sb3_hdc.deploy import HDCController, NumpyNearestReturnEncoder, NumpyStreamingActor, export
+from sb3_hdc.hypervectors import cosine_similarity
+from tests.lidar_stub import StubLidarEnv
+
+
+def scan_with_return(beam: int, distance: float, n_beams: int = 720, background: float = 5.0) -> np.ndarray:
+    scan = np.full(n_beams, background, dtype=np.float32)
+    scan[beam] = distance
+    return scan
+
+
+def test_features_are_range_and_bearing_of_the_closest_beam():
+    encoder = NearestReturnEncoder(8, dim=64, range_scale=2.0, max_range=10.0)
+    scans = th.tensor([[5, 5, 1, 5, 5, 5, 5, 5], [5, 5, 5, 5, 5, 5, 3, 3], [10, 10, 10, 10, 10, 10, 10, 10.0]])
+    z = encoder.nearest_returns(scans)
+    expected = [[0.5, 0.0, 1.0], [1.5, 0.0, -1.0], [5.0, 1.0, 0.0]]  # beam 2 at 90 deg; tie -> lower beam 6; none -> beam 0
+    assert np.allclose(z.numpy(), expected, atol=1e-6)
+
+
+def test_similarity_falls_with_bearing_and_range_and_wraps_around():
+    th.manual_seed(0)
+    encoder = NearestReturnEncoder(720, dim=10_000, bandwidth=3.0, max_range=12.0)
+    scans = [scan_with_return(b, d) for b, d in [(10, 1.0), (12, 1.0), (100, 1.0), (10, 1.1), (10, 2.5), (0, 1.0), (719, 1.0)]]
+    h = encoder.encode_frames(th.tensor(np.stack(scans)))
+    similarity = [float(cosine_similarity(h[0], h[i])) for i in range(len(scans))]
+    assert similarity[1] > 0.9 and similarity[3] > 0.8  # 1 degree, 10 cm apart: nearly the same
+    assert abs(similarity[2]) < 0.1 and abs(similarity[4]) < 0.1  # 45 degrees or 1.5 m apart: unrelated
+    assert float(cosine_similarity(h[5], h[6])) > 0.9  # beams 0 and F-1 are neighbours
+    # the walls do not count: the same nearest return before another background gives the same hypervector
+    other = encoder.encode_frames(th.tensor(scan_with_return(10, 1.0, background=9.0)[None]))
+    assert th.equal(other[0], h[0])
+
+
+def test_bandwidth_and_range_scale_set_the_kernel_width():
+    th.manual_seed(0)
+    scans = th.tensor(np.stack([scan_with_return(10, 1.0), scan_with_return(10, 1.3)]))
+    similarities = []
+    for bandwidth, range_scale in [(1.0, 1.0), (3.0, 1.0), (3.0, 0.25)]:
+        h = NearestReturnEncoder(720, dim=10_000, bandwidth=bandwidth, range_scale=range_scale, max_range=12.0)
+        h = h.encode_frames(scans)
+        similarities.append(float(cosine_similarity(h[0], h[1])))
+    assert similarities[0] > similarities[1] > similarities[2]
+
+
+def test_auto_keeps_circular_and_the_name_or_class_picks_nearest():
+    space = spaces.Box(0.0, 12.0, (3, 720), np.float32)
+    assert type(make_encoder(space, dim=64)).__name__ == "CircularEncoder"
+    encoder = make_encoder(space, "nearest", dim=64, history=2, bandwidth=2.0)
+    assert isinstance(encoder, NearestReturnEncoder)
+    assert (encoder.history, encoder.n_features, encoder.max_range, encoder.bandwidth) == (2, 720, 12.0, 2.0)
+    assert isinstance(make_encoder(space, NearestReturnEncoder, dim=64), NearestReturnEncoder)
+
+
+@pytest.mark.parametrize(
+    ("build", "error", "words"),
+    [
+        (lambda: NearestReturnEncoder(72, 64, bandwidth=0.0), ValueError, ("bandwidth", "> 0")),
+        (lambda: NearestReturnEncoder(72, 64, range_scale=float("nan")), ValueError, ("range_scale", "finite")),
+        (lambda: NearestReturnEncoder(72, 64, max_range=-1.0), ValueError, ("max_range", "> 0")),
+        (lambda: NearestReturnEncoder(72, 100), ValueError, ("multiple of 8",)),
+        (lambda: make_encoder(spaces.Box(0, 3, (3, 72)), "nearest", dim=64, kappa=4), ValueError, ("kappa=4", "not used")),
+        (lambda: make_encoder(spaces.Box(0, 3, (3, 72)), "nearest", dim=64, history=4), ValueError, ("history", "[1, 3]")),
+        (lambda: make_encoder(spaces.Discrete(3), "nearest", dim=64), ValueError, ("Box", "(L, F)")),
+    ],
+)
+def test_bad_arguments_are_refused_by_name(build, error, words):
+    with pytest.raises(error) as caught:
+        build()
+    assert all(word in str(caught.value) for word in words), str(caught.value)
+
+
+def test_bad_scans_are_refused_or_clipped_with_a_warning():
+    encoder = NearestReturnEncoder(72, 64, history=2, max_range=3.0)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        encoder(th.full((1, 2, 72), float("nan")))
+    with pytest.raises(ValueError, match=r"NearestReturnEncoder expects scans of shape \(B, F=72\)"):
+        encoder(th.ones(1, 2, 71))
+    far = th.full((1, 72), 3.0)
+    with pytest.warns(UserWarning, match="clipped"):
+        clipped = encoder.encode_frames(th.full((1, 72), 50.0))
+    assert th.equal(clipped, encoder.encode_frames(far))
+
+
+def test_hdc_imitation_learns_the_closest_return_rule_that_the_circular_encoding_misses():
+    # labels that hinge on one small object before a cluttered background: the side of the nearest return
+    rng = np.random.default_rng(0)
+    n, beams = 1200, 72
+    scans = rng.uniform(2.0, 3.0, (n, 1, beams)).astype(np.float32)
+    beam = rng.integers(0, beams, n)
+    scans[np.arange(n), 0, beam] = rng.uniform(0.3, 1.0, n)
+    labels = (beam >= beams // 2).astype(np.int64)  # 0: return on the left half, 1: on the right half
+    space, actions = spaces.Box(0.0, 3.0, (1, beams), np.float32), spaces.Discrete(2)
+    data = dict(observations=scans[:1000], actions=labels[:1000], episode_starts=np.arange(1000) % 100 == 0)
+    accuracy = {}
+    for encoder in ("nearest", "circular"):
+        model = HDCImitation(
+            observation_space=space, action_space=actions, negative_action=None, seed=0,
+            policy_kwargs=dict(encoder=encoder, dim=2000),
+        ).learn(data, epochs=5)  # fmt: skip
+        accuracy[encoder] = float(np.mean(model.predict(scans[1000:])[0] == labels[1000:]))
+    assert accuracy["nearest"] > 0.95 and accuracy["nearest"] > accuracy["circular"] + 0.15, accuracy
+
+
+def test_numpy_twin_equals_the_torch_encoder():
+    th.manual_seed(0)
+    encoder = NearestReturnEncoder(72, dim=808, bandwidth=2.5, range_scale=0.7, max_range=3.0)
+    twin = NumpyNearestReturnEncoder.from_encoder(encoder)
+    scans = th.rand(50, 72) * 3.5 - 0.2  # some beyond max_range, some negative: both clip the same way
+    scans[0] = 4.0  # no return anywhere: beam 0 at max_range in both
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        expected = encoder.encode_frames(scans).numpy() > 0
+    got = np.stack([twin.encode(scan.numpy()) for scan in scans])
+    assert (got != expected).mean() < 1e-3  # float rounding at sign(cos) = 0 only
+    with pytest.raises(ValueError, match="72 ranges"):
+        twin.encode(np.ones(71))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        twin.encode(np.full(72, np.inf))
+
+
+def test_numpy_actor_and_controller_file_decide_as_the_torch_model(tmp_path):
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=1000, encoder="nearest"), seed=3)
+    model.policy.action_hypervectors.normal_(generator=th.Generator().manual_seed(0))
+    numpy_actor = NumpyStreamingActor.from_policy(model.policy)
+    controller = HDCController.load(export(model, tmp_path / "near.hdc"))
+    assert controller.header["encoder"] == "nearest" and controller.header["range_scale"] == 1.0
+    env, rng = StubLidarEnv(), np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    decisions = [(numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0]))]
+    for _ in range(120):
+        obs, _, terminated, _, _ = env.step(int(rng.integers(0, 9)))
+        if terminated:
+            obs, _ = env.reset()
+            controller.reset()
+            decisions.append((numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0])))
+            continue
+        decisions.append((numpy_actor.act(obs[0]), controller.act(obs[0]), int(model.predict(obs)[0])))
+        scores = model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0].numpy()
+        assert np.allclose(controller.scores(), scores, atol=1e-4)
+    assert all(a == b == c for a, b, c in decisions)
+    assert len({d[0] for d in decisions}) > 1
+
+
+def test_controller_file_of_the_nearest_encoder_refuses_damage(tmp_path):
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=256, encoder="nearest"), seed=0)
+    path = export(model, tmp_path / "near.hdc")
+    arrays = dict(np.load(path, allow_pickle=False))
+    header = __import__("json").loads(arrays.pop("header").tobytes())
+    arrays.pop("checksum")
+    with pytest.raises(ValueError, match=r"'projection_matrix' has shape \(2, 256\).*need \(3, 256\)"):
+        HDCController(header, {**arrays, "projection_matrix": arrays["projection_matrix"][:2]})
+    with pytest.raises(ValueError, match="lacks.*range_scale"):
+        HDCController({k: v for k, v in header.items() if k != "range_scale"}, arrays)
+    with pytest.raises(ValueError, match="encoder is 'level'"):
+        HDCController({**header, "encoder": "level"}, arrays)
+
+
+def test_save_and_load_restore_the_encoder_exactly(tmp_path):
+    env = gym.make("LidarTrack-v0")
+    data = demonstrations.record("LidarTrack-v0", 1, seed=0)
+    kwargs = dict(encoder="nearest", dim=1000, history=2, encoder_kwargs=dict(range_scale=0.5))
+    model = HDCImitation(env, seed=0, policy_kwargs=kwargs).learn(data, epochs=2)
+    model.save(tmp_path / "il.zip")
+    loaded = HDCImitation.load(tmp_path / "il.zip")
+    assert isinstance(loaded.policy.encoder, NearestReturnEncoder) and loaded.policy.encoder.range_scale == 0.5
+    obs = np.asarray(data["observations"][:50])
+    assert th.equal(loaded.policy.encode(th.as_tensor(obs)), model.policy.encode(th.as_tensor(obs)))
+    assert np.array_equal(loaded.predict(obs)[0], model.predict(obs)[0])
