@@ -11,9 +11,12 @@ rows, scored on the same test episodes and closed-loop seeds: 'majority class' (
 labels' most frequent action everywhere), 'always stop' (LiDAR tasks) and 'random'. Values are the
 mean over seeds with a 95% bootstrap interval; "ahead"/"behind" only where intervals separate.
 "HDC-IL stop margin" is HDC-IL acting by ``stop_when_unsure`` (stop unless the best action wins by a
-margin), one margin for every task.
+margin), one margin for every task. "HDC-IL nearest return" is HDC-IL on the LiDAR tasks with the
+nearest-return encoder instead of the paper's circular one (:data:`NEAREST_RETURN_POLICY`, one setting for
+every task).
 
-Targets: on each LiDAR task HDC-IL's negative-aware accuracy >= BC's - 2 points, and on average
+Targets: on each LiDAR task HDC-IL's negative-aware and plain accuracy >= BC's - 2 points and its
+closed-loop score >= BC's (each HDC-IL configuration is checked), and on average
 >= single-pass HDC's + 20 points (the paper: +24.3); training time (encoding included) to each
 method's final validation accuracy, HDC-IL against BC (the paper: 14.2x).
 
@@ -45,14 +48,21 @@ TASKS = {"LidarAvoid-v0": 20, "LidarTrack-v0": 20, "LidarNav1-v0": 8, "LidarNav2
 TEST_EPISODES = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 40}
 LIDAR = [t for t in TASKS if t != "GridNav-v0"]
 STOP_MARGIN = 0.3  # one value for every task, not tuned per task
+NEAREST_RETURN = "HDC-IL nearest return"
+#: HDC-IL with the nearest-return encoder (:class:`~sb3_hdc.encoders.NearestReturnEncoder`, ours, not the paper's):
+#: one setting for every LiDAR task, chosen on tuning seeds 0-2 (README, "How results are judged")
+NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=3.0))
 METHODS = [
     "HDC-IL",
     f"HDC-IL stop margin {STOP_MARGIN}",
+    NEAREST_RETURN,
     "HDC-IL no circular",
     "HDC-IL no mining",
     "BC (3x512)",
     "single-pass HDC",
 ]
+#: the HDC-IL configurations held against BC's targets
+HDC_CONFIGURATIONS = ["HDC-IL", f"HDC-IL stop margin {STOP_MARGIN}", NEAREST_RETURN]
 REFERENCES = ["majority class", "always stop", "random"]
 
 
@@ -61,12 +71,18 @@ def seeds_for(seed: int) -> dict[str, int]:
     return {"train": 1000 * seed, "test": 1000 * seed + 500, "closed_loop": 1_000_000 + 1000 * seed}
 
 
+def methods_for(task: str) -> list[str]:
+    """The methods run on a task: all of :data:`METHODS`, less the LiDAR-only nearest-return encoding elsewhere."""
+    return [m for m in METHODS if m != NEAREST_RETURN or task in LIDAR]
+
+
 def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> tuple[object, float, float]:
     """Train one method on the training demonstrations; returns the model, train seconds and seconds to final val acc."""
     negative = protocol.task_facts(env_id).stop_action
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
         policy_kwargs = dict(kappa=1) if method == "HDC-IL no circular" and env_id != "GridNav-v0" else {}
+        policy_kwargs = NEAREST_RETURN_POLICY if method == NEAREST_RETURN else policy_kwargs
         model = HDCImitation(
             env_id,
             seed=seed,
@@ -95,7 +111,7 @@ def run_task_seed(job: dict) -> dict[str, dict]:
     test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
     negative = protocol.task_facts(task).stop_action
     results: dict[str, dict] = {}
-    for method in METHODS:
+    for method in methods_for(task):
         model, train_seconds, time_to_final = train_method(method, task, data, seed, epochs)
         results[method] = {
             **scores_on_test_episodes(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"]),
@@ -164,6 +180,7 @@ def run(
             "test_episodes": {t: test_episodes[t] for t in tasks},
             "closed_loop_episodes": closed_loop_episodes,
             "seeds": list(seeds),
+            "nearest_return_policy": NEAREST_RETURN_POLICY,
         },
     }
 
@@ -212,7 +229,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
             if "always stop" in results[task]
             else [r for r in ("majority class", "random") if r in results[task]]
         )
-        for method in ("HDC-IL", "BC (3x512)"):
+        for method in [m for m in ("HDC-IL", NEAREST_RETURN, "BC (3x512)") if m in results[task]]:
             accuracy = protocol.verdict(
                 values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
             )
@@ -230,16 +247,19 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
                 f"**{claim}** ({protocol.format_interval(ours_closed, 2)}: {against})"
             )
     for task in lidar:
-        for hdc in METHODS[:2]:
-            gaps = np.subtract(
-                values(results, task, hdc, "negative_aware_accuracy"),
-                values(results, task, "BC (3x512)", "negative_aware_accuracy"),
-            )
-            gap, low, high = protocol.bootstrap_interval(gaps)
-            target = "met" if low >= -2 else "MISSED" if high < -2 else "undecided: the interval spans -2"
+        for hdc in [m for m in HDC_CONFIGURATIONS if m in results[task]]:
+            for key, name in (("negative_aware_accuracy", "negative-aware accuracy"), ("accuracy", "plain accuracy")):
+                gaps = np.subtract(values(results, task, hdc, key), values(results, task, "BC (3x512)", key))
+                gap, low, high = protocol.bootstrap_interval(gaps)
+                target = "met" if low >= -2 else "MISSED" if high < -2 else "undecided: the interval spans -2"
+                lines.append(
+                    f"{task}: {hdc} - BC {name} = {gap:+.1f} points [{low:+.1f}, {high:+.1f}] over seeds "
+                    f"(target >= -2 for the whole interval: {target})"
+                )
+            ours, bc = (np.mean(values(results, task, m, "closed_loop_score", 1.0)) for m in (hdc, "BC (3x512)"))
             lines.append(
-                f"{task}: {hdc} - BC negative-aware accuracy = {gap:+.1f} points [{low:+.1f}, {high:+.1f}] over seeds "
-                f"(target >= -2 for the whole interval: {target})"
+                f"{task}: {hdc} closed-loop score {ours:.2f} against BC's {bc:.2f}, mean over seeds "
+                f"(target >= BC's: {'met' if ours >= bc else 'MISSED'})"
             )
     if lidar:
 

@@ -695,10 +695,30 @@ def part_maps(budget: dict, out: Path, per: dict) -> dict:
 # --- figures and text -------------------------------------------------------------------------
 
 
+def nearest_return_text(protocol: dict) -> str:
+    """What the IL table's 'HDC-IL nearest return' row is, with the setting its run used ('' for runs without it)."""
+    policy = protocol.get("nearest_return_policy")
+    if policy is None:
+        return ""
+    return (
+        f"'{il_bench.NEAREST_RETURN}' (LiDAR tasks) is HDC-IL with the nearest-return encoder (ours, not the paper's: "
+        f"each scan by the range and bearing of its closest return; `policy_kwargs={policy}`, one setting for every "
+        "task, chosen on tuning seeds 0-2) instead of the circular encoding; the other HDC-IL rows use the circular "
+        "encoding. "
+    )
+
+
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
-    il_bench.plot(il["runs"], tasks, seeds, figures / "fig5a_imitation.png", ["HDC-IL", "BC (3x512)", "single-pass HDC"])
+    methods = ["HDC-IL", il_bench.NEAREST_RETURN, "BC (3x512)", "single-pass HDC"]
+    il_bench.plot(
+        il["runs"],
+        tasks,
+        seeds,
+        figures / "fig5a_imitation.png",
+        [m for m in methods if any(m in il["runs"][t] for t in tasks)],
+    )
     il_bench.plot(
         il["runs"], tasks, seeds, figures / "fig6a_ablations.png", ["HDC-IL", "HDC-IL no circular", "HDC-IL no mining"]
     )
@@ -1043,7 +1063,9 @@ def write_report(parts: dict, out: Path) -> Path:
             + f" episodes). Accuracies on the test episodes; closed-loop score: the learned policy driving its env for "
             f"{protocol.get('closed_loop_episodes', '?')} episodes (steps survived on AVO/TRA, return on the others). "
             "'majority class' predicts the training demonstrations' most frequent action everywhere, 'always stop' the "
-            "stop action, 'random' a uniform draw. Negative-aware accuracy counts 'stop' as correct for any label, so "
+            "stop action, 'random' a uniform draw. "
+            + nearest_return_text(protocol)
+            + "Negative-aware accuracy counts 'stop' as correct for any label, so "
             "always-stop scores 100% on it: read it next to plain accuracy and the closed-loop score. Values: mean over "
             "seeds [95% bootstrap interval].",
             "",

@@ -642,7 +642,9 @@ class NearestReturnEncoder(ScanEncoder):
     :param dim: hypervector dimension ``D`` (a positive multiple of 8)
     :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
     :param bandwidth: inverse kernel length scale in units of ``z`` (finite and > 0); the default 3.0
-        resolves about a third of ``range_scale`` in range and about 20 degrees in bearing
+        resolves about a third of ``range_scale`` in range and about 20 degrees in bearing. With
+        ``history=3`` it imitated AVO and TRA best among bandwidths 1, 3, 8 and histories 1, 2, 3, 7 on
+        tuning seeds (``python -m benchmarks.nearest_return_tuning``)
     :param range_scale: metres that count as one unit of ``z`` (finite and > 0, default 1.0)
     :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
     """

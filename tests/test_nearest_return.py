@@ -178,3 +178,28 @@ def test_save_and_load_restore_the_encoder_exactly(tmp_path):
     obs = np.asarray(data["observations"][:50])
     assert th.equal(loaded.policy.encode(th.as_tensor(obs)), model.policy.encode(th.as_tensor(obs)))
     assert np.array_equal(loaded.predict(obs)[0], model.predict(obs)[0])
+
+
+def test_the_imitation_benchmark_holds_each_hdc_configuration_to_bcs_targets():
+    from benchmarks import imitation_quality as bench
+
+    assert bench.NEAREST_RETURN in bench.methods_for("LidarTrack-v0")
+    assert bench.NEAREST_RETURN not in bench.methods_for("GridNav-v0")
+
+    def rows(accuracy: float, closed_loop: float) -> list[dict]:
+        return [
+            dict(accuracy=accuracy + d, negative_aware_accuracy=accuracy + d, closed_loop_score=closed_loop + d, **TIMES)
+            for d in (0.0, 0.01, -0.01)
+        ]
+
+    TIMES = dict(train_seconds=1.0, seconds_to_final_validation_accuracy=1.0)
+    task = {m: rows(0.5, 100.0) for m in bench.methods_for("LidarTrack-v0")}
+    task.update({bench.NEAREST_RETURN: rows(0.7, 200.0), "majority class": rows(0.6, 90.0), "always stop": rows(0.6, 90.0)})
+    task["random"] = rows(0.1, 50.0)
+    checks = "\n".join(bench.checks({"LidarTrack-v0": task}, ["LidarTrack-v0"]))
+    assert f"{bench.NEAREST_RETURN} - BC plain accuracy = +20.0 points" in checks
+    assert (
+        f"{bench.NEAREST_RETURN} closed-loop score 200.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
+    )
+    assert f"{bench.NEAREST_RETURN} plain accuracy vs majority class: **ahead**" in checks
+    assert "HDC-IL closed-loop score 100.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
