@@ -203,3 +203,16 @@ def test_the_imitation_benchmark_holds_each_hdc_configuration_to_bcs_targets():
     )
     assert f"{bench.NEAREST_RETURN} plain accuracy vs majority class: **ahead**" in checks
     assert "HDC-IL closed-loop score 100.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
+
+
+def test_the_tuning_script_scores_its_grid_on_tuning_seeds_only():
+    from benchmarks import nearest_return_tuning as tuning
+
+    with pytest.raises(ValueError, match="below 100"):
+        tuning.run(["LidarTrack-v0"], [100], [1], [3.0])
+    result = tuning.run(["LidarTrack-v0"], [0], [1, 2], [3.0], epochs=1, closed_loop=1, episodes=1, test_episodes=1)
+    names = {tuning.CIRCULAR, "L=1, bandwidth=3", "L=2, bandwidth=3"}
+    assert set(result["runs"]["LidarTrack-v0"]["0"]) == names == set(result["mean"])
+    grid = [n for n in names if n != tuning.CIRCULAR]
+    assert result["best"] == max(grid, key=lambda n: result["mean"][n]["accuracy_gain"])
+    assert all(row["closed_loop_ratio"] > 0 for row in result["mean"].values())

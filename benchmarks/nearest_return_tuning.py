@@ -1,0 +1,162 @@
+"""
+How the IL benchmark's nearest-return setting (``imitation_quality.NEAREST_RETURN_POLICY``) was chosen:
+HDC-IL with :class:`~sb3_hdc.encoders.NearestReturnEncoder` over a grid of histories ``L`` and
+bandwidths, on AVO and TRA, on tuning seeds 0, 1, 2 (never the report's seeds from 100 on), with the
+IL benchmark's demonstrations, test episodes and closed-loop episodes (``imitation_quality.seeds_for``).
+
+Each setting is scored by its plain accuracy on the test episodes minus the majority class's, in
+points, and by its closed-loop score over always-stop's; the chosen setting has the best mean
+accuracy gain over tasks and seeds (the closed-loop ratio breaks ties). The circular encoding (HDC-IL
+as the paper has it) is scored beside the grid.
+
+    python -m benchmarks.nearest_return_tuning [--seeds 0 1 2] [--histories 1,2,3,7] [--bandwidths 1,3,8] [--workers 2]
+
+Writes benchmarks/results/nearest_return_tuning.json; prints the per-setting means and the choice.
+"""
+
+import argparse
+import itertools
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from benchmarks.common import save_result
+from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
+from envs import demonstrations
+from sb3_hdc import HDCImitation
+from sb3_hdc import evaluation as protocol
+from sb3_hdc.imitation import majority_action, scores_on_test_episodes
+
+DEFAULT_TASKS = ["LidarAvoid-v0", "LidarTrack-v0"]
+CIRCULAR = "circular (the paper's)"
+
+
+def setting_name(history: int, bandwidth: float) -> str:
+    return f"L={history}, bandwidth={bandwidth:g}"
+
+
+def run_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """Every setting of the grid, and the circular encoding, on one task and tuning seed (one thread)."""
+    th.set_num_threads(1)
+    task, seed, epochs, closed_loop = job["task"], job["seed"], job["epochs"], job["closed_loop"]
+    seeds = seeds_for(seed)
+    data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
+    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
+    negative = protocol.task_facts(task).stop_action
+    majority = majority_action(data["actions"])
+    labels = np.asarray(test["actions"])
+    majority_accuracy = float(np.mean(labels == majority))
+    stop = protocol.reference_policies(task, seed, majority)["always stop"]
+    stop_score = scores_on_test_episodes(stop, test, task, negative, closed_loop, seeds["closed_loop"])["closed_loop_score"]
+    settings: dict[str, dict] = {CIRCULAR: {}}
+    for history, bandwidth in itertools.product(job["histories"], job["bandwidths"]):
+        policy = dict(encoder="nearest", history=history, encoder_kwargs=dict(bandwidth=bandwidth))
+        settings[setting_name(history, bandwidth)] = policy
+    rows = {}
+    for name, policy_kwargs in settings.items():
+        start = time.perf_counter()
+        model = HDCImitation(task, seed=seed, negative_action=negative, policy_kwargs=policy_kwargs)
+        scores = scores_on_test_episodes(
+            model.learn(data, epochs=epochs), test, task, negative, closed_loop, seeds["closed_loop"]
+        )
+        rows[name] = {
+            "accuracy_gain": 100 * (scores["accuracy"] - majority_accuracy),
+            "closed_loop_ratio": scores["closed_loop_score"] / stop_score,
+            "negative_aware_accuracy": scores["negative_aware_accuracy"],
+        }
+        print(
+            f"{task} seed {seed} {name}: accuracy {rows[name]['accuracy_gain']:+.1f} points over the majority class, "
+            f"closed loop {rows[name]['closed_loop_ratio']:.2f}x always stop ({time.perf_counter() - start:.0f} s)",
+            flush=True,
+        )
+    return rows
+
+
+def run(
+    tasks: list[str],
+    seeds: list[int],
+    histories: list[int],
+    bandwidths: list[float],
+    epochs: int = 20,
+    closed_loop: int = 10,
+    episodes: int | None = None,
+    test_episodes: int | None = None,
+    workers: int = 1,
+) -> dict[str, Any]:
+    """
+    The grid on every task and seed, and the choice.
+
+    :param episodes: training episodes per task (default: the IL benchmark's, ``TASKS``)
+    :param test_episodes: test episodes per task (default: the IL benchmark's, ``TEST_EPISODES``)
+    :return: ``runs`` (task -> seed -> setting -> scores), ``mean`` (setting -> means over tasks and seeds) and ``best``
+    """
+    if any(seed >= 100 for seed in seeds):
+        raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
+    jobs = [
+        dict(
+            task=task,
+            seed=seed,
+            epochs=epochs,
+            closed_loop=closed_loop,
+            episodes=episodes or TASKS[task],
+            test_episodes=test_episodes or TEST_EPISODES[task],
+            histories=histories,
+            bandwidths=bandwidths,
+        )
+        for task in tasks
+        for seed in seeds
+    ]
+    if workers <= 1:
+        outcomes = [run_task_seed(job) for job in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+            outcomes = list(pool.map(run_task_seed, jobs))
+    runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
+    for job, outcome in zip(jobs, outcomes, strict=True):
+        runs[job["task"]][str(job["seed"])] = outcome
+    names = list(outcomes[0])
+    mean = {name: {key: float(np.mean([o[name][key] for o in outcomes])) for key in outcomes[0][name]} for name in names}
+    grid = [name for name in names if name != CIRCULAR]
+    best = max(grid, key=lambda n: (round(mean[n]["accuracy_gain"], 6), mean[n]["closed_loop_ratio"]))
+    return {"runs": runs, "mean": mean, "best": best}
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--tasks", default=",".join(DEFAULT_TASKS))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="tuning seeds (below 100)")
+    parser.add_argument("--histories", default="1,2,3,7")
+    parser.add_argument("--bandwidths", default="1,3,8")
+    parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--closed-loop", type=int, default=10, help="closed-loop episodes per task and seed")
+    parser.add_argument("--episodes", type=int, default=None, help="training episodes (default: the IL benchmark's)")
+    parser.add_argument("--test-episodes", type=int, default=None, help="test episodes (default: the IL benchmark's)")
+    parser.add_argument("--workers", type=int, default=2, help="processes at a time (one thread each)")
+    args = parser.parse_args(argv)
+    result = run(
+        args.tasks.split(","),
+        args.seeds,
+        [int(h) for h in args.histories.split(",")],
+        [float(b) for b in args.bandwidths.split(",")],
+        args.epochs,
+        args.closed_loop,
+        args.episodes,
+        args.test_episodes,
+        args.workers,
+    )
+    print(f"\nmean over {args.tasks} and seeds {args.seeds}:")
+    for name, row in result["mean"].items():
+        print(
+            f"  {name:24} accuracy {row['accuracy_gain']:+5.1f} points over the majority class, closed loop "
+            f"{row['closed_loop_ratio']:.2f}x always stop, negative-aware accuracy {100 * row['negative_aware_accuracy']:.1f}"
+        )
+    print(f"best: {result['best']}")
+    print(f"written to {save_result('nearest_return_tuning', {**result, 'arguments': vars(args)})}")
+
+
+if __name__ == "__main__":
+    main()
