@@ -1106,6 +1106,9 @@ def write_report(parts: dict, out: Path) -> Path:
             "return. Read the closest-return MLP against BC and HDC-IL: where it clears the majority and they do not, "
             "the scans hold what the labels need, and what defeats the learners is finding the person among the other "
             "returns from the whole scan (HDC-IL's encoding is a kernel over the whole scan, as the kNN's distance is). "
+            "**What this led to for HDC-IL:** an encoder that keeps only each scan's nearest return "
+            "(`NearestReturnEncoder`, `encoder=\"nearest\"`); the first section's 'HDC-IL nearest return' row is "
+            "HDC-IL with it on the tasks as demonstrated. "
             f"{experts['seeds']} seeds; mean [95% CI] over seeds.",
             "",
             tables,
