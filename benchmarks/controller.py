@@ -4,8 +4,8 @@ numpy (one thread, alternating rounds, best round each), the file's size, its lo
 memory a loaded controller holds (``tracemalloc``, which numpy reports its allocations to) and the
 resident memory of the robot's process: a fresh interpreter with numpy alone that imports
 ``sb3_hdc.deploy``, loads the file and decides once (Linux ``VmRSS``, against numpy imported alone).
-Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and the
-``pivot_structure="permuted"`` option beside it.
+Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and beside it the
+``pivot_structure="permuted"`` option and the nearest-return encoder (``encoder="nearest"``, L = 7).
 
     python -m benchmarks.controller [--repeats 500]
 """
@@ -47,6 +47,15 @@ print(json.dumps({"numpy_alone": numpy_alone, "with_controller": rss(), "numpy_o
 """
 
 
+#: the controllers measured: name -> HDCQ's policy_kwargs beside ``dim``
+CONTROLLERS = {
+    "dense": dict(encoder_kwargs=dict(pivot_structure="dense")),
+    "permuted": dict(encoder_kwargs=dict(pivot_structure="permuted")),
+    "nearest": dict(encoder="nearest"),
+}
+CONTROLLER_NAMES = {"dense": "dense pivots", "permuted": "permuted pivots", "nearest": "nearest return"}
+
+
 def robot_process_rss(path: Path) -> dict:
     """Resident memory of a numpy-only process that loads the controller and decides once (Linux)."""
     if not Path("/proc/self/status").exists():
@@ -63,8 +72,8 @@ def measure(repeats: int = 500) -> dict:
     result: dict = {"threads": 1, "dim": DIM}
     contenders = {}
     with tempfile.TemporaryDirectory() as folder:
-        for structure in ("dense", "permuted"):
-            model = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=DIM, encoder_kwargs=dict(pivot_structure=structure)), seed=0)
+        for structure, policy_kwargs in CONTROLLERS.items():
+            model = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=DIM, **policy_kwargs), seed=0)
             model.policy.action_hypervectors.normal_()
             path = export(model, Path(folder) / f"{structure}.hdc")
             loads = []
@@ -103,10 +112,10 @@ def main() -> None:
     r = measure(args.repeats)
     us = r["us"]
     print(f"loaded controller, one decision per new scan, 1 thread, D={r['dim']}, L=7, F=720")
-    for structure in ("dense", "permuted"):
+    for structure in CONTROLLERS:
         s = r[structure]
         print(
-            f"  {structure:8} pivots: {us[f'controller_{structure}']:6.0f} us per decision "
+            f"  {CONTROLLER_NAMES[structure]:15}: {us[f'controller_{structure}']:6.0f} us per decision "
             f"({us['mlp_torch'] / us[f'controller_{structure}']:.1f}x faster than the torch MLP, "
             f"{us['mlp_numpy'] / us[f'controller_{structure}']:.1f}x than the numpy MLP); "
             f"file {s['file_bytes'] / 1e6:.2f} MB, load {s['load_s'] * 1e3:.1f} ms, "

@@ -1237,21 +1237,24 @@ def write_report(parts: dict, out: Path) -> Path:
             "| controller | decision | vs MLP torch | vs MLP numpy | file | load | arrays held | resident (numpy alone) |",
             "|---|---|---|---|---|---|---|---|",
         ]
-        for structure in ("dense", "permuted"):
+        for structure in [name for name in controller_bench.CONTROLLERS if name in robot]:
             s, mine = robot[structure], us[f"controller_{structure}"]
             process = s.get("process") or {}
             resident = (
                 f"{process['with_controller'] / 1e6:.1f} MB ({process['numpy_alone'] / 1e6:.1f} MB)" if process else "n/a"
             )
             text.append(
-                f"| {structure} pivots | {mine:.0f} us | {us['mlp_torch'] / mine:.1f}x | {us['mlp_numpy'] / mine:.1f}x | "
+                f"| {controller_bench.CONTROLLER_NAMES[structure]} | {mine:.0f} us | {us['mlp_torch'] / mine:.1f}x | "
+                f"{us['mlp_numpy'] / mine:.1f}x | "
                 f"{s['file_bytes'] / 1e6:.2f} MB | {s['load_s'] * 1e3:.1f} ms | {s['array_bytes'] / 1e6:.2f} MB | {resident} |"
             )
         text += [
             "",
             f"The MLP: {us['mlp_torch']:.0f} us in torch, {us['mlp_numpy']:.0f} us in numpy. The RPLidar A1 delivers a "
-            f"scan every 118 ms (paper V-A): the slower controller's decision is "
-            f"{max(us['controller_dense'], us['controller_permuted']) / 118e3:.2%} of that period on this machine.",
+            f"scan every 118 ms (paper V-A): the slowest controller's decision is "
+            f"{max(v for k, v in us.items() if k.startswith('controller_')) / 118e3:.2%} of that period on this machine. "
+            "The nearest-return controller encodes a scan with F comparisons and 3 x D multiply-adds, where the circular "
+            "one needs C x D (C = 72 pivots).",
             "",
         ]
     if "categorical" in parts:
