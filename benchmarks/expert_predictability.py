@@ -23,7 +23,8 @@ same episode counts, the report's seeds from ``FIRST_SEED`` on):
   the true state (positions and distances, no velocity: at best what one LiDAR scan shows); a kNN on the
   observation; the same MLP on the observation's closest return (its range and bearing in the newest two
   scans: a learner on the same scans that is told what to look at); BC (3x512); HDC-IL (as the imitation
-  benchmark trains it).
+  benchmark trains it); HDC-IL with the nearest-return encoder (the imitation benchmark's
+  ``NEAREST_RETURN_POLICY``: the same cue given to HDC-IL through its encoding).
 - **Closed loop** (steps survived, the protocol's 10 closed-loop episodes): always stop, random, the
   expert as it demonstrates, the noise-free expert (the ceiling of closed-loop imitation), and the
   learners above.
@@ -64,7 +65,7 @@ import torch as th
 from gymnasium import spaces
 
 from benchmarks.common import save_result
-from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
+from benchmarks.imitation_quality import NEAREST_RETURN, NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
 from envs.avoid import LidarAvoidEnv
 from envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
 from envs.robot import N_ACTIONS, STOP
@@ -108,6 +109,7 @@ LABEL_PREDICTORS = [
     CLOSEST_RETURN,
     "BC (3x512)",
     "HDC-IL",
+    NEAREST_RETURN,
 ]
 CLOSED_LOOP = [
     "always stop",
@@ -120,11 +122,19 @@ CLOSED_LOOP = [
     CLOSEST_RETURN,
     "BC (3x512)",
     "HDC-IL",
+    NEAREST_RETURN,
 ]
 TARGET_RATIO, TARGET_POINTS = 1.3, 5.0
 #: the rows whose targets are listed under the tables
-CHECKED_PREDICTORS = ("BC (3x512)", "HDC-IL", "MLP on the true state", CLOSEST_RETURN, "noise-free expert, delayed (ceiling)")
-CHECKED_POLICIES = ("BC (3x512)", "HDC-IL", "MLP on the true state", CLOSEST_RETURN, "noise-free expert")
+CHECKED_PREDICTORS = (
+    "BC (3x512)",
+    "HDC-IL",
+    NEAREST_RETURN,
+    "MLP on the true state",
+    CLOSEST_RETURN,
+    "noise-free expert, delayed (ceiling)",
+)
+CHECKED_POLICIES = ("BC (3x512)", "HDC-IL", NEAREST_RETURN, "MLP on the true state", CLOSEST_RETURN, "noise-free expert")
 
 
 # --- the true state the expert acts from ---------------------------------------------------------------
@@ -495,6 +505,8 @@ def run_task_seed(
     rows["BC (3x512)"] = scores_on_test_episodes(bc, test_demos, task, negative, **cl_kwargs)
     hdc = HDCImitation(env, seed=seed, negative_action=negative).learn(demos, epochs=epochs)
     rows["HDC-IL"] = scores_on_test_episodes(hdc, test_demos, task, negative, **cl_kwargs)
+    hdc = HDCImitation(env, seed=seed, negative_action=negative, policy_kwargs=NEAREST_RETURN_POLICY)
+    rows[NEAREST_RETURN] = scores_on_test_episodes(hdc.learn(demos, epochs=epochs), test_demos, task, negative, **cl_kwargs)
     references = protocol.reference_policies(task, seed, majority)
     for name in ("always stop", "random"):
         rows[name] = scores_on_test_episodes(references[name], test_demos, task, negative, **cl_kwargs)
@@ -621,7 +633,7 @@ def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:
         lines.append("|---|---|---|---|---|---|")
         for task, results in tasks.items():
             majority = [100 * r["rows"]["majority class"]["accuracy"] for r in results]
-            for name in LABEL_PREDICTORS:
+            for name in [n for n in LABEL_PREDICTORS if n in results[0]["rows"]]:  # runs of older code lack some
                 plain = [100 * r["rows"][name]["accuracy"] for r in results]
                 aware = [100 * r["rows"][name]["negative_aware_accuracy"] for r in results]
                 gap = list(np.subtract(plain, majority))
@@ -637,7 +649,7 @@ def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:
         lines.append("|---|---|---|---|---|---|")
         for task, results in tasks.items():
             stop = [r["rows"]["always stop"]["closed_loop_score"] for r in results]
-            for name in CLOSED_LOOP:
+            for name in [n for n in CLOSED_LOOP if n in results[0]["rows"]]:
                 scores = [r["rows"][name]["closed_loop_score"] for r in results]
                 ratio = list(np.divide(scores, stop))
                 target = "-" if name == "always stop" else _target(ratio, TARGET_RATIO)
