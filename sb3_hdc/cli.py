@@ -151,7 +151,13 @@ def _imitate(args: argparse.Namespace) -> None:
     print(f"recorded {args.test_episodes} test episodes ({len(test['actions'])} samples)")
     negative = evaluation.task_facts(args.env).stop_action
     learners = {
-        "HDC-IL": HDCImitation(args.env, seed=args.seed, negative_action=negative, stop_margin=args.stop_margin),
+        "HDC-IL": HDCImitation(
+            args.env,
+            seed=args.seed,
+            negative_action=negative,
+            stop_margin=args.stop_margin,
+            policy_kwargs=dict(encoder=args.encoder, history=args.history),
+        ),
         "BC (3x512)": BehaviorCloning(args.env, seed=args.seed, negative_action=negative),
     }
     print(
@@ -456,6 +462,14 @@ def build_parser() -> argparse.ArgumentParser:
     imitate.add_argument("--epochs", type=_positive_int, default=20, help="HDC-IL's retraining epochs")
     imitate.add_argument(
         "--stop-margin", type=_non_negative_float, default=0.0, help="HDC-IL's stop-when-unsure margin, >= 0 (0: argmax)"
+    )
+    imitate.add_argument(
+        "--encoder",
+        default="auto",
+        help="HDC-IL's encoder: auto (circular for LiDAR scans), circular, nearest (scans by their nearest return), ...",
+    )
+    imitate.add_argument(
+        "--history", type=_positive_int, default=None, help="scans L bundled per decision (default: all the env stacks)"
     )
     imitate.add_argument("--test-episodes", type=_positive_int, default=5, help="expert episodes recorded for testing only")
     imitate.add_argument("--eval-episodes", type=_positive_int, default=10, help="closed-loop episodes")

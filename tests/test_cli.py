@@ -210,10 +210,12 @@ def test_train_then_evaluate_with_a_gif(tmp_path, capsys):
 
 
 def test_imitate_records_trains_and_saves_both_learners(tmp_path, capsys):
-    main(["imitate", "LidarAvoid-v0", "--episodes", "2", "--epochs", "2", "--eval-episodes", "1", "--out", str(tmp_path)])
+    options = ["--episodes", "2", "--epochs", "2", "--eval-episodes", "1", "--encoder", "nearest", "--history", "3"]
+    main(["imitate", "LidarAvoid-v0", *options, "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert "| HDC-IL |" in out and "| BC (3x512) |" in out
     il, bc = load_model(str(tmp_path / "hdc_il_LidarAvoid-v0.zip")), load_model(str(tmp_path / "bc_LidarAvoid-v0.zip"))
+    assert type(il.policy.encoder).__name__ == "NearestReturnEncoder" and il.policy.encoder.history == 3
     obs = np.load(tmp_path / "demos_LidarAvoid-v0.npz")["observations"][:5]
     assert il.predict(obs)[0].shape == (5,) and bc.predict(obs)[0].shape == (5,)
 

@@ -80,6 +80,7 @@ REFUSED_VALUES = [
     (["imitate", "LidarAvoid-v0"], "--stop-margin", "-0.1", "a finite number >= 0"),
     (["imitate", "LidarAvoid-v0"], "--stop-margin", "nan", "a finite number >= 0"),
     (["imitate", "LidarAvoid-v0"], "--test-episodes", "0", "an integer >= 1"),
+    (["imitate", "LidarAvoid-v0"], "--history", "0", "an integer >= 1"),
     (["imitate", "LidarAvoid-v0"], "--eval-episodes", "-1", "an integer >= 1"),
     (["imitate", "LidarAvoid-v0"], "--seed", "x", "an integer in [0, 4294967295]"),
     (["evaluate", "model.zip"], "--episodes", "0", "an integer >= 1"),
