@@ -1,7 +1,7 @@
 """
-One decision per scan in numpy: the circular encoding of the newest scan, the temporal window and
-the argmax over the action hypervectors, equal to the torch model's (:class:`~sb3_hdc.HDCPolicy`)
-up to float rounding.
+One decision per scan in numpy: the circular encoding of the newest scan (or its nearest-return
+encoding, :class:`NumpyNearestReturnEncoder`), the temporal window and the argmax over the action
+hypervectors, equal to the torch model's (:class:`~sb3_hdc.HDCPolicy`) up to float rounding.
 
 The single-scan path is the one a robot runs, so it is written for it:
 
