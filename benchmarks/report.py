@@ -288,6 +288,10 @@ def left_out(budget: dict) -> str:
     )
 
 
+#: parts whose budget entry sets its own seed count (the others run the budget's ``seeds``)
+OWN_SEEDS = ("experts", "ablations")
+
+
 def seeds_of(budget: dict) -> list[int]:
     """The report's seeds for a budget: ``FIRST_SEED``, ``FIRST_SEED + 1``, ..."""
     return [FIRST_SEED + i for i in range(budget["seeds"])]
@@ -1560,7 +1564,7 @@ def main(argv: list[str] | None = None) -> None:
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,
-            "seeds": seeds_of(budget),
+            "seeds": seeds_of(budget[name] if name in OWN_SEEDS else budget),
             "workers": args.workers,
             "commit": commit,
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
