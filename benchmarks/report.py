@@ -707,8 +707,8 @@ def nearest_return_text(protocol: dict) -> str:
     return (
         f"'{il_bench.NEAREST_RETURN}' (LiDAR tasks) is HDC-IL with the nearest-return encoder (ours, not the paper's: "
         f"each scan by the range and bearing of its closest return; `policy_kwargs={policy}`, one setting for every "
-        "task, chosen on tuning seeds 0-2) instead of the circular encoding; the other HDC-IL rows use the circular "
-        "encoding. "
+        "task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning`) instead of the circular "
+        "encoding; the other HDC-IL rows use the circular encoding. "
     )
 
 
