@@ -102,6 +102,11 @@ def export(model: Any, path: str | Path) -> Path:
     return Path(path)
 
 
+def _encoder_kind(header: dict[str, Any]) -> str:
+    """The header's encoder (files of the first release named none: they are all circular)."""
+    return header.get("encoder", "circular")
+
+
 def _expected_arrays(header: dict[str, Any]) -> dict[str, tuple[int, ...]]:
     """The shape of every array a controller with this header holds."""
     n_features, dim, n_actions = (header[key] for key in ("n_features", "dim", "n_actions"))
@@ -126,7 +131,7 @@ def _expected_arrays(header: dict[str, Any]) -> dict[str, tuple[int, ...]]:
 
 def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
     """Refuse a header and arrays that do not make one controller (encoder, shapes, counts, finite values)."""
-    kind = header.get("encoder", "circular")  # files of the first release named no other encoder
+    kind = _encoder_kind(header)
     if kind not in ENCODER_KEYS:
         raise ValueError(f"The controller's encoder is {kind!r}; this runtime reads {' or '.join(map(repr, ENCODER_KEYS))}")
     missing = [key for key in (*COMMON_KEYS, *ENCODER_KEYS[kind], "action_names") if key not in header]
@@ -148,7 +153,7 @@ def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
 
 def _numpy_encoder(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
     """The numpy scan encoder a validated controller file describes."""
-    if header.get("encoder", "circular") == "nearest":
+    if _encoder_kind(header) == "nearest":
         return NumpyNearestReturnEncoder(
             arrays["projection_matrix"],
             arrays["phase"],

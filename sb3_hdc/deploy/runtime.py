@@ -29,6 +29,16 @@ def _as_array(tensor: Any, dtype: type = np.float32) -> np.ndarray:
     return np.array(tensor, dtype=dtype, copy=True)
 
 
+def _checked_scan(scan: np.ndarray, n_features: int) -> np.ndarray:
+    """One scan as an array, refused unless it holds ``n_features`` finite ranges."""
+    scan = np.asarray(scan)
+    if scan.shape != (n_features,):
+        raise ValueError(f"Expected one scan of {n_features} ranges, got shape {scan.shape}")
+    if not np.isfinite(scan).all():
+        raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
+    return scan
+
+
 class NumpyCircularEncoder:
     """
     The circular encoding of one scan (paper IV-A), as :class:`sb3_hdc.encoders.CircularEncoder`
@@ -163,11 +173,7 @@ class NumpyCircularEncoder:
         :param scan: ``(F,)`` ranges in metres, finite
         :return: ``(D,)`` bool
         """
-        scan = np.asarray(scan)
-        if scan.shape != (self.n_features,):
-            raise ValueError(f"Expected one scan of {self.n_features} ranges, got shape {scan.shape}")
-        if not np.isfinite(scan).all():
-            raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
+        scan = _checked_scan(scan, self.n_features)
         angle = self.angles(scan)
         angle += self.phase
         return np.cos(angle, out=angle) >= 0
@@ -204,10 +210,10 @@ class NumpyNearestReturnEncoder:
         self.n_features, self.dim = int(n_features), dim
         self.bandwidth, self.range_scale, self.max_range = float(bandwidth), float(range_scale), float(max_range)
         self.phase = phase
-        # bandwidth folded in: the range row also takes 1 / range_scale, so z's range is the raw metres
+        # bandwidth folded in: the range row also takes 1 / range_scale, so z's range is the raw metres (the
+        # torch encoder divides the range first; the rounding differs by about 1e-7)
         self._weights = projection_matrix * np.float32(self.bandwidth)
         self._weights[0] /= np.float32(self.range_scale)
-        # the torch encoder divides the range by range_scale before its product; rounding differs by ~1e-7
         bearings = 2 * np.pi * np.arange(n_features, dtype=np.float64) / n_features
         self._bearings = np.stack([np.cos(bearings), np.sin(bearings)], axis=1).astype(np.float32)
         self._clipped = np.empty(n_features, dtype=np.float32)
@@ -245,11 +251,7 @@ class NumpyNearestReturnEncoder:
         :param scan: ``(F,)`` ranges in metres, finite
         :return: ``(D,)`` bool
         """
-        scan = np.asarray(scan)
-        if scan.shape != (self.n_features,):
-            raise ValueError(f"Expected one scan of {self.n_features} ranges, got shape {scan.shape}")
-        if not np.isfinite(scan).all():
-            raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
+        scan = _checked_scan(scan, self.n_features)
         distance, beam = self.nearest_return(scan)
         z = self._z
         z[0] = distance
