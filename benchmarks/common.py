@@ -3,7 +3,10 @@
 import json
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 
@@ -18,6 +21,14 @@ N_BEAMS, HISTORY, DIM = 720, 7, 10_000
 def lidar_env() -> gym.Env:
     """The robot's obstacle-avoidance task with the paper's F = 720 beams and L = 7 scans."""
     return gym.make("LidarEnv", n_beams=N_BEAMS, history=HISTORY)
+
+
+def map_jobs(function: Callable[[Any], Any], jobs: list, workers: int) -> list:
+    """``[function(job) for job in jobs]``, in ``workers`` spawned processes where ``workers > 1`` (results in order)."""
+    if workers <= 1:
+        return [function(job) for job in jobs]
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        return list(pool.map(function, jobs))
 
 
 def time_per_call(fn: Callable[[], object], repeats: int, warmup: int = 5, rounds: int = 5) -> float:

@@ -54,8 +54,6 @@ import inspect
 import json
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -64,7 +62,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 
-from benchmarks.common import save_result
+from benchmarks.common import map_jobs, save_result
 from benchmarks.imitation_quality import NEAREST_RETURN, NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
 from envs.avoid import LidarAvoidEnv
 from envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
@@ -572,11 +570,7 @@ def run(
         for task in ts
         for seed in seeds
     ]
-    if workers <= 1:
-        results = [_job(job) for job in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            results = list(pool.map(_job, jobs))
+    results = map_jobs(_job, jobs, workers)
     runs: dict[str, dict[str, list]] = {}
     for (task, _, variant, *_), result in zip(jobs, results):
         runs.setdefault(variant, {}).setdefault(task, []).append(result)

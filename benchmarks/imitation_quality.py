@@ -27,14 +27,12 @@ Writes benchmarks/results/imitation_quality.json, imitation_quality.md (the tabl
 
 import argparse
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 
 import matplotlib
 import numpy as np
 import torch as th
 
-from benchmarks.common import RESULTS, save_result
+from benchmarks.common import RESULTS, map_jobs, save_result
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc import evaluation as protocol
@@ -81,8 +79,12 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
     negative = protocol.task_facts(env_id).stop_action
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
-        policy_kwargs = dict(kappa=1) if method == "HDC-IL no circular" and env_id != "GridNav-v0" else {}
-        policy_kwargs = NEAREST_RETURN_POLICY if method == NEAREST_RETURN else policy_kwargs
+        if method == NEAREST_RETURN:
+            policy_kwargs = NEAREST_RETURN_POLICY
+        elif method == "HDC-IL no circular" and env_id != "GridNav-v0":
+            policy_kwargs = dict(kappa=1)
+        else:
+            policy_kwargs = {}
         model = HDCImitation(
             env_id,
             seed=seed,
@@ -163,11 +165,7 @@ def run(
         for task in tasks
         for seed in seeds
     ]
-    if workers <= 1:
-        outcomes = [run_task_seed(job) for job in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            outcomes = list(pool.map(run_task_seed, jobs))
+    outcomes = map_jobs(run_task_seed, jobs, workers)
     results: dict = {task: {} for task in tasks}
     for job, outcome in zip(jobs, outcomes):
         for method, r in outcome.items():

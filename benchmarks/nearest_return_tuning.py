@@ -17,14 +17,12 @@ Writes benchmarks/results/nearest_return_tuning.json; prints the per-setting mea
 import argparse
 import itertools
 import time
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from typing import Any
 
 import numpy as np
 import torch as th
 
-from benchmarks.common import save_result
+from benchmarks.common import map_jobs, save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
 from envs import demonstrations
 from sb3_hdc import HDCImitation
@@ -110,11 +108,7 @@ def run(
         for task in tasks
         for seed in seeds
     ]
-    if workers <= 1:
-        outcomes = [run_task_seed(job) for job in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            outcomes = list(pool.map(run_task_seed, jobs))
+    outcomes = map_jobs(run_task_seed, jobs, workers)
     runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
     for job, outcome in zip(jobs, outcomes, strict=True):
         runs[job["task"]][str(job["seed"])] = outcome
