@@ -9,9 +9,19 @@ points, and by its closed-loop score over always-stop's; the chosen setting has 
 accuracy gain over tasks and seeds (the closed-loop ratio breaks ties). The circular encoding (HDC-IL
 as the paper has it) is scored beside the grid.
 
-    python -m benchmarks.nearest_return_tuning [--seeds 0 1 2] [--histories 1,2,3,7] [--bandwidths 1,3,8] [--workers 2]
+With ``--stop-margins``, the script chooses the stop margin of the benchmark's setting
+(``imitation_quality.NEAREST_STOP_MARGIN``) instead: HDC-IL with ``NEAREST_RETURN_POLICY`` acting by
+``stop_when_unsure`` at each margin, and BC (3x512), on the same seeds and episodes. The chosen margin
+is the smallest that meets the issue's targets against BC on every task and every tuning seed:
+negative-aware and plain accuracy >= BC's - 2 points, closed-loop score >= BC's. Stopping more raises
+negative-aware accuracy (every 'stop' counts as right there) and lowers the closed-loop score, so the
+smallest margin that is enough keeps the most of the policy's driving.
 
-Writes benchmarks/results/nearest_return_tuning.json; prints the per-setting means and the choice.
+    python -m benchmarks.nearest_return_tuning [--seeds 0 1 2] [--histories 1,2,3,7] [--bandwidths 1,3,8] [--workers 2]
+    python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.2,0.3,0.4,0.5,0.7 [--workers 2]
+
+Writes benchmarks/results/nearest_return_tuning.json (nearest_return_stop_margins.json with
+``--stop-margins``); prints the per-setting means and the choice.
 """
 
 import argparse
@@ -23,14 +33,15 @@ import numpy as np
 import torch as th
 
 from benchmarks.common import map_jobs, save_result
-from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
+from benchmarks.imitation_quality import NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
 from envs import demonstrations
-from sb3_hdc import HDCImitation
+from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
 
 DEFAULT_TASKS = ["LidarAvoid-v0", "LidarTrack-v0"]
 CIRCULAR = "circular (the paper's)"
+BC = "BC (3x512)"
 
 
 def setting_name(history: int, bandwidth: float) -> str:
@@ -72,6 +83,99 @@ def run_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
             flush=True,
         )
     return rows
+
+
+def margin_name(margin: float) -> str:
+    return f"stop margin {margin:g}"
+
+
+def margin_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
+    """BC, and HDC-IL with ``job["policy"]`` at every stop margin, on one task and tuning seed (one thread)."""
+    th.set_num_threads(1)
+    task, seed, epochs = job["task"], job["seed"], job["epochs"]
+    seeds = seeds_for(seed)
+    data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
+    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
+    negative = protocol.task_facts(task).stop_action
+
+    def scored(model: Any) -> dict[str, float]:
+        scores = scores_on_test_episodes(model, test, task, negative, job["closed_loop"], seeds["closed_loop"])
+        return {key: scores[key] for key in ("negative_aware_accuracy", "accuracy", "closed_loop_score")}
+
+    rows = {BC: scored(BehaviorCloning(task, seed=seed, negative_action=negative).learn(data))}
+    for margin in job["margins"]:
+        model = HDCImitation(task, seed=seed, negative_action=negative, stop_margin=margin, policy_kwargs=job["policy"])
+        rows[margin_name(margin)] = scored(model.learn(data, epochs=epochs))
+        print(f"{task} seed {seed} {margin_name(margin)}: {rows[margin_name(margin)]} (BC: {rows[BC]})", flush=True)
+    return rows
+
+
+def against_bc(row: dict[str, float], bc: dict[str, float]) -> dict[str, float]:
+    """The issue's targets against BC as slacks, each met when >= 0: accuracy gaps + 2 points, closed loop - BC's."""
+    return {
+        "negative_aware_slack": 100 * (row["negative_aware_accuracy"] - bc["negative_aware_accuracy"]) + 2,
+        "accuracy_slack": 100 * (row["accuracy"] - bc["accuracy"]) + 2,
+        "closed_loop_slack": row["closed_loop_score"] - bc["closed_loop_score"],
+    }
+
+
+def run_margins(
+    tasks: list[str],
+    seeds: list[int],
+    margins: list[float],
+    policy: dict[str, Any] | None = None,
+    epochs: int = 20,
+    closed_loop: int = 10,
+    episodes: int | None = None,
+    test_episodes: int | None = None,
+    workers: int = 1,
+) -> dict[str, Any]:
+    """
+    Every stop margin against BC on every task and tuning seed, and the choice: the smallest margin whose
+    slacks (:func:`against_bc`) are all >= 0 on every task and seed (None if there is none).
+
+    :param policy: HDC-IL's ``policy_kwargs`` (default ``imitation_quality.NEAREST_RETURN_POLICY``)
+    :return: ``runs`` (task -> seed -> row -> scores), ``slacks`` (margin -> task -> seed -> slacks),
+        ``worst`` (margin -> each target's smallest slack over tasks and seeds) and ``best``
+    """
+    if any(seed >= 100 for seed in seeds):
+        raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
+    if not margins or any(not np.isfinite(m) or m < 0 for m in margins):
+        raise ValueError(f"Stop margins must be finite numbers >= 0, got {margins}")
+    jobs = [
+        dict(
+            task=task,
+            seed=seed,
+            epochs=epochs,
+            closed_loop=closed_loop,
+            episodes=episodes or TASKS[task],
+            test_episodes=test_episodes or TEST_EPISODES[task],
+            margins=sorted(margins),
+            policy=policy or NEAREST_RETURN_POLICY,
+        )
+        for task in tasks
+        for seed in seeds
+    ]
+    outcomes = map_jobs(margin_task_seed, jobs, workers)
+    runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
+    for job, outcome in zip(jobs, outcomes, strict=True):
+        runs[job["task"]][str(job["seed"])] = outcome
+    slacks = {
+        margin_name(m): {
+            task: {seed: against_bc(rows[margin_name(m)], rows[BC]) for seed, rows in by_seed.items()}
+            for task, by_seed in runs.items()
+        }
+        for m in sorted(margins)
+    }
+    worst = {
+        name: {
+            key: min(s[key] for by_seed in by_task.values() for s in by_seed.values())
+            for key in ("negative_aware_slack", "accuracy_slack", "closed_loop_slack")
+        }
+        for name, by_task in slacks.items()
+    }
+    best = next((name for name, w in worst.items() if min(w.values()) >= 0), None)
+    return {"runs": runs, "slacks": slacks, "worst": worst, "best": best}
 
 
 def run(
@@ -130,7 +234,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=None, help="training episodes (default: the IL benchmark's)")
     parser.add_argument("--test-episodes", type=int, default=None, help="test episodes (default: the IL benchmark's)")
     parser.add_argument("--workers", type=int, default=2, help="processes at a time (one thread each)")
+    parser.add_argument(
+        "--stop-margins",
+        default=None,
+        help="comma-separated stop margins: choose the benchmark setting's margin against BC instead of running the grid",
+    )
     args = parser.parse_args(argv)
+    if args.stop_margins is not None:
+        main_margins(args)
+        return
     result = run(
         args.tasks.split(","),
         args.seeds,
@@ -150,6 +262,30 @@ def main(argv: list[str] | None = None) -> None:
         )
     print(f"best: {result['best']}")
     print(f"written to {save_result('nearest_return_tuning', {**result, 'arguments': vars(args)})}")
+
+
+def main_margins(args: argparse.Namespace) -> None:
+    result = run_margins(
+        args.tasks.split(","),
+        args.seeds,
+        [float(m) for m in args.stop_margins.split(",")],
+        NEAREST_RETURN_POLICY,
+        args.epochs,
+        args.closed_loop,
+        args.episodes,
+        args.test_episodes,
+        args.workers,
+    )
+    print(f"\nHDC-IL {NEAREST_RETURN_POLICY} against BC on {args.tasks}, tuning seeds {args.seeds}")
+    print("smallest slack over tasks and seeds (met when >= 0): negative-aware and plain accuracy - (BC's - 2), in points;")
+    print("closed-loop score - BC's")
+    for name, worst in result["worst"].items():
+        print(
+            f"  {name:16} negative-aware {worst['negative_aware_slack']:+6.1f}  plain {worst['accuracy_slack']:+6.1f}  "
+            f"closed loop {worst['closed_loop_slack']:+7.1f}"
+        )
+    print(f"best: {result['best'] or 'no margin meets the targets on every task and seed'}")
+    print(f"written to {save_result('nearest_return_stop_margins', {**result, 'arguments': vars(args)})}")
 
 
 if __name__ == "__main__":
