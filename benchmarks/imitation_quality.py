@@ -13,7 +13,9 @@ mean over seeds with a 95% bootstrap interval; "ahead"/"behind" only where inter
 "HDC-IL stop margin" is HDC-IL acting by ``stop_when_unsure`` (stop unless the best action wins by a
 margin), one margin for every task. "HDC-IL nearest return" is HDC-IL on the LiDAR tasks with the
 nearest-return encoder instead of the paper's circular one (:data:`NEAREST_RETURN_POLICY`, one setting for
-every task).
+every task); "HDC-IL nearest return stop margin" is the same acting by ``stop_when_unsure`` with
+:data:`NEAREST_STOP_MARGIN` (one margin for every task, chosen on tuning seeds 0-2 by
+``python -m benchmarks.nearest_return_tuning --stop-margins ...``).
 
 Targets: on each LiDAR task HDC-IL's negative-aware and plain accuracy >= BC's - 2 points and its
 closed-loop score >= BC's (each HDC-IL configuration is checked), and on average
@@ -50,17 +52,25 @@ NEAREST_RETURN = "HDC-IL nearest return"
 #: HDC-IL with the nearest-return encoder (:class:`~sb3_hdc.encoders.NearestReturnEncoder`, ours, not the paper's):
 #: one setting for every LiDAR task, chosen on tuning seeds 0-2 (README, "How results are judged")
 NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=3.0))
+#: the stop margin of HDC-IL nearest return: one value for every LiDAR task, chosen on tuning seeds 0-2
+NEAREST_STOP_MARGIN = 0.5
+NEAREST_RETURN_MARGIN = f"{NEAREST_RETURN} stop margin {NEAREST_STOP_MARGIN}"
+#: the methods that act by ``stop_when_unsure``, and their margins (every other method: 0, the argmax)
+STOP_MARGINS = {f"HDC-IL stop margin {STOP_MARGIN}": STOP_MARGIN, NEAREST_RETURN_MARGIN: NEAREST_STOP_MARGIN}
+#: the methods run on the LiDAR tasks only
+LIDAR_ONLY = (NEAREST_RETURN, NEAREST_RETURN_MARGIN)
 METHODS = [
     "HDC-IL",
     f"HDC-IL stop margin {STOP_MARGIN}",
     NEAREST_RETURN,
+    NEAREST_RETURN_MARGIN,
     "HDC-IL no circular",
     "HDC-IL no mining",
     "BC (3x512)",
     "single-pass HDC",
 ]
 #: the HDC-IL configurations held against BC's targets
-HDC_CONFIGURATIONS = ["HDC-IL", f"HDC-IL stop margin {STOP_MARGIN}", NEAREST_RETURN]
+HDC_CONFIGURATIONS = ["HDC-IL", f"HDC-IL stop margin {STOP_MARGIN}", NEAREST_RETURN, NEAREST_RETURN_MARGIN]
 REFERENCES = ["majority class", "always stop", "random"]
 
 
@@ -70,8 +80,8 @@ def seeds_for(seed: int) -> dict[str, int]:
 
 
 def methods_for(task: str) -> list[str]:
-    """The methods run on a task: all of :data:`METHODS`, less the LiDAR-only nearest-return encoding elsewhere."""
-    return [m for m in METHODS if m != NEAREST_RETURN or task in LIDAR]
+    """The methods run on a task: all of :data:`METHODS`, less the LiDAR-only nearest-return rows elsewhere."""
+    return [m for m in METHODS if m not in LIDAR_ONLY or task in LIDAR]
 
 
 def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> tuple[object, float, float]:
@@ -79,7 +89,7 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
     negative = protocol.task_facts(env_id).stop_action
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
-        if method == NEAREST_RETURN:
+        if method in LIDAR_ONLY:
             policy_kwargs = NEAREST_RETURN_POLICY
         elif method == "HDC-IL no circular" and env_id != "GridNav-v0":
             policy_kwargs = dict(kappa=1)
@@ -90,7 +100,7 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
             seed=seed,
             negative_action=negative,
             hard_negative_mining=method != "HDC-IL no mining",
-            stop_margin=STOP_MARGIN if "stop margin" in method else 0.0,
+            stop_margin=STOP_MARGINS.get(method, 0.0),
             policy_kwargs=policy_kwargs,
         ).learn(data, epochs=epochs)
         best = max(model.epoch_log, key=lambda r: r["val_accuracy"])
@@ -179,6 +189,7 @@ def run(
             "closed_loop_episodes": closed_loop_episodes,
             "seeds": list(seeds),
             "nearest_return_policy": NEAREST_RETURN_POLICY,
+            "nearest_return_stop_margin": NEAREST_STOP_MARGIN,
         },
     }
 
@@ -227,7 +238,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
             if "always stop" in results[task]
             else [r for r in ("majority class", "random") if r in results[task]]
         )
-        for method in [m for m in ("HDC-IL", NEAREST_RETURN, "BC (3x512)") if m in results[task]]:
+        for method in [m for m in ("HDC-IL", *LIDAR_ONLY, "BC (3x512)") if m in results[task]]:
             accuracy = protocol.verdict(
                 values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
             )

@@ -12,10 +12,12 @@ as the paper has it) is scored beside the grid.
 With ``--stop-margins``, the script chooses the stop margin of the benchmark's setting
 (``imitation_quality.NEAREST_STOP_MARGIN``) instead: HDC-IL with ``NEAREST_RETURN_POLICY`` acting by
 ``stop_when_unsure`` at each margin, and BC (3x512), on the same seeds and episodes. The chosen margin
-is the smallest that meets the issue's targets against BC on every task and every tuning seed:
-negative-aware and plain accuracy >= BC's - 2 points, closed-loop score >= BC's. Stopping more raises
-negative-aware accuracy (every 'stop' counts as right there) and lowers the closed-loop score, so the
-smallest margin that is enough keeps the most of the policy's driving.
+is the smallest that meets the issue's targets against BC on every task, judged as the IL benchmark
+judges them: negative-aware and plain accuracy >= BC's - 2 points on every tuning seed (the benchmark
+asks it of the whole interval over seeds), closed-loop score >= BC's in the mean over seeds (as the
+benchmark asks; BC's own closed-loop score varies from seed to seed by more than the policies differ).
+Stopping more raises negative-aware accuracy (every 'stop' counts as right there) and lowers the
+closed-loop score, so the smallest margin that is enough keeps the most of the policy's driving.
 
     python -m benchmarks.nearest_return_tuning [--seeds 0 1 2] [--histories 1,2,3,7] [--bandwidths 1,3,8] [--workers 2]
     python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.2,0.3,0.4,0.5,0.7 [--workers 2]
@@ -110,13 +112,45 @@ def margin_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
     return rows
 
 
-def against_bc(row: dict[str, float], bc: dict[str, float]) -> dict[str, float]:
-    """The issue's targets against BC as slacks, each met when >= 0: accuracy gaps + 2 points, closed loop - BC's."""
+SLACKS = ("negative_aware_slack", "accuracy_slack", "closed_loop_slack")
+
+
+def against_bc(by_seed: dict[str, dict[str, dict[str, float]]], name: str) -> dict[str, float]:
+    """
+    The issue's targets against BC for row ``name`` on one task, as slacks (each met when >= 0), judged
+    as the IL benchmark judges them: the smallest accuracy gap over seeds + 2 points, and the mean
+    closed-loop score over seeds minus BC's.
+
+    :param by_seed: seed -> row (``name``, :data:`BC`) -> scores
+    """
+
+    def gap(key: str) -> float:
+        return min(100 * (rows[name][key] - rows[BC][key]) for rows in by_seed.values()) + 2
+
+    def mean(row: str) -> float:
+        return float(np.mean([rows[row]["closed_loop_score"] for rows in by_seed.values()]))
+
     return {
-        "negative_aware_slack": 100 * (row["negative_aware_accuracy"] - bc["negative_aware_accuracy"]) + 2,
-        "accuracy_slack": 100 * (row["accuracy"] - bc["accuracy"]) + 2,
-        "closed_loop_slack": row["closed_loop_score"] - bc["closed_loop_score"],
+        "negative_aware_slack": gap("negative_aware_accuracy"),
+        "accuracy_slack": gap("accuracy"),
+        "closed_loop_slack": mean(name) - mean(BC),
     }
+
+
+def choose_margin(runs: dict[str, dict[str, dict]], margins: list[float]) -> dict[str, Any]:
+    """
+    The slacks of every margin (:func:`against_bc`) and the choice: the smallest margin whose slacks are all
+    >= 0 on every task (None if there is none).
+
+    :param runs: task -> seed -> row -> scores, as :func:`margin_task_seed` returns them
+    :return: ``slacks`` (margin -> task -> slacks), ``worst`` (margin -> each slack's smallest over tasks), ``best``
+    """
+    slacks = {
+        margin_name(m): {task: against_bc(by_seed, margin_name(m)) for task, by_seed in runs.items()} for m in sorted(margins)
+    }
+    worst = {name: {key: min(s[key] for s in by_task.values()) for key in SLACKS} for name, by_task in slacks.items()}
+    best = next((name for name, w in worst.items() if min(w.values()) >= 0), None)
+    return {"slacks": slacks, "worst": worst, "best": best}
 
 
 def run_margins(
@@ -131,12 +165,10 @@ def run_margins(
     workers: int = 1,
 ) -> dict[str, Any]:
     """
-    Every stop margin against BC on every task and tuning seed, and the choice: the smallest margin whose
-    slacks (:func:`against_bc`) are all >= 0 on every task and seed (None if there is none).
+    Every stop margin against BC on every task and tuning seed, and the choice (:func:`choose_margin`).
 
     :param policy: HDC-IL's ``policy_kwargs`` (default ``imitation_quality.NEAREST_RETURN_POLICY``)
-    :return: ``runs`` (task -> seed -> row -> scores), ``slacks`` (margin -> task -> seed -> slacks),
-        ``worst`` (margin -> each target's smallest slack over tasks and seeds) and ``best``
+    :return: ``runs`` (task -> seed -> row -> scores) and :func:`choose_margin`'s ``slacks``, ``worst`` and ``best``
     """
     if any(seed >= 100 for seed in seeds):
         raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
@@ -160,22 +192,7 @@ def run_margins(
     runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
     for job, outcome in zip(jobs, outcomes, strict=True):
         runs[job["task"]][str(job["seed"])] = outcome
-    slacks = {
-        margin_name(m): {
-            task: {seed: against_bc(rows[margin_name(m)], rows[BC]) for seed, rows in by_seed.items()}
-            for task, by_seed in runs.items()
-        }
-        for m in sorted(margins)
-    }
-    worst = {
-        name: {
-            key: min(s[key] for by_seed in by_task.values() for s in by_seed.values())
-            for key in ("negative_aware_slack", "accuracy_slack", "closed_loop_slack")
-        }
-        for name, by_task in slacks.items()
-    }
-    best = next((name for name, w in worst.items() if min(w.values()) >= 0), None)
-    return {"runs": runs, "slacks": slacks, "worst": worst, "best": best}
+    return {"runs": runs, **choose_margin(runs, margins)}
 
 
 def run(
@@ -277,14 +294,14 @@ def main_margins(args: argparse.Namespace) -> None:
         args.workers,
     )
     print(f"\nHDC-IL {NEAREST_RETURN_POLICY} against BC on {args.tasks}, tuning seeds {args.seeds}")
-    print("smallest slack over tasks and seeds (met when >= 0): negative-aware and plain accuracy - (BC's - 2), in points;")
-    print("closed-loop score - BC's")
+    print("smallest slack over tasks (met when >= 0): negative-aware and plain accuracy - (BC's - 2) on the worst seed,")
+    print("in points; closed-loop score - BC's, mean over seeds")
     for name, worst in result["worst"].items():
         print(
             f"  {name:16} negative-aware {worst['negative_aware_slack']:+6.1f}  plain {worst['accuracy_slack']:+6.1f}  "
             f"closed loop {worst['closed_loop_slack']:+7.1f}"
         )
-    print(f"best: {result['best'] or 'no margin meets the targets on every task and seed'}")
+    print(f"best: {result['best'] or 'no margin meets the targets on every task'}")
     print(f"written to {save_result('nearest_return_stop_margins', {**result, 'arguments': vars(args)})}")
 
 

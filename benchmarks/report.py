@@ -704,18 +704,26 @@ def nearest_return_text(protocol: dict) -> str:
     policy = protocol.get("nearest_return_policy")
     if policy is None:
         return ""
+    margin = protocol.get("nearest_return_stop_margin")
+    margin_text = (
+        ""
+        if margin is None
+        else f"'{il_bench.NEAREST_RETURN} stop margin {margin}' is HDC-IL with the same encoder acting by "
+        f"`stop_when_unsure` (stop unless the best action beats stop by {margin} of its similarity; one margin "
+        "for every task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning --stop-margins ...`). "
+    )
     return (
         f"'{il_bench.NEAREST_RETURN}' (LiDAR tasks) is HDC-IL with the nearest-return encoder (ours, not the paper's: "
         f"each scan by the range and bearing of its closest return; `policy_kwargs={policy}`, one setting for every "
         "task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning`) instead of the circular "
-        "encoding; the other HDC-IL rows use the circular encoding. "
+        "encoding; the other HDC-IL rows use the circular encoding. " + margin_text
     )
 
 
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
-    methods = ["HDC-IL", il_bench.NEAREST_RETURN, "BC (3x512)", "single-pass HDC"]
+    methods = ["HDC-IL", *il_bench.LIDAR_ONLY, "BC (3x512)", "single-pass HDC"]
     il_bench.plot(
         il["runs"],
         tasks,

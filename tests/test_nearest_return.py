@@ -183,8 +183,9 @@ def test_save_and_load_restore_the_encoder_exactly(tmp_path):
 def test_the_imitation_benchmark_holds_each_hdc_configuration_to_bcs_targets():
     from benchmarks import imitation_quality as bench
 
-    assert bench.NEAREST_RETURN in bench.methods_for("LidarTrack-v0")
-    assert bench.NEAREST_RETURN not in bench.methods_for("GridNav-v0")
+    for method in (bench.NEAREST_RETURN, bench.NEAREST_RETURN_MARGIN):
+        assert method in bench.methods_for("LidarTrack-v0") and method in bench.HDC_CONFIGURATIONS
+        assert method not in bench.methods_for("GridNav-v0")
 
     def rows(accuracy: float, closed_loop: float) -> list[dict]:
         return [
@@ -202,7 +203,20 @@ def test_the_imitation_benchmark_holds_each_hdc_configuration_to_bcs_targets():
         f"{bench.NEAREST_RETURN} closed-loop score 200.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
     )
     assert f"{bench.NEAREST_RETURN} plain accuracy vs majority class: **ahead**" in checks
+    assert f"{bench.NEAREST_RETURN_MARGIN} - BC negative-aware accuracy = +0.0 points" in checks
+    assert f"{bench.NEAREST_RETURN_MARGIN} plain accuracy vs majority class: **behind**" in checks
     assert "HDC-IL closed-loop score 100.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
+
+
+def test_the_nearest_return_stop_margin_row_trains_the_nearest_encoder_acting_by_its_margin():
+    from benchmarks import imitation_quality as bench
+
+    data = demonstrations.record("LidarTrack-v0", 1, seed=0)
+    plain, _, _ = bench.train_method(bench.NEAREST_RETURN, "LidarTrack-v0", data, seed=0, epochs=1)
+    margin, _, _ = bench.train_method(bench.NEAREST_RETURN_MARGIN, "LidarTrack-v0", data, seed=0, epochs=1)
+    assert isinstance(margin.policy.encoder, NearestReturnEncoder) and margin.policy.encoder.history == 3
+    assert plain.stop_margin == 0.0 and margin.stop_margin == bench.NEAREST_STOP_MARGIN > 0
+    assert bench.train_method("HDC-IL stop margin 0.3", "LidarTrack-v0", data, seed=0, epochs=1)[0].stop_margin == 0.3
 
 
 def test_the_tuning_script_scores_its_grid_on_tuning_seeds_only():
@@ -216,3 +230,46 @@ def test_the_tuning_script_scores_its_grid_on_tuning_seeds_only():
     grid = [n for n in names if n != tuning.CIRCULAR]
     assert result["best"] == max(grid, key=lambda n: result["mean"][n]["accuracy_gain"])
     assert all(row["closed_loop_ratio"] > 0 for row in result["mean"].values())
+
+
+def test_the_stop_margin_choice_is_the_smallest_margin_meeting_bcs_targets_as_the_benchmark_judges(monkeypatch):
+    from benchmarks import nearest_return_tuning as tuning
+
+    with pytest.raises(ValueError, match="below 100"):
+        tuning.run_margins(["LidarTrack-v0"], [100], [0.1])
+    with pytest.raises(ValueError, match="finite numbers >= 0"):
+        tuning.run_margins(["LidarTrack-v0"], [0], [-0.1])
+
+    def row(na: float, acc: float, closed: float) -> dict[str, float]:
+        return dict(negative_aware_accuracy=na, accuracy=acc, closed_loop_score=closed)
+
+    bc = row(0.95, 0.60, 100.0)
+    by_seed = {  # 0.1 misses negative-aware on seed 1; 0.3 meets each seed's closed loop but not their mean;
+        # 0.5 is below BC's closed loop on seed 0 but above it in the mean, and meets the accuracies on every seed
+        0: {"stop margin 0.1": row(0.94, 0.7, 150), "stop margin 0.3": row(0.96, 0.7, 90), "stop margin 0.5": row(1, 0.6, 99)},
+        1: {
+            "stop margin 0.1": row(0.92, 0.7, 150),
+            "stop margin 0.3": row(0.94, 0.6, 105),
+            "stop margin 0.5": row(1, 0.6, 110),
+        },
+    }
+    monkeypatch.setattr(tuning, "margin_task_seed", lambda job: {tuning.BC: bc, **by_seed[job["seed"]]})
+    result = tuning.run_margins(["LidarTrack-v0"], [0, 1], [0.5, 0.1, 0.3])
+    assert list(result["worst"]) == ["stop margin 0.1", "stop margin 0.3", "stop margin 0.5"]
+    assert result["worst"]["stop margin 0.1"]["negative_aware_slack"] == pytest.approx(-1.0)
+    assert result["worst"]["stop margin 0.3"]["closed_loop_slack"] == pytest.approx(-2.5)
+    assert result["worst"]["stop margin 0.5"]["closed_loop_slack"] == pytest.approx(4.5)
+    assert result["best"] == "stop margin 0.5"
+    by_seed[1]["stop margin 0.5"] = row(1, 0.57, 110)  # plain accuracy 3 points below BC on one seed
+    assert tuning.run_margins(["LidarTrack-v0"], [0, 1], [0.1, 0.3, 0.5])["best"] is None
+
+
+def test_the_stop_margin_stage_scores_bc_and_each_margin_on_the_benchmarks_episodes():
+    from benchmarks import nearest_return_tuning as tuning
+
+    result = tuning.run_margins(["LidarTrack-v0"], [0], [0.0, 0.5], epochs=1, closed_loop=1, episodes=1, test_episodes=1)
+    rows = result["runs"]["LidarTrack-v0"]["0"]
+    assert set(rows) == {tuning.BC, "stop margin 0", "stop margin 0.5"}
+    # stopping more can only keep or raise negative-aware accuracy on the same model's scores
+    assert rows["stop margin 0.5"]["negative_aware_accuracy"] >= rows["stop margin 0"]["negative_aware_accuracy"] - 0.05
+    assert set(result["slacks"]["stop margin 0"]["LidarTrack-v0"]) == set(tuning.SLACKS)
