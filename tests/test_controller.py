@@ -189,3 +189,57 @@ def test_export_and_drive_commands_replay_npz_and_rplidar_csv_logs(tmp_path, cap
     (tmp_path / "log.csv").write_text("\n".join(rows))
     main(["drive", str(tmp_path / "c.hdc"), "--replay", str(tmp_path / "log.csv")])
     assert "5 scans" in capsys.readouterr().out
+
+
+def imitation_with_margin(margin: float) -> tuple[HDCImitation, dict]:
+    data = demonstrations.record("LidarTrack-v0", 2, seed=0)
+    kwargs = dict(encoder="nearest", dim=1000, history=3)
+    return HDCImitation("LidarTrack-v0", seed=0, stop_margin=margin, policy_kwargs=kwargs).learn(data, epochs=2), data
+
+
+def test_an_imitation_policys_stop_margin_travels_to_the_robot_action_for_action(tmp_path):
+    from sb3_hdc.deploy import NumpyStreamingActor
+
+    model, data = imitation_with_margin(0.5)
+    controller = HDCController.load(export(model, tmp_path / "il.hdc"))
+    assert controller.header["stop_margin"] == 0.5 and controller.header["negative_action"] == 0
+    numpy_actor, torch_actor = NumpyStreamingActor.from_policy(model.policy), model.policy.streaming_actor()
+    observations = np.asarray(data["observations"])
+    starts = np.asarray(data["episode_starts"])
+    decided, argmax = [], []
+    for t, obs in enumerate(observations):
+        if starts[t]:  # an episode's first observation repeats its first scan, as the controller's window does
+            controller.reset()
+            actions = (numpy_actor.reset(obs), torch_actor.reset(obs), controller.act(obs[0]))
+        else:
+            actions = (numpy_actor.act(obs[0]), torch_actor.act(obs[0]), controller.act(obs[0]))
+        decided.append((*actions, int(model.predict(obs)[0])))
+        argmax.append(int(np.argmax(controller.scores())))
+    scores = model.policy.q_values(model.policy.encode(th.as_tensor(observations)))
+    best = scores.max(dim=1).values
+    margin_test = (best - scores[:, 0]) - 0.5 * best.abs()  # how far each decision is from the margin's boundary
+    clear = (margin_test.abs() > 1e-4 * best.abs().clamp(min=1)).numpy()
+    assert all(len(set(d)) == 1 for d, c in zip(decided, clear, strict=True) if c)
+    assert clear.mean() > 0.99
+    stops, moves = [d[0] == 0 for d in decided], [a != 0 for a in argmax]
+    assert any(s and m for s, m in zip(stops, moves, strict=True)), "the margin changed no decision: a weak test"
+
+
+def test_files_without_a_decision_rule_act_by_argmax_and_bad_rules_are_refused(tmp_path):
+    model, data = imitation_with_margin(0.5)
+    arrays = dict(np.load(export(model, tmp_path / "il.hdc"), allow_pickle=False))
+    header = json.loads(arrays.pop("header").tobytes())
+    arrays.pop("checksum")
+    old = HDCController({k: v for k, v in header.items() if k not in ("stop_margin", "negative_action")}, arrays)
+    obs = np.asarray(data["observations"])
+    for scan in obs[:40, 0]:
+        assert old.act(scan) == int(np.argmax(old.scores()))
+    for bad, words in (
+        (dict(stop_margin=-0.1), "stop_margin must be a finite number >= 0"),
+        (dict(stop_margin=float("nan")), "stop_margin must be a finite number >= 0"),
+        (dict(stop_margin="0.5"), "stop_margin must be a finite number >= 0"),
+        (dict(negative_action=9), r"negative_action must be None or an action index in \[0, 8\]"),
+        (dict(negative_action=True), "negative_action must be None or an action index"),
+    ):
+        with pytest.raises(ValueError, match=words):
+            HDCController({**header, **bad}, arrays)

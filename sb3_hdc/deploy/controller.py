@@ -2,7 +2,8 @@
 A trained HDC policy as one file that a robot loads with numpy alone, and the controller that acts on it.
 
 The file (``.hdc``) is a numpy ``.npz`` read with ``allow_pickle=False``: a JSON header (format
-version, the encoder and its settings, ``F``, ``L``, ``D``, max range, action count and names), the
+version, the encoder and its settings, ``F``, ``L``, ``D``, max range, action count and names, the
+decision rule's stop margin and negative action), the
 arrays (the encoder's: pivots or the permuted structure and phase for ``"circular"``, projection
 matrix and phase for ``"nearest"``; the action hypervectors) and a SHA-256 checksum of the header
 and the arrays, so a truncated or edited file is refused.
@@ -19,7 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyNearestReturnEncoder, NumpyStreamingActor, _as_array
+from sb3_hdc.deploy.runtime import (
+    NumpyCircularEncoder,
+    NumpyNearestReturnEncoder,
+    NumpyStreamingActor,
+    _as_array,
+    check_decision_rule,
+)
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
 TIE_TOLERANCE = 1e-5  # relative: scores this close are a tie (float32 rounding differs between numpy and torch)
@@ -85,6 +92,9 @@ def export(model: Any, path: str | Path) -> Path:
         "n_actions": n_actions,
         "action_names": list(ACTION_NAMES) if n_actions == len(ACTION_NAMES) else [str(a) for a in range(n_actions)],
         "correction_rate": float(getattr(model, "learning_rate", 1.0)) if type(model).__name__ == "HDCImitation" else 1.0,
+        # the decision rule: an imitation policy's stop_when_unsure, or the argmax (margin 0)
+        "stop_margin": float(getattr(policy, "stop_margin", 0.0)),
+        "negative_action": None if getattr(policy, "negative_action", None) is None else int(policy.negative_action),
     }
     header.update({key: getattr(encoder, key) for key in ENCODER_KEYS[kind]})
     arrays = {"phase": _as_array(encoder.phase), "action_hypervectors": _as_array(policy.action_hypervectors)}
@@ -149,6 +159,12 @@ def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
             raise ValueError(f"The array {name!r} holds NaN or inf")
     if len(header["action_names"]) != n_actions or n_actions < 1:
         raise ValueError(f"{n_actions} actions but {len(header['action_names'])} action names")
+    check_decision_rule(*_decision_rule(header), n_actions)
+
+
+def _decision_rule(header: dict[str, Any]) -> tuple[Any, Any]:
+    """The header's stop margin and negative action (files written before the rule was stored act by argmax)."""
+    return header.get("stop_margin", 0.0), header.get("negative_action")
 
 
 def _numpy_encoder(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
@@ -200,7 +216,7 @@ class HDCController:
         encoder = _numpy_encoder(header, arrays)
         self._arrays = dict(arrays)
         self.action_hypervectors = np.array(arrays["action_hypervectors"], dtype=np.float32)
-        self.actor = NumpyStreamingActor(encoder, self.action_hypervectors, self.history)
+        self.actor = NumpyStreamingActor(encoder, self.action_hypervectors, self.history, *_decision_rule(header))
         self._started = False
         self._last_action: int | None = None
 

@@ -1,7 +1,8 @@
 """
 One decision per scan in numpy: the circular encoding of the newest scan (or its nearest-return
 encoding, :class:`NumpyNearestReturnEncoder`), the temporal window and the argmax over the action
-hypervectors, equal to the torch model's (:class:`~sb3_hdc.HDCPolicy`) up to float rounding.
+hypervectors (or an imitation policy's :func:`stop_when_unsure`), equal to the torch model's
+(:class:`~sb3_hdc.HDCPolicy`) up to float rounding.
 
 The single-scan path is the one a robot runs, so it is written for it:
 
@@ -276,12 +277,41 @@ def numpy_encoder(encoder: Any) -> Any:
     return twin.from_encoder(encoder)
 
 
+def stop_when_unsure(scores: np.ndarray, negative: int | None, margin: float) -> int:
+    """
+    One decision by the imitation rule (numpy twin of :func:`sb3_hdc.imitation.hdc_imitation.stop_when_unsure`):
+    the best-scoring action, unless it beats the negative action ('stop') by less than
+    ``margin * |its score|``; then the negative action. ``margin=0`` or ``negative=None``: the argmax.
+    The rule is scale-free, so scores proportional to the torch model's similarities decide alike.
+
+    :param scores: ``(n_actions,)`` scores
+    :param negative: index of the negative action (None: argmax)
+    :param margin: relative margin the best action must win by (0: argmax)
+    """
+    best = int(np.argmax(scores))
+    if negative is None or margin <= 0:
+        return best
+    return int(negative) if scores[best] - scores[negative] < margin * abs(scores[best]) else best
+
+
+def check_decision_rule(stop_margin: Any, negative_action: Any, n_actions: int) -> None:
+    """Refuse a stop margin or negative action the decision rule cannot use, naming what is accepted."""
+    if isinstance(stop_margin, bool) or not isinstance(stop_margin, (int, float, np.number)):
+        raise ValueError(f"stop_margin must be a finite number >= 0, got {stop_margin!r}")
+    if not (math.isfinite(stop_margin) and stop_margin >= 0):
+        raise ValueError(f"stop_margin must be a finite number >= 0, got {stop_margin!r}")
+    valid_index = isinstance(negative_action, (int, np.integer)) and not isinstance(negative_action, bool)
+    if negative_action is not None and not (valid_index and 0 <= int(negative_action) < n_actions):
+        raise ValueError(f"negative_action must be None or an action index in [0, {n_actions - 1}], got {negative_action!r}")
+
+
 class NumpyStreamingActor:
     """
-    Greedy decisions for a stream of scans: ``argmax_a <A_a, E_t>`` with
-    ``E_t = sum_(l < L) rho^l(H_(t-l))`` (temporal bundling with permutation, paper IV-A), updated
-    by one new scan per decision. Equal, action for action, to :class:`sb3_hdc.hdcq.policies.StreamingActor`
-    and to the policy's ``predict`` on the stacked observation, except in float-rounding ties.
+    Decisions for a stream of scans: ``argmax_a <A_a, E_t>`` (or, with a stop margin, the imitation
+    rule :func:`stop_when_unsure`) with ``E_t = sum_(l < L) rho^l(H_(t-l))`` (temporal bundling with
+    permutation, paper IV-A), updated by one new scan per decision. Equal, action for action, to
+    :class:`sb3_hdc.hdcq.policies.StreamingActor` and to the policy's ``predict`` on the stacked
+    observation, except in float-rounding ties.
 
     .. code-block:: python
 
@@ -292,14 +322,24 @@ class NumpyStreamingActor:
     :param encoder: the scan encoder (:class:`NumpyCircularEncoder` or :class:`NumpyNearestReturnEncoder`)
     :param action_hypervectors: ``(n_actions, D)``
     :param history: scans ``L`` bundled per decision
+    :param stop_margin: the imitation rule's margin (a finite number >= 0; default 0: the argmax)
+    :param negative_action: index of the negative action ('stop') for the rule (default None: the argmax)
     """
 
     def __init__(
-        self, encoder: "NumpyCircularEncoder | NumpyNearestReturnEncoder", action_hypervectors: np.ndarray, history: int
+        self,
+        encoder: "NumpyCircularEncoder | NumpyNearestReturnEncoder",
+        action_hypervectors: np.ndarray,
+        history: int,
+        stop_margin: float = 0.0,
+        negative_action: int | None = None,
     ) -> None:
         action_hypervectors = np.asarray(action_hypervectors, dtype=np.float32)
         if action_hypervectors.ndim != 2 or action_hypervectors.shape[1] != encoder.dim:
             raise ValueError(f"action_hypervectors must be (n_actions, D={encoder.dim}), got {action_hypervectors.shape}")
+        check_decision_rule(stop_margin, negative_action, len(action_hypervectors))
+        self.stop_margin = float(stop_margin)
+        self.negative_action = None if negative_action is None else int(negative_action)
         self.encoder, self.history, self.dim = encoder, int(history), encoder.dim
         # <A, E> = <A, 2 * count - L> with count the number of +1 components: 2 <A, count> - L sum(A)
         self._twice = np.concatenate([action_hypervectors, action_hypervectors], axis=1)
@@ -312,8 +352,15 @@ class NumpyStreamingActor:
 
     @classmethod
     def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
-        """The numpy twin of a trained :class:`~sb3_hdc.HDCPolicy` (a snapshot of its action hypervectors)."""
-        return cls(numpy_encoder(policy.encoder), _as_array(policy.action_hypervectors), policy.encoder.history)
+        """The numpy twin of a trained :class:`~sb3_hdc.HDCPolicy` (a snapshot of its action hypervectors), with
+        an imitation policy's stop margin and negative action."""
+        return cls(
+            numpy_encoder(policy.encoder),
+            _as_array(policy.action_hypervectors),
+            policy.encoder.history,
+            float(getattr(policy, "stop_margin", 0.0)),
+            getattr(policy, "negative_action", None),
+        )
 
     def _rotate_in(self, frame: np.ndarray, lag_time: int, sign: int) -> None:
         """Add (``sign=1``) or remove (``-1``) ``rho^(t - lag_time)(H)`` of a frame that arrived at ``lag_time``."""
@@ -359,7 +406,7 @@ class NumpyStreamingActor:
         np.matmul(view, self._count, out=self._scores)
         self._scores *= 2.0
         self._scores -= self._offset_term
-        return int(np.argmax(self._scores))
+        return stop_when_unsure(self._scores, self.negative_action, self.stop_margin)
 
     def scores(self) -> np.ndarray:
         """The last decision's similarities ``<A_a, E>`` (``E`` scaled as the torch model's), ``(n_actions,)``."""

@@ -113,8 +113,13 @@ class HDCPolicy(BasePolicy):
     def forward(self, obs: PyTorchObs, deterministic: bool = True) -> th.Tensor:
         return self._predict(obs, deterministic=deterministic)
 
+    def decide(self, encodings: th.Tensor) -> th.Tensor:
+        """The decision rule: action indices (env action minus ``start``) for a batch of encodings, ``(B,)``;
+        the greedy ``argmax_a <A_a, E>``."""
+        return self.q_values(encodings).argmax(dim=1)
+
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
-        return self.to_env_actions(self.q_values(self.encode(observation)).argmax(dim=1).reshape(-1))
+        return self.to_env_actions(self.decide(self.encode(observation)).reshape(-1))
 
     def to_env_actions(self, indices: th.Tensor) -> th.Tensor:
         """Env actions of action indices: ``index + start`` (the same tensor where ``start`` is 0)."""
@@ -145,9 +150,10 @@ class HDCPolicy(BasePolicy):
 
 class StreamingActor:
     """
-    Greedy action selection for a robot that receives one scan at a time: the temporal bundle is
-    updated incrementally (:class:`~sb3_hdc.encoders.TemporalWindow`), so a decision costs one scan
-    encoding plus ``n_actions`` dot products, whatever ``L``.
+    Action selection for a robot that receives one scan at a time, by the policy's decision rule
+    (:meth:`HDCPolicy.decide`: the greedy argmax, or an imitation policy's ``stop_when_unsure``): the
+    temporal bundle is updated incrementally (:class:`~sb3_hdc.encoders.TemporalWindow`), so a
+    decision costs one scan encoding plus ``n_actions`` dot products, whatever ``L``.
 
     .. code-block:: python
 
@@ -164,14 +170,14 @@ class StreamingActor:
 
     @th.inference_mode()
     def reset(self, observation: np.ndarray) -> int:
-        """Start from a full observation; returns the greedy action for it."""
-        return self._greedy(self.window.reset(observation))
+        """Start from a full observation; returns the action for it."""
+        return self._decide(self.window.reset(observation))
 
     @th.inference_mode()
     def act(self, scan: np.ndarray) -> int:
-        """Push the newest scan and return the greedy action."""
-        return self._greedy(self.window.push(scan))
+        """Push the newest scan and return the action."""
+        return self._decide(self.window.push(scan))
 
-    def _greedy(self, encoding: th.Tensor) -> int:
-        """The env action (``start`` added) of the greedy index."""
-        return int(th.argmax(self.policy.action_hypervectors @ encoding)) + self.policy.action_start
+    def _decide(self, encoding: th.Tensor) -> int:
+        """The env action (``start`` added) the policy's decision rule (:meth:`HDCPolicy.decide`) picks."""
+        return int(self.policy.decide(encoding[None])[0]) + self.policy.action_start
