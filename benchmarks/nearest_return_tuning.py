@@ -11,39 +11,50 @@ as the paper has it) is scored beside the grid.
 
 With ``--stop-margins``, the script chooses the stop margin of the benchmark's setting
 (``imitation_quality.NEAREST_STOP_MARGIN``) instead: HDC-IL with ``NEAREST_RETURN_POLICY`` acting by
-``stop_when_unsure`` at each margin, and BC (3x512), on the same seeds and episodes. The chosen margin
+``stop_when_unsure`` at each margin, BC (3x512), and the majority class and always-stop, on the same
+seeds and episodes. The chosen margin
 is the smallest that meets the issue's targets against BC on every task, judged as the IL benchmark
 judges them: negative-aware and plain accuracy >= BC's - 2 points on every tuning seed (the benchmark
 asks it of the whole interval over seeds), closed-loop score >= BC's in the mean over seeds (as the
 benchmark asks; BC's own closed-loop score varies from seed to seed by more than the policies differ).
 Stopping more raises negative-aware accuracy (every 'stop' counts as right there) and lowers the
-closed-loop score, so the smallest margin that is enough keeps the most of the policy's driving.
+closed-loop score, so the smallest margin that is enough keeps the most of the policy's driving. Beside
+the choice it prints each margin against doing nothing (the issue's other target: plain accuracy >= the
+majority class's + 5 points, closed loop >= 1.3x always-stop's), which stopping more can lose.
 
     python -m benchmarks.nearest_return_tuning [--seeds 0 1 2] [--histories 1,2,3,7] [--bandwidths 1,3,8] [--workers 2]
     python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.2,0.3,0.4,0.5,0.7 [--workers 2]
 
-Writes benchmarks/results/nearest_return_tuning.json (nearest_return_stop_margins.json with
-``--stop-margins``); prints the per-setting means and the choice.
+Writes benchmarks/results/nearest_return_tuning.json (with ``--stop-margins``: nearest_return_stop_margins.json
+and a plot of the three targets against the margin, nearest_return_stop_margins.png); prints the
+per-setting means and the choice.
 """
 
 import argparse
 import itertools
 import time
+from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 import torch as th
 
-from benchmarks.common import map_jobs, save_result
+from benchmarks.common import RESULTS, map_jobs, save_result
 from benchmarks.imitation_quality import NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
 
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
 DEFAULT_TASKS = ["LidarAvoid-v0", "LidarTrack-v0"]
 CIRCULAR = "circular (the paper's)"
 BC = "BC (3x512)"
+#: the reference rows of the stop-margin stage: the issue's "beat doing nothing" is against these
+DO_NOTHING = ("majority class", "always stop")
 
 
 def setting_name(history: int, bandwidth: float) -> str:
@@ -105,6 +116,8 @@ def margin_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
         return {key: scores[key] for key in ("negative_aware_accuracy", "accuracy", "closed_loop_score")}
 
     rows = {BC: scored(BehaviorCloning(task, seed=seed, negative_action=negative).learn(data))}
+    references = protocol.reference_policies(task, seed, majority_action(data["actions"]))
+    rows.update({name: scored(references[name]) for name in DO_NOTHING})
     for margin in job["margins"]:
         model = HDCImitation(task, seed=seed, negative_action=negative, stop_margin=margin, policy_kwargs=job["policy"])
         rows[margin_name(margin)] = scored(model.learn(data, epochs=epochs))
@@ -137,20 +150,37 @@ def against_bc(by_seed: dict[str, dict[str, dict[str, float]]], name: str) -> di
     }
 
 
+def against_doing_nothing(by_seed: dict[str, dict[str, dict[str, float]]], name: str) -> dict[str, float]:
+    """
+    The issue's "beat doing nothing" for row ``name`` on one task, means over seeds: plain accuracy over the
+    majority class's (points; target >= 5) and the closed-loop score over always-stop's (target >= 1.3).
+    """
+
+    def mean(row: str, key: str) -> float:
+        return float(np.mean([rows[row][key] for rows in by_seed.values()]))
+
+    return {
+        "accuracy_over_majority": 100 * (mean(name, "accuracy") - mean("majority class", "accuracy")),
+        "closed_loop_over_always_stop": mean(name, "closed_loop_score") / mean("always stop", "closed_loop_score"),
+    }
+
+
 def choose_margin(runs: dict[str, dict[str, dict]], margins: list[float]) -> dict[str, Any]:
     """
     The slacks of every margin (:func:`against_bc`) and the choice: the smallest margin whose slacks are all
     >= 0 on every task (None if there is none).
 
     :param runs: task -> seed -> row -> scores, as :func:`margin_task_seed` returns them
-    :return: ``slacks`` (margin -> task -> slacks), ``worst`` (margin -> each slack's smallest over tasks), ``best``
+    :return: ``slacks`` (margin -> task -> slacks), ``worst`` (margin -> each slack's smallest over tasks), ``best``,
+        and ``doing_nothing`` (margin -> task -> :func:`against_doing_nothing`, reported beside the choice)
     """
     slacks = {
         margin_name(m): {task: against_bc(by_seed, margin_name(m)) for task, by_seed in runs.items()} for m in sorted(margins)
     }
     worst = {name: {key: min(s[key] for s in by_task.values()) for key in SLACKS} for name, by_task in slacks.items()}
     best = next((name for name, w in worst.items() if min(w.values()) >= 0), None)
-    return {"slacks": slacks, "worst": worst, "best": best}
+    doing_nothing = {name: {task: against_doing_nothing(runs[task], name) for task in runs} for name in slacks}
+    return {"slacks": slacks, "worst": worst, "best": best, "doing_nothing": doing_nothing}
 
 
 def run_margins(
@@ -193,6 +223,40 @@ def run_margins(
     for job, outcome in zip(jobs, outcomes, strict=True):
         runs[job["task"]][str(job["seed"])] = outcome
     return {"runs": runs, **choose_margin(runs, margins)}
+
+
+def plot_margins(runs: dict[str, dict[str, dict]], margins: list[float], best: str | None, path: Path) -> None:
+    """Negative-aware accuracy, plain accuracy and closed-loop score against the stop margin (mean over seeds, one
+    line per seed), per task, with BC's mean and the targets (BC - 2 points; BC's closed loop)."""
+    margins = sorted(margins)
+    metrics = [("negative_aware_accuracy", "negative-aware acc (%)", 100, 2), ("accuracy", "plain acc (%)", 100, 2)]
+    metrics.append(("closed_loop_score", "closed-loop score", 1, 0))
+    figure, axes = plt.subplots(len(metrics), len(runs), figsize=(4.8 * len(runs), 8), squeeze=False, sharex=True)
+    for column, (task, by_seed) in enumerate(runs.items()):
+        for row, (key, label, scale, allowance) in enumerate(metrics):
+            axis = axes[row, column]
+            curves = np.array([[scale * rows[margin_name(m)][key] for m in margins] for rows in by_seed.values()])
+            bc = float(np.mean([scale * rows[BC][key] for rows in by_seed.values()]))
+            for curve in curves:
+                axis.plot(margins, curve, color="tab:blue", alpha=0.25, linewidth=1)
+            axis.plot(margins, curves.mean(axis=0), color="tab:blue", marker="o", label="HDC-IL nearest return")
+            axis.axhline(bc, color="tab:orange", linestyle="--", label="BC (3x512)")
+            reference = "always stop" if key == "closed_loop_score" else "majority class"
+            if key != "negative_aware_accuracy":  # always stop scores 100% there
+                done_nothing = float(np.mean([scale * rows[reference][key] for rows in by_seed.values()]))
+                axis.axhline(done_nothing, color="black", linestyle="-.", linewidth=1, label=reference)
+            if allowance:
+                axis.axhline(bc - allowance, color="tab:orange", linestyle=":", label=f"BC - {allowance} points")
+            if best is not None:
+                axis.axvline(float(best.removeprefix("stop margin ")), color="grey", linewidth=0.8)
+            axis.set_ylabel(label)
+            if row == 0:
+                axis.set_title(f"{task}: {len(by_seed)} tuning seeds (thin: each seed)", fontsize=9)
+        axes[-1, column].set_xlabel("stop margin")
+    axes[0, 0].legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
 
 
 def run(
@@ -282,10 +346,11 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def main_margins(args: argparse.Namespace) -> None:
+    margins = [float(m) for m in args.stop_margins.split(",")]
     result = run_margins(
         args.tasks.split(","),
         args.seeds,
-        [float(m) for m in args.stop_margins.split(",")],
+        margins,
         NEAREST_RETURN_POLICY,
         args.epochs,
         args.closed_loop,
@@ -302,7 +367,16 @@ def main_margins(args: argparse.Namespace) -> None:
             f"closed loop {worst['closed_loop_slack']:+7.1f}"
         )
     print(f"best: {result['best'] or 'no margin meets the targets on every task'}")
-    print(f"written to {save_result('nearest_return_stop_margins', {**result, 'arguments': vars(args)})}")
+    print("beside it, against doing nothing (means over seeds; targets: >= +5 points over the majority class and")
+    print(">= 1.3x always-stop's closed loop):")
+    for name, by_task in result["doing_nothing"].items():
+        cells = "  ".join(
+            f"{task.removesuffix('-v0')} {d['accuracy_over_majority']:+5.1f} points, {d['closed_loop_over_always_stop']:.2f}x"
+            for task, d in by_task.items()
+        )
+        print(f"  {name:16} {cells}")
+    plot_margins(result["runs"], margins, result["best"], RESULTS / "nearest_return_stop_margins.png")
+    print(f"written to {save_result('nearest_return_stop_margins', {**result, 'arguments': vars(args)})} and a .png")
 
 
 if __name__ == "__main__":

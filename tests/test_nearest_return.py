@@ -253,23 +253,30 @@ def test_the_stop_margin_choice_is_the_smallest_margin_meeting_bcs_targets_as_th
             "stop margin 0.5": row(1, 0.6, 110),
         },
     }
-    monkeypatch.setattr(tuning, "margin_task_seed", lambda job: {tuning.BC: bc, **by_seed[job["seed"]]})
+    references = {"majority class": row(1.0, 0.55, 80.0), "always stop": row(1.0, 0.55, 80.0)}
+    monkeypatch.setattr(tuning, "margin_task_seed", lambda job: {tuning.BC: bc, **references, **by_seed[job["seed"]]})
     result = tuning.run_margins(["LidarTrack-v0"], [0, 1], [0.5, 0.1, 0.3])
     assert list(result["worst"]) == ["stop margin 0.1", "stop margin 0.3", "stop margin 0.5"]
     assert result["worst"]["stop margin 0.1"]["negative_aware_slack"] == pytest.approx(-1.0)
     assert result["worst"]["stop margin 0.3"]["closed_loop_slack"] == pytest.approx(-2.5)
     assert result["worst"]["stop margin 0.5"]["closed_loop_slack"] == pytest.approx(4.5)
     assert result["best"] == "stop margin 0.5"
+    beside = result["doing_nothing"]["stop margin 0.5"]["LidarTrack-v0"]
+    assert beside["accuracy_over_majority"] == pytest.approx(5.0)
+    assert beside["closed_loop_over_always_stop"] == pytest.approx(104.5 / 80)
     by_seed[1]["stop margin 0.5"] = row(1, 0.57, 110)  # plain accuracy 3 points below BC on one seed
     assert tuning.run_margins(["LidarTrack-v0"], [0, 1], [0.1, 0.3, 0.5])["best"] is None
 
 
-def test_the_stop_margin_stage_scores_bc_and_each_margin_on_the_benchmarks_episodes():
+def test_the_stop_margin_stage_scores_bc_and_each_margin_on_the_benchmarks_episodes(tmp_path):
     from benchmarks import nearest_return_tuning as tuning
 
     result = tuning.run_margins(["LidarTrack-v0"], [0], [0.0, 0.5], epochs=1, closed_loop=1, episodes=1, test_episodes=1)
     rows = result["runs"]["LidarTrack-v0"]["0"]
-    assert set(rows) == {tuning.BC, "stop margin 0", "stop margin 0.5"}
+    assert set(rows) == {tuning.BC, *tuning.DO_NOTHING, "stop margin 0", "stop margin 0.5"}
+    assert rows["always stop"]["negative_aware_accuracy"] == 1.0
     # stopping more can only keep or raise negative-aware accuracy on the same model's scores
     assert rows["stop margin 0.5"]["negative_aware_accuracy"] >= rows["stop margin 0"]["negative_aware_accuracy"] - 0.05
     assert set(result["slacks"]["stop margin 0"]["LidarTrack-v0"]) == set(tuning.SLACKS)
+    tuning.plot_margins(result["runs"], [0.0, 0.5], result["best"], tmp_path / "margins.png")
+    assert (tmp_path / "margins.png").stat().st_size > 10_000
