@@ -103,7 +103,7 @@ def margin_name(margin: float) -> str:
 
 
 def margin_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
-    """BC, and HDC-IL with ``job["policy"]`` at every stop margin, on one task and tuning seed (one thread)."""
+    """BC, the do-nothing rows and HDC-IL with ``job["policy"]`` at every stop margin, on one task and tuning seed."""
     th.set_num_threads(1)
     task, seed, epochs = job["task"], job["seed"], job["epochs"]
     seeds = seeds_for(seed)

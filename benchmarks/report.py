@@ -720,6 +720,32 @@ def nearest_return_text(protocol: dict) -> str:
     )
 
 
+#: the experts part's rows that show what negative-aware accuracy a policy that moves can reach
+NEGATIVE_AWARE_SCALE = ("noise-free expert, current state", "MLP on the scan's closest return", "BC (3x512)", "always stop")
+
+
+def negative_aware_scale(experts: dict, variant: str = "as demonstrated") -> list[str]:
+    """
+    For reading the IL section's negative-aware targets: the negative-aware and plain accuracy of the
+    noise-free expert on the current state, the closest-return MLP, BC and always-stop on the experts
+    part's episodes of ``variant`` (means over its seeds; [] where the part lacks them).
+    """
+    lines = []
+    for task, runs in experts.get("runs", {}).get(variant, {}).items():
+        cells = []
+        for name in [n for n in NEGATIVE_AWARE_SCALE if all(n in run["rows"] for run in runs)]:
+            row = {
+                k: np.mean([run["rows"][name].get(k, np.nan) for run in runs]) for k in ("negative_aware_accuracy", "accuracy")
+            }
+            cells.append(f"{name} {100 * row['negative_aware_accuracy']:.1f}% ({100 * row['accuracy']:.1f}% plain)")
+        if cells:
+            lines.append(
+                f"{task}, for scale ('{variant}' episodes of the experts part below, {len(runs)} seeds): negative-aware "
+                f"accuracy of {'; '.join(cells)}"
+            )
+    return lines
+
+
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
@@ -1087,6 +1113,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
             il["table"],
             *[f"- {c}" for c in il["checks"]],
+            *[f"- {line}" for line in negative_aware_scale(parts.get("experts", {}))],
             "",
         ]
     if "experts" in parts:

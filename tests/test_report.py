@@ -240,3 +240,23 @@ def test_classic_wall_clock_ratio_only_within_one_run():
     assert "wall-clock DQN / HDCQ = 2.50x" in report.classic_checks(grouped, {})[-1]
     kept = report.classic_checks(grouped, {}, {"variants": ["DQN"], "made_by": {}})[-1]
     assert "wall-clock DQN / HDCQ = not compared (DQN from another run of the part)" in kept and "2.50x" not in kept
+
+
+def test_the_il_section_scales_negative_aware_accuracy_by_the_experts_parts_rows():
+    def run(expert: float, bc: float) -> dict:
+        rows = {
+            "noise-free expert, current state": dict(negative_aware_accuracy=expert, accuracy=expert - 0.1),
+            "MLP on the scan's closest return": dict(negative_aware_accuracy=0.9, accuracy=0.8),
+            "BC (3x512)": dict(negative_aware_accuracy=bc, accuracy=0.6),
+            "always stop": dict(negative_aware_accuracy=1.0, accuracy=0.65),
+        }
+        return {"rows": rows}
+
+    experts = {"runs": {"as demonstrated": {"LidarTrack-v0": [run(0.90, 0.99), run(0.94, 0.97)]}}}
+    (line,) = report.negative_aware_scale(experts)
+    assert line.startswith("LidarTrack-v0, for scale ('as demonstrated' episodes of the experts part below, 2 seeds)")
+    assert "noise-free expert, current state 92.0% (82.0% plain)" in line
+    assert "BC (3x512) 98.0% (60.0% plain)" in line and "always stop 100.0% (65.0% plain)" in line
+    del experts["runs"]["as demonstrated"]["LidarTrack-v0"][1]["rows"]["MLP on the scan's closest return"]
+    assert "closest return" not in report.negative_aware_scale(experts)[0]  # a row missing from a seed is left out
+    assert report.negative_aware_scale({}) == [] and report.negative_aware_scale({"runs": {"reactive experts": {}}}) == []
