@@ -57,8 +57,8 @@ NEAREST_STOP_MARGIN = 0.5
 NEAREST_RETURN_MARGIN = f"{NEAREST_RETURN} stop margin {NEAREST_STOP_MARGIN}"
 #: the methods that act by ``stop_when_unsure``, and their margins (every other method: 0, the argmax)
 STOP_MARGINS = {f"HDC-IL stop margin {STOP_MARGIN}": STOP_MARGIN, NEAREST_RETURN_MARGIN: NEAREST_STOP_MARGIN}
-#: the methods run on the LiDAR tasks only
-LIDAR_ONLY = (NEAREST_RETURN, NEAREST_RETURN_MARGIN)
+#: the rows of HDC-IL with the nearest-return encoder (run on the LiDAR tasks only)
+NEAREST_RETURN_ROWS = (NEAREST_RETURN, NEAREST_RETURN_MARGIN)
 METHODS = [
     "HDC-IL",
     f"HDC-IL stop margin {STOP_MARGIN}",
@@ -81,7 +81,7 @@ def seeds_for(seed: int) -> dict[str, int]:
 
 def methods_for(task: str) -> list[str]:
     """The methods run on a task: all of :data:`METHODS`, less the LiDAR-only nearest-return rows elsewhere."""
-    return [m for m in METHODS if m not in LIDAR_ONLY or task in LIDAR]
+    return [m for m in METHODS if m not in NEAREST_RETURN_ROWS or task in LIDAR]
 
 
 def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> tuple[object, float, float]:
@@ -89,7 +89,7 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
     negative = protocol.task_facts(env_id).stop_action
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
-        if method in LIDAR_ONLY:
+        if method in NEAREST_RETURN_ROWS:
             policy_kwargs = NEAREST_RETURN_POLICY
         elif method == "HDC-IL no circular" and env_id != "GridNav-v0":
             policy_kwargs = dict(kappa=1)
@@ -238,7 +238,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
             if "always stop" in results[task]
             else [r for r in ("majority class", "random") if r in results[task]]
         )
-        for method in [m for m in ("HDC-IL", *LIDAR_ONLY, "BC (3x512)") if m in results[task]]:
+        for method in [m for m in ("HDC-IL", *NEAREST_RETURN_ROWS, "BC (3x512)") if m in results[task]]:
             accuracy = protocol.verdict(
                 values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
             )

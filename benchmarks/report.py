@@ -749,7 +749,7 @@ def negative_aware_scale(experts: dict, variant: str = "as demonstrated") -> lis
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
-    methods = ["HDC-IL", *il_bench.LIDAR_ONLY, "BC (3x512)", "single-pass HDC"]
+    methods = ["HDC-IL", *il_bench.NEAREST_RETURN_ROWS, "BC (3x512)", "single-pass HDC"]
     il_bench.plot(
         il["runs"],
         tasks,
