@@ -253,7 +253,8 @@ def plot_margins(runs: dict[str, dict[str, dict]], margins: list[float], best: s
             if row == 0:
                 axis.set_title(f"{task}: {len(by_seed)} tuning seeds (thin: each seed)", fontsize=9)
         axes[-1, column].set_xlabel("stop margin")
-    axes[0, 0].legend(fontsize=7)
+    for axis in axes[:, 0]:  # each row has its own reference lines
+        axis.legend(fontsize=6)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
