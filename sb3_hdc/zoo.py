@@ -78,7 +78,7 @@ def sample_hdcq_params(
     params = {
         "learning_rate": trial.suggest_float("learning_rate", 0.01, 1.0 if search_space == "all" else 3.0, log=True),
         "dim": trial.suggest_categorical("dim", [2048, 4096, 10000]),
-        "bandwidth": trial.suggest_float("bandwidth", 0.05, 5.0, log=True),
+        "bandwidth": trial.suggest_float("bandwidth", BANDWIDTH_RANGE[0], BANDWIDTH_RANGE[1], log=True),
     }
     if search_space == "all":
         params.update(
@@ -102,6 +102,10 @@ def sample_hdcq_params(
 
 # what -optimize may sample (the wrapper's --search-space)
 SEARCH_SPACES = ("all", "q-function")
+
+# the encoder bandwidths a sweep draws (log-uniform): up to 20, since MountainCar-v0's value function
+# changes over small velocity differences and a hand probe did best at 8, above the former bound of 5
+BANDWIDTH_RANGE = (0.05, 20.0)
 
 
 # the sampler's parameters that are HDCQ constructor arguments of the same name and value

@@ -157,6 +157,10 @@ def test_enqueue_entry_makes_the_config_entry_the_first_trial_once(tmp_path):
     # values the sampler could not draw are refused by name, before any trial runs
     with pytest.raises(ValueError, match="dim 3000 is not a value the sampler draws: it draws one of \\[2048, 4096, 10000\\]"):
         entry_params({"policy_kwargs": "dict(dim=3000)"}, "q-function")
+    # MountainCar's finer kernels are inside the bandwidth range, beyond it is refused
+    assert entry_params({"policy_kwargs": "dict(encoder_kwargs=dict(bandwidth=8.0))"}, "q-function") == {"bandwidth": 8.0}
+    with pytest.raises(ValueError, match="bandwidth 40.0 .* a number in \\[0.05, 20.0\\]"):
+        entry_params({"policy_kwargs": "dict(encoder_kwargs=dict(bandwidth=40.0))"}, "q-function")
     with pytest.raises(ValueError, match="learning_rate 5.0 .* a number in \\[0.01, 1.0\\]"):
         entry_params({"learning_rate": 5.0}, "all")
     with pytest.raises(ValueError, match="gradient_steps 1 differs from its train_freq 4"):
