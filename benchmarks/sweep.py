@@ -7,8 +7,14 @@ final score = mean of deterministic episodes on the task's own reward).
         --grid learning_rate=0.1,0.2 policy_kwargs.encoder_kwargs.bandwidth=0.2,0.4
 
 A dotted key sets one entry inside a dict argument of the config (``policy_kwargs.dim=4096``
-keeps the entry's other policy_kwargs). Values are Python literals. Prints a table sorted by mean
-final score and writes ``benchmarks/results/sweep_ENV.json``.
+keeps the entry's other policy_kwargs). Values are Python literals. ``--setting`` instead names
+whole settings, one per flag, e.g. a study's best trials against the entry (``--setting ""`` is
+the entry itself), all trained in one pool of workers:
+
+    python -m benchmarks.sweep --env MountainCar-v0 --steps 120000 --seeds 1 2 --setting "" \
+        --setting "learning_rate=1.2 policy_kwargs.dim=10000"
+
+Prints a table sorted by mean final score and writes ``benchmarks/results/sweep_ENV.json``.
 """
 
 import argparse
@@ -38,6 +44,20 @@ def parse_grid(items: list[str]) -> dict[str, list[Any]]:
     return grid
 
 
+def parse_setting(text: str) -> dict[str, Any]:
+    """One ``--setting``: space-separated ``key=value`` pairs, values Python literals; ``""`` is the config."""
+    setting = {}
+    for item in text.split():
+        key, sep, value = item.partition("=")
+        if not sep or not key or not value:
+            raise SystemExit(f"--setting items look like key=value, separated by spaces; got {item!r}")
+        try:
+            setting[key] = ast.literal_eval(value)
+        except (ValueError, SyntaxError) as error:
+            raise SystemExit(f"--setting {key}: the value must be a Python literal, got {value!r}") from error
+    return setting
+
+
 def overrides_for(variant: str, env_id: str, setting: dict[str, Any]) -> dict[str, Any]:
     """The constructor arguments that differ from the config: dotted keys merged into its dicts."""
     _, _, config = load_hyperparameters(VARIANTS[variant][0], env_id)
@@ -64,10 +84,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--evaluations", type=int, default=4, help="points per learning curve")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--grid", nargs="*", default=[], help="key=v1,v2 ...")
+    parser.add_argument(
+        "--setting", action="append", default=[], help='one whole setting, "key=v key2=v2" ("" is the config); repeatable'
+    )
     args = parser.parse_args(argv)
 
-    grid = parse_grid(args.grid)
-    settings = [dict(zip(grid, values)) for values in itertools.product(*grid.values())] or [{}]
+    if args.grid and args.setting:
+        raise SystemExit("give either --grid (every combination) or --setting (each one named), not both")
+    if args.setting:
+        settings = [parse_setting(text) for text in args.setting]
+    else:
+        grid = parse_grid(args.grid)
+        settings = [dict(zip(grid, values)) for values in itertools.product(*grid.values())] or [{}]
     jobs = [
         dict(
             variant=args.variant,

@@ -124,6 +124,17 @@ def test_sweep_grid_and_dotted_overrides():
     }
     with pytest.raises(SystemExit, match="literals"):
         sweep.parse_grid(["learning_rate=lin_0.1"])
+    # --setting names one whole setting; "" is the config itself
+    assert sweep.parse_setting("learning_rate=1.2 policy_kwargs.dim=10000 huber_delta=None") == {
+        "learning_rate": 1.2,
+        "policy_kwargs.dim": 10000,
+        "huber_delta": None,
+    }
+    assert sweep.parse_setting("") == {}
+    with pytest.raises(SystemExit, match="key=value, separated by spaces; got 'learning_rate'"):
+        sweep.parse_setting("learning_rate")
+    with pytest.raises(SystemExit, match="either --grid .* or --setting"):
+        sweep.main(["--env", "CartPole-v1", "--steps", "10", "--grid", "gamma=0.9", "--setting", ""])
     overrides = sweep.overrides_for("HDCQ", "LidarNav1-v0", {"policy_kwargs.encoder_kwargs.bandwidth": 0.5, "gamma": 0.9})
     # the entry's other policy_kwargs are kept; the config itself is not changed
     assert overrides == {"policy_kwargs": {"dim": 10000, "kappa": 10, "encoder_kwargs": {"bandwidth": 0.5}}, "gamma": 0.9}
