@@ -67,18 +67,26 @@
 #   (`python -m benchmarks.sweep --env Acrobot-v1 --steps 100000 --seeds 1 2 --eval-episodes 10 --evaluations 10`,
 #   one CPU, AMD EPYC): trial 1 -92.0 (-93.8, -90.1) against the entry's -82.1 (-91.2, -72.9): the 50k-step
 #   objective did not carry to the full budget either, and the entry stays.
-# - MountainCar-v0, GridNav-v0: not swept. rl-zoo's DQN schedule for the
-#   env (GridNav: the LiDAR one, shorter) with HDCQ's step, dim 4096, bandwidth 2 as CartPole's
-#   (MountainCar: bandwidth 4, a finer kernel over its two bounded, range-scaled
-#   features, since its value function changes over small velocity differences). The report's seeds at
-#   120k steps (RESULTS.md, Classic control: MountainCar-v0, 2026-12-17 23:20, commit 5921043): -141.7
-#   [-150.6, -133.2] against DQN's -123.1 [-145.3, -101.0]: level, the mean below, and no seed reaches -110
-#   (DQN's five by 108k). The next classic entry to sweep. A hand probe at 120k steps on tuning seeds 0, 1
-#   (`python -m benchmarks.sweep --env MountainCar-v0 --steps 120000 --seeds 0 1 --eval-episodes 10
-#   --evaluations 10 --grid n_steps=1,3 policy_kwargs.encoder_kwargs.bandwidth=4.0,8.0`, AMD EPYC,
-#   2026-12-18): n_steps 3 with bandwidth 8 -126.8 (-141.9, -111.7), the entry -138.2 (-138.3, -138.1),
-#   n_steps 3 with bandwidth 4 -148.8, n_steps 1 with bandwidth 8 -160.5; two seeds that far apart do not
-#   choose an entry, so it stays: n_steps and the bandwidth go into the sweep.
+# - MountainCar-v0: rl-zoo's DQN schedule for the env (0.5 gradient steps per env step) and HDCQ's Q-function from
+#   an optuna sweep on PostgreSQL (2026-12-18, study 'hdcq-mountaincar-qf-50k', 50 trials, 25 finished and 25
+#   pruned; two workers, tuning seeds 1 and 2, of `python -m sb3_hdc.zoo train --algo hdcq --env MountainCar-v0
+#   -optimize --search-space q-function --enqueue-entry -n 50000 --n-evaluations 5 --eval-episodes 10 --sampler tpe
+#   --pruner median --n-startup-trials 6 --n-trials 50 --max-total-trials 50`; trial 0 the previous entry, trial 1
+#   it with bandwidth 8, enqueued by hand; every trial: benchmarks/sweeps/hdcq-mountaincar-qf-50k.csv). The
+#   previous entry (lr 0.2, dim 4096, bandwidth 4, a finer kernel than CartPole's since MountainCar's value
+#   function changes over small velocity differences) got -145.1 at 50k steps, best trial 27 -113.4 (dim 10000,
+#   lr 1.24, bandwidth 2.19); eight of the ten best share dim 4096, per-action averaging, huber_delta 2 and lr
+#   0.58-2.5. HDCQ reaches its plateau on MountainCar within about 30k steps (the report's curves), so the 50k-step
+#   objective measures the plateau. The three best at the full 120k steps (`python -m benchmarks.sweep --env
+#   MountainCar-v0 --steps 120000 --seeds 1 2 --eval-episodes 10 --evaluations 10 --setting "" --setting
+#   "<trial's values>" ...`, 2026-12-18): trial 31 -112.6 (-115.2, -110.0), trial 45 -116.8 (-121.1, -112.5),
+#   trial 27 -127.5 (-138.7, -116.2), the previous entry -147.2 (-138.1, -156.2): the entry is trial 31.
+#   Earlier, a hand probe at 120k steps on tuning seeds 0, 1 (`--grid n_steps=1,3
+#   policy_kwargs.encoder_kwargs.bandwidth=4.0,8.0`, AMD EPYC): n_steps 3 with bandwidth 8 -126.8 (-141.9,
+#   -111.7), the entry -138.2, n_steps 3 with bandwidth 4 -148.8, n_steps 1 with bandwidth 8 -160.5; it led to
+#   the sweep's wider bandwidth range (up to 20). n_steps stays 1, as DQN's entry.
+# - GridNav-v0: not swept. rl-zoo's DQN schedule for the LiDAR env, shorter, with HDCQ's step, dim 4096,
+#   bandwidth 2 as CartPole's.
 # - Classic control's DQN entries are rl-zoo's tuned ones: there DQN had the larger tuning budget.
 # - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
 #   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
@@ -116,9 +124,10 @@ Acrobot-v1:
     alpha: 0.14696946148604198
 
 MountainCar-v0:
+  # trial 31 of optuna study 'hdcq-mountaincar-qf-50k', the best of its three best trials at 120k steps (above)
   n_timesteps: !!float 1.2e5
   policy: 'HDCPolicy'
-  learning_rate: 0.2
+  learning_rate: 0.5772103832188713
   buffer_size: 10000
   learning_starts: 1000
   batch_size: 128
@@ -128,7 +137,11 @@ MountainCar-v0:
   gradient_steps: 8
   exploration_fraction: 0.2
   exploration_final_eps: 0.07
-  policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=4.0))"
+  policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=6.10329078949077))"
+  average_per_action: true
+  huber_delta: 2.0
+  replay_buffer_kwargs:
+    alpha: 0.47788766331051963
 
 # The older HDC robot work's grid world (7 features: obstacle flags, goal direction, last action).
 GridNav-v0:
