@@ -1147,7 +1147,10 @@ def write_report(parts: dict, out: Path) -> Path:
             "returns from the whole scan (HDC-IL's encoding is a kernel over the whole scan, as the kNN's distance is). "
             "**What this led to for HDC-IL:** an encoder that keeps only each scan's nearest return "
             "(`NearestReturnEncoder`, `encoder=\"nearest\"`); the first section's 'HDC-IL nearest return' row is "
-            "HDC-IL with it on the tasks as demonstrated. "
+            "HDC-IL with it on the tasks as demonstrated, and the tables below have it for every variant. It and the "
+            "closest-return MLP see only the "
+            "closest return, which while the task runs is inside 2.5 m, so their rows with the 2.5 m range repeat "
+            "those without it. "
             f"{experts['seeds']} seeds; mean [95% CI] over seeds.",
             "",
             tables,
