@@ -48,6 +48,7 @@ TASKS = {"LidarAvoid-v0": 20, "LidarTrack-v0": 20, "LidarNav1-v0": 8, "LidarNav2
 TEST_EPISODES = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 40}
 LIDAR = [t for t in TASKS if t != "GridNav-v0"]
 STOP_MARGIN = 0.3  # one value for every task, not tuned per task
+STOP_MARGIN_ROW = f"HDC-IL stop margin {STOP_MARGIN}"
 NEAREST_RETURN = "HDC-IL nearest return"
 #: HDC-IL with the nearest-return encoder (:class:`~sb3_hdc.encoders.NearestReturnEncoder`, ours, not the paper's):
 #: one setting for every LiDAR task, chosen on tuning seeds 0-2 (README, "How results are judged")
@@ -56,12 +57,12 @@ NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(b
 NEAREST_STOP_MARGIN = 0.5
 NEAREST_RETURN_MARGIN = f"{NEAREST_RETURN} stop margin {NEAREST_STOP_MARGIN}"
 #: the methods that act by ``stop_when_unsure``, and their margins (every other method: 0, the argmax)
-STOP_MARGINS = {f"HDC-IL stop margin {STOP_MARGIN}": STOP_MARGIN, NEAREST_RETURN_MARGIN: NEAREST_STOP_MARGIN}
+STOP_MARGINS = {STOP_MARGIN_ROW: STOP_MARGIN, NEAREST_RETURN_MARGIN: NEAREST_STOP_MARGIN}
 #: the rows of HDC-IL with the nearest-return encoder (run on the LiDAR tasks only)
 NEAREST_RETURN_ROWS = (NEAREST_RETURN, NEAREST_RETURN_MARGIN)
 METHODS = [
     "HDC-IL",
-    f"HDC-IL stop margin {STOP_MARGIN}",
+    STOP_MARGIN_ROW,
     NEAREST_RETURN,
     NEAREST_RETURN_MARGIN,
     "HDC-IL no circular",
@@ -70,7 +71,7 @@ METHODS = [
     "single-pass HDC",
 ]
 #: the HDC-IL configurations held against BC's targets
-HDC_CONFIGURATIONS = ["HDC-IL", f"HDC-IL stop margin {STOP_MARGIN}", NEAREST_RETURN, NEAREST_RETURN_MARGIN]
+HDC_CONFIGURATIONS = ["HDC-IL", STOP_MARGIN_ROW, NEAREST_RETURN, NEAREST_RETURN_MARGIN]
 REFERENCES = ["majority class", "always stop", "random"]
 
 

@@ -33,6 +33,7 @@ per-setting means and the choice.
 import argparse
 import itertools
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -183,6 +184,41 @@ def choose_margin(runs: dict[str, dict[str, dict]], margins: list[float]) -> dic
     return {"slacks": slacks, "worst": worst, "best": best, "doing_nothing": doing_nothing}
 
 
+def run_on_tasks(
+    function: Callable[..., dict],
+    tasks: list[str],
+    seeds: list[int],
+    epochs: int,
+    closed_loop: int,
+    episodes: int | None,
+    test_episodes: int | None,
+    workers: int,
+    **settings: Any,
+) -> tuple[dict[str, dict[str, dict]], list[dict]]:
+    """``function`` on every task and tuning seed (``settings`` passed to each job): task -> seed -> its outcome,
+    and the outcomes in job order."""
+    if any(seed >= 100 for seed in seeds):
+        raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
+    jobs = [
+        dict(
+            task=task,
+            seed=seed,
+            epochs=epochs,
+            closed_loop=closed_loop,
+            episodes=episodes or TASKS[task],
+            test_episodes=test_episodes or TEST_EPISODES[task],
+            **settings,
+        )
+        for task in tasks
+        for seed in seeds
+    ]
+    outcomes = map_jobs(function, jobs, workers)
+    runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
+    for job, outcome in zip(jobs, outcomes, strict=True):
+        runs[job["task"]][str(job["seed"])] = outcome
+    return runs, outcomes
+
+
 def run_margins(
     tasks: list[str],
     seeds: list[int],
@@ -200,28 +236,20 @@ def run_margins(
     :param policy: HDC-IL's ``policy_kwargs`` (default ``imitation_quality.NEAREST_RETURN_POLICY``)
     :return: ``runs`` (task -> seed -> row -> scores) and :func:`choose_margin`'s ``slacks``, ``worst`` and ``best``
     """
-    if any(seed >= 100 for seed in seeds):
-        raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
     if not margins or any(not np.isfinite(m) or m < 0 for m in margins):
         raise ValueError(f"Stop margins must be finite numbers >= 0, got {margins}")
-    jobs = [
-        dict(
-            task=task,
-            seed=seed,
-            epochs=epochs,
-            closed_loop=closed_loop,
-            episodes=episodes or TASKS[task],
-            test_episodes=test_episodes or TEST_EPISODES[task],
-            margins=sorted(margins),
-            policy=policy or NEAREST_RETURN_POLICY,
-        )
-        for task in tasks
-        for seed in seeds
-    ]
-    outcomes = map_jobs(margin_task_seed, jobs, workers)
-    runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
-    for job, outcome in zip(jobs, outcomes, strict=True):
-        runs[job["task"]][str(job["seed"])] = outcome
+    runs, _ = run_on_tasks(
+        margin_task_seed,
+        tasks,
+        seeds,
+        epochs,
+        closed_loop,
+        episodes,
+        test_episodes,
+        workers,
+        margins=sorted(margins),
+        policy=policy or NEAREST_RETURN_POLICY,
+    )
     return {"runs": runs, **choose_margin(runs, margins)}
 
 
@@ -278,26 +306,18 @@ def run(
     :param test_episodes: test episodes per task (default: the IL benchmark's, ``TEST_EPISODES``)
     :return: ``runs`` (task -> seed -> setting -> scores), ``mean`` (setting -> means over tasks and seeds) and ``best``
     """
-    if any(seed >= 100 for seed in seeds):
-        raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
-    jobs = [
-        dict(
-            task=task,
-            seed=seed,
-            epochs=epochs,
-            closed_loop=closed_loop,
-            episodes=episodes or TASKS[task],
-            test_episodes=test_episodes or TEST_EPISODES[task],
-            histories=histories,
-            bandwidths=bandwidths,
-        )
-        for task in tasks
-        for seed in seeds
-    ]
-    outcomes = map_jobs(run_task_seed, jobs, workers)
-    runs: dict[str, dict[str, dict]] = {task: {} for task in tasks}
-    for job, outcome in zip(jobs, outcomes, strict=True):
-        runs[job["task"]][str(job["seed"])] = outcome
+    runs, outcomes = run_on_tasks(
+        run_task_seed,
+        tasks,
+        seeds,
+        epochs,
+        closed_loop,
+        episodes,
+        test_episodes,
+        workers,
+        histories=histories,
+        bandwidths=bandwidths,
+    )
     names = list(outcomes[0])
     mean = {name: {key: float(np.mean([o[name][key] for o in outcomes])) for key in outcomes[0][name]} for name in names}
     grid = [name for name in names if name != CIRCULAR]
