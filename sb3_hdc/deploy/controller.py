@@ -26,6 +26,7 @@ from sb3_hdc.deploy.runtime import (
     NumpyStreamingActor,
     _as_array,
     check_decision_rule,
+    decision_rule,
 )
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
@@ -92,10 +93,9 @@ def export(model: Any, path: str | Path) -> Path:
         "n_actions": n_actions,
         "action_names": list(ACTION_NAMES) if n_actions == len(ACTION_NAMES) else [str(a) for a in range(n_actions)],
         "correction_rate": float(getattr(model, "learning_rate", 1.0)) if type(model).__name__ == "HDCImitation" else 1.0,
-        # the decision rule: an imitation policy's stop_when_unsure, or the argmax (margin 0)
-        "stop_margin": float(getattr(policy, "stop_margin", 0.0)),
-        "negative_action": None if getattr(policy, "negative_action", None) is None else int(policy.negative_action),
     }
+    # the decision rule: an imitation policy's stop_when_unsure, or the argmax (margin 0)
+    header["stop_margin"], header["negative_action"] = decision_rule(policy)
     header.update({key: getattr(encoder, key) for key in ENCODER_KEYS[kind]})
     arrays = {"phase": _as_array(encoder.phase), "action_hypervectors": _as_array(policy.action_hypervectors)}
     if kind == "nearest":

@@ -294,11 +294,16 @@ def stop_when_unsure(scores: np.ndarray, negative: int | None, margin: float) ->
     return int(negative) if scores[best] - scores[negative] < margin * abs(scores[best]) else best
 
 
+def decision_rule(policy: Any) -> tuple[float, int | None]:
+    """A policy's stop margin and negative action: an imitation policy's, or ``(0.0, None)`` (the argmax)."""
+    negative = getattr(policy, "negative_action", None)
+    return float(getattr(policy, "stop_margin", 0.0)), None if negative is None else int(negative)
+
+
 def check_decision_rule(stop_margin: Any, negative_action: Any, n_actions: int) -> None:
     """Refuse a stop margin or negative action the decision rule cannot use, naming what is accepted."""
-    if isinstance(stop_margin, bool) or not isinstance(stop_margin, (int, float, np.number)):
-        raise ValueError(f"stop_margin must be a finite number >= 0, got {stop_margin!r}")
-    if not (math.isfinite(stop_margin) and stop_margin >= 0):
+    is_number = isinstance(stop_margin, (int, float, np.number)) and not isinstance(stop_margin, bool)
+    if not (is_number and math.isfinite(stop_margin) and stop_margin >= 0):
         raise ValueError(f"stop_margin must be a finite number >= 0, got {stop_margin!r}")
     valid_index = isinstance(negative_action, (int, np.integer)) and not isinstance(negative_action, bool)
     if negative_action is not None and not (valid_index and 0 <= int(negative_action) < n_actions):
@@ -358,8 +363,7 @@ class NumpyStreamingActor:
             numpy_encoder(policy.encoder),
             _as_array(policy.action_hypervectors),
             policy.encoder.history,
-            float(getattr(policy, "stop_margin", 0.0)),
-            getattr(policy, "negative_action", None),
+            *decision_rule(policy),
         )
 
     def _rotate_in(self, frame: np.ndarray, lag_time: int, sign: int) -> None:
