@@ -6,6 +6,18 @@ stable-baselines3, gymnasium or pymunk), so it runs where only numpy is installe
 """
 
 from sb3_hdc.deploy.controller import HDCController, export
-from sb3_hdc.deploy.runtime import NumpyCircularEncoder, NumpyNearestReturnEncoder, NumpyStreamingActor
+from sb3_hdc.deploy.runtime import (
+    NumpyCircularEncoder,
+    NumpyNearestAndCircularEncoder,
+    NumpyNearestReturnEncoder,
+    NumpyStreamingActor,
+)
 
-__all__ = ["HDCController", "NumpyCircularEncoder", "NumpyNearestReturnEncoder", "NumpyStreamingActor", "export"]
+__all__ = [
+    "HDCController",
+    "NumpyCircularEncoder",
+    "NumpyNearestAndCircularEncoder",
+    "NumpyNearestReturnEncoder",
+    "NumpyStreamingActor",
+    "export",
+]

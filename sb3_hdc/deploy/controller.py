@@ -5,7 +5,8 @@ The file (``.hdc``) is a numpy ``.npz`` read with ``allow_pickle=False``: a JSON
 version, the encoder and its settings, ``F``, ``L``, ``D``, max range, action count and names, the
 decision rule's stop margin and negative action), the
 arrays (the encoder's: pivots or the permuted structure and phase for ``"circular"``, projection
-matrix and phase for ``"nearest"``; the action hypervectors) and a SHA-256 checksum of the header
+matrix and phase for ``"nearest"``, both for ``"nearest+circular"`` with the parts' phases end to
+end; the action hypervectors) and a SHA-256 checksum of the header
 and the arrays, so a truncated or edited file is refused.
 """
 
@@ -22,6 +23,7 @@ import numpy as np
 
 from sb3_hdc.deploy.runtime import (
     NumpyCircularEncoder,
+    NumpyNearestAndCircularEncoder,
     NumpyNearestReturnEncoder,
     NumpyStreamingActor,
     _as_array,
@@ -58,14 +60,34 @@ def _write(path: str | Path, header: dict[str, Any], arrays: dict[str, np.ndarra
 
 
 #: the encoders a controller file can hold: the torch class's name -> the header's ``"encoder"``
-FILE_ENCODERS = {"CircularEncoder": "circular", "NearestReturnEncoder": "nearest"}
+FILE_ENCODERS = {
+    "CircularEncoder": "circular",
+    "NearestReturnEncoder": "nearest",
+    "NearestAndCircularEncoder": "nearest+circular",
+}
 COMMON_KEYS = ("n_features", "history", "dim", "max_range", "n_actions")
-ENCODER_KEYS = {"circular": ("kappa", "bandwidth", "pivot_structure"), "nearest": ("bandwidth", "range_scale")}
+ENCODER_KEYS = {
+    "circular": ("kappa", "bandwidth", "pivot_structure"),
+    "nearest": ("bandwidth", "range_scale"),
+    "nearest+circular": ("kappa", "bandwidth", "scan_bandwidth", "range_scale", "pivot_structure", "nearest_dim"),
+}
+
+
+def _circular_arrays(encoder: Any) -> dict[str, np.ndarray]:
+    """A circular encoder's pivots (or their permuted structure)."""
+    if encoder.pivot_structure == "permuted":
+        return dict(
+            pivot_block=_as_array(encoder.pivot_block),
+            pivot_signs=_as_array(encoder.pivot_signs),
+            pivot_permutations=_as_array(encoder.pivot_permutations, np.int64),
+        )
+    return {"pivots": _as_array(encoder.pivots)}
 
 
 def export(model: Any, path: str | Path) -> Path:
     """
-    Write a trained ``HDCQ`` or ``HDCImitation`` (circular or nearest-return encoder) as a controller file.
+    Write a trained ``HDCQ`` or ``HDCImitation`` (circular, nearest-return or nearest-and-circular encoder) as a
+    controller file.
 
     :param model: the model (its ``policy`` holds the encoder and the action hypervectors)
     :param path: the file to write (conventionally ``.hdc``)
@@ -76,8 +98,9 @@ def export(model: Any, path: str | Path) -> Path:
     kind = FILE_ENCODERS.get(type(encoder).__name__)
     if kind is None:
         raise ValueError(
-            "export needs a model with a LiDAR scan encoder, the circular encoder (CircularEncoder) or the "
-            f"nearest-return encoder (NearestReturnEncoder); got {type(encoder).__name__}"
+            "export needs a model with a LiDAR scan encoder, the circular encoder (CircularEncoder), the "
+            "nearest-return encoder (NearestReturnEncoder) or both (NearestAndCircularEncoder); "
+            f"got {type(encoder).__name__}"
         )
     n_actions = int(policy.action_hypervectors.shape[0])
     from envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names to the robot
@@ -97,17 +120,15 @@ def export(model: Any, path: str | Path) -> Path:
     # the decision rule: an imitation policy's stop_when_unsure, or the argmax (margin 0)
     header["stop_margin"], header["negative_action"] = decision_rule(policy)
     header.update({key: getattr(encoder, key) for key in ENCODER_KEYS[kind]})
-    arrays = {"phase": _as_array(encoder.phase), "action_hypervectors": _as_array(policy.action_hypervectors)}
-    if kind == "nearest":
-        arrays["projection_matrix"] = _as_array(encoder.projection_matrix)
-    elif encoder.pivot_structure == "permuted":
-        arrays.update(
-            pivot_block=_as_array(encoder.pivot_block),
-            pivot_signs=_as_array(encoder.pivot_signs),
-            pivot_permutations=_as_array(encoder.pivot_permutations, np.int64),
-        )
+    arrays = {"action_hypervectors": _as_array(policy.action_hypervectors)}
+    if kind == "circular":
+        arrays.update(phase=_as_array(encoder.phase), **_circular_arrays(encoder))
     else:
-        arrays["pivots"] = _as_array(encoder.pivots)
+        nearest = encoder if kind == "nearest" else encoder.nearest
+        arrays.update(phase=_as_array(nearest.phase), projection_matrix=_as_array(nearest.projection_matrix))
+        if kind == "nearest+circular":  # the circular part's arrays, its phase after the nearest part's
+            arrays.update(_circular_arrays(encoder.circular))
+            arrays["phase"] = np.concatenate([arrays["phase"], _as_array(encoder.circular.phase)])
     _write(path, header, arrays)
     return Path(path)
 
@@ -124,6 +145,12 @@ def _expected_arrays(header: dict[str, Any]) -> dict[str, tuple[int, ...]]:
     if header["encoder"] == "nearest":
         expected["projection_matrix"] = (3, dim)
         return expected
+    if header["encoder"] == "nearest+circular":
+        nearest_dim = header["nearest_dim"]
+        if not isinstance(nearest_dim, int) or nearest_dim % 8 or not 8 <= nearest_dim <= dim - 8:
+            raise ValueError(f"nearest_dim must be a multiple of 8 in [8, D - 8] (D={dim}), got {nearest_dim!r}")
+        expected["projection_matrix"] = (3, nearest_dim)
+        dim -= nearest_dim  # the circular part's
     kappa = header["kappa"]
     n_pivots = -(-n_features // kappa)
     cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
@@ -169,24 +196,30 @@ def _decision_rule(header: dict[str, Any]) -> tuple[Any, Any]:
 
 def _numpy_encoder(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
     """The numpy scan encoder a validated controller file describes."""
-    if _encoder_kind(header) == "nearest":
-        return NumpyNearestReturnEncoder(
+    kind, phase = _encoder_kind(header), arrays["phase"]
+    if kind != "circular":
+        nearest_dim = header["nearest_dim"] if kind == "nearest+circular" else header["dim"]
+        nearest = NumpyNearestReturnEncoder(
             arrays["projection_matrix"],
-            arrays["phase"],
+            phase[:nearest_dim],
             header["n_features"],
             header["bandwidth"],
             header["range_scale"],
             header["max_range"],
         )
+        if kind == "nearest":
+            return nearest
+        phase = phase[nearest_dim:]  # the circular part's
     permuted = None
     if header["pivot_structure"] == "permuted":
         permuted = (arrays["pivot_block"], arrays["pivot_signs"], arrays["pivot_permutations"])
-        pivots = np.empty((arrays["pivot_block"].shape[0], header["dim"]), dtype=np.float32)
+        pivots = np.empty((arrays["pivot_block"].shape[0], len(phase)), dtype=np.float32)
     else:
         pivots = arrays["pivots"]
-    return NumpyCircularEncoder(
-        pivots, arrays["phase"], header["n_features"], header["kappa"], header["bandwidth"], header["max_range"], permuted
-    )
+    bandwidth = header["scan_bandwidth" if kind == "nearest+circular" else "bandwidth"]
+    n_features, kappa, max_range = header["n_features"], header["kappa"], header["max_range"]
+    circular = NumpyCircularEncoder(pivots, phase, n_features, kappa, bandwidth, max_range, permuted)
+    return circular if kind == "circular" else NumpyNearestAndCircularEncoder(nearest, circular)
 
 
 class HDCController:

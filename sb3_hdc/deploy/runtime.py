@@ -1,8 +1,8 @@
 """
 One decision per scan in numpy: the circular encoding of the newest scan (or its nearest-return
-encoding, :class:`NumpyNearestReturnEncoder`), the temporal window and the argmax over the action
-hypervectors (or an imitation policy's :func:`stop_when_unsure`), equal to the torch model's
-(:class:`~sb3_hdc.HDCPolicy`) up to float rounding.
+encoding, :class:`NumpyNearestReturnEncoder`, or both, :class:`NumpyNearestAndCircularEncoder`), the
+temporal window and the argmax over the action hypervectors (or an imitation policy's
+:func:`stop_when_unsure`), equal to the torch model's (:class:`~sb3_hdc.HDCPolicy`) up to float rounding.
 
 The single-scan path is the one a robot runs, so it is written for it:
 
@@ -262,17 +262,54 @@ class NumpyNearestReturnEncoder:
         return np.cos(angle, out=angle) >= 0
 
 
+class NumpyNearestAndCircularEncoder:
+    """
+    Both encodings of one scan side by side, as :class:`sb3_hdc.encoders.NearestAndCircularEncoder`
+    computes them: the nearest-return part's ``D_n`` components, then the circular part's.
+
+    :param nearest: the nearest-return part
+    :param circular: the circular part (the same ``F``)
+    """
+
+    def __init__(self, nearest: NumpyNearestReturnEncoder, circular: NumpyCircularEncoder) -> None:
+        if nearest.n_features != circular.n_features:
+            raise ValueError(f"The parts encode scans of {nearest.n_features} and {circular.n_features} beams")
+        self.nearest, self.circular = nearest, circular
+        self.n_features, self.dim = nearest.n_features, nearest.dim + circular.dim
+
+    @classmethod
+    def from_encoder(cls, encoder: Any) -> "NumpyNearestAndCircularEncoder":
+        """The numpy twin of a trained :class:`sb3_hdc.encoders.NearestAndCircularEncoder`."""
+        if type(encoder).__name__ != "NearestAndCircularEncoder":
+            raise ValueError(f"Expected a NearestAndCircularEncoder, got {type(encoder).__name__}")
+        nearest, circular = encoder.nearest, encoder.circular
+        return cls(NumpyNearestReturnEncoder.from_encoder(nearest), NumpyCircularEncoder.from_encoder(circular))
+
+    def encode(self, scan: np.ndarray) -> np.ndarray:
+        """
+        The frame hypervector of one scan as booleans, ``H > 0`` (``sign(0) = +1``).
+
+        :param scan: ``(F,)`` ranges in metres, finite
+        :return: ``(D,)`` bool
+        """
+        return np.concatenate([self.nearest.encode(scan), self.circular.encode(scan)])
+
+
 #: the numpy twin of each torch scan encoder, by the torch class's name
-NUMPY_ENCODERS: dict[str, Any] = {"CircularEncoder": NumpyCircularEncoder, "NearestReturnEncoder": NumpyNearestReturnEncoder}
+NUMPY_ENCODERS: dict[str, Any] = {
+    "CircularEncoder": NumpyCircularEncoder,
+    "NearestReturnEncoder": NumpyNearestReturnEncoder,
+    "NearestAndCircularEncoder": NumpyNearestAndCircularEncoder,
+}
 
 
 def numpy_encoder(encoder: Any) -> Any:
-    """The numpy twin of a trained torch scan encoder (circular or nearest-return)."""
+    """The numpy twin of a trained torch scan encoder (circular, nearest-return or both side by side)."""
     twin = NUMPY_ENCODERS.get(type(encoder).__name__)
     if twin is None:
         raise ValueError(
-            "The numpy runtime encodes LiDAR scans with the circular encoder (CircularEncoder) or the nearest-return "
-            f"encoder (NearestReturnEncoder); got {type(encoder).__name__}"
+            "The numpy runtime encodes LiDAR scans with the circular encoder (CircularEncoder), the nearest-return "
+            f"encoder (NearestReturnEncoder) or both (NearestAndCircularEncoder); got {type(encoder).__name__}"
         )
     return twin.from_encoder(encoder)
 
@@ -324,7 +361,8 @@ class NumpyStreamingActor:
         action = actor.reset(first_observation)  # (L, F) stack, newest scan first
         action = actor.act(new_scan)  # (F,) newest scan only
 
-    :param encoder: the scan encoder (:class:`NumpyCircularEncoder` or :class:`NumpyNearestReturnEncoder`)
+    :param encoder: the scan encoder (:class:`NumpyCircularEncoder`, :class:`NumpyNearestReturnEncoder` or
+        :class:`NumpyNearestAndCircularEncoder`)
     :param action_hypervectors: ``(n_actions, D)``
     :param history: scans ``L`` bundled per decision
     :param stop_margin: the imitation rule's margin (a finite number >= 0; default 0: the argmax)
@@ -333,7 +371,7 @@ class NumpyStreamingActor:
 
     def __init__(
         self,
-        encoder: "NumpyCircularEncoder | NumpyNearestReturnEncoder",
+        encoder: "NumpyCircularEncoder | NumpyNearestReturnEncoder | NumpyNearestAndCircularEncoder",
         action_hypervectors: np.ndarray,
         history: int,
         stop_margin: float = 0.0,
