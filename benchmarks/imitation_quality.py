@@ -53,6 +53,9 @@ NEAREST_RETURN = "HDC-IL nearest return"
 #: HDC-IL with the nearest-return encoder (:class:`~sb3_hdc.encoders.NearestReturnEncoder`, ours, not the paper's):
 #: one setting for every LiDAR task, chosen on tuning seeds 0-2 (README, "How results are judged")
 NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=3.0))
+#: HDC-IL with the nearest-return and the circular encodings side by side
+#: (:class:`~sb3_hdc.encoders.NearestAndCircularEncoder`; each part's defaults, the nearest part's bandwidth as above)
+NEAREST_AND_CIRCULAR_POLICY = dict(encoder="nearest+circular", history=3, encoder_kwargs=dict(bandwidth=3.0))
 #: the stop margin of HDC-IL nearest return: one value for every LiDAR task, chosen on tuning seeds 0-2
 NEAREST_STOP_MARGIN = 0.5
 NEAREST_RETURN_MARGIN = f"{NEAREST_RETURN} stop margin {NEAREST_STOP_MARGIN}"
@@ -60,18 +63,28 @@ NEAREST_RETURN_MARGIN = f"{NEAREST_RETURN} stop margin {NEAREST_STOP_MARGIN}"
 STOP_MARGINS = {STOP_MARGIN_ROW: STOP_MARGIN, NEAREST_RETURN_MARGIN: NEAREST_STOP_MARGIN}
 #: the rows of HDC-IL with the nearest-return encoder (run on the LiDAR tasks only)
 NEAREST_RETURN_ROWS = (NEAREST_RETURN, NEAREST_RETURN_MARGIN)
+PER_TASK = "HDC-IL one setting per task"
+#: the issue's "one configuration per task" on AVO and TRA: HDC-IL's encoder setting and stop margin for each,
+#: chosen on tuning seeds 0-2 by ``python -m benchmarks.nearest_return_tuning --stop-margins
+#: 0,0.1,0.15,0.2,0.25,0.3,0.35,0.5 --policies nearest,nearest+circular`` (per task, the smallest margin meeting
+#: BC's targets, and of the two settings the one further ahead of the majority class)
+PER_TASK_SETTINGS = {
+    "LidarAvoid-v0": (NEAREST_AND_CIRCULAR_POLICY, 0.25),
+    "LidarTrack-v0": (NEAREST_RETURN_POLICY, 0.25),
+}
 METHODS = [
     "HDC-IL",
     STOP_MARGIN_ROW,
     NEAREST_RETURN,
     NEAREST_RETURN_MARGIN,
+    PER_TASK,
     "HDC-IL no circular",
     "HDC-IL no mining",
     "BC (3x512)",
     "single-pass HDC",
 ]
 #: the HDC-IL configurations held against BC's targets
-HDC_CONFIGURATIONS = ["HDC-IL", STOP_MARGIN_ROW, NEAREST_RETURN, NEAREST_RETURN_MARGIN]
+HDC_CONFIGURATIONS = ["HDC-IL", STOP_MARGIN_ROW, NEAREST_RETURN, NEAREST_RETURN_MARGIN, PER_TASK]
 REFERENCES = ["majority class", "always stop", "random"]
 
 
@@ -81,8 +94,11 @@ def seeds_for(seed: int) -> dict[str, int]:
 
 
 def methods_for(task: str) -> list[str]:
-    """The methods run on a task: all of :data:`METHODS`, less the LiDAR-only nearest-return rows elsewhere."""
-    return [m for m in METHODS if m not in NEAREST_RETURN_ROWS or task in LIDAR]
+    """The methods run on a task: all of :data:`METHODS`, less the LiDAR-only nearest-return rows elsewhere and the
+    per-task setting where it has none."""
+    return [
+        m for m in METHODS if (m not in NEAREST_RETURN_ROWS or task in LIDAR) and (m != PER_TASK or task in PER_TASK_SETTINGS)
+    ]
 
 
 def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -> tuple[object, float, float]:
@@ -90,7 +106,10 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
     negative = protocol.task_facts(env_id).stop_action
     start = time.perf_counter()
     if method.startswith("HDC-IL"):
-        if method in NEAREST_RETURN_ROWS:
+        stop_margin = STOP_MARGINS.get(method, 0.0)
+        if method == PER_TASK:
+            policy_kwargs, stop_margin = PER_TASK_SETTINGS[env_id]
+        elif method in NEAREST_RETURN_ROWS:
             policy_kwargs = NEAREST_RETURN_POLICY
         elif method == "HDC-IL no circular" and env_id != "GridNav-v0":
             policy_kwargs = dict(kappa=1)
@@ -101,7 +120,7 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
             seed=seed,
             negative_action=negative,
             hard_negative_mining=method != "HDC-IL no mining",
-            stop_margin=STOP_MARGINS.get(method, 0.0),
+            stop_margin=stop_margin,
             policy_kwargs=policy_kwargs,
         ).learn(data, epochs=epochs)
         best = max(model.epoch_log, key=lambda r: r["val_accuracy"])
@@ -191,6 +210,9 @@ def run(
             "seeds": list(seeds),
             "nearest_return_policy": NEAREST_RETURN_POLICY,
             "nearest_return_stop_margin": NEAREST_STOP_MARGIN,
+            "per_task_settings": {
+                t: {"policy_kwargs": policy, "stop_margin": margin} for t, (policy, margin) in PER_TASK_SETTINGS.items()
+            },
         },
     }
 
@@ -227,6 +249,32 @@ def values(results: dict, task: str, method: str, key: str, scale: float = 100.0
     return [scale * r[key] for r in results[task][method]]
 
 
+def do_nothing_targets(results: dict, task: str, methods: list[str]) -> list[str]:
+    """
+    The issue's "beat doing nothing first" targets, per seed with an interval over seeds: plain accuracy >= the
+    majority class's + 5 points, closed-loop score >= 1.3x always-stop's ('met' only where the whole interval clears).
+    """
+    lines = []
+    for method in methods:
+        gain = np.subtract(values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy"))
+        ratio = np.divide(
+            values(results, task, method, "closed_loop_score", 1.0),
+            values(results, task, "always stop", "closed_loop_score", 1.0),
+        )
+        for figure, target, text, unit in (
+            (gain, 5.0, "plain accuracy - majority class", "{:+.1f}"),
+            (ratio, 1.3, "closed loop / always stop", "{:.2f}x"),
+        ):
+            mean, low, high = (unit.format(x) for x in protocol.bootstrap_interval(figure))
+            low_value, high_value = protocol.bootstrap_interval(figure)[1:]
+            verdict = "met" if low_value >= target else "MISSED" if high_value < target else "undecided: the interval spans it"
+            lines.append(
+                f"{task}: {method} {text} = {mean} [{low}, {high}] over seeds "
+                f"(target >= {unit.format(target)} for the whole interval: {verdict})"
+            )
+    return lines
+
+
 def checks(results: dict, tasks: list[str]) -> list[str]:
     """The issue's targets and each method against doing nothing, as lines of text (one metric per line)."""
     lidar = [t for t in tasks if t in LIDAR]
@@ -239,7 +287,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
             if "always stop" in results[task]
             else [r for r in ("majority class", "random") if r in results[task]]
         )
-        for method in [m for m in ("HDC-IL", *NEAREST_RETURN_ROWS, "BC (3x512)") if m in results[task]]:
+        for method in [m for m in ("HDC-IL", *NEAREST_RETURN_ROWS, PER_TASK, "BC (3x512)") if m in results[task]]:
             accuracy = protocol.verdict(
                 values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
             )
@@ -256,6 +304,8 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
                 f"{protocol.format_interval(values(results, task, 'majority class', 'accuracy'))}); closed loop: "
                 f"**{claim}** ({protocol.format_interval(ours_closed, 2)}: {against})"
             )
+    for task in [t for t in lidar if "always stop" in results[t]]:
+        lines.extend(do_nothing_targets(results, task, [m for m in (PER_TASK, "BC (3x512)") if m in results[task]]))
     for task in lidar:
         for hdc in [m for m in HDC_CONFIGURATIONS if m in results[task]]:
             for key, name in (("negative_aware_accuracy", "negative-aware accuracy"), ("accuracy", "plain accuracy")):

@@ -42,7 +42,7 @@ import numpy as np
 import torch as th
 
 from benchmarks.common import RESULTS, map_jobs, save_result
-from benchmarks.imitation_quality import NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
+from benchmarks.imitation_quality import NEAREST_AND_CIRCULAR_POLICY, NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
@@ -56,6 +56,8 @@ CIRCULAR = "circular (the paper's)"
 BC = "BC (3x512)"
 #: the reference rows of the stop-margin stage: the issue's "beat doing nothing" is against these
 DO_NOTHING = ("majority class", "always stop")
+#: the HDC-IL settings the stop-margin stage can score (``--policies``), by name
+POLICIES = {"nearest": NEAREST_RETURN_POLICY, "nearest+circular": NEAREST_AND_CIRCULAR_POLICY}
 
 
 def setting_name(history: int, bandwidth: float) -> str:
@@ -169,19 +171,52 @@ def against_doing_nothing(by_seed: dict[str, dict[str, dict[str, float]]], name:
 def choose_margin(runs: dict[str, dict[str, dict]], margins: list[float]) -> dict[str, Any]:
     """
     The slacks of every margin (:func:`against_bc`) and the choice: the smallest margin whose slacks are all
-    >= 0 on every task (None if there is none).
+    >= 0 on every task (None if there is none), and per task the smallest margin whose slacks are all >= 0 there.
 
     :param runs: task -> seed -> row -> scores, as :func:`margin_task_seed` returns them
     :return: ``slacks`` (margin -> task -> slacks), ``worst`` (margin -> each slack's smallest over tasks), ``best``,
-        and ``doing_nothing`` (margin -> task -> :func:`against_doing_nothing`, reported beside the choice)
+        ``best_per_task`` (task -> margin or None) and ``doing_nothing`` (margin -> task -> :func:`against_doing_nothing`,
+        reported beside the choice)
     """
     slacks = {
         margin_name(m): {task: against_bc(by_seed, margin_name(m)) for task, by_seed in runs.items()} for m in sorted(margins)
     }
     worst = {name: {key: min(s[key] for s in by_task.values()) for key in SLACKS} for name, by_task in slacks.items()}
     best = next((name for name, w in worst.items() if min(w.values()) >= 0), None)
+    best_per_task = {
+        task: next((name for name, by_task in slacks.items() if min(by_task[task].values()) >= 0), None) for task in runs
+    }
     doing_nothing = {name: {task: against_doing_nothing(runs[task], name) for task in runs} for name in slacks}
-    return {"slacks": slacks, "worst": worst, "best": best, "doing_nothing": doing_nothing}
+    return {"slacks": slacks, "worst": worst, "best": best, "best_per_task": best_per_task, "doing_nothing": doing_nothing}
+
+
+def choose_per_task(results: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any] | None]:
+    """
+    One configuration per task (the issue's "one configuration per task"): among the settings whose own smallest
+    margin meets BC's targets on the task (``best_per_task``), the one ahead of doing nothing by most (plain accuracy
+    over the majority class's; the closed loop over always-stop's breaks ties). None where no setting meets them.
+
+    :param results: setting name -> :func:`run_margins`'s result
+    :return: task -> ``{"policy", "margin", "doing_nothing"}`` or None
+    """
+    tasks = next(iter(results.values()))["best_per_task"]
+    choice: dict[str, dict[str, Any] | None] = {}
+    for task in tasks:
+        candidates = [
+            {
+                "policy": name,
+                "margin": r["best_per_task"][task],
+                "doing_nothing": r["doing_nothing"][r["best_per_task"][task]][task],
+            }
+            for name, r in results.items()
+            if r["best_per_task"][task] is not None
+        ]
+        choice[task] = max(
+            candidates,
+            key=lambda c: (c["doing_nothing"]["accuracy_over_majority"], c["doing_nothing"]["closed_loop_over_always_stop"]),
+            default=None,
+        )
+    return choice
 
 
 def run_on_tasks(
@@ -341,6 +376,12 @@ def main(argv: list[str] | None = None) -> None:
         default=None,
         help="comma-separated stop margins: choose the benchmark setting's margin against BC instead of running the grid",
     )
+    parser.add_argument(
+        "--policies",
+        default="nearest",
+        help=f"with --stop-margins: comma-separated HDC-IL settings to score, of {', '.join(POLICIES)}; with more than "
+        "one, each task gets one of them (the per-task choice)",
+    )
     args = parser.parse_args(argv)
     if args.stop_margins is not None:
         main_margins(args)
@@ -368,36 +409,50 @@ def main(argv: list[str] | None = None) -> None:
 
 def main_margins(args: argparse.Namespace) -> None:
     margins = [float(m) for m in args.stop_margins.split(",")]
-    result = run_margins(
-        args.tasks.split(","),
-        args.seeds,
-        margins,
-        NEAREST_RETURN_POLICY,
-        args.epochs,
-        args.closed_loop,
-        args.episodes,
-        args.test_episodes,
-        args.workers,
-    )
-    print(f"\nHDC-IL {NEAREST_RETURN_POLICY} against BC on {args.tasks}, tuning seeds {args.seeds}")
-    print("smallest slack over tasks (met when >= 0): negative-aware and plain accuracy - (BC's - 2) on the worst seed,")
-    print("in points; closed-loop score - BC's, mean over seeds")
-    for name, worst in result["worst"].items():
-        print(
-            f"  {name:16} negative-aware {worst['negative_aware_slack']:+6.1f}  plain {worst['accuracy_slack']:+6.1f}  "
-            f"closed loop {worst['closed_loop_slack']:+7.1f}"
+    names = args.policies.split(",")
+    unknown = [name for name in names if name not in POLICIES]
+    if unknown:
+        raise SystemExit(f"--policies: unknown setting(s) {unknown}; accepted: {', '.join(POLICIES)}")
+    results = {}
+    for name in names:
+        result = results[name] = run_margins(
+            args.tasks.split(","),
+            args.seeds,
+            margins,
+            POLICIES[name],
+            args.epochs,
+            args.closed_loop,
+            args.episodes,
+            args.test_episodes,
+            args.workers,
         )
-    print(f"best: {result['best'] or 'no margin meets the targets on every task'}")
-    print("beside it, against doing nothing (means over seeds; targets: >= +5 points over the majority class and")
-    print(">= 1.3x always-stop's closed loop):")
-    for name, by_task in result["doing_nothing"].items():
-        cells = "  ".join(
-            f"{task.removesuffix('-v0')} {d['accuracy_over_majority']:+5.1f} points, {d['closed_loop_over_always_stop']:.2f}x"
-            for task, d in by_task.items()
-        )
-        print(f"  {name:16} {cells}")
-    plot_margins(result["runs"], margins, result["best"], RESULTS / "nearest_return_stop_margins.png")
-    print(f"written to {save_result('nearest_return_stop_margins', {**result, 'arguments': vars(args)})} and a .png")
+        print(f"\nHDC-IL {name} {POLICIES[name]} against BC on {args.tasks}, tuning seeds {args.seeds}")
+        print("smallest slack over tasks (met when >= 0): negative-aware and plain accuracy - (BC's - 2) on the worst seed,")
+        print("in points; closed-loop score - BC's, mean over seeds")
+        for margin, worst in result["worst"].items():
+            print(
+                f"  {margin:16} negative-aware {worst['negative_aware_slack']:+6.1f}  plain {worst['accuracy_slack']:+6.1f}  "
+                f"closed loop {worst['closed_loop_slack']:+7.1f}"
+            )
+        print(f"best on every task: {result['best'] or 'no margin meets the targets on every task'}")
+        print(f"best per task: {result['best_per_task']}")
+        print("beside it, against doing nothing (means over seeds; targets: >= +5 points over the majority class and")
+        print(">= 1.3x always-stop's closed loop):")
+        for margin, by_task in result["doing_nothing"].items():
+            cells = "  ".join(
+                f"{task.removesuffix('-v0')} {d['accuracy_over_majority']:+5.1f} points, "
+                f"{d['closed_loop_over_always_stop']:.2f}x"
+                for task, d in by_task.items()
+            )
+            print(f"  {margin:16} {cells}")
+        slug = "" if name == "nearest" else "_" + name.replace("+", "_and_")
+        plot_margins(result["runs"], margins, result["best"], RESULTS / f"nearest_return_stop_margins{slug}.png")
+    per_task = choose_per_task(results)
+    print("\none configuration per task (the setting ahead of doing nothing by most among those meeting BC's targets):")
+    for task, chosen in per_task.items():
+        print(f"  {task}: {chosen or 'no setting meets BC targets'}")
+    saved = save_result("nearest_return_stop_margins", {"settings": results, "per_task": per_task, "arguments": vars(args)})
+    print(f"written to {saved} and .png plots")
 
 
 if __name__ == "__main__":

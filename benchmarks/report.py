@@ -712,11 +712,27 @@ def nearest_return_text(protocol: dict) -> str:
         f"`stop_when_unsure` (stop unless the best action beats stop by {margin} of its similarity; one margin "
         "for every task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning --stop-margins ...`). "
     )
+    per_task = protocol.get("per_task_settings")
+    per_task_text = (
+        ""
+        if not per_task
+        else f"'{il_bench.PER_TASK}' is the issue's one configuration per task: "
+        + "; ".join(
+            f"{task} `policy_kwargs={setting['policy_kwargs']}` acting by `stop_when_unsure` with margin "
+            f"{setting['stop_margin']}"
+            for task, setting in per_task.items()
+        )
+        + " ('nearest+circular' is `NearestAndCircularEncoder`: the nearest-return and the circular encodings side by "
+        "side, so the read-out adds a term of the closest return to a term of the walls). Each chosen on tuning seeds "
+        "0-2 by `python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.15,0.2,0.25,0.3,0.35,0.5 --policies "
+        "nearest,nearest+circular`: per task the smallest margin meeting BC's targets, and of the two settings the one "
+        "further ahead of the majority class. "
+    )
     return (
         f"'{il_bench.NEAREST_RETURN}' (LiDAR tasks) is HDC-IL with the nearest-return encoder (ours, not the paper's: "
         f"each scan by the range and bearing of its closest return; `policy_kwargs={policy}`, one setting for every "
         "task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning`) instead of the circular "
-        "encoding; the other HDC-IL rows use the circular encoding. " + margin_text
+        "encoding; the other HDC-IL rows use the circular encoding. " + margin_text + per_task_text
     )
 
 
@@ -749,7 +765,7 @@ def negative_aware_scale(experts: dict, variant: str = "as demonstrated") -> lis
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
-    methods = ["HDC-IL", *il_bench.NEAREST_RETURN_ROWS, "BC (3x512)", "single-pass HDC"]
+    methods = ["HDC-IL", *il_bench.NEAREST_RETURN_ROWS, il_bench.PER_TASK, "BC (3x512)", "single-pass HDC"]
     il_bench.plot(
         il["runs"],
         tasks,

@@ -466,7 +466,8 @@ def build_parser() -> argparse.ArgumentParser:
     imitate.add_argument(
         "--encoder",
         default="auto",
-        help="HDC-IL's encoder: auto (circular for LiDAR scans), circular, nearest (scans by their nearest return), ...",
+        help="HDC-IL's encoder: auto (circular for LiDAR scans), circular, nearest (scans by their nearest return), "
+        "nearest+circular (both side by side), ...",
     )
     imitate.add_argument(
         "--history", type=_positive_int, default=None, help="scans L bundled per decision (default: all the env stacks)"

@@ -280,3 +280,63 @@ def test_the_stop_margin_stage_scores_bc_and_each_margin_on_the_benchmarks_episo
     assert set(result["slacks"]["stop margin 0"]["LidarTrack-v0"]) == set(tuning.SLACKS)
     tuning.plot_margins(result["runs"], [0.0, 0.5], result["best"], tmp_path / "margins.png")
     assert (tmp_path / "margins.png").stat().st_size > 10_000
+
+
+def test_the_per_task_row_trains_each_tasks_setting_and_is_held_to_the_do_nothing_targets():
+    from benchmarks import imitation_quality as bench
+    from sb3_hdc import NearestAndCircularEncoder
+
+    assert all(bench.PER_TASK in bench.methods_for(t) for t in ("LidarAvoid-v0", "LidarTrack-v0"))
+    assert bench.PER_TASK not in bench.methods_for("LidarNav1-v0") and bench.PER_TASK not in bench.methods_for("GridNav-v0")
+    for task, encoder_class in (("LidarAvoid-v0", NearestAndCircularEncoder), ("LidarTrack-v0", NearestReturnEncoder)):
+        data = demonstrations.record(task, 1, seed=0)
+        model, _, _ = bench.train_method(bench.PER_TASK, task, data, seed=0, epochs=1)
+        assert type(model.policy.encoder) is encoder_class and model.stop_margin == bench.PER_TASK_SETTINGS[task][1] > 0
+
+    def rows(accuracy: float, closed_loop: float) -> list[dict]:
+        return [dict(accuracy=accuracy + d, closed_loop_score=closed_loop * (1 + d)) for d in (0.0, 0.01, -0.01)]
+
+    results = {
+        "LidarAvoid-v0": {
+            bench.PER_TASK: rows(0.60, 150.0),  # +10 points, 1.5x: met
+            "BC (3x512)": rows(0.52, 105.0),  # +2 points, 1.05x: missed
+            "majority class": rows(0.50, 100.0),
+            "always stop": rows(0.50, 100.0),
+        }
+    }
+    lines = "\n".join(bench.do_nothing_targets(results, "LidarAvoid-v0", [bench.PER_TASK, "BC (3x512)"]))
+    assert f"{bench.PER_TASK} plain accuracy - majority class = +10.0" in lines
+    assert "(target >= +5.0 for the whole interval: met)" in lines and "(target >= 1.30x for the whole interval: met)" in lines
+    assert "BC (3x512) plain accuracy - majority class = +2.0" in lines and lines.count("MISSED") == 2
+    assert f"{bench.PER_TASK} closed loop / always stop = 1.50x" in lines
+
+
+def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_furthest_ahead_of_doing_nothing(monkeypatch):
+    from benchmarks import nearest_return_tuning as tuning
+
+    def row(na: float, acc: float, closed: float) -> dict[str, float]:
+        return dict(negative_aware_accuracy=na, accuracy=acc, closed_loop_score=closed)
+
+    bc, references = row(0.9, 0.6, 100.0), {"majority class": row(1.0, 0.5, 80.0), "always stop": row(1.0, 0.5, 80.0)}
+    by_setting = {  # task -> margin rows of each setting (one seed)
+        "a": {
+            "LidarAvoid-v0": {"stop margin 0.1": row(0.85, 0.70, 150), "stop margin 0.2": row(0.90, 0.66, 120)},
+            "LidarTrack-v0": {"stop margin 0.1": row(0.95, 0.60, 110), "stop margin 0.2": row(0.97, 0.59, 100)},
+        },
+        "b": {
+            "LidarAvoid-v0": {"stop margin 0.1": row(0.89, 0.68, 140), "stop margin 0.2": row(0.95, 0.60, 100)},
+            "LidarTrack-v0": {"stop margin 0.1": row(0.80, 0.70, 150), "stop margin 0.2": row(0.85, 0.65, 130)},
+        },
+    }
+    results = {}
+    for name, tasks in by_setting.items():
+        monkeypatch.setattr(tuning, "margin_task_seed", lambda job, t=tasks: {tuning.BC: bc, **references, **t[job["task"]]})
+        results[name] = tuning.run_margins(["LidarAvoid-v0", "LidarTrack-v0"], [0], [0.1, 0.2])
+    assert results["a"]["best_per_task"] == {"LidarAvoid-v0": "stop margin 0.2", "LidarTrack-v0": "stop margin 0.1"}
+    assert results["b"]["best_per_task"] == {"LidarAvoid-v0": "stop margin 0.1", "LidarTrack-v0": None}
+    assert results["a"]["best"] == "stop margin 0.2" and results["b"]["best"] is None
+    chosen = tuning.choose_per_task(results)
+    # AVO: a at 0.2 (+16 points) against b at 0.1 (+18 points): b; TRA: only a meets BC's targets
+    assert (chosen["LidarAvoid-v0"]["policy"], chosen["LidarAvoid-v0"]["margin"]) == ("b", "stop margin 0.1")
+    assert (chosen["LidarTrack-v0"]["policy"], chosen["LidarTrack-v0"]["margin"]) == ("a", "stop margin 0.1")
+    assert chosen["LidarAvoid-v0"]["doing_nothing"]["accuracy_over_majority"] == pytest.approx(18.0)
