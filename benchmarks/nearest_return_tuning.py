@@ -22,12 +22,18 @@ closed-loop score, so the smallest margin that is enough keeps the most of the p
 the choice it prints each margin against doing nothing (the issue's other target: plain accuracy >= the
 majority class's + 5 points, closed loop >= 1.3x always-stop's), which stopping more can lose.
 
+``--policies nearest,nearest+circular`` scores each named setting (:data:`POLICIES`) so, and picks the IL
+benchmark's one setting per task (``imitation_quality.PER_TASK_SETTINGS``, :func:`choose_per_task`): per task,
+each setting's smallest margin meeting BC's targets there, and of those the setting furthest ahead of the
+majority class (the last command below, about 13 minutes on 2 cores).
+
     python -m benchmarks.nearest_return_tuning [--seeds 0 1 2] [--histories 1,2,3,7] [--bandwidths 1,3,8] [--workers 2]
     python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.2,0.3,0.4,0.5,0.7 [--workers 2]
+    python -m benchmarks.nearest_return_tuning --stop-margins 0,.1,.15,.2,.25,.3,.35,.5 --policies nearest,nearest+circular
 
 Writes benchmarks/results/nearest_return_tuning.json (with ``--stop-margins``: nearest_return_stop_margins.json
-and a plot of the three targets against the margin, nearest_return_stop_margins.png); prints the
-per-setting means and the choice.
+and a plot of the three targets against the margin per setting, nearest_return_stop_margins[_SETTING].png);
+prints the per-setting means and the choice.
 """
 
 import argparse
@@ -288,7 +294,9 @@ def run_margins(
     return {"runs": runs, **choose_margin(runs, margins)}
 
 
-def plot_margins(runs: dict[str, dict[str, dict]], margins: list[float], best: str | None, path: Path) -> None:
+def plot_margins(
+    runs: dict[str, dict[str, dict]], margins: list[float], best: str | None, path: Path, label: str = "HDC-IL nearest return"
+) -> None:
     """Negative-aware accuracy, plain accuracy and closed-loop score against the stop margin (mean over seeds, one
     line per seed), per task, with BC's mean and the targets (BC - 2 points; BC's closed loop)."""
     margins = sorted(margins)
@@ -302,7 +310,7 @@ def plot_margins(runs: dict[str, dict[str, dict]], margins: list[float], best: s
             bc = float(np.mean([scale * rows[BC][key] for rows in by_seed.values()]))
             for curve in curves:
                 axis.plot(margins, curve, color="tab:blue", alpha=0.25, linewidth=1)
-            axis.plot(margins, curves.mean(axis=0), color="tab:blue", marker="o", label="HDC-IL nearest return")
+            axis.plot(margins, curves.mean(axis=0), color="tab:blue", marker="o", label=label)
             axis.axhline(bc, color="tab:orange", linestyle="--", label="BC (3x512)")
             reference = "always stop" if key == "closed_loop_score" else "majority class"
             if key != "negative_aware_accuracy":  # always stop scores 100% there
@@ -446,7 +454,8 @@ def main_margins(args: argparse.Namespace) -> None:
             )
             print(f"  {margin:16} {cells}")
         slug = "" if name == "nearest" else "_" + name.replace("+", "_and_")
-        plot_margins(result["runs"], margins, result["best"], RESULTS / f"nearest_return_stop_margins{slug}.png")
+        path = RESULTS / f"nearest_return_stop_margins{slug}.png"
+        plot_margins(result["runs"], margins, result["best"], path, label=f"HDC-IL {name}")
     per_task = choose_per_task(results)
     print("\none configuration per task (the setting ahead of doing nothing by most among those meeting BC's targets):")
     for task, chosen in per_task.items():
