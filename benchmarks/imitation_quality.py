@@ -253,7 +253,11 @@ def do_nothing_targets(results: dict, task: str, methods: list[str]) -> list[str
     """
     The issue's "beat doing nothing first" targets, per seed with an interval over seeds: plain accuracy >= the
     majority class's + 5 points, closed-loop score >= 1.3x always-stop's ('met' only where the whole interval clears).
+    For AVO and TRA, whose closed-loop score (steps survived) is positive; a ratio means nothing where it is not.
     """
+    stop_scores = values(results, task, "always stop", "closed_loop_score", 1.0)
+    if min(stop_scores) <= 0:
+        raise ValueError(f"{task}: always-stop's closed-loop scores {stop_scores} must be > 0 for a ratio to them")
     lines = []
     for method in methods:
         gain = np.subtract(values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy"))
@@ -304,7 +308,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
                 f"{protocol.format_interval(values(results, task, 'majority class', 'accuracy'))}); closed loop: "
                 f"**{claim}** ({protocol.format_interval(ours_closed, 2)}: {against})"
             )
-    for task in [t for t in lidar if "always stop" in results[t]]:
+    for task in [t for t in lidar if t in PER_TASK_SETTINGS and "always stop" in results[t]]:  # the issue's AVO and TRA
         lines.extend(do_nothing_targets(results, task, [m for m in (PER_TASK, "BC (3x512)") if m in results[task]]))
     for task in lidar:
         for hdc in [m for m in HDC_CONFIGURATIONS if m in results[task]]:

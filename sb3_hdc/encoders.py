@@ -728,7 +728,7 @@ class NearestAndCircularEncoder(ScanEncoder):
     :param scan_bandwidth: the circular part's bandwidth (finite and > 0, default 0.2, as :class:`CircularEncoder`)
     :param range_scale: the nearest-return part's metres per unit of range (finite and > 0, default 1.0)
     :param nearest_share: the share of ``D`` for the nearest-return part (in ``(0, 1)``, default 0.5; ``D_n`` is
-        rounded to a multiple of 8 and keeps at least 8 components for each part)
+        rounded to the nearest multiple of 8, halves to even, and keeps at least 8 components for each part)
     :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
     :param pivot_structure: the circular part's pivots, ``"dense"`` (default) or ``"permuted"`` (:class:`CircularEncoder`)
     """
@@ -750,6 +750,7 @@ class NearestAndCircularEncoder(ScanEncoder):
         if self.dim < 16:
             raise ValueError(f"{type(self).__name__} needs dim >= 16 (8 components for each part), got {dim}")
         check_number("nearest_share", nearest_share, 0, 1, low_open=True, high_open=True)
+        check_number("scan_bandwidth", scan_bandwidth, 0, low_open=True)  # by its own name, before the part checks it
         self.nearest_share = float(nearest_share)
         nearest_dim = min(max(8 * round(self.dim * self.nearest_share / 8), 8), self.dim - 8)
         self.nearest = NearestReturnEncoder(
@@ -764,9 +765,31 @@ class NearestAndCircularEncoder(ScanEncoder):
             max_range=max_range,
             pivot_structure=pivot_structure,
         )
-        # the parts' settings, by the names of this class's arguments (a controller file's header takes them)
-        self.nearest_dim, self.kappa, self.pivot_structure = nearest_dim, self.circular.kappa, self.circular.pivot_structure
-        self.bandwidth, self.scan_bandwidth, self.range_scale = float(bandwidth), float(scan_bandwidth), float(range_scale)
+
+    # the parts' settings under this class's argument names (a controller file's header reads them), read from the parts
+    @property
+    def nearest_dim(self) -> int:
+        return self.nearest.dim
+
+    @property
+    def kappa(self) -> int:
+        return self.circular.kappa
+
+    @property
+    def pivot_structure(self) -> str:
+        return self.circular.pivot_structure
+
+    @property
+    def bandwidth(self) -> float:
+        return self.nearest.bandwidth
+
+    @property
+    def scan_bandwidth(self) -> float:
+        return self.circular.bandwidth
+
+    @property
+    def range_scale(self) -> float:
+        return self.nearest.range_scale
 
     @classmethod
     def from_space(

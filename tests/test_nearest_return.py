@@ -310,6 +310,22 @@ def test_the_per_task_row_trains_each_tasks_setting_and_is_held_to_the_do_nothin
     assert "BC (3x512) plain accuracy - majority class = +2.0" in lines and lines.count("MISSED") == 2
     assert f"{bench.PER_TASK} closed loop / always stop = 1.50x" in lines
 
+    # in the benchmark's checks: on AVO and TRA only (NAV's always-stop scores 0 and its returns can be negative)
+    def full(accuracy: float, closed_loop: float) -> list[dict]:
+        times = dict(train_seconds=1.0, seconds_to_final_validation_accuracy=1.0)
+        return [dict(r, negative_aware_accuracy=r["accuracy"], **times) for r in rows(accuracy, closed_loop)]
+
+    nav = {m: full(0.5, 0.0) for m in bench.methods_for("LidarNav1-v0")}
+    nav.update({"majority class": full(0.3, 0.0), "always stop": full(0.02, 0.0), "random": full(0.1, -0.5)})
+    avo = {m: full(0.5, 120.0) for m in bench.methods_for("LidarAvoid-v0")}
+    avo.update({bench.PER_TASK: full(0.6, 150.0), "majority class": full(0.5, 100.0), "always stop": full(0.5, 100.0)})
+    avo["random"] = full(0.1, 50.0)
+    checks = "\n".join(bench.checks({"LidarAvoid-v0": avo, "LidarNav1-v0": nav}, ["LidarAvoid-v0", "LidarNav1-v0"]))
+    assert f"LidarAvoid-v0: {bench.PER_TASK} closed loop / always stop = 1.50x" in checks
+    assert "LidarNav1-v0: BC (3x512) closed loop / always stop" not in checks
+    with pytest.raises(ValueError, match="must be > 0 for a ratio"):
+        bench.do_nothing_targets({"LidarNav1-v0": nav}, "LidarNav1-v0", ["BC (3x512)"])
+
 
 def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_furthest_ahead_of_doing_nothing(monkeypatch):
     from benchmarks import nearest_return_tuning as tuning

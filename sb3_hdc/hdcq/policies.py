@@ -27,7 +27,8 @@ class HDCPolicy(BasePolicy):
     :param lr_schedule: learning rate schedule (kept for SB3's interface; HDCQ reads its own)
     :param encoder: ``"auto"`` (circular for (L, F) scan stacks, RFF for flat Box, codebook for
         Discrete, bound value-position codebooks for MultiDiscrete), ``"circular"``, ``"nearest"`` (scans by
-        their nearest return), ``"rff"``, ``"discrete"``, ``"multidiscrete"``, ``"level"`` or an ``HDEncoder`` class
+        their nearest return), ``"nearest+circular"`` (both side by side), ``"rff"``, ``"discrete"``,
+        ``"multidiscrete"``, ``"level"`` or an ``HDEncoder`` class
     :param dim: hypervector dimension ``D``, a positive multiple of 8 (default 10000, the paper's)
     :param kappa: beams per pivot of the circular encoder (default 10)
     :param history: scans ``L`` bundled per observation (default: all rows of the observation)
