@@ -32,7 +32,8 @@ majority class (the last command below, about 13 minutes on 2 cores).
     python -m benchmarks.nearest_return_tuning --stop-margins 0,.1,.15,.2,.25,.3,.35,.5 --policies nearest,nearest+circular
 
 Writes benchmarks/results/nearest_return_tuning.json (with ``--stop-margins``: nearest_return_stop_margins.json
-and a plot of the three targets against the margin per setting, nearest_return_stop_margins[_SETTING].png);
+a plot of the three targets against the margin per setting, nearest_return_stop_margins[_SETTING].png, and of what
+the margins trade, nearest_return_front.png);
 prints the per-setting means and the choice.
 """
 
@@ -331,6 +332,37 @@ def plot_margins(
     plt.close(figure)
 
 
+def plot_front(results: dict[str, dict[str, Any]], path: Path) -> None:
+    """
+    What each setting's stop margins trade, per task: the worst seed's negative-aware slack against BC (x; BC's
+    target is met right of 0) and plain accuracy over the majority class (y; the do-nothing target is met above
+    +5 points), one point per margin, with the two targets' lines: a setting meets both only in the upper right.
+
+    :param results: setting name -> :func:`run_margins`'s result
+    """
+    tasks = list(next(iter(results.values()))["best_per_task"])
+    figure, axes = plt.subplots(1, len(tasks), figsize=(5.2 * len(tasks), 4.2), squeeze=False)
+    for axis, task in zip(axes[0], tasks, strict=True):
+        for (name, result), color in zip(results.items(), ("tab:blue", "tab:green", "tab:purple"), strict=False):
+            margins = list(result["slacks"])
+            x = [result["slacks"][m][task]["negative_aware_slack"] for m in margins]
+            y = [result["doing_nothing"][m][task]["accuracy_over_majority"] for m in margins]
+            axis.plot(x, y, marker="o", color=color, label=f"HDC-IL {name}")
+            for margin, xi, yi in zip(margins, x, y, strict=True):
+                axis.annotate(
+                    margin.removeprefix("stop margin "), (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points"
+                )
+        axis.axvline(0, color="tab:orange", linestyle=":", label="BC's negative-aware target (worst seed)")
+        axis.axhline(5, color="black", linestyle="-.", linewidth=1, label="majority class + 5 points")
+        axis.set_xlabel("negative-aware accuracy - (BC's - 2), worst tuning seed (points)")
+        axis.set_ylabel("plain accuracy - majority class (points)")
+        axis.set_title(f"{task}: each point a stop margin", fontsize=9)
+        axis.legend(fontsize=6)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
 def run(
     tasks: list[str],
     seeds: list[int],
@@ -460,6 +492,7 @@ def main_margins(args: argparse.Namespace) -> None:
     print("\none configuration per task (the setting ahead of doing nothing by most among those meeting BC's targets):")
     for task, chosen in per_task.items():
         print(f"  {task}: {chosen or 'no setting meets BC targets'}")
+    plot_front(results, RESULTS / "nearest_return_front.png")
     saved = save_result("nearest_return_stop_margins", {"settings": results, "per_task": per_task, "arguments": vars(args)})
     print(f"written to {saved} and .png plots")
 

@@ -327,7 +327,9 @@ def test_the_per_task_row_trains_each_tasks_setting_and_is_held_to_the_do_nothin
         bench.do_nothing_targets({"LidarNav1-v0": nav}, "LidarNav1-v0", ["BC (3x512)"])
 
 
-def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_furthest_ahead_of_doing_nothing(monkeypatch):
+def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_furthest_ahead_of_doing_nothing(
+    monkeypatch, tmp_path
+):
     from benchmarks import nearest_return_tuning as tuning
 
     def row(na: float, acc: float, closed: float) -> dict[str, float]:
@@ -356,3 +358,5 @@ def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_fu
     assert (chosen["LidarAvoid-v0"]["policy"], chosen["LidarAvoid-v0"]["margin"]) == ("b", "stop margin 0.1")
     assert (chosen["LidarTrack-v0"]["policy"], chosen["LidarTrack-v0"]["margin"]) == ("a", "stop margin 0.1")
     assert chosen["LidarAvoid-v0"]["doing_nothing"]["accuracy_over_majority"] == pytest.approx(18.0)
+    tuning.plot_front(results, tmp_path / "front.png")
+    assert (tmp_path / "front.png").stat().st_size > 10_000
