@@ -726,7 +726,9 @@ def nearest_return_text(protocol: dict) -> str:
         "side, so the read-out adds a term of the closest return to a term of the walls). Each chosen on tuning seeds "
         "0-2 by `python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.15,0.2,0.25,0.3,0.35,0.5 --policies "
         "nearest,nearest+circular`: per task the smallest margin meeting BC's targets, and of the two settings the one "
-        "further ahead of the majority class. "
+        "further ahead of the majority class; what each margin trades there, BC's negative-aware target against the "
+        "majority class + 5 points, is plotted in [il_per_task_front.png](figures/il_per_task_front.png) (the table: "
+        "`benchmarks/sweeps/il-per-task-margins.csv`). "
     )
     return (
         f"'{il_bench.NEAREST_RETURN}' (LiDAR tasks) is HDC-IL with the nearest-return encoder (ours, not the paper's: "
