@@ -24,7 +24,8 @@ same episode counts, the report's seeds from ``FIRST_SEED`` on):
   observation; the same MLP on the observation's closest return (its range and bearing in the newest two
   scans: a learner on the same scans that is told what to look at); BC (3x512); HDC-IL (as the imitation
   benchmark trains it); HDC-IL with the nearest-return encoder (the imitation benchmark's
-  ``NEAREST_RETURN_POLICY``: the same cue given to HDC-IL through its encoding).
+  ``NEAREST_RETURN_POLICY``: the same cue given to HDC-IL through its encoding); HDC-IL with that encoding and
+  the circular one side by side (``NEAREST_AND_CIRCULAR_POLICY``: the closest return plus the walls).
 - **Closed loop** (steps survived, the protocol's 10 closed-loop episodes): always stop, random, the
   expert as it demonstrates, the noise-free expert (the ceiling of closed-loop imitation), and the
   learners above.
@@ -63,7 +64,14 @@ import torch as th
 from gymnasium import spaces
 
 from benchmarks.common import map_jobs, save_result
-from benchmarks.imitation_quality import NEAREST_RETURN, NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
+from benchmarks.imitation_quality import (
+    NEAREST_AND_CIRCULAR_POLICY,
+    NEAREST_RETURN,
+    NEAREST_RETURN_POLICY,
+    TASKS,
+    TEST_EPISODES,
+    seeds_for,
+)
 from envs.avoid import LidarAvoidEnv
 from envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
 from envs.robot import N_ACTIONS, STOP
@@ -97,6 +105,8 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], int]] = {
 STATE_MLP = (256, 256)
 KNN_CHOICES = (1, 5, 15, 45, 135)  # k chosen on the validation episodes split from the training ones
 CLOSEST_RETURN = "MLP on the scan's closest return"
+#: HDC-IL with the nearest return and the whole scan side by side (``NEAREST_AND_CIRCULAR_POLICY``, no stop margin)
+NEAREST_AND_CIRCULAR = "HDC-IL nearest+circular"
 LABEL_PREDICTORS = [
     "majority class",
     "noise-free expert, current state",
@@ -108,6 +118,7 @@ LABEL_PREDICTORS = [
     "BC (3x512)",
     "HDC-IL",
     NEAREST_RETURN,
+    NEAREST_AND_CIRCULAR,
 ]
 CLOSED_LOOP = [
     "always stop",
@@ -121,6 +132,7 @@ CLOSED_LOOP = [
     "BC (3x512)",
     "HDC-IL",
     NEAREST_RETURN,
+    NEAREST_AND_CIRCULAR,
 ]
 TARGET_RATIO, TARGET_POINTS = 1.3, 5.0
 #: the rows whose targets are listed under the tables
@@ -128,11 +140,20 @@ CHECKED_PREDICTORS = (
     "BC (3x512)",
     "HDC-IL",
     NEAREST_RETURN,
+    NEAREST_AND_CIRCULAR,
     "MLP on the true state",
     CLOSEST_RETURN,
     "noise-free expert, delayed (ceiling)",
 )
-CHECKED_POLICIES = ("BC (3x512)", "HDC-IL", NEAREST_RETURN, "MLP on the true state", CLOSEST_RETURN, "noise-free expert")
+CHECKED_POLICIES = (
+    "BC (3x512)",
+    "HDC-IL",
+    NEAREST_RETURN,
+    NEAREST_AND_CIRCULAR,
+    "MLP on the true state",
+    CLOSEST_RETURN,
+    "noise-free expert",
+)
 
 
 # --- the true state the expert acts from ---------------------------------------------------------------
@@ -503,8 +524,9 @@ def run_task_seed(
     rows["BC (3x512)"] = scores_on_test_episodes(bc, test_demos, task, negative, **cl_kwargs)
     hdc = HDCImitation(env, seed=seed, negative_action=negative).learn(demos, epochs=epochs)
     rows["HDC-IL"] = scores_on_test_episodes(hdc, test_demos, task, negative, **cl_kwargs)
-    hdc = HDCImitation(env, seed=seed, negative_action=negative, policy_kwargs=NEAREST_RETURN_POLICY)
-    rows[NEAREST_RETURN] = scores_on_test_episodes(hdc.learn(demos, epochs=epochs), test_demos, task, negative, **cl_kwargs)
+    for name, policy_kwargs in ((NEAREST_RETURN, NEAREST_RETURN_POLICY), (NEAREST_AND_CIRCULAR, NEAREST_AND_CIRCULAR_POLICY)):
+        hdc = HDCImitation(env, seed=seed, negative_action=negative, policy_kwargs=policy_kwargs)
+        rows[name] = scores_on_test_episodes(hdc.learn(demos, epochs=epochs), test_demos, task, negative, **cl_kwargs)
     references = protocol.reference_policies(task, seed, majority)
     for name in ("always stop", "random"):
         rows[name] = scores_on_test_episodes(references[name], test_demos, task, negative, **cl_kwargs)

@@ -1168,7 +1168,9 @@ def write_report(parts: dict, out: Path) -> Path:
             "HDC-IL with it on the tasks as demonstrated, and the tables below have it for every variant. It and the "
             "closest-return MLP see only the "
             "closest return, which while the task runs is inside 2.5 m, so their rows with the 2.5 m range repeat "
-            "those without it. "
+            "those without it. 'HDC-IL nearest+circular' (where the part has it) is HDC-IL with that encoding and "
+            "the paper's circular encoding of the whole scan side by side (`NearestAndCircularEncoder`, "
+            '`encoder="nearest+circular"`, no stop margin): the closest return plus the walls. '
             f"{experts['seeds']} seeds; mean [95% CI] over seeds.",
             "",
             tables,
