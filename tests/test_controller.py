@@ -68,6 +68,8 @@ def test_file_header_and_refusals(tmp_path):
     rff = HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=dict(dim=256))
     with pytest.raises(ValueError, match="circular encoder"):
         export(rff, tmp_path / "rff.hdc")
+    with pytest.raises(ValueError, match="needs an HDCQ or HDCImitation model; got object, which has no HDC encoder"):
+        export(object(), tmp_path / "none.hdc")
 
 
 def rewrite(path, out, header=None, **arrays):

@@ -96,6 +96,8 @@ def export(model: Any, path: str | Path) -> Path:
     policy = getattr(model, "policy", None)
     encoder = getattr(policy, "encoder", None)
     kind = FILE_ENCODERS.get(type(encoder).__name__)
+    if encoder is None:
+        raise ValueError(f"export needs an HDCQ or HDCImitation model; got {type(model).__name__}, which has no HDC encoder")
     if kind is None:
         raise ValueError(
             "export needs a model with a LiDAR scan encoder, the circular encoder (CircularEncoder), the "
