@@ -136,24 +136,9 @@ CLOSED_LOOP = [
 ]
 TARGET_RATIO, TARGET_POINTS = 1.3, 5.0
 #: the rows whose targets are listed under the tables
-CHECKED_PREDICTORS = (
-    "BC (3x512)",
-    "HDC-IL",
-    NEAREST_RETURN,
-    NEAREST_AND_CIRCULAR,
-    "MLP on the true state",
-    CLOSEST_RETURN,
-    "noise-free expert, delayed (ceiling)",
-)
-CHECKED_POLICIES = (
-    "BC (3x512)",
-    "HDC-IL",
-    NEAREST_RETURN,
-    NEAREST_AND_CIRCULAR,
-    "MLP on the true state",
-    CLOSEST_RETURN,
-    "noise-free expert",
-)
+CHECKED_LEARNERS = ("BC (3x512)", "HDC-IL", NEAREST_RETURN, NEAREST_AND_CIRCULAR, "MLP on the true state", CLOSEST_RETURN)
+CHECKED_PREDICTORS = (*CHECKED_LEARNERS, "noise-free expert, delayed (ceiling)")
+CHECKED_POLICIES = (*CHECKED_LEARNERS, "noise-free expert")
 
 
 # --- the true state the expert acts from ---------------------------------------------------------------

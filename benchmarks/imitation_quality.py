@@ -249,6 +249,12 @@ def values(results: dict, task: str, method: str, key: str, scale: float = 100.0
     return [scale * r[key] for r in results[task][method]]
 
 
+def interval_verdict(low: float, high: float, target: float, shown: str) -> str:
+    """'met' where the whole interval ``[low, high]`` is at or above ``target``, 'MISSED' where all of it is below,
+    otherwise undecided (``shown`` names the target in that text)."""
+    return "met" if low >= target else "MISSED" if high < target else f"undecided: the interval spans {shown}"
+
+
 def do_nothing_targets(results: dict, task: str, methods: list[str]) -> list[str]:
     """
     The issue's "beat doing nothing first" targets, per seed with an interval over seeds: plain accuracy >= the
@@ -258,23 +264,19 @@ def do_nothing_targets(results: dict, task: str, methods: list[str]) -> list[str
     stop_scores = values(results, task, "always stop", "closed_loop_score", 1.0)
     if min(stop_scores) <= 0:
         raise ValueError(f"{task}: always-stop's closed-loop scores {stop_scores} must be > 0 for a ratio to them")
+    majority = values(results, task, "majority class", "accuracy")
     lines = []
     for method in methods:
-        gain = np.subtract(values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy"))
-        ratio = np.divide(
-            values(results, task, method, "closed_loop_score", 1.0),
-            values(results, task, "always stop", "closed_loop_score", 1.0),
-        )
+        gain = np.subtract(values(results, task, method, "accuracy"), majority)
+        ratio = np.divide(values(results, task, method, "closed_loop_score", 1.0), stop_scores)
         for figure, target, text, unit in (
             (gain, 5.0, "plain accuracy - majority class", "{:+.1f}"),
             (ratio, 1.3, "closed loop / always stop", "{:.2f}x"),
         ):
-            mean, low, high = (unit.format(x) for x in protocol.bootstrap_interval(figure))
-            low_value, high_value = protocol.bootstrap_interval(figure)[1:]
-            verdict = "met" if low_value >= target else "MISSED" if high_value < target else "undecided: the interval spans it"
+            mean, low, high = protocol.bootstrap_interval(figure)
             lines.append(
-                f"{task}: {method} {text} = {mean} [{low}, {high}] over seeds "
-                f"(target >= {unit.format(target)} for the whole interval: {verdict})"
+                f"{task}: {method} {text} = {unit.format(mean)} [{unit.format(low)}, {unit.format(high)}] over seeds "
+                f"(target >= {unit.format(target)} for the whole interval: {interval_verdict(low, high, target, 'it')})"
             )
     return lines
 
@@ -315,7 +317,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
             for key, name in (("negative_aware_accuracy", "negative-aware accuracy"), ("accuracy", "plain accuracy")):
                 gaps = np.subtract(values(results, task, hdc, key), values(results, task, "BC (3x512)", key))
                 gap, low, high = protocol.bootstrap_interval(gaps)
-                target = "met" if low >= -2 else "MISSED" if high < -2 else "undecided: the interval spans -2"
+                target = interval_verdict(low, high, -2, "-2")
                 lines.append(
                     f"{task}: {hdc} - BC {name} = {gap:+.1f} points [{low:+.1f}, {high:+.1f}] over seeds "
                     f"(target >= -2 for the whole interval: {target})"
