@@ -47,3 +47,28 @@ class StubLidarEnv(gym.Env):
 
     def render(self):
         return np.zeros((8, 8, 3), dtype=np.uint8)
+
+
+def assert_stub_rollout_decides_alike(model, numpy_actor, controller, steps: int = 120) -> None:
+    """
+    Drive a ``StubLidarEnv`` by random actions for ``steps`` steps and hold a torch model (``predict``), its numpy
+    streaming actor and a loaded controller file to the same decision on every observation, and the controller's
+    scores to the model's Q-values; the decisions must not all be one action (a weak check otherwise).
+    """
+    import torch as th
+
+    env, rng = StubLidarEnv(), np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    decisions = [(numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0]))]
+    for _ in range(steps):
+        obs, _, terminated, _, _ = env.step(int(rng.integers(0, 9)))
+        if terminated:
+            obs, _ = env.reset()
+            controller.reset()
+            decisions.append((numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0])))
+            continue
+        decisions.append((numpy_actor.act(obs[0]), controller.act(obs[0]), int(model.predict(obs)[0])))
+        scores = model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0].numpy()
+        assert np.allclose(controller.scores(), scores, atol=1e-4)
+    assert all(a == b == c for a, b, c in decisions)
+    assert len({d[0] for d in decisions}) > 1

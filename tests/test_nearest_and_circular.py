@@ -11,7 +11,7 @@ from gymnasium import spaces
 from envs import demonstrations
 from sb3_hdc import HDCQ, CircularEncoder, HDCImitation, NearestAndCircularEncoder, NearestReturnEncoder, make_encoder
 from sb3_hdc.deploy import HDCController, NumpyNearestAndCircularEncoder, NumpyStreamingActor, export
-from tests.lidar_stub import StubLidarEnv
+from tests.lidar_stub import StubLidarEnv, assert_stub_rollout_decides_alike
 
 
 def test_the_frame_is_the_nearest_return_part_then_the_circular_part():
@@ -112,21 +112,7 @@ def test_numpy_actor_and_controller_file_decide_as_the_torch_model(tmp_path, piv
     controller = HDCController.load(export(model, tmp_path / "both.hdc"))
     header = controller.header
     assert header["encoder"] == "nearest+circular" and header["nearest_dim"] == 496 and header["scan_bandwidth"] == 0.2
-    env, rng = StubLidarEnv(), np.random.default_rng(0)
-    obs, _ = env.reset(seed=0)
-    decisions = [(numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0]))]
-    for _ in range(120):
-        obs, _, terminated, _, _ = env.step(int(rng.integers(0, 9)))
-        if terminated:
-            obs, _ = env.reset()
-            controller.reset()
-            decisions.append((numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0])))
-            continue
-        decisions.append((numpy_actor.act(obs[0]), controller.act(obs[0]), int(model.predict(obs)[0])))
-        scores = model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0].numpy()
-        assert np.allclose(controller.scores(), scores, atol=1e-4)
-    assert all(a == b == c for a, b, c in decisions)
-    assert len({d[0] for d in decisions}) > 1
+    assert_stub_rollout_decides_alike(model, numpy_actor, controller)
 
 
 def test_controller_file_refuses_a_bad_split_or_missing_part(tmp_path):

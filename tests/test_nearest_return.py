@@ -12,7 +12,7 @@ from envs import demonstrations
 from sb3_hdc import HDCQ, HDCImitation, NearestReturnEncoder, make_encoder
 from sb3_hdc.deploy import HDCController, NumpyNearestReturnEncoder, NumpyStreamingActor, export
 from sb3_hdc.hypervectors import cosine_similarity
-from tests.lidar_stub import StubLidarEnv
+from tests.lidar_stub import StubLidarEnv, assert_stub_rollout_decides_alike
 
 
 def scan_with_return(beam: int, distance: float, n_beams: int = 720, background: float = 5.0) -> np.ndarray:
@@ -136,21 +136,7 @@ def test_numpy_actor_and_controller_file_decide_as_the_torch_model(tmp_path):
     numpy_actor = NumpyStreamingActor.from_policy(model.policy)
     controller = HDCController.load(export(model, tmp_path / "near.hdc"))
     assert controller.header["encoder"] == "nearest" and controller.header["range_scale"] == 1.0
-    env, rng = StubLidarEnv(), np.random.default_rng(0)
-    obs, _ = env.reset(seed=0)
-    decisions = [(numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0]))]
-    for _ in range(120):
-        obs, _, terminated, _, _ = env.step(int(rng.integers(0, 9)))
-        if terminated:
-            obs, _ = env.reset()
-            controller.reset()
-            decisions.append((numpy_actor.reset(obs), controller.act(obs[0]), int(model.predict(obs)[0])))
-            continue
-        decisions.append((numpy_actor.act(obs[0]), controller.act(obs[0]), int(model.predict(obs)[0])))
-        scores = model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0].numpy()
-        assert np.allclose(controller.scores(), scores, atol=1e-4)
-    assert all(a == b == c for a, b, c in decisions)
-    assert len({d[0] for d in decisions}) > 1
+    assert_stub_rollout_decides_alike(model, numpy_actor, controller)
 
 
 def test_controller_file_of_the_nearest_encoder_refuses_damage(tmp_path):
