@@ -2,7 +2,8 @@
 HDC imitation learning against behaviour cloning (3x512 MLP) and the single-pass HDC of the older
 robot work, with the paper's ablations (no circular encoding: kappa=1, independent random base
 hypervectors; no hard-negative mining), on all five tasks and several seeds, with the same
-demonstrations, split and seeds for every method.
+demonstrations, split and seeds for every method. TRA runs with one person walking instead of the registered three
+(:data:`TASK_KWARGS`: the change the issue's "change the experts or the task" asked for, and why).
 
 Data that chose nothing: each learner trains on the training episodes and selects its model (best
 epoch, early stopping) on a validation split of them; every reported accuracy is on separate test
@@ -29,6 +30,7 @@ Writes benchmarks/results/imitation_quality.json, imitation_quality.md (the tabl
 
 import argparse
 import time
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -44,6 +46,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 TASKS = {"LidarAvoid-v0": 20, "LidarTrack-v0": 20, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 60}
+#: env arguments of the tasks as this benchmark runs them (every other task as registered). TRA tracks one person
+#: (``n_people=1``), not the registered three. With three, BC learns to stop almost everywhere (negative-aware
+#: accuracy 99.7%, plain accuracy the majority class's, closed loop always-stop's), and the expert's own noise-free
+#: decision on the current state scores 91.7% there, so "HDC-IL >= BC - 2 points" asks HDC-IL to do nothing too; on
+#: the tuning seeds no stop margin met it and the majority class + 5 points together. With one person the labels
+#: are what the scans show (RESULTS, "Can the experts be imitated from the LiDAR?", 'TRA one person')
+TASK_KWARGS: dict[str, dict[str, Any]] = {"LidarTrack-v0": {"n_people": 1}}
 #: test episodes per task (recorded from other seeds than the training ones): 3,000-6,400 samples on the LiDAR tasks
 TEST_EPISODES = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 8, "LidarNav2-v0": 8, "GridNav-v0": 40}
 LIDAR = [t for t in TASKS if t != "GridNav-v0"]
@@ -86,6 +95,11 @@ METHODS = [
 #: the HDC-IL configurations held against BC's targets
 HDC_CONFIGURATIONS = ["HDC-IL", STOP_MARGIN_ROW, NEAREST_RETURN, NEAREST_RETURN_MARGIN, PER_TASK]
 REFERENCES = ["majority class", "always stop", "random"]
+
+
+def env_kwargs_for(task: str) -> dict[str, Any]:
+    """The env arguments of ``task`` in this benchmark (:data:`TASK_KWARGS`; ``{}``: as registered)."""
+    return dict(TASK_KWARGS.get(task, {}))
 
 
 def seeds_for(seed: int) -> dict[str, int]:
@@ -138,20 +152,20 @@ def run_task_seed(job: dict) -> dict[str, dict]:
     """Every method and reference row on one task and seed (a process-pool job: one thread)."""
     th.set_num_threads(1)  # same thread count for every method
     task, seed, epochs, closed_loop_episodes = job["task"], job["seed"], job["epochs"], job["closed_loop_episodes"]
-    seeds = seeds_for(seed)
-    data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
-    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
+    seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
+    data = demonstrations.record(task, job["episodes"], seed=seeds["train"], env_kwargs=env_kwargs)
+    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"], env_kwargs=env_kwargs)
     negative = protocol.task_facts(task).stop_action
     results: dict[str, dict] = {}
     for method in methods_for(task):
         model, train_seconds, time_to_final = train_method(method, task, data, seed, epochs)
         results[method] = {
-            **scores_on_test_episodes(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"]),
+            **scores_on_test_episodes(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"], env_kwargs),
             "train_seconds": train_seconds,
             "seconds_to_final_validation_accuracy": time_to_final,
         }
     for name, policy in protocol.reference_policies(task, seed, majority_action(data["actions"])).items():
-        scored = scores_on_test_episodes(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"])
+        scored = scores_on_test_episodes(policy, test, task, negative, closed_loop_episodes, seeds["closed_loop"], env_kwargs)
         results[name] = {**scored, "train_seconds": 0.0, "seconds_to_final_validation_accuracy": 0.0}
     for method, r in results.items():
         print(
@@ -205,6 +219,7 @@ def run(
         **summarize(results),
         "protocol": {
             "episodes": {t: episodes[t] for t in tasks},
+            "env_kwargs": {t: env_kwargs_for(t) for t in tasks},
             "test_episodes": {t: test_episodes[t] for t in tasks},
             "closed_loop_episodes": closed_loop_episodes,
             "seeds": list(seeds),

@@ -2,7 +2,8 @@
 How the IL benchmark's nearest-return setting (``imitation_quality.NEAREST_RETURN_POLICY``) was chosen:
 HDC-IL with :class:`~sb3_hdc.encoders.NearestReturnEncoder` over a grid of histories ``L`` and
 bandwidths, on AVO and TRA, on tuning seeds 0, 1, 2 (never the report's seeds from 100 on), with the
-IL benchmark's demonstrations, test episodes and closed-loop episodes (``imitation_quality.seeds_for``).
+IL benchmark's demonstrations, test episodes and closed-loop episodes (``imitation_quality.seeds_for``), on the
+tasks as that benchmark runs them (``imitation_quality.TASK_KWARGS``: TRA with one person).
 
 Each setting is scored by its plain accuracy on the test episodes minus the majority class's, in
 points, and by its closed-loop score over always-stop's; the chosen setting has the best mean
@@ -49,7 +50,14 @@ import numpy as np
 import torch as th
 
 from benchmarks.common import RESULTS, map_jobs, save_result
-from benchmarks.imitation_quality import NEAREST_AND_CIRCULAR_POLICY, NEAREST_RETURN_POLICY, TASKS, TEST_EPISODES, seeds_for
+from benchmarks.imitation_quality import (
+    NEAREST_AND_CIRCULAR_POLICY,
+    NEAREST_RETURN_POLICY,
+    TASKS,
+    TEST_EPISODES,
+    env_kwargs_for,
+    seeds_for,
+)
 from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
@@ -75,15 +83,17 @@ def run_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
     """Every setting of the grid, and the circular encoding, on one task and tuning seed (one thread)."""
     th.set_num_threads(1)
     task, seed, epochs, closed_loop = job["task"], job["seed"], job["epochs"], job["closed_loop"]
-    seeds = seeds_for(seed)
-    data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
-    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
+    seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
+    data = demonstrations.record(task, job["episodes"], seed=seeds["train"], env_kwargs=env_kwargs)
+    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"], env_kwargs=env_kwargs)
     negative = protocol.task_facts(task).stop_action
     majority = majority_action(data["actions"])
     labels = np.asarray(test["actions"])
     majority_accuracy = float(np.mean(labels == majority))
     stop = protocol.reference_policies(task, seed, majority)["always stop"]
-    stop_score = scores_on_test_episodes(stop, test, task, negative, closed_loop, seeds["closed_loop"])["closed_loop_score"]
+    stop_score = scores_on_test_episodes(stop, test, task, negative, closed_loop, seeds["closed_loop"], env_kwargs)[
+        "closed_loop_score"
+    ]
     settings: dict[str, dict] = {CIRCULAR: {}}
     for history, bandwidth in itertools.product(job["histories"], job["bandwidths"]):
         policy = dict(encoder="nearest", history=history, encoder_kwargs=dict(bandwidth=bandwidth))
@@ -93,7 +103,7 @@ def run_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
         start = time.perf_counter()
         model = HDCImitation(task, seed=seed, negative_action=negative, policy_kwargs=policy_kwargs)
         scores = scores_on_test_episodes(
-            model.learn(data, epochs=epochs), test, task, negative, closed_loop, seeds["closed_loop"]
+            model.learn(data, epochs=epochs), test, task, negative, closed_loop, seeds["closed_loop"], env_kwargs
         )
         rows[name] = {
             "accuracy_gain": 100 * (scores["accuracy"] - majority_accuracy),
@@ -116,13 +126,13 @@ def margin_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
     """BC, the do-nothing rows and HDC-IL with ``job["policy"]`` at every stop margin, on one task and tuning seed."""
     th.set_num_threads(1)
     task, seed, epochs = job["task"], job["seed"], job["epochs"]
-    seeds = seeds_for(seed)
-    data = demonstrations.record(task, job["episodes"], seed=seeds["train"])
-    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"])
+    seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
+    data = demonstrations.record(task, job["episodes"], seed=seeds["train"], env_kwargs=env_kwargs)
+    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"], env_kwargs=env_kwargs)
     negative = protocol.task_facts(task).stop_action
 
     def scored(model: Any) -> dict[str, float]:
-        scores = scores_on_test_episodes(model, test, task, negative, job["closed_loop"], seeds["closed_loop"])
+        scores = scores_on_test_episodes(model, test, task, negative, job["closed_loop"], seeds["closed_loop"], env_kwargs)
         return {key: scores[key] for key in ("negative_aware_accuracy", "accuracy", "closed_loop_score")}
 
     rows = {BC: scored(BehaviorCloning(task, seed=seed, negative_action=negative).learn(data))}
