@@ -742,14 +742,33 @@ def nearest_return_text(protocol: dict) -> str:
 NEGATIVE_AWARE_SCALE = ("noise-free expert, current state", "MLP on the scan's closest return", "BC (3x512)", "always stop")
 
 
-def negative_aware_scale(experts: dict, variant: str = "as demonstrated") -> list[str]:
+def experts_variant_of(task: str, env_kwargs: dict) -> str | None:
+    """The experts part's variant that runs ``task`` as the IL part does: the same env arguments and the task's own
+    expert (None where there is none)."""
+    return next(
+        (
+            name
+            for name, (variant_env, expert, factor) in predictability_bench.VARIANTS.items()
+            if variant_env == env_kwargs and not expert and factor == 1
+        ),
+        None,
+    )
+
+
+def negative_aware_scale(experts: dict, env_kwargs: dict[str, dict] | None = None) -> list[str]:
     """
     For reading the IL section's negative-aware targets: the negative-aware and plain accuracy of the
     noise-free expert on the current state, the closest-return MLP, BC and always-stop on the experts
-    part's episodes of ``variant`` (means over its seeds; [] where the part lacks them).
+    part's episodes of each task as the IL part runs it (``env_kwargs``, per task; default: as registered, the
+    'as demonstrated' variant); means over its seeds, [] where the part lacks them.
     """
     lines = []
-    for task, runs in experts.get("runs", {}).get(variant, {}).items():
+    tasks = {task for runs in experts.get("runs", {}).values() for task in runs}
+    for task in sorted(tasks):
+        variant = experts_variant_of(task, (env_kwargs or {}).get(task, {}))
+        runs = experts.get("runs", {}).get(variant, {}).get(task)
+        if not runs:
+            continue
         cells = []
         for name in [n for n in NEGATIVE_AWARE_SCALE if all(n in run["rows"] for run in runs)]:
             row = {
@@ -1116,7 +1135,13 @@ def write_report(parts: dict, out: Path) -> Path:
                 f"{task} {n} training / {protocol.get('test_episodes', {}).get(task, '?')} test"
                 for task, n in protocol.get("episodes", {}).items()
             )
-            + f" episodes). Accuracies on the test episodes; closed-loop score: the learned policy driving its env for "
+            + " episodes"
+            + "".join(
+                f"; {task} with `{', '.join(f'{k}={v!r}' for k, v in kwargs.items())}`"
+                for task, kwargs in protocol.get("env_kwargs", {}).items()
+                if kwargs
+            )
+            + f"). Accuracies on the test episodes; closed-loop score: the learned policy driving its env for "
             f"{protocol.get('closed_loop_episodes', '?')} episodes (steps survived on AVO/TRA, return on the others). "
             "'majority class' predicts the training demonstrations' most frequent action everywhere, 'always stop' the "
             "stop action, 'random' a uniform draw. "
@@ -1131,7 +1156,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
             il["table"],
             *[f"- {c}" for c in il["checks"]],
-            *[f"- {line}" for line in negative_aware_scale(parts.get("experts", {}))],
+            *[f"- {line}" for line in negative_aware_scale(parts.get("experts", {}), protocol.get("env_kwargs"))],
             "",
         ]
     if "experts" in parts:
@@ -1153,7 +1178,11 @@ def write_report(parts: dict, out: Path) -> Path:
             "inside its 1.5 m trigger, and 'stop' won every tie of its capped scores, so it stood still whenever the "
             "obstacle's predicted course passed by, which only the obstacle's velocity tells ('AVO stop-scoring expert' "
             "below). It now always moves inside the trigger (`AvoidExpert.first_scored = 1`, `envs/experts.py`), so "
-            "'stop' means what one scan shows; the first section's AVO rows are on the new expert's demonstrations. TRA "
+            "'stop' means what one scan shows; the first section's AVO rows are on the new expert's demonstrations. "
+            "**And for TRA:** as demonstrated (three people walking), BC stops almost everywhere, so its negative-aware "
+            "accuracy is always-stop's and above the noise-free expert's on the current state, and 'HDC-IL >= BC - 2 "
+            "points' asks HDC-IL to do nothing too; the first section now runs TRA with one person "
+            "(`imitation_quality.TASK_KWARGS`), this part's 'TRA one person'. TRA's expert "
             "is unchanged; its variants look for what hides its labels from the learners: 'TRA one person' (one walker "
             "instead of three: the crowd), 'reactive experts' (an expert that always moves outside its comfort band, "
             "aiming at where the person is, not where it will be: the person's velocity), 'TRA 12 m hall (one person)' "

@@ -346,3 +346,31 @@ def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_fu
     assert chosen["LidarAvoid-v0"]["doing_nothing"]["accuracy_over_majority"] == pytest.approx(18.0)
     tuning.plot_front(results, tmp_path / "front.png")
     assert (tmp_path / "front.png").stat().st_size > 10_000
+
+
+def test_the_imitation_benchmark_records_tests_and_drives_each_task_with_its_env_arguments(monkeypatch):
+    from benchmarks import imitation_quality as bench
+
+    assert bench.env_kwargs_for("LidarTrack-v0") == {"n_people": 1} and bench.env_kwargs_for("LidarAvoid-v0") == {}
+    driven = []
+
+    def scores(model, test, task, negative, episodes, seed, env_kwargs=None):
+        driven.append(env_kwargs)
+        return dict(negative_aware_accuracy=1.0, accuracy=1.0, closed_loop_score=1.0)
+
+    monkeypatch.setattr(bench, "methods_for", lambda task: [])
+    monkeypatch.setattr(bench, "scores_on_test_episodes", scores)
+    recorded = []
+    real_record = bench.demonstrations.record
+
+    def record(task, n, seed=0, env_kwargs=None):
+        data = real_record(task, n, seed=seed, env_kwargs=env_kwargs)
+        recorded.append(data["env_kwargs"])
+        return data
+
+    monkeypatch.setattr(bench.demonstrations, "record", record)
+    job = dict(task="LidarTrack-v0", seed=0, epochs=1, episodes=1, test_episodes=1, closed_loop_episodes=1)
+    rows = bench.run_task_seed(job)
+    assert {"majority class", "always stop", "random"} <= set(rows)
+    assert recorded == [{"n_people": 1}] * 2  # training and test demonstrations
+    assert driven == [{"n_people": 1}] * len(rows)  # every row's closed loop

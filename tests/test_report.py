@@ -271,3 +271,11 @@ def test_the_il_section_scales_negative_aware_accuracy_by_the_experts_parts_rows
     del experts["runs"]["as demonstrated"]["LidarTrack-v0"][1]["rows"]["MLP on the scan's closest return"]
     assert "closest return" not in report.negative_aware_scale(experts)[0]  # a row missing from a seed is left out
     assert report.negative_aware_scale({}) == [] and report.negative_aware_scale({"runs": {"reactive experts": {}}}) == []
+
+    # a task the IL part runs with env arguments is scaled by the variant with the same arguments and the task's expert
+    experts["runs"]["TRA one person"] = {"LidarTrack-v0": [run(0.91, 0.88)]}
+    experts["runs"]["TRA one person (reactive expert)"] = {"LidarTrack-v0": [run(0.5, 0.5)]}
+    (line,) = report.negative_aware_scale(experts, {"LidarTrack-v0": {"n_people": 1}})
+    assert line.startswith("LidarTrack-v0, for scale ('TRA one person' episodes of the experts part below, 1 seeds)")
+    assert "BC (3x512) 88.0%" in line
+    assert report.negative_aware_scale(experts, {"LidarTrack-v0": {"n_people": 7}}) == []
