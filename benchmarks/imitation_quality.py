@@ -79,7 +79,7 @@ PER_TASK = "HDC-IL one setting per task"
 #: BC's targets, and of the two settings the one further ahead of the majority class)
 PER_TASK_SETTINGS = {
     "LidarAvoid-v0": (NEAREST_AND_CIRCULAR_POLICY, 0.25),
-    "LidarTrack-v0": (NEAREST_RETURN_POLICY, 0.25),
+    "LidarTrack-v0": (NEAREST_RETURN_POLICY, 0.2),
 }
 METHODS = [
     "HDC-IL",

@@ -34,11 +34,12 @@ majority class (the last command below, about 13 minutes on 2 cores).
 
 Writes benchmarks/results/nearest_return_tuning.json (with ``--stop-margins``: nearest_return_stop_margins.json
 a plot of the three targets against the margin per setting, nearest_return_stop_margins[_SETTING].png, and of what
-the margins trade, nearest_return_front.png);
+the margins trade, nearest_return_front.png, with its table nearest_return_stop_margins.csv);
 prints the per-setting means and the choice.
 """
 
 import argparse
+import csv
 import itertools
 import time
 from collections.abc import Callable
@@ -373,6 +374,32 @@ def plot_front(results: dict[str, dict[str, Any]], path: Path) -> None:
     plt.close(figure)
 
 
+def write_margins_csv(results: dict[str, dict[str, Any]], per_task: dict[str, dict[str, Any] | None], path: Path) -> None:
+    """
+    The table behind :func:`plot_front`: one line per setting, stop margin and task with the slacks against BC
+    (:func:`against_bc`), the figures against doing nothing (:func:`against_doing_nothing`) and ``chosen`` (1 for
+    the configuration :func:`choose_per_task` picked for the task).
+
+    :param results: setting name -> :func:`run_margins`'s result
+    :param per_task: :func:`choose_per_task`'s choice
+    """
+    columns = ["setting", "stop_margin", "task", *SLACKS, "accuracy_over_majority", "closed_loop_over_always_stop", "chosen"]
+    with open(path, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(columns)
+        for name, result in results.items():
+            for margin, by_task in result["slacks"].items():
+                for task, slacks in by_task.items():
+                    against = result["doing_nothing"][margin][task]
+                    chosen = per_task.get(task) or {}
+                    writer.writerow(
+                        [name, margin.removeprefix("stop margin "), task]
+                        + [f"{slacks[key]:.2f}" for key in SLACKS]
+                        + [f"{against['accuracy_over_majority']:.2f}", f"{against['closed_loop_over_always_stop']:.3f}"]
+                        + [int(chosen.get("policy") == name and chosen.get("margin") == margin)]
+                    )
+
+
 def run(
     tasks: list[str],
     seeds: list[int],
@@ -503,6 +530,7 @@ def main_margins(args: argparse.Namespace) -> None:
     for task, chosen in per_task.items():
         print(f"  {task}: {chosen or 'no setting meets BC targets'}")
     plot_front(results, RESULTS / "nearest_return_front.png")
+    write_margins_csv(results, per_task, RESULTS / "nearest_return_stop_margins.csv")
     saved = save_result("nearest_return_stop_margins", {"settings": results, "per_task": per_task, "arguments": vars(args)})
     print(f"written to {saved} and .png plots")
 

@@ -1,5 +1,6 @@
 """The nearest-return encoder: its features, kernel, checks, learners, numpy twin and controller file."""
 
+import csv
 import warnings
 
 import gymnasium as gym
@@ -346,6 +347,16 @@ def test_the_per_task_choice_takes_each_tasks_smallest_margin_and_the_setting_fu
     assert chosen["LidarAvoid-v0"]["doing_nothing"]["accuracy_over_majority"] == pytest.approx(18.0)
     tuning.plot_front(results, tmp_path / "front.png")
     assert (tmp_path / "front.png").stat().st_size > 10_000
+    tuning.write_margins_csv(results, chosen, tmp_path / "margins.csv")
+    with open(tmp_path / "margins.csv", newline="") as file:
+        table = list(csv.DictReader(file))
+    assert len(table) == 2 * 2 * 2  # settings x margins x tasks
+    assert {(r["setting"], r["stop_margin"], r["task"]) for r in table if r["chosen"] == "1"} == {
+        ("b", "0.1", "LidarAvoid-v0"),
+        ("a", "0.1", "LidarTrack-v0"),
+    }
+    line = next(r for r in table if (r["setting"], r["stop_margin"], r["task"]) == ("b", "0.1", "LidarAvoid-v0"))
+    assert float(line["accuracy_over_majority"]) == pytest.approx(18.0)
 
 
 def test_the_imitation_benchmark_records_tests_and_drives_each_task_with_its_env_arguments(monkeypatch):
