@@ -11,7 +11,8 @@ points, paper -12.5; mining on TRA +0.0 to +1.8, paper +5.8). These sweeps look 
 under which they appear (few demonstrations, other kappa or bandwidth, unseen bearings) and, with
 the encoding-similarity panel, show what the encoding does to an obstacle moved across beams.
 
-Protocol (as :mod:`benchmarks.imitation_quality`): seeds from ``benchmarks.report.FIRST_SEED`` on,
+Protocol (as :mod:`benchmarks.imitation_quality`, but with TRA as registered, three people walking, where that
+benchmark runs one: the paper's task, for the paper's ablations): seeds from ``benchmarks.report.FIRST_SEED`` on,
 each giving disjoint training and test seeds (:func:`~benchmarks.imitation_quality.seeds_for`);
 model selection sees only the validation episodes split from the training demonstrations; every
 accuracy is on test episodes recorded from other seeds. Values: mean over seeds with a 95% bootstrap

@@ -1,7 +1,8 @@
 """
 Imitation training time, one thread: HDCImitation's whole ``learn()`` (encoding included) against
 BehaviorCloning's ``learn()`` (the paper's 3x512 MLP) on the same demonstrations of each LiDAR task
-(the imitation report's training episodes of seed 100), and the time each takes to reach its final
+(the imitation report's training episodes of seed 100, with TRA as registered: three people, where the report's
+IL part runs one; a timing, not a score), and the time each takes to reach its final
 validation accuracy. The two learners alternate, round by round, and each keeps its best round, so
 a machine's drift affects both alike (target: BC / HDC-IL >= 14.2x, mean over the tasks).
 

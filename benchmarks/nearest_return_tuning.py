@@ -3,7 +3,9 @@ How the IL benchmark's nearest-return setting (``imitation_quality.NEAREST_RETUR
 HDC-IL with :class:`~sb3_hdc.encoders.NearestReturnEncoder` over a grid of histories ``L`` and
 bandwidths, on AVO and TRA, on tuning seeds 0, 1, 2 (never the report's seeds from 100 on), with the
 IL benchmark's demonstrations, test episodes and closed-loop episodes (``imitation_quality.seeds_for``), on the
-tasks as that benchmark runs them (``imitation_quality.TASK_KWARGS``: TRA with one person).
+tasks as that benchmark runs them (``imitation_quality.TASK_KWARGS``: TRA with one person). The grid, and with it
+``NEAREST_RETURN_POLICY`` and ``NEAREST_STOP_MARGIN``, was run while the benchmark's TRA had three people; the
+per-task stage (``--policies``, ``PER_TASK_SETTINGS``) was rerun with one.
 
 Each setting is scored by its plain accuracy on the test episodes minus the majority class's, in
 points, and by its closed-loop score over always-stop's; the chosen setting has the best mean

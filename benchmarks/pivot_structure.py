@@ -1,7 +1,7 @@
 """
 Does the encoder option ``pivot_structure="permuted"`` keep imitation quality? HDC-IL with the
-default dense pivots and with permuted ones on the four LiDAR tasks, the imitation report's
-protocol (training and test demonstrations from disjoint seeds, model selection on the training
+default dense pivots and with permuted ones on the four LiDAR tasks as registered (TRA with three people), the
+imitation report's protocol (training and test demonstrations from disjoint seeds, model selection on the training
 episodes' validation split only), accuracies on the test episodes. One thread.
 
     python -m benchmarks.pivot_structure [--seeds 100 101 102]

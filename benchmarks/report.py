@@ -755,6 +755,21 @@ def experts_variant_of(task: str, env_kwargs: dict) -> str | None:
     )
 
 
+def tra_change_text(env_kwargs: dict | None) -> str:
+    """The experts section's sentence on the IL section's TRA where that section runs it with env arguments ('' where
+    it runs TRA as registered, or has not run it)."""
+    if not env_kwargs:
+        return ""
+    variant = experts_variant_of("LidarTrack-v0", env_kwargs)
+    arguments = ", ".join(f"{k}={v!r}" for k, v in env_kwargs.items())
+    return (
+        "**And for TRA:** as demonstrated (three people walking), BC stops almost everywhere, so its negative-aware "
+        "accuracy is always-stop's and above the noise-free expert's on the current state, and 'HDC-IL >= BC - 2 points' "
+        f"asks HDC-IL to do nothing too; the first section runs TRA with `{arguments}` (`imitation_quality.TASK_KWARGS`)"
+        + (f", this part's '{variant}'. " if variant else ". ")
+    )
+
+
 def negative_aware_scale(experts: dict, env_kwargs: dict[str, dict] | None = None) -> list[str]:
     """
     For reading the IL section's negative-aware targets: the negative-aware and plain accuracy of the
@@ -1179,11 +1194,9 @@ def write_report(parts: dict, out: Path) -> Path:
             "obstacle's predicted course passed by, which only the obstacle's velocity tells ('AVO stop-scoring expert' "
             "below). It now always moves inside the trigger (`AvoidExpert.first_scored = 1`, `envs/experts.py`), so "
             "'stop' means what one scan shows; the first section's AVO rows are on the new expert's demonstrations. "
-            "**And for TRA:** as demonstrated (three people walking), BC stops almost everywhere, so its negative-aware "
-            "accuracy is always-stop's and above the noise-free expert's on the current state, and 'HDC-IL >= BC - 2 "
-            "points' asks HDC-IL to do nothing too; the first section now runs TRA with one person "
-            "(`imitation_quality.TASK_KWARGS`), this part's 'TRA one person'. TRA's expert "
-            "is unchanged; its variants look for what hides its labels from the learners: 'TRA one person' (one walker "
+            + tra_change_text(parts.get("il", {}).get("protocol", {}).get("env_kwargs", {}).get("LidarTrack-v0"))
+            + "TRA's expert is unchanged; its variants look for what hides its labels from the learners: 'TRA one "
+            "person' (one walker "
             "instead of three: the crowd), 'reactive experts' (an expert that always moves outside its comfort band, "
             "aiming at where the person is, not where it will be: the person's velocity), 'TRA 12 m hall (one person)' "
             "(a 12 m arena instead of 7 m: walls mostly beyond the band the robot keeps), 'TRA 2.5 m range (one person)' "
@@ -1194,7 +1207,8 @@ def write_report(parts: dict, out: Path) -> Path:
             "returns from the whole scan (HDC-IL's encoding is a kernel over the whole scan, as the kNN's distance is). "
             "**What this led to for HDC-IL:** an encoder that keeps only each scan's nearest return "
             "(`NearestReturnEncoder`, `encoder=\"nearest\"`); the first section's 'HDC-IL nearest return' row is "
-            "HDC-IL with it on the tasks as demonstrated, and the tables below have it for every variant. It and the "
+            "HDC-IL with it on the tasks as that section runs them, and the tables below have it for every variant. "
+            "It and the "
             "closest-return MLP see only the "
             "closest return, which while the task runs is inside 2.5 m, so their rows with the 2.5 m range repeat "
             "those without it. 'HDC-IL nearest+circular' (where the part has it) is HDC-IL with that encoding and "

@@ -10,7 +10,7 @@ import torch as th
 from gymnasium import spaces
 
 from envs import demonstrations
-from sb3_hdc import HDCQ, HDCImitation, NearestReturnEncoder, make_encoder
+from sb3_hdc import HDCQ, HDCImitation, NearestReturnEncoder, evaluation, make_encoder
 from sb3_hdc.deploy import HDCController, NumpyNearestReturnEncoder, NumpyStreamingActor, export
 from sb3_hdc.hypervectors import cosine_similarity
 from tests.lidar_stub import StubLidarEnv, assert_stub_rollout_decides_alike
@@ -369,7 +369,9 @@ def test_the_imitation_benchmark_records_tests_and_drives_each_task_with_its_env
         driven.append(env_kwargs)
         return dict(negative_aware_accuracy=1.0, accuracy=1.0, closed_loop_score=1.0)
 
-    monkeypatch.setattr(bench, "methods_for", lambda task: [])
+    monkeypatch.setattr(bench, "methods_for", lambda task: ["HDC-IL"])
+    stub = evaluation.reference_policies("LidarTrack-v0")["random"]  # a learner's place in the loop, at no training cost
+    monkeypatch.setattr(bench, "train_method", lambda method, task, data, seed, epochs: (stub, 0.0, 0.0))
     monkeypatch.setattr(bench, "scores_on_test_episodes", scores)
     recorded = []
     real_record = bench.demonstrations.record
@@ -382,6 +384,6 @@ def test_the_imitation_benchmark_records_tests_and_drives_each_task_with_its_env
     monkeypatch.setattr(bench.demonstrations, "record", record)
     job = dict(task="LidarTrack-v0", seed=0, epochs=1, episodes=1, test_episodes=1, closed_loop_episodes=1)
     rows = bench.run_task_seed(job)
-    assert {"majority class", "always stop", "random"} <= set(rows)
+    assert set(rows) == {"HDC-IL", "majority class", "always stop", "random"}
     assert recorded == [{"n_people": 1}] * 2  # training and test demonstrations
     assert driven == [{"n_people": 1}] * len(rows)  # every row's closed loop

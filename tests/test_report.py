@@ -279,3 +279,7 @@ def test_the_il_section_scales_negative_aware_accuracy_by_the_experts_parts_rows
     assert line.startswith("LidarTrack-v0, for scale ('TRA one person' episodes of the experts part below, 1 seeds)")
     assert "BC (3x512) 88.0%" in line
     assert report.negative_aware_scale(experts, {"LidarTrack-v0": {"n_people": 7}}) == []
+    assert report.tra_change_text(None) == "" and report.tra_change_text({}) == ""
+    said = report.tra_change_text({"n_people": 1})
+    assert "the first section runs TRA with `n_people=1`" in said and "this part's 'TRA one person'" in said
+    assert "this part's" not in report.tra_change_text({"n_people": 7})
