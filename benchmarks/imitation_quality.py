@@ -62,6 +62,10 @@ NEAREST_RETURN = "HDC-IL nearest return"
 #: HDC-IL with the nearest-return encoder (:class:`~sb3_hdc.encoders.NearestReturnEncoder`, ours, not the paper's):
 #: one setting for every LiDAR task, chosen on tuning seeds 0-2 (README, "How results are judged")
 NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=3.0))
+#: the nearest-return encoder with a narrower kernel (bandwidth 8): on TRA with one person the grid of
+#: ``benchmarks.nearest_return_tuning`` has it level with bandwidth 3 on plain accuracy at margin 0 and 2.7 points
+#: higher on negative-aware accuracy (tuning seeds 0-2), so it is a candidate of the per-task choice there
+NEAREST_NARROW_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=8.0))
 #: HDC-IL with the nearest-return and the circular encodings side by side
 #: (:class:`~sb3_hdc.encoders.NearestAndCircularEncoder`; each part's defaults, the nearest part's bandwidth as above)
 NEAREST_AND_CIRCULAR_POLICY = dict(encoder="nearest+circular", history=3, encoder_kwargs=dict(bandwidth=3.0))

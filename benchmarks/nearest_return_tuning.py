@@ -55,6 +55,7 @@ import torch as th
 from benchmarks.common import RESULTS, map_jobs, save_result
 from benchmarks.imitation_quality import (
     NEAREST_AND_CIRCULAR_POLICY,
+    NEAREST_NARROW_POLICY,
     NEAREST_RETURN_POLICY,
     TASKS,
     TEST_EPISODES,
@@ -75,7 +76,11 @@ BC = "BC (3x512)"
 #: the reference rows of the stop-margin stage: the issue's "beat doing nothing" is against these
 DO_NOTHING = ("majority class", "always stop")
 #: the HDC-IL settings the stop-margin stage can score (``--policies``), by name
-POLICIES = {"nearest": NEAREST_RETURN_POLICY, "nearest+circular": NEAREST_AND_CIRCULAR_POLICY}
+POLICIES = {
+    "nearest": NEAREST_RETURN_POLICY,
+    "nearest+circular": NEAREST_AND_CIRCULAR_POLICY,
+    "nearest bandwidth 8": NEAREST_NARROW_POLICY,
+}
 
 
 def setting_name(history: int, bandwidth: float) -> str:
@@ -524,7 +529,7 @@ def main_margins(args: argparse.Namespace) -> None:
                 for task, d in by_task.items()
             )
             print(f"  {margin:16} {cells}")
-        slug = "" if name == "nearest" else "_" + name.replace("+", "_and_")
+        slug = "" if name == "nearest" else "_" + name.replace("+", "_and_").replace(" ", "_")
         path = RESULTS / f"nearest_return_stop_margins{slug}.png"
         plot_margins(result["runs"], margins, result["best"], path, label=f"HDC-IL {name}")
     per_task = choose_per_task(results)
