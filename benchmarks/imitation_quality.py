@@ -64,7 +64,10 @@ NEAREST_RETURN = "HDC-IL nearest return"
 NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=3.0))
 #: the nearest-return encoder with a narrower kernel (bandwidth 8): on TRA with one person the grid of
 #: ``benchmarks.nearest_return_tuning`` has it level with bandwidth 3 on plain accuracy at margin 0 and 2.7 points
-#: higher on negative-aware accuracy (tuning seeds 0-2), so it is a candidate of the per-task choice there
+#: higher on negative-aware accuracy (tuning seeds 0-2), so it was a candidate of the per-task choice there. It lost:
+#: its smallest margin meeting BC's targets on every tuning seed is 0.5, at +0.3 points over the majority class,
+#: against bandwidth 3's 0.2 at +4.6 (``--tasks LidarTrack-v0 --policies "nearest,nearest bandwidth 8"``; the front:
+#: ``benchmarks/figures/il_tra_bandwidth_front.png``, its table ``benchmarks/sweeps/il-tra-bandwidth-margins.csv``)
 NEAREST_NARROW_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=8.0))
 #: HDC-IL with the nearest-return and the circular encodings side by side
 #: (:class:`~sb3_hdc.encoders.NearestAndCircularEncoder`; each part's defaults, the nearest part's bandwidth as above)
