@@ -83,10 +83,13 @@ PER_TASK = "HDC-IL one setting per task"
 #: the issue's "one configuration per task" on AVO and TRA: HDC-IL's encoder setting and stop margin for each,
 #: chosen on tuning seeds 0-2 by ``python -m benchmarks.nearest_return_tuning --stop-margins
 #: 0,0.1,0.15,0.2,0.25,0.3,0.35,0.5 --policies nearest,nearest+circular`` (per task, the smallest margin meeting
-#: BC's targets, and of the two settings the one further ahead of the majority class)
+#: BC's targets, and of the two settings the one further ahead of the majority class); TRA's margin then on a finer
+#: grid between 0.15 and 0.2, where that front crosses BC's target (``--tasks LidarTrack-v0 --stop-margins
+#: 0,0.1,0.15,0.16,0.17,0.18,0.19,0.2,0.25 --policies nearest``: 0.17, +6.0 points over the majority class and 1.51x
+#: always-stop; ``benchmarks/figures/il_tra_fine_margins_front.png``, ``benchmarks/sweeps/il-tra-fine-margins.csv``)
 PER_TASK_SETTINGS = {
     "LidarAvoid-v0": (NEAREST_AND_CIRCULAR_POLICY, 0.25),
-    "LidarTrack-v0": (NEAREST_RETURN_POLICY, 0.2),
+    "LidarTrack-v0": (NEAREST_RETURN_POLICY, 0.17),
 }
 METHODS = [
     "HDC-IL",
