@@ -86,9 +86,11 @@ PER_TASK = "HDC-IL one setting per task"
 #: BC's targets, and of the two settings the one further ahead of the majority class); TRA's margin then on a finer
 #: grid between 0.15 and 0.2, where that front crosses BC's target (``--tasks LidarTrack-v0 --stop-margins
 #: 0,0.1,0.15,0.16,0.17,0.18,0.19,0.2,0.25 --policies nearest``: 0.17, +6.0 points over the majority class and 1.51x
-#: always-stop; ``benchmarks/figures/il_tra_fine_margins_front.png``, ``benchmarks/sweeps/il-tra-fine-margins.csv``)
+#: always-stop; ``benchmarks/figures/il_tra_fine_margins_front.png``, ``benchmarks/sweeps/il-tra-fine-margins.csv``),
+#: and AVO's so between 0.2 and 0.25 (``--tasks LidarAvoid-v0 --stop-margins 0.2,0.21,0.22,0.23,0.24,0.25 --policies
+#: nearest+circular``: 0.24, +7.3 points and 1.56x; ``benchmarks/sweeps/il-avo-fine-margins.csv``)
 PER_TASK_SETTINGS = {
-    "LidarAvoid-v0": (NEAREST_AND_CIRCULAR_POLICY, 0.25),
+    "LidarAvoid-v0": (NEAREST_AND_CIRCULAR_POLICY, 0.24),
     "LidarTrack-v0": (NEAREST_RETURN_POLICY, 0.17),
 }
 METHODS = [

@@ -730,7 +730,9 @@ def nearest_return_text(protocol: dict) -> str:
         "majority class + 5 points, is plotted in [il_per_task_front.png](figures/il_per_task_front.png) (the table: "
         "`benchmarks/sweeps/il-per-task-margins.csv`). TRA's margin was then set on a finer grid where that front "
         "crosses BC's target (`--tasks LidarTrack-v0 --stop-margins 0,0.1,0.15,0.16,0.17,0.18,0.19,0.2,0.25 --policies "
-        "nearest`: [il_tra_fine_margins_front.png](figures/il_tra_fine_margins_front.png)); a narrower kernel "
+        "nearest`: [il_tra_fine_margins_front.png](figures/il_tra_fine_margins_front.png)), and AVO's the same way "
+        "(`--tasks LidarAvoid-v0 --stop-margins 0.2,0.21,0.22,0.23,0.24,0.25 --policies nearest+circular`, the table "
+        "`benchmarks/sweeps/il-avo-fine-margins.csv`); a narrower kernel "
         "(bandwidth 8), level at margin 0 and higher on negative-aware accuracy there, met BC's targets only at margin "
         "0.5 and lost ([il_tra_bandwidth_front.png](figures/il_tra_bandwidth_front.png)). "
     )
