@@ -114,6 +114,15 @@ def env_kwargs_for(task: str) -> dict[str, Any]:
     return dict(TASK_KWARGS.get(task, {}))
 
 
+def record_train_and_test(task: str, seed: int, episodes: int, test_episodes: int) -> tuple[dict, dict]:
+    """One run's training and test demonstrations of ``task`` as this benchmark runs it (:func:`seeds_for`,
+    :func:`env_kwargs_for`)."""
+    seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
+    data = demonstrations.record(task, episodes, seed=seeds["train"], env_kwargs=env_kwargs)
+    test = demonstrations.record(task, test_episodes, seed=seeds["test"], env_kwargs=env_kwargs)
+    return data, test
+
+
 def seeds_for(seed: int) -> dict[str, int]:
     """Disjoint seeds of one run: training demonstrations, test demonstrations, closed-loop episodes."""
     return {"train": 1000 * seed, "test": 1000 * seed + 500, "closed_loop": 1_000_000 + 1000 * seed}
@@ -165,8 +174,7 @@ def run_task_seed(job: dict) -> dict[str, dict]:
     th.set_num_threads(1)  # same thread count for every method
     task, seed, epochs, closed_loop_episodes = job["task"], job["seed"], job["epochs"], job["closed_loop_episodes"]
     seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
-    data = demonstrations.record(task, job["episodes"], seed=seeds["train"], env_kwargs=env_kwargs)
-    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"], env_kwargs=env_kwargs)
+    data, test = record_train_and_test(task, seed, job["episodes"], job["test_episodes"])
     negative = protocol.task_facts(task).stop_action
     results: dict[str, dict] = {}
     for method in methods_for(task):

@@ -60,9 +60,9 @@ from benchmarks.imitation_quality import (
     TASKS,
     TEST_EPISODES,
     env_kwargs_for,
+    record_train_and_test,
     seeds_for,
 )
-from envs import demonstrations
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
@@ -92,8 +92,7 @@ def run_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
     th.set_num_threads(1)
     task, seed, epochs, closed_loop = job["task"], job["seed"], job["epochs"], job["closed_loop"]
     seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
-    data = demonstrations.record(task, job["episodes"], seed=seeds["train"], env_kwargs=env_kwargs)
-    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"], env_kwargs=env_kwargs)
+    data, test = record_train_and_test(task, seed, job["episodes"], job["test_episodes"])
     negative = protocol.task_facts(task).stop_action
     majority = majority_action(data["actions"])
     labels = np.asarray(test["actions"])
@@ -135,8 +134,7 @@ def margin_task_seed(job: dict[str, Any]) -> dict[str, dict[str, float]]:
     th.set_num_threads(1)
     task, seed, epochs = job["task"], job["seed"], job["epochs"]
     seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
-    data = demonstrations.record(task, job["episodes"], seed=seeds["train"], env_kwargs=env_kwargs)
-    test = demonstrations.record(task, job["test_episodes"], seed=seeds["test"], env_kwargs=env_kwargs)
+    data, test = record_train_and_test(task, seed, job["episodes"], job["test_episodes"])
     negative = protocol.task_facts(task).stop_action
 
     def scored(model: Any) -> dict[str, float]:

@@ -761,13 +761,18 @@ def experts_variant_of(task: str, env_kwargs: dict) -> str | None:
     )
 
 
+def keyword_text(kwargs: dict) -> str:
+    """Keyword arguments as a call writes them: ``n_people=1, arena=12.0``."""
+    return ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
+
+
 def tra_change_text(env_kwargs: dict | None) -> str:
     """The experts section's sentence on the IL section's TRA where that section runs it with env arguments ('' where
     it runs TRA as registered, or has not run it)."""
     if not env_kwargs:
         return ""
     variant = experts_variant_of("LidarTrack-v0", env_kwargs)
-    arguments = ", ".join(f"{k}={v!r}" for k, v in env_kwargs.items())
+    arguments = keyword_text(env_kwargs)
     return (
         "**And for TRA:** as demonstrated (three people walking), BC stops almost everywhere, so its negative-aware "
         "accuracy is always-stop's and above the noise-free expert's on the current state, and 'HDC-IL >= BC - 2 points' "
@@ -1158,9 +1163,7 @@ def write_report(parts: dict, out: Path) -> Path:
             )
             + " episodes"
             + "".join(
-                f"; {task} with `{', '.join(f'{k}={v!r}' for k, v in kwargs.items())}`"
-                for task, kwargs in protocol.get("env_kwargs", {}).items()
-                if kwargs
+                f"; {task} with `{keyword_text(kwargs)}`" for task, kwargs in protocol.get("env_kwargs", {}).items() if kwargs
             )
             + f"). Accuracies on the test episodes; closed-loop score: the learned policy driving its env for "
             f"{protocol.get('closed_loop_episodes', '?')} episodes (steps survived on AVO/TRA, return on the others). "
