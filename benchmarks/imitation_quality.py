@@ -170,14 +170,16 @@ def train_method(method: str, env_id: str, data: dict, seed: int, epochs: int) -
 
 
 def run_task_seed(job: dict) -> dict[str, dict]:
-    """Every method and reference row on one task and seed (a process-pool job: one thread)."""
+    """Every method of the job (all of :func:`methods_for` where it names none) and every reference row on one
+    task and seed (a process-pool job: one thread)."""
     th.set_num_threads(1)  # same thread count for every method
     task, seed, epochs, closed_loop_episodes = job["task"], job["seed"], job["epochs"], job["closed_loop_episodes"]
     seeds, env_kwargs = seeds_for(seed), env_kwargs_for(task)
     data, test = record_train_and_test(task, seed, job["episodes"], job["test_episodes"])
     negative = protocol.task_facts(task).stop_action
     results: dict[str, dict] = {}
-    for method in methods_for(task):
+    chosen = job.get("methods")
+    for method in [m for m in methods_for(task) if chosen is None or m in chosen]:
         model, train_seconds, time_to_final = train_method(method, task, data, seed, epochs)
         results[method] = {
             **scores_on_test_episodes(model, test, task, negative, closed_loop_episodes, seeds["closed_loop"], env_kwargs),
@@ -204,6 +206,7 @@ def run(
     closed_loop_episodes: int = 10,
     test_episodes: dict[str, int] | None = None,
     workers: int = 1,
+    methods: list[str] | None = None,
 ) -> dict:
     """
     Every method and reference row on every task and seed (same demonstrations, split and seeds for all methods).
@@ -212,9 +215,15 @@ def run(
     :param episodes: training demonstration episodes per task (default :data:`TASKS`)
     :param test_episodes: test episodes per task (default :data:`TEST_EPISODES`)
     :param workers: processes at a time, one thread each (one job per task and seed)
+    :param methods: run only these of :data:`METHODS` (where a task has them: :func:`methods_for`); the reference
+        rows are always run. ``None`` (the default): every method
     :return: ``runs`` (per seed), ``mean`` (over seeds), ``checks`` (the targets, as text), ``table`` (markdown),
         ``protocol`` (episodes, test episodes, closed-loop episodes, seeds)
     """
+    if methods is not None:
+        unknown = [m for m in methods if m not in METHODS]
+        if unknown or not methods:
+            raise ValueError(f"methods must be a non-empty list of {METHODS}, got {methods!r}")
     episodes = {**TASKS, **(episodes or {})}
     test_episodes = {**TEST_EPISODES, **(test_episodes or {})}
     jobs = [
@@ -225,6 +234,7 @@ def run(
             episodes=episodes[task],
             test_episodes=test_episodes[task],
             closed_loop_episodes=closed_loop_episodes,
+            methods=methods,
         )
         for task in tasks
         for seed in seeds
@@ -242,6 +252,7 @@ def run(
             "env_kwargs": {t: env_kwargs_for(t) for t in tasks},
             "test_episodes": {t: test_episodes[t] for t in tasks},
             "closed_loop_episodes": closed_loop_episodes,
+            "epochs": epochs,
             "seeds": list(seeds),
             "nearest_return_policy": NEAREST_RETURN_POLICY,
             "nearest_return_stop_margin": NEAREST_STOP_MARGIN,
@@ -348,7 +359,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
     for task in [t for t in lidar if t in PER_TASK_SETTINGS and "always stop" in results[t]]:  # the issue's AVO and TRA
         lines.extend(do_nothing_targets(results, task, [m for m in (PER_TASK, "BC (3x512)") if m in results[task]]))
     for task in lidar:
-        for hdc in [m for m in HDC_CONFIGURATIONS if m in results[task]]:
+        for hdc in [m for m in HDC_CONFIGURATIONS if m in results[task] and "BC (3x512)" in results[task]]:
             for key, name in (("negative_aware_accuracy", "negative-aware accuracy"), ("accuracy", "plain accuracy")):
                 gaps = np.subtract(values(results, task, hdc, key), values(results, task, "BC (3x512)", key))
                 gap, low, high = protocol.bootstrap_interval(gaps)
@@ -362,7 +373,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
                 f"{task}: {hdc} closed-loop score {ours:.2f} against BC's {bc:.2f}, mean over seeds "
                 f"(target >= BC's: {'met' if ours >= bc else 'MISSED'})"
             )
-    if lidar:
+    if lidar and all(m in results[t] for t in lidar for m in ("HDC-IL", "single-pass HDC", "HDC-IL no circular")):
 
         def mean_gap(method: str) -> float:
             return float(
@@ -380,17 +391,18 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
             "(target >= +20; paper +24.3)"
         )
         lines.append(f"HDC-IL - no circular encoding, LiDAR mean = {mean_gap('HDC-IL no circular'):+.1f} points (paper +12.5)")
-    if "LidarTrack-v0" in results:
+    if all(m in results.get("LidarTrack-v0", {}) for m in ("HDC-IL", "HDC-IL no mining")):
         mining = np.mean(values(results, "LidarTrack-v0", "HDC-IL", "negative_aware_accuracy")) - np.mean(
             values(results, "LidarTrack-v0", "HDC-IL no mining", "negative_aware_accuracy")
         )
         lines.append(f"hard-negative mining on TRA = {mining:+.1f} points (paper +5.8)")
-    speed = [
-        np.mean(values(results, t, "BC (3x512)", "seconds_to_final_validation_accuracy", 1.0))
-        / np.mean(values(results, t, "HDC-IL", "seconds_to_final_validation_accuracy", 1.0))
-        for t in tasks
-    ]
-    lines.append(f"time to final validation accuracy, BC / HDC-IL, mean over tasks = {np.mean(speed):.1f}x (paper 14.2x)")
+    if all(m in results[t] for t in tasks for m in ("HDC-IL", "BC (3x512)")):
+        speed = [
+            np.mean(values(results, t, "BC (3x512)", "seconds_to_final_validation_accuracy", 1.0))
+            / np.mean(values(results, t, "HDC-IL", "seconds_to_final_validation_accuracy", 1.0))
+            for t in tasks
+        ]
+        lines.append(f"time to final validation accuracy, BC / HDC-IL, mean over tasks = {np.mean(speed):.1f}x (paper 14.2x)")
     return lines
 
 

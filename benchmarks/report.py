@@ -6,8 +6,9 @@ figures, every number from runs made by this script.
     python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run (the tests use it)
     sb3-hdc bench report --parts per,maps --resume    # redo some parts, reuse the others' results
 
-Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``experts`` (how predictable the AVO and TRA
-experts' labels are, and what bounds imitation there: ``benchmarks/expert_predictability.py``),
+Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``il_fresh`` (the il part's per-task HDC-IL and BC on AVO and
+TRA again, on ten seeds after the report's: the targets on those seeds and on all fifteen), ``experts`` (how
+predictable the AVO and TRA experts' labels are, and what bounds imitation there: ``benchmarks/expert_predictability.py``),
 ``ablations`` (HDC-IL against kappa, bandwidth, episodes and mining, and on held-out bearings:
 ``benchmarks/ablation_sweeps.py``), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
 3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
@@ -52,6 +53,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -101,6 +103,7 @@ THRESHOLDS = {
 }
 PARTS = (
     "il",
+    "il_fresh",
     "experts",
     "ablations",
     "rl",
@@ -125,6 +128,14 @@ BUDGETS = {
         il_test_episodes={"GridNav-v0": 4},
         il_epochs=2,
         il_closed_loop=1,
+        il_fresh=dict(
+            tasks=["LidarAvoid-v0"],
+            seeds=[FIRST_SEED + 1],
+            episodes={"LidarAvoid-v0": 2},
+            test_episodes={"LidarAvoid-v0": 1},
+            epochs=2,
+            closed_loop=1,
+        ),
         rl_variants=RL_VARIANTS,
         rl_steps={"LidarNav1-v0": 1_200},
         rl_evaluations={"LidarNav1-v0": 2},
@@ -174,6 +185,15 @@ BUDGETS = {
         il_test_episodes=None,
         il_epochs=20,
         il_closed_loop=10,
+        # the per-task settings on AVO and TRA again, on ten seeds after the report's five (about 20 min)
+        il_fresh=dict(
+            tasks=list(il_bench.PER_TASK_SETTINGS),
+            seeds=[FIRST_SEED + 5 + i for i in range(10)],
+            episodes=None,
+            test_episodes=None,
+            epochs=20,
+            closed_loop=10,
+        ),
         # PER against uniform replay is the per part's question (at 2.5x the budget): the rl part runs HDCQ and DQN
         # HDCQ-permuted: the encoder option pivot_structure="permuted", judged against HDCQ's default dense pivots
         rl_variants=["HDCQ", "HDCQ-permuted", "DQN"],
@@ -248,6 +268,7 @@ CLASSIC_VARIANTS = ("HDCQ", "DQN")  # the classic part's learners (--classic-var
 #: The RESULTS.md section each part writes (a part neither redone nor saved keeps its section as it stands)
 PART_HEADINGS = {
     "il": "Imitation (Fig. 5a) and its ablations (Fig. 6a)",
+    "il_fresh": "Imitation on fresh seeds: AVO's and TRA's per-task settings again",
     "experts": "Can the experts be imitated from the LiDAR? AVO and TRA",
     "ablations": "Where do the paper's ablations show? Sweeps and held-out bearings",
     "rl": "Reinforcement learning on the LiDAR tasks (Fig. 5b)",
@@ -325,6 +346,73 @@ def group(runs: list[dict]) -> dict[str, dict[str, list[dict]]]:
     for run in runs:
         grouped.setdefault(run["env_id"], {}).setdefault(run["variant"], []).append(run)
     return grouped
+
+
+#: the rows the il_fresh part runs again (with the reference rows): the issue's per-task HDC-IL and BC
+FRESH_METHODS = [il_bench.PER_TASK, "BC (3x512)"]
+
+
+def part_il_fresh(budget: dict, workers: int) -> dict:
+    """The IL part's per-task HDC-IL and BC on AVO and TRA again, on seeds the report's other parts do not use."""
+    b = budget["il_fresh"]
+    if set(b["seeds"]) & set(seeds_of(budget)):
+        raise ValueError(f"il_fresh's seeds {b['seeds']} must not overlap the report's seeds {seeds_of(budget)}")
+    result = il_bench.run(
+        b["tasks"],
+        b["seeds"],
+        b["epochs"],
+        b["episodes"],
+        b["closed_loop"],
+        test_episodes=b["test_episodes"],
+        workers=workers,
+        methods=FRESH_METHODS,
+    )
+    return {k: result[k] for k in ("runs", "mean", "checks", "table", "protocol")}
+
+
+#: what two IL runs must share for their seeds to be pooled
+POOLED_PROTOCOL = ("episodes", "env_kwargs", "test_episodes", "closed_loop_episodes", "epochs", "per_task_settings")
+
+
+def il_protocol_of(part: dict) -> dict:
+    """An IL run's protocol, with its epochs from the budget it was made with where it does not record them (IL
+    parts made before the il_fresh part)."""
+    protocol = dict(part.get("protocol", {}))
+    if "epochs" not in protocol and "budget" in part.get("made_by", {}):
+        protocol["epochs"] = BUDGETS[part["made_by"]["budget"]]["il_epochs"]
+    return protocol
+
+
+def pooled_il_runs(il: dict, fresh: dict) -> tuple[dict, str]:
+    """
+    The il_fresh part's runs with the IL part's runs of the same tasks and rows, seeds side by side, and ''; or
+    ``{}`` and the reason they cannot be pooled (a protocol setting differs, a seed is in both, a task is missing).
+    """
+    tasks = list(fresh["runs"])
+    missing = [t for t in tasks if t not in il.get("runs", {})]
+    if missing:
+        return {}, f"the IL part has no runs of {', '.join(missing)}"
+    mine, theirs = il_protocol_of(fresh), il_protocol_of(il)
+
+    def setting(protocol: dict, key: str, task: str) -> Any:
+        value = protocol.get(key)
+        return json.dumps(value.get(task) if isinstance(value, dict) else value, default=float, sort_keys=True)
+
+    differ = [key for key in POOLED_PROTOCOL if any(setting(mine, key, t) != setting(theirs, key, t) for t in tasks)]
+    if differ:
+        return {}, f"the IL part was run with other settings ({', '.join(differ)})"
+    shared = set(mine.get("seeds", [])) & set(theirs.get("seeds", []))
+    if shared:
+        return {}, f"both parts ran seeds {sorted(shared)}"
+    pooled = {
+        task: {
+            method: il["runs"][task][method] + runs
+            for method, runs in fresh["runs"][task].items()
+            if method in il["runs"][task]
+        }
+        for task in tasks
+    }
+    return pooled, ""
 
 
 def part_il(budget: dict, out: Path, workers: int) -> dict:
@@ -809,6 +897,38 @@ def negative_aware_scale(experts: dict, env_kwargs: dict[str, dict] | None = Non
     return lines
 
 
+def il_fresh_section(fresh: dict, il: dict | None) -> list[str]:
+    """The il_fresh part's section: its table and targets on its own seeds, and the targets on its seeds pooled
+    with the IL part's (where the two can be pooled: :func:`pooled_il_runs`)."""
+    fresh_seeds = fresh.get("made_by", {}).get("seeds") or fresh.get("protocol", {}).get("seeds", [])
+    pooled, why_not = pooled_il_runs(il, fresh) if il else ({}, "the IL part's saved runs are not at hand")
+    pooled_seeds = sorted([*il_protocol_of(il).get("seeds", []), *fresh_seeds]) if pooled else []
+    return [
+        *section_head(PART_HEADINGS["il_fresh"], fresh),
+        f"The first section's '{il_bench.PER_TASK}' and BC (3x512) rows, with its reference rows, on AVO and TRA again: "
+        f"the same demonstrations' recipe, split, epochs, env arguments and per-task settings, on seeds {fresh_seeds} "
+        "(their own training, test and closed-loop episodes: `imitation_quality.seeds_for`), which no part of this "
+        "report and no tuning used. Why: with the first section's five seeds the intervals of some of the issue's "
+        "targets span the target (undecided), and TRA's margin was set after that section's first test run (from a "
+        "finer grid on the tuning seeds, not from the test seeds), so these seeds test the settings as they stand. "
+        "Fixed before this run: the issue's targets are read on all the seeds together, below; the fresh seeds' own "
+        "lines come first. Values: mean over seeds [95% bootstrap interval].",
+        "",
+        fresh["table"],
+        f"On the fresh seeds {fresh_seeds}:",
+        "",
+        *[f"- {c}" for c in il_bench.summarize(fresh["runs"])["checks"]],
+        "",
+        *(
+            [f"On all {len(pooled_seeds)} seeds ({pooled_seeds[0]}-{pooled_seeds[-1]}), the first section's and these:", ""]
+            + [f"- {c}" for c in il_bench.summarize(pooled)["checks"]]
+            if pooled
+            else [f"Not pooled with the first section's seeds: {why_not}."]
+        ),
+        "",
+    ]
+
+
 def fig_il(il: dict, figures: Path) -> list[str]:
     tasks = list(il["mean"])
     seeds = len(next(iter(next(iter(il["runs"].values())).values())))
@@ -1183,6 +1303,8 @@ def write_report(parts: dict, out: Path) -> Path:
             *[f"- {line}" for line in negative_aware_scale(parts.get("experts", {}), protocol.get("env_kwargs"))],
             "",
         ]
+    if "il_fresh" in parts:
+        text += il_fresh_section(parts["il_fresh"], parts.get("il"))
     if "experts" in parts:
         experts = parts["experts"]
         tables, checks = predictability_bench.summarize(experts["runs"])
@@ -1640,6 +1762,8 @@ def main(argv: list[str] | None = None) -> None:
         start = time.perf_counter()
         if name == "il":
             parts[name] = part_il(budget, out, args.workers)
+        elif name == "il_fresh":
+            parts[name] = part_il_fresh(budget, args.workers)
         elif name == "rl":
             parts[name] = part_rl(budget, out, args.workers)
         elif name == "efficiency":
@@ -1674,7 +1798,7 @@ def main(argv: list[str] | None = None) -> None:
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,
-            "seeds": seeds_of(budget[name] if name in OWN_SEEDS else budget),
+            "seeds": budget[name]["seeds"] if name == "il_fresh" else seeds_of(budget[name] if name in OWN_SEEDS else budget),
             "workers": args.workers,
             "commit": commit,
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

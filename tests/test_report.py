@@ -33,6 +33,10 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     assert "LidarNav2-v0: target HDCQ final return >= 1 and >= DQN's (means)" in text
     assert "LidarNav2-v0: HDCQ with the map curriculum vs without, final return" in text and "| HDCQ, no curriculum |" in text
     assert "Acrobot-v1: the read-out of DQN's Q on HDCQ's hypervectors against DQN: **" in text
+    # the fresh-seed part runs the per-task row and BC again, with the reference rows, and nothing else
+    fresh = text[text.index("## Imitation on fresh seeds") :].split("\n## ")[0]
+    assert "| LidarAvoid-v0 | HDC-IL one setting per task |" in fresh and "| LidarAvoid-v0 | always stop |" in fresh
+    assert "| LidarAvoid-v0 | HDC-IL |" not in fresh and "On the fresh seeds [101]:" in fresh
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
@@ -283,3 +287,53 @@ def test_the_il_section_scales_negative_aware_accuracy_by_the_experts_parts_rows
     said = report.tra_change_text({"n_people": 1})
     assert "the first section runs TRA with `n_people=1`" in said and "this part's 'TRA one person'" in said
     assert "this part's" not in report.tra_change_text({"n_people": 7})
+
+
+def test_the_fresh_seeds_are_pooled_with_the_il_parts_only_under_the_same_protocol():
+    def rows(accuracy: float, closed_loop: float, n: int) -> list[dict]:
+        return [dict(accuracy=accuracy, negative_aware_accuracy=0.9, closed_loop_score=closed_loop, **TIMES) for _ in range(n)]
+
+    TIMES = dict(train_seconds=1.0, seconds_to_final_validation_accuracy=1.0)
+    task = "LidarAvoid-v0"
+    protocol = dict(
+        episodes={task: 20},
+        env_kwargs={task: {}},
+        test_episodes={task: 10},
+        closed_loop_episodes=10,
+        epochs=20,
+        per_task_settings={task: {"policy_kwargs": {"encoder": "nearest"}, "stop_margin": 0.24}},
+    )
+    names = (report.il_bench.PER_TASK, "BC (3x512)", "majority class", "always stop", "random")
+    il = {
+        "runs": {task: {n: rows(0.6, 150.0, 5) for n in (*names, "HDC-IL")}, "LidarTrack-v0": {}},
+        "protocol": {**protocol, "seeds": [100, 101, 102, 103, 104]},
+    }
+    fresh = {"runs": {task: {n: rows(0.7, 130.0, 2) for n in names}}, "protocol": {**protocol, "seeds": [105, 106]}}
+    pooled, why_not = report.pooled_il_runs(il, fresh)
+    assert why_not == "" and set(pooled[task]) == set(names)  # only the rows both ran
+    assert [r["accuracy"] for r in pooled[task]["BC (3x512)"]] == [0.6] * 5 + [0.7] * 2
+    # an IL part saved before it recorded its epochs takes them from its budget
+    old = {**il, "protocol": {k: v for k, v in il["protocol"].items() if k != "epochs"}, "made_by": {"budget": "short"}}
+    assert report.pooled_il_runs(old, fresh)[1] == ""
+    for change, reason in (
+        ({"epochs": 2}, "other settings (epochs)"),
+        ({"env_kwargs": {task: {"n_people": 1}}}, "other settings (env_kwargs)"),
+        ({"per_task_settings": {task: {"policy_kwargs": {}, "stop_margin": 0.3}}}, "other settings (per_task_settings)"),
+        ({"seeds": [104, 105]}, "both parts ran seeds [104]"),
+    ):
+        assert reason in report.pooled_il_runs(il, {**fresh, "protocol": {**fresh["protocol"], **change}})[1]
+    assert "no runs of LidarNav1-v0" in report.pooled_il_runs(il, {**fresh, "runs": {"LidarNav1-v0": {}}})[1]
+
+    section = "\n".join(report.il_fresh_section({**fresh, "table": "TABLE\n", "made_by": {"seeds": [105, 106]}}, il))
+    assert "On the fresh seeds [105, 106]:" in section and "On all 7 seeds (100-106)" in section
+    # the pooled targets read every seed: the per-task row is the majority class's on each
+    assert f"{report.il_bench.PER_TASK} plain accuracy - majority class = +0.0" in section
+    assert "Not pooled" in "\n".join(report.il_fresh_section({**fresh, "table": "", "made_by": {}}, None))
+
+
+def test_the_fresh_part_refuses_the_reports_own_seeds_and_the_benchmark_unknown_rows():
+    budget = {**report.BUDGETS["tiny"], "il_fresh": {**report.BUDGETS["tiny"]["il_fresh"], "seeds": [report.FIRST_SEED]}}
+    with pytest.raises(ValueError, match="must not overlap the report's seeds"):
+        report.part_il_fresh(budget, 1)
+    with pytest.raises(ValueError, match="methods must be a non-empty list of"):
+        report.il_bench.run(["LidarAvoid-v0"], [0], 1, methods=["HDC-IL typo"])
