@@ -378,8 +378,10 @@ def il_protocol_of(part: dict) -> dict:
     """An IL run's protocol, with its epochs from the budget it was made with where it does not record them (IL
     parts made before the il_fresh part)."""
     protocol = dict(part.get("protocol", {}))
-    if "epochs" not in protocol and "budget" in part.get("made_by", {}):
-        protocol["epochs"] = BUDGETS[part["made_by"]["budget"]]["il_epochs"]
+    budget = BUDGETS.get(part.get("made_by", {}).get("budget"), {})
+    if "epochs" not in protocol and "il_epochs" in budget:
+        # the budget as this code defines it: right while il_epochs has not changed since such a part was made
+        protocol["epochs"] = budget["il_epochs"]
     return protocol
 
 
@@ -897,34 +899,48 @@ def negative_aware_scale(experts: dict, env_kwargs: dict[str, dict] | None = Non
     return lines
 
 
+def seeds_text(seeds: list[int]) -> str:
+    """``100-114`` for consecutive seeds, else the list."""
+    consecutive = len(seeds) > 1 and seeds == list(range(seeds[0], seeds[0] + len(seeds)))
+    return f"{seeds[0]}-{seeds[-1]}" if consecutive else str(seeds)
+
+
 def il_fresh_section(fresh: dict, il: dict | None) -> list[str]:
-    """The il_fresh part's section: its table and targets on its own seeds, and the targets on its seeds pooled
-    with the IL part's (where the two can be pooled: :func:`pooled_il_runs`)."""
+    """The il_fresh part's section: its table and targets on its own seeds (the clean test), and the targets on its
+    seeds pooled with the IL part's (where the two can be pooled: :func:`pooled_il_runs`)."""
     fresh_seeds = fresh.get("made_by", {}).get("seeds") or fresh.get("protocol", {}).get("seeds", [])
     pooled, why_not = pooled_il_runs(il, fresh) if il else ({}, "the IL part's saved runs are not at hand")
-    pooled_seeds = sorted([*il_protocol_of(il).get("seeds", []), *fresh_seeds]) if pooled else []
+    if pooled:
+        pooled_seeds = sorted([*il_protocol_of(il).get("seeds", []), *fresh_seeds])
+        commits = il.get("made_by", {}).get("commit", "?"), fresh.get("made_by", {}).get("commit", "?")
+        tail = [
+            f"On all {len(pooled_seeds)} seeds ({seeds_text(pooled_seeds)}), the first section's (made at commit "
+            f"{commits[0]}) and these (at {commits[1]}), for precision; its first five seeds are the ones both margins "
+            "were refined after:",
+            "",
+            *[f"- {c}" for c in il_bench.summarize(pooled)["checks"]],
+        ]
+        same = ", with the first section's demonstrations' recipe, split, epochs, env arguments and per-task settings"
+    else:
+        tail, same = [f"Not pooled with the first section's seeds: {why_not}."], ""
     return [
         *section_head(PART_HEADINGS["il_fresh"], fresh),
-        f"The first section's '{il_bench.PER_TASK}' and BC (3x512) rows, with its reference rows, on AVO and TRA again: "
-        f"the same demonstrations' recipe, split, epochs, env arguments and per-task settings, on seeds {fresh_seeds} "
-        "(their own training, test and closed-loop episodes: `imitation_quality.seeds_for`), which no part of this "
-        "report and no tuning used. Why: with the first section's five seeds the intervals of some of the issue's "
-        "targets span the target (undecided), and TRA's margin was set after that section's first test run (from a "
-        "finer grid on the tuning seeds, not from the test seeds), so these seeds test the settings as they stand. "
-        "Fixed before this run: the issue's targets are read on all the seeds together, below; the fresh seeds' own "
-        "lines come first. Values: mean over seeds [95% bootstrap interval].",
+        f"The first section's '{il_bench.PER_TASK}' and BC (3x512) rows, with its reference rows, on AVO and TRA again"
+        f"{same}, on seeds {fresh_seeds} (their own training, test and closed-loop episodes: "
+        "`imitation_quality.seeds_for`), which no other part of this report and no tuning used. Why: with the first "
+        "section's five seeds the intervals of some of the issue's targets span the target (undecided), and both "
+        "per-task margins were refined after that section's first test run (TRA's 0.2 to 0.17, AVO's 0.25 to 0.24, "
+        "each from a finer grid on tuning seeds 0-2, not from the test seeds), so those five seeds no longer test the "
+        "settings cleanly. The fresh seeds' lines are the test of the settings as they stand, and a target is said to "
+        "be met on their reading; the pooled lines after them add the first five seeds for precision. Values: mean over "
+        "seeds [95% bootstrap interval].",
         "",
         fresh["table"],
         f"On the fresh seeds {fresh_seeds}:",
         "",
         *[f"- {c}" for c in il_bench.summarize(fresh["runs"])["checks"]],
         "",
-        *(
-            [f"On all {len(pooled_seeds)} seeds ({pooled_seeds[0]}-{pooled_seeds[-1]}), the first section's and these:", ""]
-            + [f"- {c}" for c in il_bench.summarize(pooled)["checks"]]
-            if pooled
-            else [f"Not pooled with the first section's seeds: {why_not}."]
-        ),
+        *tail,
         "",
     ]
 

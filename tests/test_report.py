@@ -309,14 +309,23 @@ def test_the_fresh_seeds_are_pooled_with_the_il_parts_only_under_the_same_protoc
         "protocol": {**protocol, "seeds": [100, 101, 102, 103, 104]},
     }
     fresh = {"runs": {task: {n: rows(0.7, 130.0, 2) for n in names}}, "protocol": {**protocol, "seeds": [105, 106]}}
+    fresh["runs"][task][report.il_bench.PER_TASK] = rows(0.8, 260.0, 2)  # +10 points and 2x on the fresh seeds
     pooled, why_not = report.pooled_il_runs(il, fresh)
     assert why_not == "" and set(pooled[task]) == set(names)  # only the rows both ran
     assert [r["accuracy"] for r in pooled[task]["BC (3x512)"]] == [0.6] * 5 + [0.7] * 2
     # an IL part saved before it recorded its epochs takes them from its budget
     old = {**il, "protocol": {k: v for k, v in il["protocol"].items() if k != "epochs"}, "made_by": {"budget": "short"}}
     assert report.pooled_il_runs(old, fresh)[1] == ""
+    unknown = {**old, "made_by": {"budget": "no such budget"}}  # no epochs to be had: refused, not guessed
+    assert "other settings (epochs)" in report.pooled_il_runs(unknown, fresh)[1]
+    # a task the fresh part does not run may differ
+    other = {**il, "protocol": {**il["protocol"], "env_kwargs": {task: {}, "LidarTrack-v0": {"n_people": 3}}}}
+    assert report.pooled_il_runs(other, fresh)[1] == ""
     for change, reason in (
         ({"epochs": 2}, "other settings (epochs)"),
+        ({"episodes": {task: 8}}, "other settings (episodes)"),
+        ({"test_episodes": {task: 4}}, "other settings (test_episodes)"),
+        ({"closed_loop_episodes": 3}, "other settings (closed_loop_episodes)"),
         ({"env_kwargs": {task: {"n_people": 1}}}, "other settings (env_kwargs)"),
         ({"per_task_settings": {task: {"policy_kwargs": {}, "stop_margin": 0.3}}}, "other settings (per_task_settings)"),
         ({"seeds": [104, 105]}, "both parts ran seeds [104]"),
@@ -325,10 +334,15 @@ def test_the_fresh_seeds_are_pooled_with_the_il_parts_only_under_the_same_protoc
     assert "no runs of LidarNav1-v0" in report.pooled_il_runs(il, {**fresh, "runs": {"LidarNav1-v0": {}}})[1]
 
     section = "\n".join(report.il_fresh_section({**fresh, "table": "TABLE\n", "made_by": {"seeds": [105, 106]}}, il))
-    assert "On the fresh seeds [105, 106]:" in section and "On all 7 seeds (100-106)" in section
-    # the pooled targets read every seed: the per-task row is the majority class's on each
-    assert f"{report.il_bench.PER_TASK} plain accuracy - majority class = +0.0" in section
-    assert "Not pooled" in "\n".join(report.il_fresh_section({**fresh, "table": "", "made_by": {}}, None))
+    fresh_lines, pooled_lines = section.split("On the fresh seeds [105, 106]:")[1].split("On all 7 seeds (100-106)")
+    per_task = f"{report.il_bench.PER_TASK} plain accuracy - majority class ="
+    assert f"{per_task} +10.0" in fresh_lines
+    assert f"{report.il_bench.PER_TASK} closed loop / always stop = 2.00x" in fresh_lines
+    assert f"{per_task} +2.9" in pooled_lines  # (5 x 0 + 2 x 10) / 7 points over the pooled seeds
+    assert "the first section's demonstrations' recipe" in section
+    refused = "\n".join(report.il_fresh_section({**fresh, "table": "", "made_by": {}}, None))
+    assert "Not pooled" in refused and "the first section's demonstrations' recipe" not in refused
+    assert report.seeds_text([100, 101, 102]) == "100-102" and report.seeds_text([100, 105]) == "[100, 105]"
 
 
 def test_the_fresh_part_refuses_the_reports_own_seeds_and_the_benchmark_unknown_rows():
@@ -337,3 +351,5 @@ def test_the_fresh_part_refuses_the_reports_own_seeds_and_the_benchmark_unknown_
         report.part_il_fresh(budget, 1)
     with pytest.raises(ValueError, match="methods must be a non-empty list of"):
         report.il_bench.run(["LidarAvoid-v0"], [0], 1, methods=["HDC-IL typo"])
+    with pytest.raises(ValueError, match="methods must be a non-empty list of"):
+        report.il_bench.run(["LidarAvoid-v0"], [0], 1, methods=[])
