@@ -204,6 +204,7 @@ def test_prioritized_update_weights_each_sample_by_its_importance(average_per_ac
         average_per_action=average_per_action,
         exploration_final_eps=1.0,  # random actions: several in every mini-batch
         replay_buffer_kwargs=dict(alpha=1.0),
+        seed=0,  # unseeded, a run can draw a mini-batch of one action (alpha 1: a few samples dominate); CI did once
     )
     assert type(model.replay_buffer) is PrioritizedHDCReplayBuffer
     model.learn(40)
