@@ -23,7 +23,9 @@ reference rows' too (episode ``i`` of seed ``s`` from ``reset(seed=s + EVAL_SEED
   MLP, DQN's input scaling) on the same demonstrations: whether a network does better on them.
   For both, the share of the rule's actions they match on held-out rule episodes (``accuracy``, next
   to the majority action's share) tells a policy that cannot fit the rule from one that fits it
-  but drifts off the rule's states when it drives.
+  but drifts off the rule's states when it drives; the share on their own training episodes
+  (``train_accuracy``) and the same learners on more demonstrations (rows ``..., N episodes``, where
+  ``il_episodes`` names several sizes) tell a rule the encoding cannot hold from one the data does not pin down.
 - ``always stop``, ``random``: the report's reference rows.
 
 A learner near always-stop where the scan-only rule scores well is held back by its learning (budget,
@@ -113,6 +115,15 @@ class PathExpertPolicy:
         return np.int64(self.expert.decide()), None
 
 
+def imitation_rows(sizes: tuple[int, ...]) -> dict[int, tuple[str, str]]:
+    """The HDC-IL and BC row names for each demonstration size: the first size's rows are :data:`IMITATION` and
+    :data:`BC_IMITATION`, each further size's carry it (``HDC-IL on the scan-only rule, 48 episodes``)."""
+    return {
+        n: (IMITATION, BC_IMITATION) if i == 0 else (f"{IMITATION}, {n} episodes", f"{BC_IMITATION}, {n} episodes")
+        for i, n in enumerate(sizes)
+    }
+
+
 def rule_demonstrations(env_id: str, n_episodes: int, seed: int) -> dict[str, Any]:
     """The scan-only rule's demonstrations: ``n_episodes`` episodes, episode ``i`` from ``reset(seed=seed + i)``."""
     return demonstrations.record(env_id, n_episodes, seed, make_policy=lambda env: ReactiveNav(env, goal_known=False))
@@ -134,7 +145,7 @@ def measure(
     seeds: int = 5,
     episodes: int = 10,
     imitate: tuple[str, ...] = ("LidarNav2-v0",),
-    il_episodes: int = 12,
+    il_episodes: int | tuple[int, ...] = 12,
     il_epochs: int = 20,
     il_test_episodes: int = 4,
 ) -> dict:
@@ -142,17 +153,22 @@ def measure(
     Per task and policy, per seed: mean return and goal-reached share over ``episodes`` evaluation
     episodes; for the imitators, also ``accuracy``: the share of the rule's actions they match on
     ``il_test_episodes`` held-out rule episodes (``result["imitation"]["majority"]``: the majority
-    action's share there, per task and seed).
+    action's share there, per task and seed), and ``train_accuracy``, on their own training episodes.
 
     :param imitate: tasks where HDC-IL (``il_epochs`` epochs) and BC also learn from ``il_episodes``
-        of the scan-only rule's episodes (seeds from ``DEMO_SEED_BASE + 1000 * seed``)
+        of the scan-only rule's episodes (seeds from ``DEMO_SEED_BASE + 1000 * seed``); several sizes
+        give a pair of rows each (:func:`imitation_rows`; the smaller sets are the first episodes of the larger)
     """
     from benchmarks.report import FIRST_SEED  # here, not at the top: the report imports this module
 
+    sizes = (il_episodes,) if isinstance(il_episodes, int) else tuple(il_episodes)
+    if not sizes or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in sizes):
+        raise ValueError(f"il_episodes must be an integer >= 1 or a non-empty tuple of them, got {il_episodes!r}")
     result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
     result["imitation"] = {
         "tasks": list(imitate),
-        "episodes": il_episodes,
+        "episodes": sizes[0],
+        "sizes": list(sizes),
         "epochs": il_epochs,
         "test_episodes": il_test_episodes,
         "majority": {},
@@ -163,18 +179,19 @@ def measure(
         per_policy: dict[str, dict[str, list[float]]] = {}
         for seed in result["seeds"]:
             env = gym.make(env_id)
-            learned, accuracy = {}, {}
+            learned, accuracy, train_accuracy = {}, {}, {}
             if env_id in imitate:
                 demo_seed = DEMO_SEED_BASE + 1000 * seed
-                data = rule_demonstrations(env_id, il_episodes, demo_seed)
                 test = rule_demonstrations(env_id, il_test_episodes, demo_seed + TEST_SEED_SHIFT)
                 negative = evaluation.task_facts(env_id).stop_action
-                learned[IMITATION] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
-                learned[BC_IMITATION] = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
-                for name, model in learned.items():
-                    accuracy[name] = float(
-                        (model.predict(test["observations"], deterministic=True)[0] == test["actions"]).mean()
-                    )
+                for n, (hdc_name, bc_name) in imitation_rows(sizes).items():
+                    data = rule_demonstrations(env_id, n, demo_seed)
+                    learned[hdc_name] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
+                    learned[bc_name] = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
+                    for name in (hdc_name, bc_name):
+                        for scores, demos in ((accuracy, test), (train_accuracy, data)):
+                            matched = learned[name].predict(demos["observations"], deterministic=True)[0] == demos["actions"]
+                            scores[name] = float(matched.mean())
                 majority = np.bincount(test["actions"]).max() / len(test["actions"])
                 result["imitation"]["majority"].setdefault(env_id, []).append(float(majority))
             for name, policy in policies_for(env, env_id, seed, learned).items():
@@ -184,6 +201,7 @@ def measure(
                 row["successes"].append(float(scores["successes"].mean()))
                 if name in accuracy:
                     row.setdefault("accuracy", []).append(accuracy[name])
+                    row.setdefault("train_accuracy", []).append(train_accuracy[name])
             env.close()
         result["tasks"][env_id] = per_policy
     return result
@@ -194,11 +212,16 @@ def table(result: dict) -> list[str]:
     lines = []
     for env_id, per_policy in result["tasks"].items():
         majority = result.get("imitation", {}).get("majority", {}).get(env_id)
-        header = f" rule's held-out actions matched % (majority {100 * np.mean(majority):.0f}) |" if majority else ""
-        lines += [f"| {env_id} | return [95% CI] | goal reached % |{header}", "|---|---|---|" + ("---|" if header else "")]
+        header = (
+            f" rule's held-out actions matched % (majority {100 * np.mean(majority):.0f}) | on its training episodes % |"
+            if majority
+            else ""
+        )
+        lines += [f"| {env_id} | return [95% CI] | goal reached % |{header}", "|---|---|---|" + ("---|---|" if header else "")]
         for name, row in per_policy.items():
             success = 100 * float(np.mean(row["successes"]))
-            matched = f" {100 * np.mean(row['accuracy']):.0f} |" if "accuracy" in row else " |" if header else ""
+            trained = f" {100 * np.mean(row['train_accuracy']):.0f} |" if "train_accuracy" in row else " |"
+            matched = f" {100 * np.mean(row['accuracy']):.0f} |{trained}" if "accuracy" in row else " | |" if header else ""
             lines.append(f"| {name} | {evaluation.format_interval(row['returns'], 2)} | {success:.0f} |{matched}")
         lines.append("")
     return lines
@@ -209,13 +232,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tasks", default=",".join(TASKS), help="comma-separated NAV2 env ids")
     parser.add_argument("--seeds", type=int, default=5, help="seeds from the report's FIRST_SEED (100) on")
     parser.add_argument("--episodes", type=int, default=10, help="episodes per seed")
+    parser.add_argument(
+        "--il-episodes", default="12", help="comma-separated: the rule's demonstration episodes the imitators learn from"
+    )
     args = parser.parse_args(argv)
     tasks = tuple(task for task in args.tasks.split(",") if task)
     unknown = set(tasks) - set(TASKS)
     if unknown:
         parser.error(f"--tasks takes {', '.join(TASKS)}, got {sorted(unknown)}")
     start = time.perf_counter()
-    result = measure(tasks, args.seeds, args.episodes)
+    try:
+        sizes = tuple(int(n) for n in args.il_episodes.split(","))
+    except ValueError:
+        parser.error(f"--il-episodes takes comma-separated integers, got {args.il_episodes!r}")
+    result = measure(tasks, args.seeds, args.episodes, il_episodes=sizes)
     print("\n".join(table(result)))
     print(f"({args.seeds} seeds x {args.episodes} episodes, {time.perf_counter() - start:.0f} s)")
 

@@ -144,7 +144,7 @@ BUDGETS = {
         nav2_evaluations=1,
         nav2_long_steps={"LidarNav2-v0": 600},
         nav2_long_evaluations=1,
-        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1, il_episodes=1, il_epochs=1, il_test_episodes=1),
+        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1, il_episodes=(1, 2), il_epochs=1, il_test_episodes=1),
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -214,9 +214,9 @@ BUDGETS = {
         # the budget lever on drawn maps: HDCQ alone at 5x (DQN's 100k-step NAV2 runs take about 40 min each here)
         nav2_long_steps={"LidarNav2-v0": 100_000},
         nav2_long_evaluations=10,
-        # benchmarks/nav2_ceiling.py on the learners' evaluation episodes (about 10 min)
+        # benchmarks/nav2_ceiling.py on the learners' evaluation episodes; the imitators on 12 and 48 rule episodes
         nav2_ceiling=dict(
-            tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10, il_episodes=12, il_epochs=20, il_test_episodes=4
+            tasks=list(nav2_ceiling_bench.TASKS), seeds=5, episodes=10, il_episodes=(12, 48), il_epochs=20, il_test_episodes=4
         ),
         map_budgets=[10_000, 25_000, 50_000],
         map_resolution=0.25,
@@ -508,12 +508,19 @@ def nav2_ceiling_checks(result: dict) -> list[str]:
             f"**{'above' if np.mean(rule) >= NAV2_TARGET else 'below'}**"
         )
         majority = result.get("imitation", {}).get("majority", {}).get(task)
-        for name, learner in ((nav2_ceiling_bench.IMITATION, "HDC-IL"), (nav2_ceiling_bench.BC_IMITATION, "BC")):
+        imitation = result.get("imitation", {})
+        sizes = tuple(imitation.get("sizes") or [imitation.get("episodes")])  # (None,): a result without its sizes
+        named = [
+            (name, learner, n)
+            for n, pair in nav2_ceiling_bench.imitation_rows(sizes).items()
+            for name, learner in zip(pair, ("HDC-IL", "BC"), strict=True)
+        ]
+        for name, learner, n in named:
             if name not in rows:
                 continue
-            imitated = rows[name]["returns"]
+            imitated, count = rows[name]["returns"], f"{n} episodes of " if n else ""
             line = (
-                f"{task}: {learner} on the scan-only rule's demonstrations against the rule: "
+                f"{task}: {learner} on {count}the scan-only rule's demonstrations against the rule: "
                 f"**{evaluation.verdict(imitated, rule)}** ({evaluation.format_interval(imitated, 2)} vs "
                 f"{evaluation.format_interval(rule, 2)}); against always stop: **{evaluation.verdict(imitated, stop)}**"
             )
@@ -523,6 +530,8 @@ def nav2_ceiling_checks(result: dict) -> list[str]:
                     f"; it matches {evaluation.format_interval(matched, 0)}% of the rule's actions on held-out rule "
                     f"episodes (majority action {100 * np.mean(majority):.0f}%)"
                 )
+                if "train_accuracy" in rows[name]:
+                    line += f", {100 * np.mean(rows[name]['train_accuracy']):.0f}% on its training episodes"
             lines.append(line)
     return lines
 
@@ -1572,11 +1581,16 @@ def write_report(parts: dict, out: Path) -> Path:
             "holds) and once at 45 degrees throughout ('scan only': the goal's direction from the start in every map, "
             "the robot's heading staying 0), which uses nothing a learner does not see; and, on drawn maps, HDC-IL "
             "(the imitation part's settings) and BC (the paper's 3 x 512 MLP) trained on "
-            f"{ceiling.get('imitation', {}).get('episodes', '?')} episodes of the scan-only rule's demonstrations (other "
-            "seeds): can a policy on the learners' observation represent what the rule does? Their share of the rule's "
+            + " and on ".join(
+                str(n)
+                for n in ceiling.get("imitation", {}).get("sizes") or [ceiling.get("imitation", {}).get("episodes", "?")]
+            )
+            + " episodes of the scan-only rule's demonstrations (other seeds; the smaller set the first episodes of the "
+            "larger): can a policy on the learners' observation represent what the rule does? Their share of the rule's "
             f"actions on {ceiling.get('imitation', {}).get('test_episodes', 'a few')} held-out rule episodes tells not "
-            "fitting the rule apart from fitting it but drifting off its states when driving. Mean over seeds [95% CI]; "
-            "goal reached: share of episodes.",
+            "fitting the rule apart from fitting it but drifting off its states when driving; their share on their own "
+            "training episodes, and more demonstrations, tell a rule the encoding cannot hold from one the data does not "
+            "pin down. Mean over seeds [95% CI]; goal reached: share of episodes.",
             "",
             *nav2_ceiling_bench.table(ceiling),
             *[f"- {line}" for line in nav2_ceiling_checks(ceiling)],

@@ -61,21 +61,27 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
         seeds=1,
         episodes=1,
         imitate=("LidarNav2Fixed-v0",),
-        il_episodes=1,
+        il_episodes=(1, 2),
         il_epochs=1,
         il_test_episodes=1,
     )
     rows = result["tasks"]["LidarNav2Fixed-v0"]
+    more = (f"{nav2_ceiling.IMITATION}, 2 episodes", f"{nav2_ceiling.BC_IMITATION}, 2 episodes")
     names = {
         "path expert",
         "reactive, goal bearing known",
         "reactive, scan only",
         nav2_ceiling.IMITATION,
         nav2_ceiling.BC_IMITATION,
+        *more,
         "always stop",
         "random",
     }
-    assert set(rows) == names
+    assert set(rows) == names and result["imitation"]["sizes"] == [1, 2]
+    for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION, *more):  # and on its own training episodes
+        assert len(rows[learner]["train_accuracy"]) == 1 and 0.0 <= rows[learner]["train_accuracy"][0] <= 1.0
+    with pytest.raises(ValueError, match="il_episodes must be an integer >= 1"):
+        nav2_ceiling.measure(("LidarNav2Fixed-v0",), il_episodes=(12, 0))
     assert rows["path expert"]["successes"] == [1.0] and rows["path expert"]["returns"][0] >= 1.5
     assert rows["always stop"]["returns"] == [0.0] and rows["always stop"]["successes"] == [0.0]
     for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION):  # scored against the rule's held-out actions
@@ -84,6 +90,7 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
     assert 0.0 < result["imitation"]["majority"]["LidarNav2Fixed-v0"][0] <= 1.0
     text = "\n".join(nav2_ceiling.table(result))
     assert "| path expert | " in text and "| goal reached % | rule's held-out actions matched % (majority" in text
+    assert "| on its training episodes % |" in text and f"| {more[0]} | " in text
 
 
 def test_unknown_tasks_are_refused():

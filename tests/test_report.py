@@ -110,6 +110,14 @@ def test_nav2_ceiling_checks_put_the_scan_only_rule_against_always_stop_and_the_
     bc = report.nav2_ceiling_checks({"tasks": {"Nav": rows}, "imitation": {"majority": {"Nav": [0.4, 0.4, 0.4]}}})[2]
     assert bc.startswith("Nav: BC on the scan-only rule's") and bc.endswith("(majority action 40%)")
     assert "it matches 60 [" in bc
+    # several demonstration sizes: a line per size and learner, with the share on the training episodes
+    rows["BC on the scan-only rule, 48 episodes"] = {"returns": [0.9] * 3, "accuracy": [0.8] * 3, "train_accuracy": [0.9] * 3}
+    result = {"tasks": {"Nav": rows}, "imitation": {"sizes": [12, 48], "majority": {"Nav": [0.4, 0.4, 0.4]}}}
+    lines = report.nav2_ceiling_checks(result)
+    assert lines[2].startswith("Nav: BC on 12 episodes of the scan-only rule's") and len(lines) == 4
+    assert lines[3].startswith("Nav: BC on 48 episodes of") and lines[3].endswith(
+        "(majority action 40%), 90% on its training episodes"
+    )
     rows["reactive, scan only"]["returns"] = [0.1, 0.0, 0.2]
     assert "**level**" in report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[0]
 
