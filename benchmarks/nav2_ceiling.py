@@ -24,8 +24,9 @@ reference rows' too (episode ``i`` of seed ``s`` from ``reset(seed=s + EVAL_SEED
   For both, the share of the rule's actions they match on held-out rule episodes (``accuracy``, next
   to the majority action's share) tells a policy that cannot fit the rule from one that fits it
   but drifts off the rule's states when it drives; the share on their own training episodes
-  (``train_accuracy``) and the same learners on more demonstrations (rows ``..., N episodes``, where
-  ``il_episodes`` names several sizes) tell a rule the encoding cannot hold from one the data does not pin down.
+  (``train_accuracy``: the episodes each fitted, its validation split left out) and the same learners
+  on more demonstrations (rows ``..., N episodes``, where ``il_episodes`` names several sizes) tell a
+  rule the encoding cannot hold from one the data does not pin down.
 - ``always stop``, ``random``: the report's reference rows.
 
 A learner near always-stop where the scan-only rule scores well is held back by its learning (budget,
@@ -162,8 +163,8 @@ def measure(
     from benchmarks.report import FIRST_SEED  # here, not at the top: the report imports this module
 
     sizes = (il_episodes,) if isinstance(il_episodes, int) else tuple(il_episodes)
-    if not sizes or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in sizes):
-        raise ValueError(f"il_episodes must be an integer >= 1 or a non-empty tuple of them, got {il_episodes!r}")
+    if not sizes or len(set(sizes)) < len(sizes) or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in sizes):
+        raise ValueError(f"il_episodes must be an integer >= 1 or a non-empty tuple of different ones, got {il_episodes!r}")
     result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
     result["imitation"] = {
         "tasks": list(imitate),
@@ -189,9 +190,12 @@ def measure(
                     learned[hdc_name] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
                     learned[bc_name] = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
                     for name in (hdc_name, bc_name):
-                        for scores, demos in ((accuracy, test), (train_accuracy, data)):
-                            matched = learned[name].predict(demos["observations"], deterministic=True)[0] == demos["actions"]
-                            scores[name] = float(matched.mean())
+                        model = learned[name]
+                        held_out = model.predict(test["observations"], deterministic=True)[0] == test["actions"]
+                        trained = np.setdiff1d(np.arange(len(data["actions"])), model.validation_indices)  # not validation
+                        seen = data["actions"][trained]
+                        fitted = model.predict(np.asarray(data["observations"])[trained], deterministic=True)[0] == seen
+                        accuracy[name], train_accuracy[name] = float(held_out.mean()), float(fitted.mean())
                 majority = np.bincount(test["actions"]).max() / len(test["actions"])
                 result["imitation"]["majority"].setdefault(env_id, []).append(float(majority))
             for name, policy in policies_for(env, env_id, seed, learned).items():
@@ -212,16 +216,19 @@ def table(result: dict) -> list[str]:
     lines = []
     for env_id, per_policy in result["tasks"].items():
         majority = result.get("imitation", {}).get("majority", {}).get(env_id)
+        fitted = any("train_accuracy" in row for row in per_policy.values())  # parts made before it lack it
         header = (
-            f" rule's held-out actions matched % (majority {100 * np.mean(majority):.0f}) | on its training episodes % |"
+            f" rule's held-out actions matched % (majority {100 * np.mean(majority):.0f}) |"
+            + (" on its training episodes % |" if fitted else "")
             if majority
             else ""
         )
-        lines += [f"| {env_id} | return [95% CI] | goal reached % |{header}", "|---|---|---|" + ("---|---|" if header else "")]
+        blank = " |" * (header.count("|"))
+        lines += [f"| {env_id} | return [95% CI] | goal reached % |{header}", "|---|---|---|" + "---|" * header.count("|")]
         for name, row in per_policy.items():
             success = 100 * float(np.mean(row["successes"]))
-            trained = f" {100 * np.mean(row['train_accuracy']):.0f} |" if "train_accuracy" in row else " |"
-            matched = f" {100 * np.mean(row['accuracy']):.0f} |{trained}" if "accuracy" in row else " | |" if header else ""
+            trained = (f" {100 * np.mean(row['train_accuracy']):.0f} |" if "train_accuracy" in row else " |") if fitted else ""
+            matched = f" {100 * np.mean(row['accuracy']):.0f} |{trained}" if "accuracy" in row else blank
             lines.append(f"| {name} | {evaluation.format_interval(row['returns'], 2)} | {success:.0f} |{matched}")
         lines.append("")
     return lines
@@ -244,7 +251,9 @@ def main(argv: list[str] | None = None) -> None:
     try:
         sizes = tuple(int(n) for n in args.il_episodes.split(","))
     except ValueError:
-        parser.error(f"--il-episodes takes comma-separated integers, got {args.il_episodes!r}")
+        sizes = ()
+    if not sizes or min(sizes) < 1 or len(set(sizes)) < len(sizes):
+        parser.error(f"--il-episodes takes different comma-separated integers >= 1, got {args.il_episodes!r}")
     result = measure(tasks, args.seeds, args.episodes, il_episodes=sizes)
     print("\n".join(table(result)))
     print(f"({args.seeds} seeds x {args.episodes} episodes, {time.perf_counter() - start:.0f} s)")

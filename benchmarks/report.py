@@ -1570,6 +1570,7 @@ def write_report(parts: dict, out: Path) -> Path:
         )
     if "nav2_ceiling" in parts:
         ceiling = parts["nav2_ceiling"]
+        ceiling_sizes = ceiling.get("imitation", {}).get("sizes") or [ceiling.get("imitation", {}).get("episodes", "?")]
         text += [
             *section_head(PART_HEADINGS["nav2_ceiling"], ceiling),
             "`benchmarks/nav2_ceiling.py`: is drawn-map NAV2 out of the learners' reach because of what their LiDAR "
@@ -1581,16 +1582,19 @@ def write_report(parts: dict, out: Path) -> Path:
             "holds) and once at 45 degrees throughout ('scan only': the goal's direction from the start in every map, "
             "the robot's heading staying 0), which uses nothing a learner does not see; and, on drawn maps, HDC-IL "
             "(the imitation part's settings) and BC (the paper's 3 x 512 MLP) trained on "
-            + " and on ".join(
-                str(n)
-                for n in ceiling.get("imitation", {}).get("sizes") or [ceiling.get("imitation", {}).get("episodes", "?")]
-            )
-            + " episodes of the scan-only rule's demonstrations (other seeds; the smaller set the first episodes of the "
-            "larger): can a policy on the learners' observation represent what the rule does? Their share of the rule's "
+            + " and on ".join(str(n) for n in ceiling_sizes)
+            + " episodes of the scan-only rule's demonstrations (other seeds"
+            + ("; the smaller set the first episodes of the larger" if len(ceiling_sizes) > 1 else "")
+            + "): can a policy on the learners' observation represent what the rule does? Their share of the rule's "
             f"actions on {ceiling.get('imitation', {}).get('test_episodes', 'a few')} held-out rule episodes tells not "
-            "fitting the rule apart from fitting it but drifting off its states when driving; their share on their own "
-            "training episodes, and more demonstrations, tell a rule the encoding cannot hold from one the data does not "
-            "pin down. Mean over seeds [95% CI]; goal reached: share of episodes.",
+            "fitting the rule apart from fitting it but drifting off its states when driving"
+            + (
+                "; their share on their own training episodes (less the validation split), and more demonstrations, tell "
+                "a rule the encoding cannot hold from one the data does not pin down"
+                if len(ceiling_sizes) > 1
+                else ""
+            )
+            + ". Mean over seeds [95% CI]; goal reached: share of episodes.",
             "",
             *nav2_ceiling_bench.table(ceiling),
             *[f"- {line}" for line in nav2_ceiling_checks(ceiling)],

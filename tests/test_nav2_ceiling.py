@@ -80,8 +80,9 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
     assert set(rows) == names and result["imitation"]["sizes"] == [1, 2]
     for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION, *more):  # and on its own training episodes
         assert len(rows[learner]["train_accuracy"]) == 1 and 0.0 <= rows[learner]["train_accuracy"][0] <= 1.0
-    with pytest.raises(ValueError, match="il_episodes must be an integer >= 1"):
-        nav2_ceiling.measure(("LidarNav2Fixed-v0",), il_episodes=(12, 0))
+    for sizes in ((12, 0), (12, 12), ()):
+        with pytest.raises(ValueError, match="il_episodes must be an integer >= 1"):
+            nav2_ceiling.measure(("LidarNav2Fixed-v0",), il_episodes=sizes)
     assert rows["path expert"]["successes"] == [1.0] and rows["path expert"]["returns"][0] >= 1.5
     assert rows["always stop"]["returns"] == [0.0] and rows["always stop"]["successes"] == [0.0]
     for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION):  # scored against the rule's held-out actions
@@ -91,8 +92,21 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
     text = "\n".join(nav2_ceiling.table(result))
     assert "| path expert | " in text and "| goal reached % | rule's held-out actions matched % (majority" in text
     assert "| on its training episodes % |" in text and f"| {more[0]} | " in text
+    rows_of_table = [line for line in text.splitlines() if line.startswith("|")]
+    assert len({line.count("|") for line in rows_of_table}) == 1  # hand-written, imitator and reference rows alike
 
 
 def test_unknown_tasks_are_refused():
     with pytest.raises(SystemExit):
         nav2_ceiling.main(["--tasks", "LidarNav1-v0"])
+    for sizes in ("0", "12,12", "twelve"):
+        with pytest.raises(SystemExit):
+            nav2_ceiling.main(["--il-episodes", sizes])
+
+
+def test_a_table_without_training_shares_keeps_its_columns():
+    rows = {"path expert": {"returns": [1.0], "successes": [1.0]}}
+    rows[nav2_ceiling.IMITATION] = {"returns": [0.1], "successes": [0.0], "accuracy": [0.5]}  # a part made before
+    text = nav2_ceiling.table({"tasks": {"Nav": rows}, "imitation": {"majority": {"Nav": [0.4]}}})
+    assert "on its training episodes" not in "\n".join(text)
+    assert len({line.count("|") for line in text if line.startswith("|")}) == 1
