@@ -13,6 +13,7 @@ if TYPE_CHECKING:  # what type checkers and editors see; at run time __getattr__
     from sb3_hdc.buffers import HDCReplayBuffer, HDCReplayBufferSamples, PrioritizedHDCReplayBuffer
     from sb3_hdc.encoders import (
         CircularEncoder,
+        CorridorEncoder,
         DiscreteEncoder,
         HDEncoder,
         LevelEncoder,
@@ -33,6 +34,7 @@ _HOMES = {
     "HDCReplayBufferSamples": "sb3_hdc.buffers",
     "PrioritizedHDCReplayBuffer": "sb3_hdc.buffers",
     "CircularEncoder": "sb3_hdc.encoders",
+    "CorridorEncoder": "sb3_hdc.encoders",
     "DiscreteEncoder": "sb3_hdc.encoders",
     "HDEncoder": "sb3_hdc.encoders",
     "LevelEncoder": "sb3_hdc.encoders",
@@ -54,6 +56,7 @@ __all__ = [
     "HDCQ",
     "BehaviorCloning",
     "CircularEncoder",
+    "CorridorEncoder",
     "DiscreteEncoder",
     "HDCImitation",
     "HDCPolicy",

@@ -703,6 +703,100 @@ class NearestReturnEncoder(ScanEncoder):
         return f"{super().extra_repr()}, bandwidth={self.bandwidth}, range_scale={self.range_scale}"
 
 
+class CorridorEncoder(ScanEncoder):
+    """
+    LiDAR scans encoded by how far the robot could move in each direction (not in the paper; see below for why).
+
+    For each of ``n_directions`` directions ``phi_k = 2 pi k / n_directions`` (robot frame, counter-clockwise
+    from beam 0: with 8, the robot's 8 moves), the free corridor length ``f_k``: how far a corridor of
+    half-width ``half_width`` along ``phi_k`` runs before a scan point falls inside it, capped at ``cap``.
+    A return at range ``r`` and bearing ``theta`` lies ``r cos(theta - phi_k)`` along the corridor and
+    ``|r sin(theta - phi_k)|`` across it. ``z = f / cap`` in ``[0, 1]^K`` is mapped to random Fourier features::
+
+        H = sign(cos(bandwidth * z W + b)),     W ~ N(0, 1)^(K x D),  b ~ U[0, 2 pi)^D
+
+    and frames are bundled over time with permutation, as by every encoder.
+
+    Why: on drawn-map NAV2 a rule that moves towards a fixed bearing along the freest of these corridors
+    scores 1.13, but HDC-IL with the circular encoding, a kernel over the whole scan, fits 93-97% of that
+    rule's actions on the maps it trained on and 49-50% on new ones, with 12 or 48 episodes alike
+    (``benchmarks/nav2_ceiling.py``): two scans of different maps are dissimilar even where the same moves
+    are free. These features are what such a rule reads, so they are alike wherever the same moves are free.
+
+    Ranges are checked and clipped as :class:`ScanEncoder` says.
+
+    :param n_features: beams per scan ``F`` (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
+    :param bandwidth: inverse kernel length scale in units of ``z`` (finite and > 0, default 1.0)
+    :param n_directions: corridors per scan (an integer >= 1, default 8: the robot's moves)
+    :param half_width: the corridor's half-width in metres (finite and > 0; default 0.224: the robot's
+        half-diagonal, 0.174 m, plus 5 cm)
+    :param cap: metres beyond which a corridor counts as free (finite and > 0, default 3.0)
+    :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
+    """
+
+    def __init__(
+        self,
+        n_features: int,
+        dim: int = 10_000,
+        history: int = 1,
+        bandwidth: float = 1.0,
+        n_directions: int = 8,
+        half_width: float = 0.224,
+        cap: float = 3.0,
+        max_range: float = 1.0,
+    ) -> None:
+        super().__init__(n_features, dim, history, max_range)
+        check_int("n_directions", n_directions, 1)
+        for name, value in (("bandwidth", bandwidth), ("half_width", half_width), ("cap", cap)):
+            check_number(name, value, 0, low_open=True)
+        self.bandwidth, self.half_width, self.cap = float(bandwidth), float(half_width), float(cap)
+        self.n_directions = int(n_directions)
+        self.register_buffer("projection_matrix", th.randn(n_directions, dim))
+        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
+        beams = 2 * math.pi * th.arange(n_features, dtype=th.float64) / n_features
+        directions = 2 * math.pi * th.arange(n_directions, dtype=th.float64) / n_directions
+        offset = beams[None, :] - directions[:, None]  # (K, F)
+        self.register_buffer("along", offset.cos().float())
+        self.register_buffer("across", offset.sin().abs().float())
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "CorridorEncoder":
+        """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
+        cls._unused(kappa=kappa)
+        n_features, history = cls._space_arguments(observation_space, cls.__name__, history, kwargs)
+        return cls(n_features, dim=dim, history=history, **kwargs)
+
+    def free_corridors(self, frames: th.Tensor) -> th.Tensor:
+        """
+        ``f_k`` of each scan: the free corridor length in each direction, capped at ``cap``.
+
+        :param frames: ``(N, F)`` ranges, in ``[0, max_range]``
+        :return: ``(N, K)`` metres
+        """
+        along = frames[:, None, :] * self.along  # (N, K, F)
+        blocking = (along > 0) & (frames[:, None, :] * self.across < self.half_width)
+        return along.masked_fill(~blocking, math.inf).amin(dim=2).clamp(max=self.cap)
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        z = self.free_corridors(self._in_range(frames.float())) / self.cap
+        return bipolarize(th.add(self.phase, z @ self.projection_matrix, alpha=self.bandwidth).cos_())
+
+    def extra_repr(self) -> str:
+        return (
+            f"{super().extra_repr()}, bandwidth={self.bandwidth}, n_directions={self.n_directions}, "
+            f"half_width={self.half_width}, cap={self.cap}"
+        )
+
+
 class NearestAndCircularEncoder(ScanEncoder):
     """
     Each scan encoded twice, side by side (not in the paper): its nearest return
@@ -1156,6 +1250,7 @@ ENCODERS: dict[str, type[HDEncoder]] = {
     "circular": CircularEncoder,
     "nearest": NearestReturnEncoder,
     "nearest+circular": NearestAndCircularEncoder,
+    "corridors": CorridorEncoder,
     "rff": RFFEncoder,
     "discrete": DiscreteEncoder,
     "level": LevelEncoder,
