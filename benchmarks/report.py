@@ -285,6 +285,11 @@ PART_HEADINGS = {
     "acrobot_readout": "What holds HDCQ back on Acrobot: its hypervectors or its learning",
 }
 NO_CURRICULUM = "HDCQ, no curriculum"  # the nav2 part's HDCQ runs on drawn maps without envs.curriculum.MapCurriculum
+CORRIDORS = "HDCQ, corridor encoder"  # the nav2_long part's HDCQ runs with CORRIDOR_POLICY
+#: the nav2_long part's other HDCQ row: the drawn-map entry with the corridor encoder (``encoder="corridors"``) in
+#: place of its circular one, everything else the entry's; history and bandwidth from a 20k-step sweep on tuning
+#: seeds 1 and 2 (zoo_configs/hdcq.yml, the LidarNav2-v0 entry's comment)
+CORRIDOR_POLICY = dict(encoder="corridors", dim=4096, history=1, encoder_kwargs=dict(bandwidth=1.0))
 NAV2_TARGET = 1.0  # the learning-quality issue's bar for NAV2: HDCQ's final return, mean over seeds
 PER_REACHED = 0.8  # a variant "gets there" when its mean curve reaches this fraction of the best mean-curve value
 PER_CLEARLY_FASTER = 2 / 3  # PER is "clearly faster" when it gets there in at most this fraction of uniform's steps
@@ -537,12 +542,18 @@ def nav2_ceiling_checks(result: dict) -> list[str]:
 
 
 def part_nav2_long(budget: dict, workers: int) -> dict:
-    """HDCQ alone on ``nav2_long_steps`` (drawn maps, its zoo entry, curriculum included): does the budget help?"""
+    """HDCQ alone on ``nav2_long_steps`` (drawn maps, its zoo entry, curriculum included): does the budget help? And
+    the same entry with the corridor encoder (:data:`CORRIDOR_POLICY`) in place of the circular one."""
     seeds, steps = seeds_of(budget), budget["nav2_long_steps"]
-    jobs = training_jobs(
-        steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], dict.fromkeys(steps, budget["nav2_long_evaluations"])
-    )
-    return {"runs": run_pool(jobs, workers), "references": references_of(list(steps), seeds, budget["rl_eval_episodes"])}
+    evaluations = dict.fromkeys(steps, budget["nav2_long_evaluations"])
+    jobs = training_jobs(steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
+    corridor = training_jobs(steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
+    jobs += [{**job, "policy_kwargs": CORRIDOR_POLICY} for job in corridor]
+    runs = run_pool(jobs, workers)
+    for run, job in zip(runs, jobs, strict=True):
+        if "policy_kwargs" in job:
+            run["variant"] = CORRIDORS
+    return {"runs": runs, "references": references_of(list(steps), seeds, budget["rl_eval_episodes"])}
 
 
 def score_at(run: dict, steps: int) -> float:
@@ -554,20 +565,26 @@ def nav2_long_checks(grouped: dict, references: dict, shorter: int = 20_000) -> 
     """:func:`rl_checks`; HDCQ's final return against NAV2_TARGET, and against its own score at ``shorter`` steps."""
     lines = rl_checks(grouped, references)
     for task, variants in grouped.items():
-        if "HDCQ" not in variants:
-            continue
-        runs = variants["HDCQ"]
-        early, final = [score_at(run, shorter) for run in runs], finals(runs)
-        mean = float(np.mean(final))
-        lines.append(
-            f"{task}: HDCQ's final return against the target of {NAV2_TARGET:g} (mean): {mean:.2f}: "
-            f"**{'reached' if mean >= NAV2_TARGET else 'not reached'}** (DQN not run at this budget)"
-        )
-        lines.append(
-            f"{task}: HDCQ at the final evaluation vs at {shorter:,} steps (the nav2 part's budget): "
-            f"**{evaluation.verdict(final, early)}** ({evaluation.format_interval(final)} vs "
-            f"{evaluation.format_interval(early)})"
-        )
+        for name in [n for n in ("HDCQ", CORRIDORS) if n in variants]:
+            runs = variants[name]
+            early, final = [score_at(run, shorter) for run in runs], finals(runs)
+            mean = float(np.mean(final))
+            lines.append(
+                f"{task}: {name}'s final return against the target of {NAV2_TARGET:g} (mean): {mean:.2f}: "
+                f"**{'reached' if mean >= NAV2_TARGET else 'not reached'}** (DQN not run at this budget)"
+            )
+            lines.append(
+                f"{task}: {name} at the final evaluation vs at {shorter:,} steps (the nav2 part's budget): "
+                f"**{evaluation.verdict(final, early)}** ({evaluation.format_interval(final)} vs "
+                f"{evaluation.format_interval(early)})"
+            )
+        if "HDCQ" in variants and CORRIDORS in variants:
+            corridor, circular = finals(variants[CORRIDORS]), finals(variants["HDCQ"])
+            lines.append(
+                f"{task}: the corridor encoder against the entry's circular encoding, final return: "
+                f"**{evaluation.verdict(corridor, circular)}** ({evaluation.format_interval(corridor)} vs "
+                f"{evaluation.format_interval(circular)})"
+            )
     return lines
 
 
@@ -1609,7 +1626,9 @@ def write_report(parts: dict, out: Path) -> Path:
             "nav2_long.png",
             "NAV2, longer budget",
             "The budget lever on drawn maps: HDCQ with its `zoo_configs/hdcq.yml` entry (progress shaping and the map "
-            "curriculum, as in the previous section) on "
+            f"curriculum, as in the previous section), and '{CORRIDORS}': the same entry with `policy_kwargs="
+            f"{CORRIDOR_POLICY}` (`CorridorEncoder`, ours, not the paper's: each scan by the free corridor length in "
+            "each of the 8 move directions, what the scan-only rule of the section above reads; where present), on "
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_long_steps"].items())
             + f" ({budget['nav2_long_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} "
             "deterministic episodes of the task's own reward). DQN is not run here: at this budget its runs take about "
