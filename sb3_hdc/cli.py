@@ -467,7 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--encoder",
         default="auto",
         help="HDC-IL's encoder: auto (circular for LiDAR scans), circular, nearest (scans by their nearest return), "
-        "nearest+circular (both side by side), ...",
+        "nearest+circular (both side by side), corridors (the free corridor in each move direction), ...",
     )
     imitate.add_argument(
         "--history", type=_positive_int, default=None, help="scans L bundled per decision (default: all the env stacks)"

@@ -215,6 +215,15 @@ LidarNav2Fixed-v0: &nav2
 # The exploration schedule (2026-12-17, `python -m benchmarks.sweep --env LidarNav2-v0 --steps 20000 --seeds 1 2
 # --eval-episodes 10 --grid exploration_fraction=0.1,0.3,0.6 exploration_final_eps=0.05,0.2`): every setting
 # between -0.05 and 0.28 (this entry's 0.3 / 0.05: 0.20), within the seeds' spread: not changed.
+# The encoder (2026-12-18): HDC-IL on the scan-only rule's own demonstrations fits 93-97% of its actions on the
+# maps it trained on and 49-50% on new ones, with 12 or 48 episodes (nav2_ceiling), so the circular encoding does
+# not carry what the rule reads to new maps. CorridorEncoder (encoder="corridors": the free corridor length in each
+# of the 8 move directions) in its place, the rest of this entry unchanged (`python -m benchmarks.sweep --env
+# LidarNav2-v0 --steps 20000 --seeds 1 2 --eval-episodes 10 --evaluations 4 --setting "" --setting
+# "policy_kwargs={'encoder':'corridors','dim':4096,'history':1,'encoder_kwargs':{'bandwidth':1.0}}" ...`, AMD EPYC):
+# history 1, bandwidth 1 0.68 (0.70, 0.65); bandwidth 2 0.47; history 3 0.32; this entry -0.10 (0.10, -0.30). The
+# report's nav2_long part runs it beside this entry at 100k steps (benchmarks/report.py: CORRIDOR_POLICY). This
+# entry keeps the circular encoding until the nav2 part (with DQN, about an hour) is rerun with it.
 LidarNav2-v0:
   <<: *nav2
   env_wrapper:
