@@ -2,7 +2,7 @@
 The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
 figures, every number from runs made by this script.
 
-    python -m benchmarks.report                       # the "short" budget (about 5.5 h), 2 worker processes
+    python -m benchmarks.report                       # the "short" budget (about 6 h), 2 worker processes
     python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run (the tests use it)
     sb3-hdc bench report --parts per,maps --resume    # redo some parts, reuse the others' results
 
