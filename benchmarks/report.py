@@ -546,9 +546,8 @@ def part_nav2_long(budget: dict, workers: int) -> dict:
     the same entry with the corridor encoder (:data:`CORRIDOR_POLICY`) in place of the circular one."""
     seeds, steps = seeds_of(budget), budget["nav2_long_steps"]
     evaluations = dict.fromkeys(steps, budget["nav2_long_evaluations"])
-    jobs = training_jobs(steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
-    corridor = training_jobs(steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
-    jobs += [{**job, "policy_kwargs": CORRIDOR_POLICY} for job in corridor]
+    entry = training_jobs(steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
+    jobs = entry + [{**job, "policy_kwargs": CORRIDOR_POLICY} for job in entry]
     runs = run_pool(jobs, workers)
     for run, job in zip(runs, jobs, strict=True):
         if "policy_kwargs" in job:

@@ -17,6 +17,9 @@ Encoders:
   (ours, for tasks that hinge on one object, such as following a person).
 - :class:`NearestAndCircularEncoder`: both of the above side by side (ours: the nearest object plus
   the walls, for avoiding one obstacle in a walled room).
+- :class:`CorridorEncoder`: LiDAR scans by the free corridor length in each move direction (ours, for
+  navigating maps the learner never saw). It and :class:`NearestReturnEncoder` share
+  :class:`ScanFeatureEncoder`: a few numbers per scan, as random Fourier features.
 - :class:`RFFEncoder`: random Fourier features for any flat ``Box`` observation.
 - :class:`DiscreteEncoder`: one random hypervector per value of a ``Discrete`` observation.
 - :class:`LevelEncoder`: the encoding of the older HDC robot work the paper compares against
@@ -614,7 +617,59 @@ class CircularEncoder(ScanEncoder):
         )
 
 
-class NearestReturnEncoder(ScanEncoder):
+class ScanFeatureEncoder(ScanEncoder):
+    """
+    Base of the scan encoders that reduce each scan to a few numbers ``z`` (:meth:`scan_features`) and map
+    them to random Fourier features, in one place::
+
+        H = sign(cos(bandwidth * z W + b)),     W ~ N(0, 1)^(n_scan_features x D),  b ~ U[0, 2 pi)^D
+
+    so that ``<H, H'> / D`` falls with ``|z - z'|`` (the signs of random Fourier features of a Gaussian kernel).
+
+    :param n_features: beams per scan ``F`` (an integer >= 1)
+    :param dim: hypervector dimension ``D`` (a positive multiple of 8)
+    :param history: scans ``L`` bundled per observation (newest ``L`` rows of a ``(rows, F)`` observation)
+    :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
+    :param n_scan_features: the size of ``z``
+    :param bandwidth: inverse kernel length scale in units of ``z`` (finite and > 0)
+    """
+
+    def __init__(
+        self, n_features: int, dim: int, history: int, max_range: float, n_scan_features: int, bandwidth: float
+    ) -> None:
+        super().__init__(n_features, dim, history, max_range)
+        check_number("bandwidth", bandwidth, 0, low_open=True)
+        self.bandwidth = float(bandwidth)
+        self.register_buffer("projection_matrix", th.randn(n_scan_features, dim))
+        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
+
+    @classmethod
+    def from_space(
+        cls,
+        observation_space: spaces.Space,
+        dim: int = 10_000,
+        kappa: int | None = None,
+        history: int | None = None,
+        **kwargs: Any,
+    ) -> "ScanFeatureEncoder":
+        """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
+        cls._unused(kappa=kappa)
+        n_features, history = cls._space_arguments(observation_space, cls.__name__, history, kwargs)
+        return cls(n_features, dim=dim, history=history, **kwargs)
+
+    def scan_features(self, frames: th.Tensor) -> th.Tensor:
+        """``z`` of each scan: ``(N, F)`` ranges in ``[0, max_range]`` -> ``(N, n_scan_features)``."""
+        raise NotImplementedError
+
+    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
+        z = self.scan_features(self._in_range(frames.float()))
+        return bipolarize(th.add(self.phase, z @ self.projection_matrix, alpha=self.bandwidth).cos_())
+
+    def extra_repr(self) -> str:
+        return f"{super().extra_repr()}, bandwidth={self.bandwidth}"
+
+
+class NearestReturnEncoder(ScanFeatureEncoder):
     """
     LiDAR scans encoded by where their nearest return is (not in the paper; see below for why).
 
@@ -660,29 +715,11 @@ class NearestReturnEncoder(ScanEncoder):
         range_scale: float = 1.0,
         max_range: float = 1.0,
     ) -> None:
-        super().__init__(n_features, dim, history, max_range)
-        check_number("bandwidth", bandwidth, 0, low_open=True)
+        super().__init__(n_features, dim, history, max_range, 3, bandwidth)
         check_number("range_scale", range_scale, 0, low_open=True)
-        self.bandwidth = float(bandwidth)
         self.range_scale = float(range_scale)
-        self.register_buffer("projection_matrix", th.randn(3, dim))
-        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
         bearings = 2 * math.pi * th.arange(n_features, dtype=th.float64) / n_features
         self.register_buffer("bearings", th.stack([bearings.cos(), bearings.sin()], dim=1).float())  # (F, 2)
-
-    @classmethod
-    def from_space(
-        cls,
-        observation_space: spaces.Space,
-        dim: int = 10_000,
-        kappa: int | None = None,
-        history: int | None = None,
-        **kwargs: Any,
-    ) -> "NearestReturnEncoder":
-        """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
-        cls._unused(kappa=kappa)
-        n_features, history = cls._space_arguments(observation_space, cls.__name__, history, kwargs)
-        return cls(n_features, dim=dim, history=history, **kwargs)
 
     def nearest_returns(self, frames: th.Tensor) -> th.Tensor:
         """
@@ -695,15 +732,13 @@ class NearestReturnEncoder(ScanEncoder):
         ranges = frames.gather(1, nearest[:, None]) / self.range_scale
         return th.cat([ranges, self.bearings[nearest]], dim=1)
 
-    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
-        z = self.nearest_returns(self._in_range(frames.float()))
-        return bipolarize(th.add(self.phase, z @ self.projection_matrix, alpha=self.bandwidth).cos_())
+    scan_features = nearest_returns
 
     def extra_repr(self) -> str:
-        return f"{super().extra_repr()}, bandwidth={self.bandwidth}, range_scale={self.range_scale}"
+        return f"{super().extra_repr()}, range_scale={self.range_scale}"
 
 
-class CorridorEncoder(ScanEncoder):
+class CorridorEncoder(ScanFeatureEncoder):
     """
     LiDAR scans encoded by how far the robot could move in each direction (not in the paper; see below for why).
 
@@ -747,33 +782,17 @@ class CorridorEncoder(ScanEncoder):
         cap: float = 3.0,
         max_range: float = 1.0,
     ) -> None:
-        super().__init__(n_features, dim, history, max_range)
         check_int("n_directions", n_directions, 1)
-        for name, value in (("bandwidth", bandwidth), ("half_width", half_width), ("cap", cap)):
+        super().__init__(n_features, dim, history, max_range, n_directions, bandwidth)
+        for name, value in (("half_width", half_width), ("cap", cap)):
             check_number(name, value, 0, low_open=True)
-        self.bandwidth, self.half_width, self.cap = float(bandwidth), float(half_width), float(cap)
+        self.half_width, self.cap = float(half_width), float(cap)
         self.n_directions = int(n_directions)
-        self.register_buffer("projection_matrix", th.randn(n_directions, dim))
-        self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
         beams = 2 * math.pi * th.arange(n_features, dtype=th.float64) / n_features
         directions = 2 * math.pi * th.arange(n_directions, dtype=th.float64) / n_directions
         offset = beams[None, :] - directions[:, None]  # (K, F)
         self.register_buffer("along", offset.cos().float())
         self.register_buffer("across", offset.sin().abs().float())
-
-    @classmethod
-    def from_space(
-        cls,
-        observation_space: spaces.Space,
-        dim: int = 10_000,
-        kappa: int | None = None,
-        history: int | None = None,
-        **kwargs: Any,
-    ) -> "CorridorEncoder":
-        """A Box ``(L, F)`` of scans (or ``(F,)``); ``max_range`` defaults to the space's largest finite bound."""
-        cls._unused(kappa=kappa)
-        n_features, history = cls._space_arguments(observation_space, cls.__name__, history, kwargs)
-        return cls(n_features, dim=dim, history=history, **kwargs)
 
     def free_corridors(self, frames: th.Tensor) -> th.Tensor:
         """
@@ -786,15 +805,11 @@ class CorridorEncoder(ScanEncoder):
         blocking = (along > 0) & (frames[:, None, :] * self.across < self.half_width)
         return along.masked_fill(~blocking, math.inf).amin(dim=2).clamp(max=self.cap)
 
-    def encode_frames(self, frames: th.Tensor) -> th.Tensor:
-        z = self.free_corridors(self._in_range(frames.float())) / self.cap
-        return bipolarize(th.add(self.phase, z @ self.projection_matrix, alpha=self.bandwidth).cos_())
+    def scan_features(self, frames: th.Tensor) -> th.Tensor:
+        return self.free_corridors(frames) / self.cap
 
     def extra_repr(self) -> str:
-        return (
-            f"{super().extra_repr()}, bandwidth={self.bandwidth}, n_directions={self.n_directions}, "
-            f"half_width={self.half_width}, cap={self.cap}"
-        )
+        return f"{super().extra_repr()}, n_directions={self.n_directions}, half_width={self.half_width}, cap={self.cap}"
 
 
 class NearestAndCircularEncoder(ScanEncoder):
