@@ -58,12 +58,12 @@ import gymnasium as gym
 import matplotlib
 import numpy as np
 import torch as th
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.avoid import OBSTACLE_RADIUS
+from sb3_hdc.envs.experts import AvoidExpert
 
 from benchmarks.common import RESULTS, ROOT, save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
-from envs import demonstrations
-from envs.avoid import OBSTACLE_RADIUS
-from envs.experts import AvoidExpert
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.encoders import CircularEncoder
@@ -205,7 +205,7 @@ def select(data: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
 
 def record_annotated(n_episodes: int, seed: int) -> dict[str, Any]:
     """
-    :func:`envs.demonstrations.record` of LidarAvoid-v0 (the same episodes, observations and actions), with per step
+    :func:`sb3_hdc.envs.demonstrations.record` of LidarAvoid-v0 (the same episodes, observations and actions), with per step
     the ``bearing`` (degrees in ``[0, 360)``, robot frame, counter-clockwise from ahead) and ``distance`` (m, robot
     centre to surface) of the nearest obstacle when the robot saw the observation.
     """

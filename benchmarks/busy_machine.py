@@ -14,9 +14,11 @@ import time
 
 import gymnasium as gym
 
-import envs  # noqa: F401
 from benchmarks.common import save_result
-from sb3_hdc import HDCQ
+from sb3_hdc import (
+    HDCQ,
+    envs,  # noqa: F401
+)
 
 
 def spin(stop: "mp.synchronize.Event") -> None:

@@ -14,8 +14,8 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-import envs  # noqa: F401
 from benchmarks.common import save_result
+from sb3_hdc import envs  # noqa: F401
 
 
 def steps_per_second(env_id: str, steps: int, caster: str) -> tuple[float, float, int]:

@@ -9,7 +9,7 @@ the same training / test / closed-loop seeds from :func:`~benchmarks.imitation_q
 same episode counts, the report's seeds from ``FIRST_SEED`` on):
 
 - **The labels.** The share of 'stop' (the majority class), and how far each label is from the
-  noise-free expert: the episodes are recorded exactly as :func:`envs.demonstrations.record` does (same
+  noise-free expert: the episodes are recorded exactly as :func:`sb3_hdc.envs.demonstrations.record` does (same
   observations and actions), while the expert's noise-free decision (``Expert.decide``, which draws no
   random number) is read on every state as well. "label noise" is the share of labels that differ from
   the noise-free decision the expert executed (``reaction_delay`` steps earlier): hesitation and
@@ -62,6 +62,10 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from sb3_hdc.envs.avoid import LidarAvoidEnv
+from sb3_hdc.envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
+from sb3_hdc.envs.robot import N_ACTIONS, STOP
+from sb3_hdc.envs.track import LidarTrackEnv
 
 from benchmarks.common import map_jobs, save_result
 from benchmarks.imitation_quality import (
@@ -72,10 +76,6 @@ from benchmarks.imitation_quality import (
     TEST_EPISODES,
     seeds_for,
 )
-from envs.avoid import LidarAvoidEnv
-from envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
-from envs.robot import N_ACTIONS, STOP
-from envs.track import LidarTrackEnv
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import accuracy, majority_action, negative_aware_accuracy, scores_on_test_episodes
@@ -177,7 +177,7 @@ def record_with_state(
     expert_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, np.ndarray]:
     """
-    Roll the task's expert out exactly as :func:`envs.demonstrations.record` does (episode ``i`` from
+    Roll the task's expert out exactly as :func:`sb3_hdc.envs.demonstrations.record` does (episode ``i`` from
     seed ``seed + i``, same observations and actions), reading also the true state and the noise-free
     decisions on every state.
 
@@ -283,7 +283,7 @@ REACTIVE_EXPERTS: dict[type, type[Expert]] = {LidarAvoidEnv: AvoidExpert, LidarT
 
 def build_expert(env: gym.Env, seed: int, expert_kwargs: dict[str, Any]) -> Expert:
     """
-    The task's expert (:func:`envs.experts.make_expert`), a reactive one where ``expert_kwargs`` says
+    The task's expert (:func:`sb3_hdc.envs.experts.make_expert`), a reactive one where ``expert_kwargs`` says
     ``reactive``, or AVO's former expert where it says ``stop_scoring``.
     """
     kwargs = dict(expert_kwargs)

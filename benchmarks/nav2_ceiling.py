@@ -9,7 +9,7 @@ Policies, each scored on the task's own reward on the learners' evaluation episo
 reference rows' too (episode ``i`` of seed ``s`` from ``reset(seed=s + EVAL_SEED_OFFSET + i)``,
 :mod:`sb3_hdc.experiment`):
 
-- ``path expert``: :class:`envs.experts.Nav2Expert` without its human noise (no delay, hesitation or
+- ``path expert``: :class:`sb3_hdc.envs.experts.Nav2Expert` without its human noise (no delay, hesitation or
   slips): it follows the env's shortest path, which it reads from the env, not from the scan. The ceiling.
 - ``reactive, goal bearing known``: :class:`ReactiveNav`, which sees obstacles only through the newest
   scan, with one fact no observation holds: the bearing of the goal from where the robot is.
@@ -41,12 +41,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.experts import Nav2Expert
+from sb3_hdc.envs.robot import LENGTH, STOP, WIDTH
 
-import envs  # noqa: F401  (registers the tasks)
-from envs import demonstrations
-from envs.experts import Nav2Expert
-from envs.robot import LENGTH, STOP, WIDTH
-from sb3_hdc import evaluation
+from sb3_hdc import (
+    envs,  # noqa: F401  (registers the tasks)
+    evaluation,
+)
 from sb3_hdc.experiment import EVAL_SEED_OFFSET
 from sb3_hdc.imitation import HDCImitation
 from sb3_hdc.imitation.baselines import BehaviorCloning
@@ -107,7 +109,7 @@ class ReactiveNav:
 
 
 class PathExpertPolicy:
-    """:class:`envs.experts.Nav2Expert` without its human noise, as an SB3-style policy (true state, not the scan)."""
+    """:class:`sb3_hdc.envs.experts.Nav2Expert` without its human noise, as an SB3-style policy (true state, not the scan)."""
 
     def __init__(self, env: gym.Env) -> None:
         self.expert = Nav2Expert(env, reaction_delay=0, hesitation=0.0, noise=0.0)

@@ -284,7 +284,7 @@ PART_HEADINGS = {
     "classic": "Classic control",
     "acrobot_readout": "What holds HDCQ back on Acrobot: its hypervectors or its learning",
 }
-NO_CURRICULUM = "HDCQ, no curriculum"  # the nav2 part's HDCQ runs on drawn maps without envs.curriculum.MapCurriculum
+NO_CURRICULUM = "HDCQ, no curriculum"  # the nav2 part's HDCQ runs on drawn maps without sb3_hdc.envs.curriculum.MapCurriculum
 CORRIDORS = "HDCQ, corridor encoder"  # the nav2_long part's HDCQ runs with CORRIDOR_POLICY
 #: the nav2_long part's other HDCQ row: the drawn-map entry with the corridor encoder (``encoder="corridors"``) in
 #: place of its circular one, everything else the entry's; history and bandwidth from a 20k-step sweep on tuning
@@ -1316,7 +1316,8 @@ def write_report(parts: dict, out: Path) -> Path:
         protocol = il.get("protocol", {})
         text += [
             *section_head(PART_HEADINGS["il"], il),
-            "Scripted experts' demonstrations (`envs.experts`): the same training episodes, validation split (10% of them) "
+            "Scripted experts' demonstrations (`sb3_hdc.envs.experts`): the same training episodes, "
+            "validation split (10% of them) "
             "and seeds for every method, and separate test episodes from other seeds ("
             + ", ".join(
                 f"{task} {n} training / {protocol.get('test_episodes', {}).get(task, '?')} test"
@@ -1435,7 +1436,7 @@ def write_report(parts: dict, out: Path) -> Path:
             )
             + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes "
             "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
-            "`envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
+            "`sb3_hdc.envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
             "both learners) and are scored on the task's own reward. `LidarNav2Fixed-v0` drives one map every episode, as "
             "the paper's robot did. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies."
             + left_out(budget),
@@ -1573,10 +1574,12 @@ def write_report(parts: dict, out: Path) -> Path:
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_steps"].items())
             + f" ({budget['nav2_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} deterministic "
             "episodes of the task's own reward), hyperparameters from `zoo_configs/`. Both train through "
-            "`envs.shaping.ProgressShaping`. HDCQ's NAV2 entries take the Q-function of the q-function sweep on the fixed "
+            "`sb3_hdc.envs.shaping.ProgressShaping`. HDCQ's NAV2 entries take the Q-function of "
+            "the q-function sweep on the fixed "
             "map (study 'hdcq-nav2fixed-20k', tuning seeds 1 and 2; the schedule stays DQN's; see `zoo_configs/hdcq.yml`; "
             "an rl section made before commit f37c2bb has HDCQ's earlier fixed-map entry). "
-            "On drawn maps both also train through `envs.curriculum.MapCurriculum`: the first maps hold a share of the "
+            "On drawn maps both also train through `sb3_hdc.envs.curriculum.MapCurriculum`: "
+            "the first maps hold a share of the "
             "task's objects that grows with the steps taken, the task's own maps from 10,000 steps; evaluations are on "
             "the task's own maps; the row '"
             + NO_CURRICULUM
@@ -1662,7 +1665,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "fig6_per_sparse.png",
             "PER without shaping",
             "The previous section's runs (the same tasks, budgets, seeds and `zoo_configs/hdcq.yml` entries) trained on "
-            "the task's own reward, without the entry's `envs.shaping.ProgressShaping`: a sparser reward, where the "
+            "the task's own reward, without the entry's `sb3_hdc.envs.shaping.ProgressShaping`: a sparser reward, where the "
             "transitions that reach a checkpoint are rare and surprising, the textbook case for prioritized replay. "
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
             + f"; each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's reward. "

@@ -1,6 +1,9 @@
 """
 Gymnasium environments of sb3-hdc: the paper's mecanum robot with a 720-beam LiDAR in a pymunk
-world, its five tasks, and scripted experts. Registered on ``import envs`` (and on ``import sb3_hdc``):
+world, its five tasks, and scripted experts. The folder ``envs/`` of the repository installs as
+``sb3_hdc.envs``, so it never shadows a user's own ``envs`` package. The ids are registered on
+``import sb3_hdc`` (or ``import sb3_hdc.envs``), by entry-point strings: pymunk and the tasks are
+imported when an env is made:
 
 =====================  ===============================================================================  ==========
 id                     task                                                                             step limit
@@ -21,14 +24,14 @@ from typing import Any
 
 import gymnasium as gym
 
-from envs.checks import InvalidTypeError
+from sb3_hdc.checks import InvalidTypeError
 
 #: LiDAR task name -> (entry point, step limit)
 LIDAR_TASKS: dict[str, tuple[str, int]] = {
-    "avoid": ("envs.avoid:LidarAvoidEnv", 300),
-    "track": ("envs.track:LidarTrackEnv", 300),
-    "nav1": ("envs.nav1:LidarNav1Env", 600),
-    "nav2": ("envs.nav2:LidarNav2Env", 800),
+    "avoid": ("sb3_hdc.envs.avoid:LidarAvoidEnv", 300),
+    "track": ("sb3_hdc.envs.track:LidarTrackEnv", 300),
+    "nav1": ("sb3_hdc.envs.nav1:LidarNav1Env", 600),
+    "nav2": ("sb3_hdc.envs.nav2:LidarNav2Env", 800),
 }
 
 # id -> keyword arguments of gymnasium.register (entry_point, max_episode_steps, kwargs)
@@ -42,8 +45,8 @@ ENV_SPECS: dict[str, dict[str, Any]] = {
         "max_episode_steps": LIDAR_TASKS["nav2"][1],
         "kwargs": {"layout_seed": 0},
     },
-    "GridNav-v0": {"entry_point": "envs.grid_nav:GridNavEnv", "max_episode_steps": 100},
-    "LidarEnv": {"entry_point": "envs:make_lidar_env"},
+    "GridNav-v0": {"entry_point": "sb3_hdc.envs.grid_nav:GridNavEnv", "max_episode_steps": 100},
+    "LidarEnv": {"entry_point": "sb3_hdc.envs:make_lidar_env"},
 }
 
 
@@ -53,7 +56,7 @@ def make_lidar_env(task: str = "avoid", **kwargs: Any) -> gym.Env:
 
     :param task: ``"avoid"`` (default), ``"track"``, ``"nav1"`` or ``"nav2"``
     :param kwargs: the task's keyword arguments (``history``, ``n_beams``, ``noise``, ...), validated by the
-        task's constructor (see :mod:`envs.world` for the rules all tasks share)
+        task's constructor (see :mod:`sb3_hdc.envs.world` for the rules all tasks share)
     """
     if not isinstance(task, str):
         raise InvalidTypeError(

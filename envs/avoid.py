@@ -19,15 +19,15 @@ robot's position with up to 20 degrees of error: at the start and again each tim
 
 Version history: v0: initial version; later within v0: arguments, reset options and actions are
 validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
-takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
+takes a heading (the rules of :mod:`sb3_hdc.envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any
 
 import numpy as np
+from sb3_hdc.envs.world import LidarWorldEnv
 
-from envs.checks import check_int, check_real
-from envs.world import LidarWorldEnv
+from sb3_hdc.checks import check_int, check_real
 
 OBSTACLE_RADIUS = 0.25
 
@@ -38,7 +38,7 @@ class LidarAvoidEnv(LidarWorldEnv):
     :param obstacle_speed: their speed (m/s, finite and > 0)
     :param safe_distance: closest allowed distance from the robot centre to an obstacle surface (m, finite and >= 0;
         0: only collisions count)
-    :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments (``history``, ``n_beams``, ``noise``, ...)
+    :param kwargs: :class:`~sb3_hdc.envs.world.LidarWorldEnv` arguments (``history``, ``n_beams``, ``noise``, ...)
     """
 
     metadata = {**LidarWorldEnv.metadata, "score": "steps survived"}  # the paper scores AVO and TRA by survival

@@ -29,14 +29,13 @@ import math
 from typing import Any
 
 import gymnasium as gym
-
-from envs.nav2 import LidarNav2Env
+from sb3_hdc.envs.nav2 import LidarNav2Env
 
 
 class MapCurriculum(gym.Wrapper):
     """
     :param env: drawn-map NAV2 (``LidarNav2-v0``: an env whose ``unwrapped`` is a
-        :class:`~envs.nav2.LidarNav2Env` with ``layout_seed=None``)
+        :class:`~sb3_hdc.envs.nav2.LidarNav2Env` with ``layout_seed=None``)
     :param ramp_steps: env steps over which the maps go from ``start`` to the task's clutter (an
         integer >= 1; default 10,000)
     :param start: the first maps' share of the task's objects (in [0, 1]; default 0.0, an empty arena)

@@ -11,7 +11,7 @@ A dataset is an ``.npz`` file with:
 
 .. code-block:: bash
 
-    python -m envs.demonstrations --env LidarAvoid-v0 --episodes 10 --seed 0 --out demos/avo.npz
+    python -m sb3_hdc.envs.demonstrations --env LidarAvoid-v0 --episodes 10 --seed 0 --out demos/avo.npz
 """
 
 import argparse
@@ -25,8 +25,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
-
-import envs  # noqa: F401  (registers the ids)
 
 FORMAT_VERSION = 1
 REQUIRED = ("observations", "actions", "episode_starts", "rewards", "env_id", "env_kwargs", "seed", "format_version")
@@ -52,7 +50,7 @@ def record(
     :return: the dataset as a dict of arrays (see the module docstring), plus ``episode_returns``
         and ``episode_successes`` (and ``annotations`` with ``annotate``)
     """
-    from envs.experts import make_expert  # the experts need the simulator (pymunk): imported when recording
+    from sb3_hdc.envs.experts import make_expert  # the experts need the simulator (pymunk): imported when recording
 
     env_kwargs = dict(env_kwargs or {})
     env = gym.make(env_id, **env_kwargs)

@@ -21,14 +21,13 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
-from envs.avoid import OBSTACLE_RADIUS, LidarAvoidEnv
-from envs.grid_nav import MOVES, GridNavEnv
-from envs.nav1 import LidarNav1Env
-from envs.nav2 import LidarNav2Env
-from envs.robot import N_ACTIONS, STOP, action_direction
-from envs.track import LidarTrackEnv
-from envs.world import OBSTACLE_FILTER, LidarWorldEnv
+from sb3_hdc.envs.avoid import OBSTACLE_RADIUS, LidarAvoidEnv
+from sb3_hdc.envs.grid_nav import MOVES, GridNavEnv
+from sb3_hdc.envs.nav1 import LidarNav1Env
+from sb3_hdc.envs.nav2 import LidarNav2Env
+from sb3_hdc.envs.robot import N_ACTIONS, STOP, action_direction
+from sb3_hdc.envs.track import LidarTrackEnv
+from sb3_hdc.envs.world import OBSTACLE_FILTER, LidarWorldEnv
 
 
 def action_towards(direction: np.ndarray, heading: float = 0.0) -> int:

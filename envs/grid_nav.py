@@ -26,7 +26,7 @@ reach the goal is drawn again.
 
 Call order and inputs: the constructor validates its arguments (``TypeError`` for a wrong type,
 ``ValueError`` for a value out of range, naming the argument; the wrong-type error,
-:class:`~envs.checks.InvalidTypeError`, is a ``ValueError`` too); ``step`` takes an integer action in
+:class:`~sb3_hdc.checks.InvalidTypeError`, is a ``ValueError`` too); ``step`` takes an integer action in
 ``0..3`` (Python int, numpy integer, 0-d or one-element integer array; bools and floats, whole ones
 like ``1.0`` included, are refused) and raises ``RuntimeError`` before ``reset`` and after the
 env's own termination (call ``reset()``). The env does not see the ``TimeLimit``'s truncation, so
@@ -47,7 +47,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs.checks import NO_EPISODE, TERMINATED, InvalidTypeError, check_action, check_choice, check_int, check_options
+from sb3_hdc.checks import NO_EPISODE, TERMINATED, InvalidTypeError, check_choice, check_env_action, check_int, check_options
 
 MOVES = np.array([(0, 1), (1, 0), (0, -1), (-1, 0)])
 NO_ACTION = 4
@@ -172,13 +172,13 @@ class GridNavEnv(gym.Env):
         """
         Move one cell.
 
-        :param action: an integer in ``0..3`` (see :func:`envs.checks.check_action` for the forms accepted)
+        :param action: an integer in ``0..3`` (see :func:`sb3_hdc.checks.check_env_action` for the forms accepted)
         :return: observation, reward, terminated, truncated (always False: the step limit is the
             ``TimeLimit`` wrapper's), info
         """
         if self._step_refusal is not None:
             raise RuntimeError(self._step_refusal)
-        action = check_action(action, 4)
+        action = check_env_action(action, 4)
         self.steps += 1
         target = self.position + MOVES[action]
         self.last_action = action

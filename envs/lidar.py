@@ -19,7 +19,7 @@ pairs that can hit rather than beams x objects.
 import numpy as np
 import pymunk
 
-from envs.checks import check_choice, check_int, check_real
+from sb3_hdc.checks import check_choice, check_int, check_real
 
 MAX_RANGE = 12.0  # the RPLidar A1's range (m)
 
@@ -181,7 +181,7 @@ class Lidar:
 
     def pymunk_ranges(self, origin: tuple[float, float], heading: float, space: pymunk.Space | None) -> np.ndarray:
         """The same ranges from one pymunk ``segment_query_first`` per beam (obstacle shapes only)."""
-        from envs.robot import OBSTACLE_CATEGORY
+        from sb3_hdc.envs.robot import OBSTACLE_CATEGORY
 
         ranges = np.full(self.n_beams, np.inf)
         if space is None:

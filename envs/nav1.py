@@ -18,20 +18,19 @@ Scene: a 6 x 5 m walled arena; three boxes (sizes jittered per episode) form a b
 
 Version history: v0: initial version; later within v0: arguments, reset options and actions are
 validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
-takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
+takes a heading (the rules of :mod:`sb3_hdc.envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any
 
 import numpy as np
-
-from envs.world import LidarWorldEnv
+from sb3_hdc.envs.world import LidarWorldEnv
 
 CHECKPOINT_RADIUS = 0.45
 
 
 class LidarNav1Env(LidarWorldEnv):
-    """:param kwargs: :class:`~envs.world.LidarWorldEnv` arguments"""
+    """:param kwargs: :class:`~sb3_hdc.envs.world.LidarWorldEnv` arguments"""
 
     width, height = 6.0, 5.0
 

@@ -23,16 +23,16 @@ did in its one real room.
 Version history: v0: initial version; ``layout_seed`` and ``LidarNav2Fixed-v0`` added (the default
 behaviour of v0 is unchanged); later within v0: arguments, reset options and actions are validated,
 ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose`` takes a heading
-(the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged).
+(the rules of :mod:`sb3_hdc.envs.world`; trajectories of valid inputs are unchanged).
 """
 
 from typing import Any
 
 import numpy as np
+from sb3_hdc.envs.planning import astar, free_grid, turning_points
+from sb3_hdc.envs.world import LidarWorldEnv
 
-from envs.checks import check_int
-from envs.planning import astar, free_grid, turning_points
-from envs.world import LidarWorldEnv
+from sb3_hdc.checks import check_int
 
 CHECKPOINT_RADIUS, GOAL_RADIUS = 0.4, 0.35
 GRID_RESOLUTION, PATH_CLEARANCE = 0.1, 0.3
@@ -44,7 +44,7 @@ class LidarNav2Env(LidarWorldEnv):
     :param n_posts: round posts scattered in the map (an integer >= 0)
     :param layout_seed: draw the map from this seed (an integer >= 0) at every reset (one fixed map);
         ``None`` (the default): a new map per episode, from the env's generator
-    :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
+    :param kwargs: :class:`~sb3_hdc.envs.world.LidarWorldEnv` arguments
     """
 
     width, height = 8.0, 6.0

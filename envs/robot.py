@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pymunk
 
-from envs.checks import check_real
+from sb3_hdc.checks import check_real
 
 WHEEL_RADIUS = 0.0375  # m (75 mm wheels)
 HALF_TRACK = 0.093  # m

@@ -50,8 +50,7 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
-
-from envs.world import LidarWorldEnv
+from sb3_hdc.envs.world import LidarWorldEnv
 
 
 class ProgressShaping(gym.Wrapper):

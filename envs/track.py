@@ -20,16 +20,16 @@ Scene: a walled square arena, ``arena`` m a side (7 m), and ``n_people`` people 
 
 Version history: v0: initial version; later within v0: arguments, reset options and actions are
 validated, ``step`` before reset or after termination raises ``RuntimeError``, and ``robot_pose``
-takes a heading (the rules of :mod:`envs.world`; trajectories of valid inputs are unchanged); the
+takes a heading (the rules of :mod:`sb3_hdc.envs.world`; trajectories of valid inputs are unchanged); the
 ``arena`` argument (default 7 m, as before).
 """
 
 from typing import Any
 
 import numpy as np
+from sb3_hdc.envs.world import LidarWorldEnv
 
-from envs.checks import check_int, check_real
-from envs.world import LidarWorldEnv
+from sb3_hdc.checks import check_int, check_real
 
 PERSON_RADIUS = 0.2
 
@@ -42,7 +42,7 @@ class LidarTrackEnv(LidarWorldEnv):
     :param far: farthest allowed distance before the person counts as lost (m, finite and > ``near``)
     :param arena: the side of the square walled arena (m, finite and >= 3); people walk between
         waypoints at least 1 m from its walls
-    :param kwargs: :class:`~envs.world.LidarWorldEnv` arguments
+    :param kwargs: :class:`~sb3_hdc.envs.world.LidarWorldEnv` arguments
     """
 
     metadata = {**LidarWorldEnv.metadata, "score": "steps survived"}  # the paper scores AVO and TRA by survival

@@ -1,14 +1,14 @@
 """
 The shared robot world of the LiDAR tasks: a pymunk space in metres with the mecanum robot
-(:mod:`envs.robot`), static walls and boxes, moving bodies, the LiDAR (:mod:`envs.lidar`),
+(:mod:`sb3_hdc.envs.robot`), static walls and boxes, moving bodies, the LiDAR (:mod:`sb3_hdc.envs.lidar`),
 the scan history observation, collision reporting, placement and rendering.
 
 Each task (``avoid.py``, ``track.py``, ``nav1.py``, ``nav2.py``) subclasses :class:`LidarWorldEnv`
 and says how its scene is built, how its bodies move and how it is scored.
 
-Rules every task shares (:mod:`envs.checks` words the errors):
+Rules every task shares (:mod:`sb3_hdc.checks` words the errors):
 
-- the constructor validates its arguments: a :class:`~envs.checks.InvalidTypeError` (a ``TypeError``
+- the constructor validates its arguments: a :class:`~sb3_hdc.checks.InvalidTypeError` (a ``TypeError``
   that is a ``ValueError`` too) for a wrong type, a ``ValueError`` for a value out of range, each
   naming the argument, the value and what is accepted;
 - ``reset(options={"robot_pose": (x, y)})`` or ``(x, y, heading)`` places the robot at ``(x, y)`` m,
@@ -38,20 +38,8 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 from gymnasium.error import DependencyNotInstalled
-
-from envs.checks import (
-    NO_EPISODE,
-    TERMINATED,
-    InvalidTypeError,
-    check_action,
-    check_bool,
-    check_choice,
-    check_int,
-    check_options,
-    check_real,
-)
-from envs.lidar import MAX_RANGE, Lidar
-from envs.robot import (
+from sb3_hdc.envs.lidar import MAX_RANGE, Lidar
+from sb3_hdc.envs.robot import (
     LENGTH,
     N_ACTIONS,
     OBSTACLE_CATEGORY,
@@ -61,6 +49,18 @@ from envs.robot import (
     STOP,
     WIDTH,
     MecanumRobot,
+)
+
+from sb3_hdc.checks import (
+    NO_EPISODE,
+    TERMINATED,
+    InvalidTypeError,
+    check_bool,
+    check_choice,
+    check_env_action,
+    check_int,
+    check_options,
+    check_real,
 )
 
 CONTROL_DT = 1 / 8.5  # one LiDAR scan per control step (about 8.5 Hz)
@@ -349,13 +349,13 @@ class LidarWorldEnv(gym.Env):
         """
         One control step (one LiDAR scan period): drive, move the task's bodies, score, scan.
 
-        :param action: an integer in ``0..8`` (see :func:`envs.checks.check_action` for the forms accepted)
+        :param action: an integer in ``0..8`` (see :func:`sb3_hdc.checks.check_env_action` for the forms accepted)
         :return: observation, reward, terminated, truncated (always False: the step limit is the
             ``TimeLimit`` wrapper's), info
         """
         if self._step_refusal is not None:
             raise RuntimeError(self._step_refusal)
-        self.robot.act(check_action(action, N_ACTIONS))
+        self.robot.act(check_env_action(action, N_ACTIONS))
         self._collided = False
         dt = CONTROL_DT / PHYSICS_SUBSTEPS
         for _ in range(PHYSICS_SUBSTEPS):

@@ -1,9 +1,11 @@
 """
 sb3-hdc: brain-inspired Hyperdimensional Computing (ReactHD) for Stable-Baselines3.
 
-The training names (``HDCQ``, ``HDCImitation``, the encoders, ...) are imported when first used,
-together with the robot world's env ids, so that ``import sb3_hdc.deploy`` on a robot needs numpy
-alone: no torch, stable-baselines3, gymnasium or pymunk.
+The training names (``HDCQ``, ``HDCImitation``, the encoders, ...) are imported when first used, so
+that ``import sb3_hdc.deploy`` on a robot needs numpy alone: no torch, stable-baselines3, gymnasium or
+pymunk. Where gymnasium is installed, ``import sb3_hdc`` registers the robot world's env ids
+(``LidarEnv``, ``LidarAvoid-v0``, ...; :mod:`sb3_hdc.envs`) by entry-point strings, which import
+nothing of the simulator until an env is made.
 """
 
 import importlib
@@ -28,6 +30,15 @@ if TYPE_CHECKING:  # what type checkers and editors see; at run time __getattr__
     from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC
 
 __version__ = "0.1.0"
+
+try:  # the robot's runtime needs no env ids, and may have no gymnasium
+    import gymnasium as _gymnasium  # noqa: F401
+except ImportError:
+    pass
+else:
+    from sb3_hdc.envs import register_envs
+
+    register_envs()
 
 _HOMES = {
     "HDCReplayBuffer": "sb3_hdc.buffers",
@@ -79,7 +90,6 @@ __all__ = [
 def __getattr__(name: str) -> Any:
     if name not in _HOMES:
         raise AttributeError(f"module 'sb3_hdc' has no attribute {name!r}")
-    importlib.import_module("envs")  # registers the robot world's gymnasium env ids (LidarEnv, ...)
     value = getattr(importlib.import_module(_HOMES[name]), name)
     globals()[name] = value
     return value

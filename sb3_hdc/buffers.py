@@ -23,8 +23,10 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
-from sb3_hdc.encoders import HDEncoder, check_bool, check_int, check_number
+from sb3_hdc.checks import check_bool, check_int, check_real
+from sb3_hdc.encoders import HDEncoder
 from sb3_hdc.hypervectors import bipolar_sums, check_countable, pack_bipolar, slide_twice_counts, twice_positive_counts
+from sb3_hdc.serialization import register_safe_class
 from sb3_hdc.sum_tree import SumTree
 
 
@@ -68,6 +70,7 @@ class _EnvCache(NamedTuple):
 UNSHARED_STEPS_WARNING = 100  # consecutive in-episode steps with no shared frame before the buffer warns
 
 
+@register_safe_class
 class HDCReplayBuffer(ReplayBuffer):
     """
     Uniform replay buffer of hypervector encodings (see the module docstring).
@@ -115,7 +118,7 @@ class HDCReplayBuffer(ReplayBuffer):
     ) -> None:
         check_int("buffer_size", buffer_size, 1)
         check_int("n_steps", n_steps, 1)
-        check_number("gamma", gamma, 0, 1)
+        check_real("gamma", gamma, 0, 1)
         check_int("n_envs", n_envs, 1)
         if check_bool("optimize_memory_usage", optimize_memory_usage):
             raise ValueError(
@@ -270,7 +273,7 @@ class HDCReplayBuffer(ReplayBuffer):
         self._warned_unshared = True
         warnings.warn(
             f"{type(self).__name__}: {reason}. The HDC encoders expect the frames of an observation newest "
-            "first (row 0 the newest scan, as envs.world stacks them), so that a step shares L - 1 frames with "
+            "first (row 0 the newest scan, as sb3_hdc.envs.world stacks them), so that a step shares L - 1 frames with "
             "the one before; now every step encodes L frames (slower, the same encodings). Check any wrapper "
             "that reorders the stack.",
             stacklevel=3,
@@ -514,6 +517,7 @@ class HDCReplayBuffer(ReplayBuffer):
         )
 
 
+@register_safe_class
 class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
     """
     The paper's prioritized replay by *surprise* (IV-C, last paragraph), on top of
@@ -571,10 +575,10 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         n_steps: int = 1,
         gamma: float = 0.99,
     ) -> None:
-        check_number("alpha", alpha, 0)
-        check_number("importance_exponent", importance_exponent, 0, 1)
-        check_number("importance_exponent_final", importance_exponent_final, 0, 1)
-        check_number("epsilon", epsilon, 0, low_open=True)
+        check_real("alpha", alpha, 0)
+        check_real("importance_exponent", importance_exponent, 0, 1)
+        check_real("importance_exponent_final", importance_exponent_final, 0, 1)
+        check_real("epsilon", epsilon, 0, low_open=True)
         super().__init__(
             buffer_size,
             observation_space,

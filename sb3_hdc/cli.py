@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 MAX_SEED = 2**32 - 1  # numpy's legacy seeding (SB3's set_random_seed) takes seeds in [0, 2**32 - 1]
-OUR_PACKAGES = ("sb3_hdc", "envs")  # a ValueError raised in these is one of our checks, with a message for the user
+OUR_PACKAGES = ("sb3_hdc",)  # a ValueError raised in these is one of our checks, with a message for the user
 FILE_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
 
 
@@ -137,8 +137,8 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _imitate(args: argparse.Namespace) -> None:
-    from envs import demonstrations
     from sb3_hdc import evaluation
+    from sb3_hdc.envs import demonstrations
     from sb3_hdc.imitation import BehaviorCloning, HDCImitation, majority_action, scores_on_test_episodes
 
     out = Path(args.out)
@@ -290,8 +290,6 @@ def _evaluate(args: argparse.Namespace) -> None:
 def _env_id_of(path: str) -> str:
     import gymnasium as gym
 
-    import envs  # noqa: F401  (the robot world's env ids)
-
     for part in reversed(Path(path).stem.split("_")):
         try:
             gym.spec(part)
@@ -358,7 +356,6 @@ def _check_spaces(model: Any, env: Any, model_path: str, env_id: str, raw_observ
 def _compare(args: argparse.Namespace) -> None:
     import gymnasium as gym
 
-    import envs  # noqa: F401  (the robot world's env ids)
     from sb3_hdc.configs import VARIANTS
     from sb3_hdc.experiment import compare
 
@@ -544,7 +541,7 @@ def _is_user_error(error: Exception) -> bool:
     """
     Whether an error is the user's, told in one line, rather than a bug, told with its traceback:
     :class:`CommandLineError`; a missing or unreadable file; a ``ValueError`` of our own checks
-    (raised in ``sb3_hdc`` or ``envs``: a ``ValueError`` from inside numpy, torch or SB3 is a bug);
+    (raised in ``sb3_hdc``, its envs included: a ``ValueError`` from inside numpy, torch or SB3 is a bug);
     gymnasium's refusal of an env id (raised by its registry), a missing optional dependency or an
     unsupported render mode.
     """

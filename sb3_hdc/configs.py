@@ -206,7 +206,7 @@ def make_training_env(
 
 
 def add_observation_wrappers(algo: str, env_id: str, env: gym.Env) -> gym.Env:
-    """``env`` inside the config's observation wrappers (e.g. ``envs.scaling.ScaleRanges``), none of its reward wrappers."""
+    """``env`` inside the config's observation wrappers (``sb3_hdc.envs.scaling.ScaleRanges``...), not its reward wrappers."""
     for wrapper_class, kwargs in load_env_wrappers(algo, env_id):
         if issubclass(wrapper_class, gym.ObservationWrapper):
             env = wrapper_class(env, **kwargs)
@@ -217,7 +217,7 @@ def make_eval_env(algo: str, env_id: str) -> gym.Env:
     """
     The env a model of ``algo`` is scored on: ``Monitor(gym.make(env_id))`` with the config's
     observation wrappers on top (the model must see what it trained on, e.g. ranges scaled by
-    ``envs.scaling.ScaleRanges``), but none of its reward wrappers: the score is the task's.
+    ``sb3_hdc.envs.scaling.ScaleRanges``), but none of its reward wrappers: the score is the task's.
     """
     return add_observation_wrappers(algo, env_id, Monitor(gym.make(env_id)))
 

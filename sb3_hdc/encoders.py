@@ -42,112 +42,11 @@ from gymnasium import spaces
 from stable_baselines3.common.preprocessing import is_image_space
 from torch import nn
 
+from sb3_hdc.checks import check_dim, check_int, check_real
 from sb3_hdc.hypervectors import bipolarize, permute, random_bipolar
+from sb3_hdc.serialization import register_safe_class
 
 FrameArray = TypeVar("FrameArray", th.Tensor, np.ndarray)
-
-
-# --- argument checks, shared by the encoders, buffers and learners ------------------------------
-
-
-def check_bool(name: str, value: Any) -> bool:
-    """
-    Refuse anything but a boolean (``"no"`` or ``0.5`` would silently read as true).
-
-    :param name: the argument's name, for the message
-    :param value: the argument
-    :return: ``value`` as a Python bool
-    :raises TypeError: naming the argument, the value and what is accepted
-    """
-    if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be a bool (True or False), got {value!r} of type {type(value).__name__}")
-    return bool(value)
-
-
-def check_int(name: str, value: Any, minimum: int | None = None, maximum: int | None = None, accepted: str = "") -> int:
-    """
-    Refuse anything but an integer in ``[minimum, maximum]``. Python and numpy integers are
-    accepted (and returned as ``int``); bools and floats are refused, whole ones too (``1e5``
-    is a float: pass ``100_000`` or ``int(1e5)``).
-
-    :param name: the argument's name, for the message
-    :param value: the argument
-    :param minimum: lowest value accepted (None: no bound)
-    :param maximum: highest value accepted (None: no bound)
-    :param accepted: what is accepted, for the message (default from the bounds)
-    :return: ``value`` as a Python int
-    :raises TypeError: if ``value`` is not an integer
-    :raises ValueError: if it is out of range
-    """
-    if not accepted:
-        if minimum is not None and maximum is not None:
-            accepted = f"an integer in [{minimum}, {maximum}]"
-        elif minimum is not None:
-            accepted = f"an integer >= {minimum}"
-        elif maximum is not None:
-            accepted = f"an integer <= {maximum}"
-        else:
-            accepted = "an integer"
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be {accepted}, got {value!r} of type {type(value).__name__}")
-    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
-        raise ValueError(f"{name} must be {accepted}, got {value!r}")
-    return int(value)
-
-
-def check_number(
-    name: str,
-    value: Any,
-    low: float | None = None,
-    high: float | None = None,
-    low_open: bool = False,
-    high_open: bool = False,
-) -> Any:
-    """
-    Refuse anything but a finite real number in the interval from ``low`` to ``high`` (closed
-    unless ``low_open`` / ``high_open``). NaN and inf are refused; bools are refused.
-
-    :param name: the argument's name, for the message
-    :param value: the argument
-    :param low: lower bound (None: none)
-    :param high: upper bound (None: none)
-    :param low_open: exclude ``low`` itself
-    :param high_open: exclude ``high`` itself
-    :return: ``value``, unchanged
-    :raises TypeError: if ``value`` is not a real number
-    :raises ValueError: if it is not finite or out of range
-    """
-    if low is not None and high is not None:
-        accepted = f"a finite number in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
-    elif low is not None:
-        accepted = f"a finite number {'>' if low_open else '>='} {low}"
-    elif high is not None:
-        accepted = f"a finite number {'<' if high_open else '<='} {high}"
-    else:
-        accepted = "a finite number"
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be {accepted}, got {value!r} of type {type(value).__name__}")
-    if not (
-        math.isfinite(value)
-        and (low is None or (value > low if low_open else value >= low))
-        and (high is None or (value < high if high_open else value <= high))
-    ):
-        raise ValueError(f"{name} must be {accepted}, got {value!r}")
-    return value
-
-
-def check_dim(dim: Any) -> int:
-    """
-    Refuse a hypervector dimension ``D`` that is not a positive multiple of 8 (frames are stored bit-packed).
-
-    :return: ``dim`` as a Python int
-    :raises TypeError: if it is not an integer
-    :raises ValueError: if it is not a positive multiple of 8
-    """
-    accepted = "a positive multiple of 8 (frames are stored bit-packed)"
-    if check_int("dim", dim, accepted=accepted) <= 0 or dim % 8 != 0:
-        raise ValueError(f"dim must be {accepted}, got {dim!r}")
-    return int(dim)
 
 
 def _check_finite(x: th.Tensor, what: str) -> None:
@@ -397,7 +296,7 @@ class ScanEncoder(HDEncoder):
     def __init__(self, n_features: int, dim: int, history: int, max_range: float) -> None:
         check_int("n_features", n_features, 1)
         super().__init__(dim, history, (n_features,))
-        check_number("max_range", max_range, 0, low_open=True)
+        check_real("max_range", max_range, 0, low_open=True)
         self.n_features = int(n_features)
         self.max_range = float(max_range)
         self._warned_clip = False  # ranges outside [0, max_range]: warned once
@@ -498,7 +397,7 @@ class CircularEncoder(ScanEncoder):
     ) -> None:
         super().__init__(n_features, dim, history, max_range)
         check_int("kappa", kappa, 1, n_features, accepted=f"an integer in [1, n_features={n_features}]")
-        check_number("bandwidth", bandwidth, 0, low_open=True)
+        check_real("bandwidth", bandwidth, 0, low_open=True)
         self.kappa = int(kappa)
         self.n_pivots = math.ceil(n_features / kappa)
         self.bandwidth = float(bandwidth)
@@ -638,7 +537,7 @@ class ScanFeatureEncoder(ScanEncoder):
         self, n_features: int, dim: int, history: int, max_range: float, n_scan_features: int, bandwidth: float
     ) -> None:
         super().__init__(n_features, dim, history, max_range)
-        check_number("bandwidth", bandwidth, 0, low_open=True)
+        check_real("bandwidth", bandwidth, 0, low_open=True)
         self.bandwidth = float(bandwidth)
         self.register_buffer("projection_matrix", th.randn(n_scan_features, dim))
         self.register_buffer("phase", th.rand(dim) * 2 * math.pi)
@@ -716,7 +615,7 @@ class NearestReturnEncoder(ScanFeatureEncoder):
         max_range: float = 1.0,
     ) -> None:
         super().__init__(n_features, dim, history, max_range, 3, bandwidth)
-        check_number("range_scale", range_scale, 0, low_open=True)
+        check_real("range_scale", range_scale, 0, low_open=True)
         self.range_scale = float(range_scale)
         bearings = 2 * math.pi * th.arange(n_features, dtype=th.float64) / n_features
         self.register_buffer("bearings", th.stack([bearings.cos(), bearings.sin()], dim=1).float())  # (F, 2)
@@ -785,7 +684,7 @@ class CorridorEncoder(ScanFeatureEncoder):
         check_int("n_directions", n_directions, 1)
         super().__init__(n_features, dim, history, max_range, n_directions, bandwidth)
         for name, value in (("half_width", half_width), ("cap", cap)):
-            check_number(name, value, 0, low_open=True)
+            check_real(name, value, 0, low_open=True)
         self.half_width, self.cap = float(half_width), float(cap)
         self.n_directions = int(n_directions)
         beams = 2 * math.pi * th.arange(n_features, dtype=th.float64) / n_features
@@ -822,7 +721,7 @@ class NearestAndCircularEncoder(ScanEncoder):
 
     Side by side, the two similarities add, so the action hypervectors (a linear read-out) score
     each action as a term of where the closest return is plus a term of the whole scan. That is the
-    shape of AVO's expert's choice (:class:`envs.experts.AvoidExpert`: the obstacle's closest
+    shape of AVO's expert's choice (:class:`sb3_hdc.envs.experts.AvoidExpert`: the obstacle's closest
     approach plus the room left to the walls), which neither part holds alone: the whole scan's
     similarity is dominated by the walls, and the nearest return alone does not say where the walls
     are (RESULTS.md, "Imitation").
@@ -858,8 +757,8 @@ class NearestAndCircularEncoder(ScanEncoder):
         super().__init__(n_features, dim, history, max_range)
         if self.dim < 16:
             raise ValueError(f"{type(self).__name__} needs dim >= 16 (8 components for each part), got {dim}")
-        check_number("nearest_share", nearest_share, 0, 1, low_open=True, high_open=True)
-        check_number("scan_bandwidth", scan_bandwidth, 0, low_open=True)  # by its own name, before the part checks it
+        check_real("nearest_share", nearest_share, 0, 1, low_open=True, high_open=True)
+        check_real("scan_bandwidth", scan_bandwidth, 0, low_open=True)  # by its own name, before the part checks it
         self.nearest_share = float(nearest_share)
         nearest_dim = min(max(8 * round(self.dim * self.nearest_share / 8), 8), self.dim - 8)
         self.nearest = NearestReturnEncoder(
@@ -947,7 +846,7 @@ class RFFEncoder(HDEncoder):
     ) -> None:
         check_int("n_features", n_features, 1)
         super().__init__(dim, 1, (n_features,))
-        check_number("bandwidth", bandwidth, 0, low_open=True)
+        check_real("bandwidth", bandwidth, 0, low_open=True)
         self.n_features = int(n_features)
         self.bandwidth = float(bandwidth)
         scale = th.ones(n_features) if input_scale is None else th.as_tensor(input_scale, dtype=th.float32)
@@ -1271,6 +1170,8 @@ ENCODERS: dict[str, type[HDEncoder]] = {
     "level": LevelEncoder,
     "multidiscrete": MultiDiscreteEncoder,
 }
+for _encoder_class in ENCODERS.values():
+    register_safe_class(_encoder_class, f"sb3_hdc.encoders.{_encoder_class.__name__}")
 
 
 def check_observation_space(space: spaces.Space) -> None:

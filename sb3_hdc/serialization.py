@@ -10,7 +10,8 @@ callable) is refused unless the caller passes ``trusted=True``. The zip layout s
 
 The tagged forms (``{"__ndarray__": ...}``, ``{"__space__": ...}``, ...) rebuild only numpy arrays,
 gymnasium ``Box``/``Discrete``/``MultiDiscrete`` spaces, SB3's schedules and ``TrainFreq``, deques, tuples, and classes
-from :data:`SAFE_CLASSES` by name. Nothing else is ever imported or called while loading.
+that a module registered as safe (:func:`register_safe_class`), by name. Nothing else is ever imported or called
+while loading.
 
 Writes are atomic: a temporary file beside the target, then a rename, so a crash during a save
 leaves the previous file whole.
@@ -40,24 +41,39 @@ class UnsafeFileError(ValueError):
     """A file holds pickled objects, which would run code when loaded."""
 
 
-def _safe_classes() -> dict[str, type]:
-    """Classes a file may name (by module and qualified name); resolved here, never imported from the file."""
+#: name a file records -> class, and class -> the name written for it (its public path)
+_SAFE_CLASSES: dict[str, type] = {}
+_SAFE_NAMES: dict[type, str] = {}
+
+
+def register_safe_class(cls: type, name: str | None = None) -> type:
+    """
+    Let files name ``cls``: saving writes ``name`` for it, loading resolves ``name`` to it. Each module
+    registers its own classes when it is imported (this module knows no algorithm), so a file can name
+    only classes of modules that are loaded, and nothing is ever imported because a file names it.
+
+    :param cls: the class
+    :param name: the name files record (default ``module.qualname``; a class that moved registers the
+        public path it is imported by, so that files stay the same)
+    :return: ``cls`` (usable as a class decorator)
+    """
+    name = f"{cls.__module__}.{cls.__qualname__}" if name is None else name
+    known = _SAFE_CLASSES.get(name)
+    if known is not None and known is not cls:
+        raise ValueError(f"{name!r} already names the safe class {known!r}; a file name must mean one class")
+    _SAFE_CLASSES[name] = cls
+    _SAFE_NAMES.setdefault(cls, name)
+    return cls
+
+
+def _register_library_classes() -> None:
+    """The torch and SB3 classes a file may name: the baselines' policies, layers, activations and optimizers."""
     import torch.nn as nn
     from stable_baselines3.common import buffers as sb3_buffers
     from stable_baselines3.common import torch_layers
     from stable_baselines3.dqn import policies as dqn_policies
 
-    from sb3_hdc import buffers, encoders
-    from sb3_hdc.hdcq import policies as hdc_policies
-    from sb3_hdc.imitation import baselines, hdc_imitation
-
-    classes: list[type] = [
-        hdc_policies.HDCPolicy,
-        hdc_imitation.HDCImitationPolicy,
-        baselines.BCPolicy,
-        buffers.HDCReplayBuffer,
-        buffers.PrioritizedHDCReplayBuffer,
-        *encoders.ENCODERS.values(),
+    for cls in (
         dqn_policies.DQNPolicy,
         dqn_policies.CnnPolicy,
         dqn_policies.MultiInputPolicy,
@@ -75,23 +91,26 @@ def _safe_classes() -> dict[str, type]:
         th.optim.AdamW,
         th.optim.SGD,
         th.optim.RMSprop,
-    ]
-    return {_class_name(cls): cls for cls in classes}
+    ):
+        register_safe_class(cls)
 
 
-def _class_name(cls: type) -> str:
-    return f"{cls.__module__}.{cls.__qualname__}"
-
-
-_SAFE_CLASSES: dict[str, type] | None = None
+_LIBRARY_CLASSES_REGISTERED = False
 
 
 def safe_classes() -> dict[str, type]:
-    """:data:`SAFE_CLASSES`, built on first use (it imports the training stack)."""
-    global _SAFE_CLASSES
-    if _SAFE_CLASSES is None:
-        _SAFE_CLASSES = _safe_classes()
-    return _SAFE_CLASSES
+    """The classes a file may name, by the name it records: torch's and SB3's, and those our modules registered."""
+    global _LIBRARY_CLASSES_REGISTERED
+    if not _LIBRARY_CLASSES_REGISTERED:
+        _register_library_classes()
+        _LIBRARY_CLASSES_REGISTERED = True
+    return dict(_SAFE_CLASSES)
+
+
+def _safe_name(cls: type) -> str | None:
+    """The name a file records for ``cls``, if it is a safe class."""
+    safe_classes()
+    return _SAFE_NAMES.get(cls)
 
 
 class _Unsafe(Exception):
@@ -147,8 +166,8 @@ def encode(value: Any) -> Any:
         return {key: encode(item) for key, item in value.items()}
     if isinstance(value, th.device):
         return {"__device__": str(value)}
-    if isinstance(value, type) and _class_name(value) in safe_classes():
-        return {"__class__": _class_name(value)}
+    if isinstance(value, type) and _safe_name(value) is not None:
+        return {"__class__": _safe_name(value)}
     raise _Unsafe(value)
 
 
@@ -466,7 +485,9 @@ def save_buffer(buffer: Any, path: str | pathlib.Path) -> pathlib.Path:
 
     state = buffer.__getstate__()  # flushes pending surprises, drops the encoder and the caches
     arrays: dict[str, np.ndarray] = {}
-    meta: dict[str, Any] = {"__class__": _class_name(type(buffer)), "format": FORMAT}
+    buffer_class = type(buffer)
+    name = _safe_name(buffer_class) or f"{buffer_class.__module__}.{buffer_class.__qualname__}"
+    meta: dict[str, Any] = {"__class__": name, "format": FORMAT}
     for key, value in state.items():
         if isinstance(value, np.ndarray):
             arrays[f"array.{key}"] = value

@@ -15,7 +15,7 @@ Run rl-zoo3 with the HDC algorithms registered (rl-zoo3 has no plugin mechanism)
 
 Everything after ``train`` / ``enjoy`` goes to rl-zoo3's own command line. What the wrapper adds
 unless given: ``-conf zoo_configs/ALGO.yml`` (our configs, for ``train``) and
-``--gym-packages envs`` (the robot world). ``-optimize`` samples HDCQ's hyperparameters with
+``--gym-packages sb3_hdc.envs`` (the robot world). ``-optimize`` samples HDCQ's hyperparameters with
 :func:`sample_hdcq_params` (``--search-space q-function``, the wrapper's own option: only those of
 HDCQ's Q-function, keeping the entry's schedule) and notes on each trial which worker ran it (the user attribute
 ``"worker"``, ``host:pid``); ``--enqueue-entry`` (ours too) makes the config entry itself the
@@ -690,8 +690,6 @@ def _scans_env(arguments: list[str]) -> bool:
     """Whether the ``--env`` of rl-zoo3 ``arguments`` observes a stack of scans (a 2-D ``Box``, pivots' encoding)."""
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers the robot's envs)
-
     try:
         env = gym.make(_option(arguments, "--env") or "CartPole-v1")
     except gym.error.Error:  # an env of another --gym-packages: rl-zoo3 imports those (and names a wrong id)
@@ -738,7 +736,7 @@ def _with_defaults(command: str, arguments: list[str]) -> list[str]:
     """
     rl-zoo3 arguments plus, unless given: ``-conf zoo_configs/ALGO.yml`` for ``train`` when the
     algorithm is ours or our file has an entry for the env (otherwise rl-zoo's own configs), and
-    ``--gym-packages envs``.
+    ``--gym-packages sb3_hdc.envs``.
     """
     from sb3_hdc.configs import OUR_ALGORITHMS, algorithm_config, read_entries
 
@@ -751,7 +749,7 @@ def _with_defaults(command: str, arguments: list[str]) -> list[str]:
         if config.exists() and (algo in OUR_ALGORITHMS or env_id in read_entries(config)):
             arguments += ["-conf", str(config)]
     if "--gym-packages" not in given:
-        arguments += ["--gym-packages", "envs"]
+        arguments += ["--gym-packages", "sb3_hdc.envs"]
     return arguments
 
 

@@ -255,7 +255,9 @@ def test_zoo_defaults_respect_what_the_user_gave():
     from sb3_hdc.zoo import _with_defaults
 
     ours = _with_defaults("train", ["--algo", "hdcq", "--env", "CartPole-v1"])
-    assert ours[-4] == "-conf" and ours[-3].endswith("zoo_configs/hdcq.yml") and ours[-2:] == ["--gym-packages", "envs"]
+    assert (
+        ours[-4] == "-conf" and ours[-3].endswith("zoo_configs/hdcq.yml") and ours[-2:] == ["--gym-packages", "sb3_hdc.envs"]
+    )
     # DQN on an env our dqn.yml does not list: rl-zoo's own configs
     assert "-conf" not in _with_defaults("train", ["--algo=dqn", "--env=LunarLander-v3"])
     assert "-conf" in _with_defaults("train", ["--algo=dqn", "--env=LidarNav2-v0"])
@@ -273,7 +275,8 @@ def test_encoder_arguments_an_encoder_does_not_take_are_refused():
 
 
 def test_navigation_configs_train_through_progress_shaping():
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
+
     from sb3_hdc.configs import load_env_wrappers, make_model
 
     assert load_env_wrappers("hdcq", "LidarAvoid-v0") == []
@@ -291,7 +294,8 @@ def test_navigation_configs_train_through_progress_shaping():
 
 @pytest.mark.parametrize("variant", ["HDCQ", "DQN"])
 def test_training_without_reward_wrappers_keeps_the_observation_wrappers(variant):
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
+
     from sb3_hdc.configs import make_eval_env
     from sb3_hdc.experiment import train_and_evaluate
 
@@ -313,15 +317,16 @@ def _chain(env):
 
 
 def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
+
     from sb3_hdc.configs import load_env_wrappers, make_model
 
-    (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  env_wrapper: envs.shaping.NoSuchWrapper\n")
+    (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  env_wrapper: sb3_hdc.envs.shaping.NoSuchWrapper\n")
     monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))
     with pytest.raises(ValueError, match="NoSuchWrapper"):
         load_env_wrappers("hdcq", "LidarNav1-v0")
     # a wrapper without a gamma of its own discounts as the algorithm does
-    (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  gamma: 0.95\n  env_wrapper: envs.shaping.ProgressShaping\n")
+    (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  gamma: 0.95\n  env_wrapper: sb3_hdc.envs.shaping.ProgressShaping\n")
     env = make_model("HDCQ", "LidarNav1-v0", learning_starts=10, buffer_size=100, policy_kwargs=dict(dim=256)).get_env()
     assert isinstance(env.envs[0], ProgressShaping) and env.envs[0].gamma == 0.95
 
@@ -350,7 +355,7 @@ def test_zoo_trains_navigation_through_the_configs_env_wrapper(tmp_path):
     zoo(["train", "--algo", "hdcq", "--env", "LidarNav1-v0", "-n", "60", "-f", str(tmp_path), "--seed", "0"])
     run = tmp_path / "hdcq" / "LidarNav1-v0_1"
     assert (run / "LidarNav1-v0.zip").exists()
-    assert "envs.shaping.ProgressShaping" in (run / "LidarNav1-v0" / "config.yml").read_text()
+    assert "sb3_hdc.envs.shaping.ProgressShaping" in (run / "LidarNav1-v0" / "config.yml").read_text()
 
 
 def test_uniform_variant_drops_the_entrys_priority_settings_only():

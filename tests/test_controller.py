@@ -3,9 +3,9 @@ import json
 import numpy as np
 import pytest
 import torch as th
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.robot import ACTION_NAMES
 
-from envs import demonstrations
-from envs.robot import ACTION_NAMES
 from sb3_hdc import HDCQ, HDCImitation
 from sb3_hdc.deploy import HDCController, export
 from sb3_hdc.deploy.controller import TIE_TOLERANCE

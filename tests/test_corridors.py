@@ -6,11 +6,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from sb3_hdc.envs.robot import LENGTH, WIDTH
 
-import envs  # noqa: F401  (registers the tasks)
 from benchmarks.nav2_ceiling import ReactiveNav, rule_demonstrations
-from envs.robot import LENGTH, WIDTH
-from sb3_hdc import HDCQ, CorridorEncoder, make_encoder
+from sb3_hdc import (
+    HDCQ,
+    CorridorEncoder,
+    envs,  # noqa: F401  (registers the tasks)
+    make_encoder,
+)
 from sb3_hdc.deploy import export
 from sb3_hdc.hypervectors import cosine_similarity
 

@@ -4,8 +4,8 @@ import types
 
 import numpy as np
 import pytest
+from sb3_hdc.envs.robot import ACTION_NAMES
 
-from envs.robot import ACTION_NAMES
 from sb3_hdc.cli import main
 from sb3_hdc.deploy import HDCController, export
 from sb3_hdc.deploy.driver import drive, load_command, replay_scans
@@ -131,7 +131,7 @@ def test_the_robot_side_needs_numpy_only(recorded, tmp_path):
     """``import sb3_hdc.deploy`` and ``sb3-hdc drive`` in an interpreter where the training stack cannot be imported."""
     folder, path, scans, _ = recorded
     (tmp_path / "motors.py").write_text(MOTORS)
-    blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "envs")
+    blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk", "sb3_hdc.envs")
     code = (
         "import sys\n"
         f"for name in {blocked!r}: sys.modules[name] = None  # importing any of them now fails\n"

@@ -12,13 +12,13 @@ import re
 import gymnasium as gym
 import numpy as np
 import pytest
+from sb3_hdc.envs.avoid import LidarAvoidEnv
+from sb3_hdc.envs.grid_nav import GridNavEnv
+from sb3_hdc.envs.nav1 import LidarNav1Env
+from sb3_hdc.envs.nav2 import LidarNav2Env
+from sb3_hdc.envs.track import LidarTrackEnv
 
-import envs
-from envs.avoid import LidarAvoidEnv
-from envs.grid_nav import GridNavEnv
-from envs.nav1 import LidarNav1Env
-from envs.nav2 import LidarNav2Env
-from envs.track import LidarTrackEnv
+from sb3_hdc import envs
 
 TASKS = ["avoid", "track", "nav1", "nav2"]
 TASK_CLASSES = {"avoid": LidarAvoidEnv, "track": LidarTrackEnv, "nav1": LidarNav1Env, "nav2": LidarNav2Env}
@@ -328,7 +328,7 @@ def test_free_place_check_turns_the_footprint_with_the_heading():
 
 @pytest.mark.parametrize("task", ["avoid", "track"])
 def test_experts_drive_in_the_robot_frame_of_a_turned_robot(task):
-    from envs.experts import _LidarExpert, make_expert
+    from sb3_hdc.envs.experts import _LidarExpert, make_expert
 
     env = lidar_env(task)
     env.reset(seed=0, options={"robot_pose": (3.0, 3.0, math.pi / 2)})
@@ -480,7 +480,7 @@ def test_sb3_actions_pass_through_a_dummy_vec_env():
 
 def test_wrong_types_are_value_errors_too():
     """Code that caught the ValueError some wrong types raised before (layout_seed=True, action 1.5) still catches them."""
-    from envs.checks import InvalidTypeError
+    from sb3_hdc.checks import InvalidTypeError
 
     assert issubclass(InvalidTypeError, TypeError) and issubclass(InvalidTypeError, ValueError)
     with pytest.raises(ValueError, match="layout_seed"):

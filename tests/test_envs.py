@@ -4,14 +4,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.avoid import LidarAvoidEnv
+from sb3_hdc.envs.experts import action_towards, make_expert
+from sb3_hdc.envs.lidar import Lidar
+from sb3_hdc.envs.nav2 import LidarNav2Env
+from sb3_hdc.envs.robot import LENGTH, WIDTH, action_direction, forward_kinematics, inverse_kinematics
+from sb3_hdc.envs.world import CONTROL_DT, OBSTACLE_FILTER
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-import envs
-from envs import demonstrations
-from envs.experts import action_towards, make_expert
-from envs.lidar import Lidar
-from envs.robot import LENGTH, WIDTH, action_direction, forward_kinematics, inverse_kinematics
-from envs.world import CONTROL_DT, OBSTACLE_FILTER
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -45,9 +45,9 @@ def test_seeded_resets_and_steps_are_reproducible(env_id):
 
 
 def test_lidar_env_selects_the_task_and_history():
-    assert isinstance(gym.make("LidarEnv").unwrapped, envs.avoid.LidarAvoidEnv)
+    assert isinstance(gym.make("LidarEnv").unwrapped, LidarAvoidEnv)
     env = gym.make("LidarEnv", task="nav2", history=1)
-    assert isinstance(env.unwrapped, envs.nav2.LidarNav2Env) and env.observation_space.shape == (1, 720)
+    assert isinstance(env.unwrapped, LidarNav2Env) and env.observation_space.shape == (1, 720)
     assert env.reset(seed=0)[0].shape == (1, 720)
     with pytest.raises(ValueError, match="Unknown LiDAR task 'fly'.*'avoid'"):
         gym.make("LidarEnv", task="fly")
@@ -278,7 +278,7 @@ def test_demonstration_round_trip_and_errors(tmp_path):
 
 
 def test_files_and_arrays_get_the_same_demonstration_checks():
-    """One home: a file (envs.demonstrations.load) and arrays (sb3_hdc.imitation.as_demonstrations) are checked alike."""
+    """One home: a file (sb3_hdc.envs.demonstrations.load) and arrays (as_demonstrations) are checked alike."""
     from sb3_hdc.imitation import as_demonstrations
 
     env = gym.make("GridNav-v0")
@@ -344,7 +344,7 @@ def test_render_human_on_a_dummy_display():
 
 @pytest.mark.parametrize("env_id", ["LidarNav1-v0", "LidarNav2Fixed-v0"])
 def test_progress_shaping_rewards_progress_towards_the_next_checkpoint(env_id):
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
 
     gamma, coef = 0.9, 2.0
     shaped = ProgressShaping(gym.make(env_id), coef=coef, gamma=gamma)
@@ -372,7 +372,7 @@ def test_progress_shaping_rewards_progress_towards_the_next_checkpoint(env_id):
 
 
 def test_goal_progress_shaping_is_a_fixed_potential_of_the_distance_to_the_goal():
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
 
     gamma, coef = 0.9, 2.0
     shaped = ProgressShaping(gym.make("LidarNav2-v0"), coef=coef, gamma=gamma, towards="goal")
@@ -396,7 +396,7 @@ def test_goal_progress_shaping_is_a_fixed_potential_of_the_distance_to_the_goal(
 
 
 def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
 
     with pytest.raises(ValueError, match="checkpoint task"):
         ProgressShaping(gym.make("GridNav-v0"))
@@ -409,7 +409,7 @@ def test_progress_shaping_refuses_tasks_without_checkpoints_and_bad_arguments():
 
 
 def test_map_curriculum_adds_objects_with_the_steps_taken_up_to_the_tasks_own():
-    from envs.curriculum import MapCurriculum
+    from sb3_hdc.envs.curriculum import MapCurriculum
 
     curriculum = MapCurriculum(gym.make("LidarNav2-v0"), ramp_steps=100, start=0.25)
     task = curriculum.unwrapped
@@ -425,7 +425,8 @@ def test_map_curriculum_adds_objects_with_the_steps_taken_up_to_the_tasks_own():
 
 
 def test_map_curriculum_is_a_training_aid_of_drawn_map_nav2_only():
-    from envs.curriculum import MapCurriculum
+    from sb3_hdc.envs.curriculum import MapCurriculum
+
     from sb3_hdc.configs import make_eval_env, make_model
 
     for variant in ("HDCQ", "DQN"):  # both learners get it, and no evaluation does
@@ -467,7 +468,6 @@ def test_nav2_fixed_map_is_the_same_every_episode():
 
 
 def test_nav2_fixed_map_rebuilds_the_draw_its_path_belongs_to():
-    from envs.nav2 import LidarNav2Env
 
     env = LidarNav2Env(n_beams=16, layout_seed=12)  # seed 12: the first draw has no path, the second has
     env.reset(seed=0)

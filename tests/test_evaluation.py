@@ -3,8 +3,8 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from sb3_hdc.envs.scaling import ScaleRanges
 
-from envs.scaling import ScaleRanges
 from sb3_hdc import evaluation
 from sb3_hdc.configs import make_eval_env, make_model
 from sb3_hdc.experiment import LearningCurve, reference_runs, summary_table
@@ -98,7 +98,7 @@ def test_scale_ranges_gives_dqn_the_encoders_scale():
     assert isinstance(make_eval_env("dqn", "LidarAvoid-v0"), ScaleRanges)
     assert not isinstance(make_eval_env("hdcq", "LidarAvoid-v0"), ScaleRanges)
     # the evaluation env keeps the observation wrappers, not the reward shaping: the score is the task's
-    from envs.shaping import ProgressShaping
+    from sb3_hdc.envs.shaping import ProgressShaping
 
     nav, chain = make_eval_env("dqn", "LidarNav1-v0"), []
     while isinstance(nav, gym.Wrapper):

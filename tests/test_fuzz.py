@@ -138,7 +138,7 @@ damage = dict(
 @given(**damage)
 def test_corrupted_files_are_refused_with_a_value_error(trained, flips, cut):
     model, folder = trained
-    from envs import demonstrations
+    from sb3_hdc.envs import demonstrations
 
     before = snapshot(model)
     buffer = model.replay_buffer

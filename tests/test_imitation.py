@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from sb3_hdc.envs import demonstrations
 
-from envs import demonstrations
 from sb3_hdc import HDCQ, BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc.imitation import (
     closed_loop_score,

@@ -311,11 +311,11 @@ def test_an_npy_file_is_refused_as_demonstrations_and_the_model_is_unchanged(tmp
     text = tmp_path / "demos.npz"
     text.write_text("not a zip")
     for path in (npy, str(npy)):
-        with refused(ValueError, "demos.npy is a single .npy array", "an .npz written by envs.demonstrations"):
+        with refused(ValueError, "demos.npy is a single .npy array", "an .npz written by sb3_hdc.envs.demonstrations"):
             model.learn(path)
-        with refused(ValueError, ".npy array", ".npz written by envs.demonstrations"):
+        with refused(ValueError, ".npy array", ".npz written by sb3_hdc.envs.demonstrations"):
             as_demonstrations(path, FLAT, spaces.Discrete(2))
-    with refused(ValueError, "not an .npz archive (suffix '.npz')", "an .npz written by envs.demonstrations"):
+    with refused(ValueError, "not an .npz archive (suffix '.npz')", "an .npz written by sb3_hdc.envs.demonstrations"):
         model.learn(text)
     assert th.equal(model.policy.action_hypervectors, before) and model.n_epochs == 0 and model.epoch_log == []
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from sb3_hdc.envs import demonstrations
 
-from envs import demonstrations
 from sb3_hdc import HDCQ, HDCImitation, NearestReturnEncoder, evaluation, make_encoder
 from sb3_hdc.deploy import HDCController, NumpyNearestReturnEncoder, NumpyStreamingActor, export
 from sb3_hdc.hypervectors import cosine_similarity

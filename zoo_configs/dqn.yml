@@ -5,7 +5,7 @@
 #   comparison changes only the Q-function; lr 1e-4 is SB3's DQN default, not swept, as HDCQ's
 #   LiDAR entries keep HDCQ's defaults. The navigation entries train through the same progress
 #   shaping wrapper as hdcq.yml's.
-# - Input scaling: the LiDAR entries put envs.scaling.ScaleRanges on DQN's env (training and the
+# - Input scaling: the LiDAR entries put sb3_hdc.envs.scaling.ScaleRanges on DQN's env (training and the
 #   report's evaluation): ranges divided by the max range (12 m), to [0, 1], the scale the HDC
 #   encoder applies inside HDCQ. Before it DQN saw raw metres.
 
@@ -81,7 +81,7 @@ LidarEnv: &lidar
   gamma: 0.98
   policy_kwargs: "dict(net_arch=[512, 512, 512])"
   env_wrapper:
-    - envs.scaling.ScaleRanges
+    - sb3_hdc.envs.scaling.ScaleRanges
 
 LidarAvoid-v0:
   <<: *lidar
@@ -96,8 +96,8 @@ LidarNav1-v0: &nav
   gamma: 0.99
   # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
-    - envs.scaling.ScaleRanges
-    - envs.shaping.ProgressShaping:
+    - sb3_hdc.envs.scaling.ScaleRanges
+    - sb3_hdc.envs.shaping.ProgressShaping:
         coef: 5.0
         gamma: 0.99
 
@@ -105,11 +105,11 @@ LidarNav2-v0:
   <<: *nav
   # a curriculum of map difficulty (envs/curriculum.py): the first maps sparser, the task's own from 10k steps
   env_wrapper:
-    - envs.scaling.ScaleRanges
-    - envs.shaping.ProgressShaping:
+    - sb3_hdc.envs.scaling.ScaleRanges
+    - sb3_hdc.envs.shaping.ProgressShaping:
         coef: 5.0
         gamma: 0.99
-    - envs.curriculum.MapCurriculum:
+    - sb3_hdc.envs.curriculum.MapCurriculum:
         ramp_steps: 10000
 
 # NAV2 on one fixed map, as the paper's robot in its room (the RL benchmark's NAV2)

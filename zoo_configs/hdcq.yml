@@ -88,7 +88,7 @@
 # - GridNav-v0: not swept. rl-zoo's DQN schedule for the LiDAR env, shorter, with HDCQ's step, dim 4096,
 #   bandwidth 2 as CartPole's.
 # - Classic control's DQN entries are rl-zoo's tuned ones: there DQN had the larger tuning budget.
-# - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through envs.shaping.ProgressShaping
+# - LidarNav1-v0, LidarNav2-v0, LidarNav2Fixed-v0: trained through sb3_hdc.envs.shaping.ProgressShaping
 #   (5 per metre of progress towards the next checkpoint; 0.5 and 2 were too weak in 20k-step
 #   NAV1 probes, and a true distance-to-go potential crashed more: see its docstring), in both
 #   files; the experiments score on the task's own reward.
@@ -185,7 +185,7 @@ LidarNav1-v0: &nav
   gamma: 0.99
   # progress reward towards the next checkpoint (envs/shaping.py), the same for HDCQ and DQN
   env_wrapper:
-    - envs.shaping.ProgressShaping:
+    - sb3_hdc.envs.shaping.ProgressShaping:
         coef: 5.0
         gamma: 0.99
 
@@ -228,8 +228,8 @@ LidarNav2Fixed-v0: &nav2
 LidarNav2-v0:
   <<: *nav2
   env_wrapper:
-    - envs.shaping.ProgressShaping:
+    - sb3_hdc.envs.shaping.ProgressShaping:
         coef: 5.0
         gamma: 0.99
-    - envs.curriculum.MapCurriculum:
+    - sb3_hdc.envs.curriculum.MapCurriculum:
         ramp_steps: 10000

@@ -105,7 +105,7 @@ def export(model: Any, path: str | Path) -> Path:
             f"got {type(encoder).__name__}"
         )
     n_actions = int(policy.action_hypervectors.shape[0])
-    from envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names to the robot
+    from sb3_hdc.envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names to the robot
 
     header = {
         "format": FORMAT,

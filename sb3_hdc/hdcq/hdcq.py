@@ -12,7 +12,8 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_hdc.buffers import HDCReplayBuffer, PrioritizedHDCReplayBuffer
-from sb3_hdc.encoders import check_bool, check_int, check_number, check_observation_space
+from sb3_hdc.checks import check_bool, check_int, check_real
+from sb3_hdc.encoders import check_observation_space
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.serialization import SafeSaveLoad
 from sb3_hdc.threads import check_n_threads, with_own_threads
@@ -31,11 +32,11 @@ def check_learning_rate(learning_rate: float | Schedule) -> None:
     :raises ValueError: if the number (or the schedule's value at 1.0) is not finite and > 0
     """
     if not callable(learning_rate):
-        check_number("learning_rate", learning_rate, 0, low_open=True)
+        check_real("learning_rate", learning_rate, 0, low_open=True)
         return
     value = learning_rate(1.0)
     try:
-        check_number("learning_rate(1.0)", value, 0, low_open=True)
+        check_real("learning_rate(1.0)", value, 0, low_open=True)
     except TypeError as error:
         raise TypeError(f"{error}; the learning_rate schedule {learning_rate!r} must return numbers") from error
     except ValueError as error:
@@ -226,7 +227,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         buffer_size = check_int("buffer_size", buffer_size, 1)
         learning_starts = check_int("learning_starts", learning_starts, 0)
         batch_size = check_int("batch_size", batch_size, 1)
-        check_number("gamma", gamma, 0, 1)
+        check_real("gamma", gamma, 0, 1)
         train_freq = check_train_freq(train_freq)
         gradient_steps = check_int(
             "gradient_steps",
@@ -236,12 +237,12 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         )
         n_steps = check_int("n_steps", n_steps, 1)
         target_update_interval = check_int("target_update_interval", target_update_interval, 1)
-        check_number("exploration_fraction", exploration_fraction, 0, 1)
-        check_number("exploration_initial_eps", exploration_initial_eps, 0, 1)
-        check_number("exploration_final_eps", exploration_final_eps, 0, 1)
+        check_real("exploration_fraction", exploration_fraction, 0, 1)
+        check_real("exploration_initial_eps", exploration_initial_eps, 0, 1)
+        check_real("exploration_final_eps", exploration_final_eps, 0, 1)
         check_bool("average_per_action", average_per_action)
         if huber_delta is not None:
-            check_number("huber_delta (or None)", huber_delta, 0, low_open=True)
+            check_real("huber_delta (or None)", huber_delta, 0, low_open=True)
             huber_delta = float(huber_delta)
         stats_window_size = check_int("stats_window_size", stats_window_size, 1)
         if not isinstance(verbose, bool):  # verbose=True reads as 1, as in SB3
@@ -291,7 +292,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         self.average_per_action = average_per_action
         self.huber_delta = huber_delta
         self.n_threads = n_threads
-        # For updating the target hypervectors with multiple envs:
+        # For updating the target hypervectors with multiple sb3_hdc.envs:
         self._n_calls = 0
         # "epsilon" for the epsilon-greedy exploration
         self.exploration_rate = 0.0

@@ -7,8 +7,10 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
 from sb3_hdc.encoders import HDEncoder, TemporalWindow, make_encoder
+from sb3_hdc.serialization import register_safe_class
 
 
+@register_safe_class
 class HDCPolicy(BasePolicy):
     """
     HDC Q-function (paper IV-C): one *action hypervector* ``A_a`` per action, and

@@ -1,4 +1,3 @@
-import envs  # noqa: F401  (registers the robot world's env ids, which the algorithms accept by name)
 from sb3_hdc.imitation.baselines import BehaviorCloning, SinglePassHDC
 from sb3_hdc.imitation.data import Demonstrations, as_demonstrations
 from sb3_hdc.imitation.hdc_imitation import (

@@ -25,7 +25,7 @@ from stable_baselines3.common.utils import get_device
 from tqdm import tqdm
 
 from sb3_hdc import serialization
-from sb3_hdc.encoders import check_bool, check_dim, check_int, check_number
+from sb3_hdc.checks import check_bool, check_dim, check_int, check_real
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.imitation.data import (
     PolicyLearner,
@@ -38,6 +38,7 @@ from sb3_hdc.imitation.data import (
 from sb3_hdc.imitation.metrics import accuracy, negative_aware_accuracy
 
 
+@serialization.register_safe_class
 class BCPolicy(BasePolicy):
     """
     An MLP classifier over flattened observations (scaled by the observation space's finite bounds),
@@ -145,11 +146,11 @@ class BehaviorCloning(PolicyLearner):
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
-        check_number("learning_rate", learning_rate, 0, low_open=True)
+        check_real("learning_rate", learning_rate, 0, low_open=True)
         batch_size = check_int("batch_size", batch_size, 1)
         max_epochs = check_int("max_epochs", max_epochs, 1)
         patience = check_int("patience", patience, 1)
-        check_number("validation_fraction", validation_fraction, 0, 1, high_open=True)
+        check_real("validation_fraction", validation_fraction, 0, 1, high_open=True)
         self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
         check_action("negative_action", negative_action, self.action_space, allow_none=True)
         self.learning_rate, self.batch_size = learning_rate, batch_size
@@ -268,7 +269,7 @@ class SinglePassHDC(PolicyLearner):
         :param validation_fraction: fraction of the episodes held out, in [0, 1)
         :param seed: seed of the split (default: the constructor's, so every learner of one seed holds out the same episodes)
         """
-        check_number("validation_fraction", validation_fraction, 0, 1, high_open=True)
+        check_real("validation_fraction", validation_fraction, 0, 1, high_open=True)
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
         seed = self.seed if seed is None else seed
         train_idx, _ = split_episodes(data, validation_fraction, np.random.default_rng(seed))

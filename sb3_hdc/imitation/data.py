@@ -10,8 +10,8 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.utils import get_device, set_random_seed
 
-from envs.demonstrations import check_demonstrations, load
-from sb3_hdc.encoders import check_int
+from sb3_hdc.checks import check_int
+from sb3_hdc.envs.demonstrations import check_demonstrations, load
 from sb3_hdc.threads import with_own_threads
 
 
@@ -21,13 +21,15 @@ class Demonstrations(NamedTuple):
     episode_starts: np.ndarray  # (N,) bool
 
 
-DEMONSTRATIONS_FILE = "a demonstrations file is an .npz written by envs.demonstrations (record + save, or its command line)"
+DEMONSTRATIONS_FILE = (
+    "a demonstrations file is an .npz written by sb3_hdc.envs.demonstrations (record + save, or its command line)"
+)
 
 
 def _check_demonstrations_file(path: pathlib.Path) -> None:
     """Refuse, with a clear message, a file that is not an ``.npz`` (zip) archive (an ``.npy`` array, a pickle, text)."""
     if not path.is_file():
-        return  # envs.demonstrations.load says it does not exist
+        return  # sb3_hdc.envs.demonstrations.load says it does not exist
     if zipfile.is_zipfile(path):
         return
     with path.open("rb") as file:
@@ -62,7 +64,7 @@ def as_demonstrations(source: Any, observation_space: spaces.Space, action_space
     """
     Demonstrations from a file, a dict or an ``(observations, actions)`` pair, checked against the spaces.
 
-    :param source: a path to an ``.npz`` of :mod:`envs.demonstrations`, a dict with ``observations``,
+    :param source: a path to an ``.npz`` of :mod:`sb3_hdc.envs.demonstrations`, a dict with ``observations``,
         ``actions`` (env actions, ``start..start+n-1``; and optionally ``episode_starts``), or a pair of arrays
     :param observation_space: the learner's observation space
     :param action_space: the learner's action space

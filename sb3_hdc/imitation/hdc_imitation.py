@@ -19,7 +19,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs
 from tqdm import tqdm
 
 from sb3_hdc import serialization
-from sb3_hdc.encoders import check_bool, check_int, check_number
+from sb3_hdc.checks import check_bool, check_int, check_real
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.imitation.data import (
     PolicyLearner,
@@ -86,6 +86,7 @@ def stop_when_unsure(similarities: th.Tensor, negative: int | None, margin: floa
     return th.where(unsure, th.full_like(best, negative), best)
 
 
+@serialization.register_safe_class
 class HDCImitationPolicy(HDCPolicy):
     """
     :class:`~sb3_hdc.HDCPolicy` acting by :func:`stop_when_unsure`; the same parameters, so its
@@ -183,13 +184,13 @@ class HDCImitation(PolicyLearner):
         device: th.device | str = "auto",
     ) -> None:
         # refuse bad arguments before anything is built or seeded
-        check_number("learning_rate", learning_rate, 0, low_open=True)
+        check_real("learning_rate", learning_rate, 0, low_open=True)
         check_bool("hard_negative_mining", hard_negative_mining)
-        check_number("hard_negative_ratio", hard_negative_ratio, 0)
-        check_number("stop_margin", stop_margin, 0)
+        check_real("hard_negative_ratio", hard_negative_ratio, 0)
+        check_real("stop_margin", stop_margin, 0)
         check_bool("similarity_weighted", similarity_weighted)
         batch_size = check_int("batch_size", batch_size, 1)
-        check_number("validation_fraction", validation_fraction, 0, 1, high_open=True)
+        check_real("validation_fraction", validation_fraction, 0, 1, high_open=True)
         if policy_kwargs is not None and not isinstance(policy_kwargs, dict):
             raise TypeError(f"policy_kwargs must be a dict or None, got {policy_kwargs!r}")
         check_n_threads(n_threads)
@@ -269,7 +270,7 @@ class HDCImitation(PolicyLearner):
 
     @stop_margin.setter
     def stop_margin(self, margin: float) -> None:
-        check_number("stop_margin", margin, 0)
+        check_real("stop_margin", margin, 0)
         self.policy.stop_margin = float(margin)
 
     @property
@@ -303,7 +304,7 @@ class HDCImitation(PolicyLearner):
 
         A refused call (bad arguments, demonstrations that do not fit) leaves the model as it was.
 
-        :param demonstrations: a demonstration file (``.npz`` of :mod:`envs.demonstrations`), a dict
+        :param demonstrations: a demonstration file (``.npz`` of :mod:`sb3_hdc.envs.demonstrations`), a dict
             with ``observations`` and ``actions`` (env actions; and optionally ``episode_starts``), or a
             ``(observations, actions)`` pair
         :param epochs: retraining epochs (an integer >= 1)

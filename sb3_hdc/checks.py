@@ -1,15 +1,18 @@
 """
-Checks of the envs' constructor arguments, reset options and actions.
+Argument checks, in one home for the whole package: the algorithms, encoders, buffers, imitation,
+the envs, the robot's runtime and the command line.
 
 Every failure names the argument (or option), shows the value given and says what is accepted:
 :class:`InvalidTypeError` when the type is wrong (a string for a speed, a float for a count, a bool
 for a number), ``ValueError`` when the value is (NaN, out of range). :class:`InvalidTypeError` is a
-``TypeError`` and a ``ValueError`` both, so code catching either catches it (the envs raised
-``ValueError`` for some wrong types before, e.g. ``layout_seed=True`` or an action of ``1.5``).
-Bools are refused wherever a number is expected, though Python counts them as integers.
+``TypeError`` and a ``ValueError`` both, so code catching either catches it: SB3 raises ``ValueError``
+for some wrong types (``train_freq="4"``), Python raises ``TypeError`` for others. Bools are refused
+wherever a number is expected, though Python counts them as integers.
 
-:func:`check_action` runs at every ``step``, so it costs well under a microsecond for the actions
-SB3 and gymnasium pass (Python ints and numpy integer scalars).
+:func:`check_env_action` runs at every env ``step``, so it costs well under a microsecond for the
+actions SB3 and gymnasium pass (Python ints and numpy integer scalars).
+
+numpy is all this module imports, so the robot's runtime uses it too.
 """
 
 import math
@@ -43,17 +46,19 @@ def _bounds(low: float | None, high: float | None, low_open: bool, high_open: bo
     return ""
 
 
-def check_int(name: str, value: Any, minimum: int | None = None, maximum: int | None = None) -> int:
+def check_int(name: str, value: Any, minimum: int | None = None, maximum: int | None = None, accepted: str = "") -> int:
     """
-    An integer argument (Python or numpy integer, not a bool or a float).
+    An integer argument (Python or numpy integer, not a bool or a float: ``1e5`` is a float, pass
+    ``100_000`` or ``int(1e5)``).
 
     :param name: the argument's name, for the message
     :param value: what was given
     :param minimum: smallest value accepted (None: no bound)
     :param maximum: largest value accepted (None: no bound)
+    :param accepted: what is accepted, for the message (default from the bounds)
     :return: the value as a Python int
     """
-    accepted = f"an integer {_bounds(minimum, maximum, False, False)}".rstrip()
+    accepted = accepted or f"an integer {_bounds(minimum, maximum, False, False)}".rstrip()
     if isinstance(value, bool) or not isinstance(value, Integral):
         raise InvalidTypeError(f"{name} must be {accepted}, got {_given(value)}")
     if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
@@ -94,6 +99,18 @@ def check_real(
     return number
 
 
+def check_dim(dim: Any) -> int:
+    """
+    A hypervector dimension ``D``: a positive multiple of 8 (frames are stored bit-packed).
+
+    :return: ``dim`` as a Python int
+    """
+    accepted = "a positive multiple of 8 (frames are stored bit-packed)"
+    if check_int("dim", dim, accepted=accepted) <= 0 or dim % 8 != 0:
+        raise ValueError(f"dim must be {accepted}, got {dim!r}")
+    return int(dim)
+
+
 def check_bool(name: str, value: Any) -> bool:
     """A flag: ``True`` or ``False`` (or a numpy bool), not ``1``, ``"yes"`` or None."""
     if not isinstance(value, (bool, np.bool_)):
@@ -128,7 +145,7 @@ def check_options(options: Any, accepted: Collection[str]) -> Mapping[str, Any]:
     return options
 
 
-def check_action(action: Any, n: int) -> int:
+def check_env_action(action: Any, n: int) -> int:
     """
     A ``Discrete(n)`` action: a Python int, a numpy integer scalar or a 0-d / one-element integer array
     (what SB3's ``DummyVecEnv`` passes) in ``0..n-1``. Bools and floats (whole ones like ``1.0`` too,
