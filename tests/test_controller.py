@@ -66,7 +66,8 @@ def test_file_header_and_refusals(tmp_path):
     with pytest.raises(RuntimeError, match="act"):
         controller.correct(1)
     rff = HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=dict(dim=256))
-    with pytest.raises(ValueError, match="circular encoder"):
+    rff.policy.encoder.twin = None  # as a user's own encoder without a numpy twin
+    with pytest.raises(ValueError, match="registered numpy twin"):
         export(rff, tmp_path / "rff.hdc")
     with pytest.raises(ValueError, match="needs an HDCQ or HDCImitation model; got object, which has no HDC encoder"):
         export(object(), tmp_path / "none.hdc")

@@ -15,7 +15,7 @@ from sb3_hdc import (
     envs,  # noqa: F401  (registers the tasks)
     make_encoder,
 )
-from sb3_hdc.deploy import export
+from sb3_hdc.deploy import HDCController, export
 from sb3_hdc.hypervectors import cosine_similarity
 
 
@@ -75,7 +75,7 @@ def test_bad_arguments_and_scans_are_refused_by_name():
         make_encoder(gym.make("LidarNav2-v0").observation_space, "corridors", dim=256, kappa=10)
 
 
-def test_hdcq_trains_saves_and_reloads_with_it_and_export_refuses_it_clearly(tmp_path):
+def test_hdcq_trains_saves_reloads_and_exports_with_it(tmp_path):
     model = HDCQ(
         "HDCPolicy", "LidarNav2-v0", policy_kwargs=dict(encoder="corridors", dim=256, history=2), learning_starts=50, seed=0
     )
@@ -86,5 +86,9 @@ def test_hdcq_trains_saves_and_reloads_with_it_and_export_refuses_it_clearly(tmp
     obs = np.stack([gym.make("LidarNav2-v0").reset(seed=s)[0] for s in range(4)])
     assert th.equal(loaded.policy.encode(th.as_tensor(obs)), model.policy.encode(th.as_tensor(obs)))
     assert np.array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
-    with pytest.raises(ValueError, match="CorridorEncoder"):
-        export(model, tmp_path / "policy.hdc")
+    controller = HDCController.load(export(model, tmp_path / "policy.hdc"))
+    assert controller.header["encoder"] == "corridors" and controller.header["n_directions"] == 8
+    stacked = obs[0]  # the controller's window starts from the newest scan repeated, as the envs' first observation
+    start = np.repeat(stacked[:1], len(stacked), axis=0)
+    action = controller.act(stacked[0])
+    assert action == int(model.predict(start, deterministic=True)[0])

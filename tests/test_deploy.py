@@ -67,7 +67,9 @@ def test_numpy_actor_refuses_bad_input():
     with pytest.raises(ValueError, match="NaN or inf"):
         actor.act(np.full(72, np.nan))
     rff = HDCQ("HDCPolicy", "CartPole-v1", policy_kwargs=dict(dim=256))
-    with pytest.raises(ValueError, match="circular encoder"):
+    NumpyStreamingActor.from_policy(rff.policy)  # every registered kind has a twin, RFF included
+    rff.policy.encoder.twin = None  # as a user's own encoder without a numpy twin
+    with pytest.raises(ValueError, match="no registered numpy twin"):
         NumpyStreamingActor.from_policy(rff.policy)
 
 
@@ -93,10 +95,19 @@ def test_the_lidar_adapters_need_numpy_only():
 
 
 def test_the_runtime_needs_numpy_only():
-    run_without_the_training_stack(
-        RUNTIME,
-        "runtime",
-        "enc = runtime.NumpyCircularEncoder(np.ones((8, 80), np.float32), np.zeros(80, np.float32), 72, 9, 1.0, 3.0)\n"
-        "actor = runtime.NumpyStreamingActor(enc, np.eye(3, 80, dtype=np.float32), 2)\n"
-        "print(actor.reset(np.ones((2, 72))), actor.act(np.ones(72)))\n",
+    """``sb3_hdc.deploy`` and every registered twin, in an interpreter where the training stack cannot be imported."""
+    blocked = ("torch", "stable_baselines3", "gymnasium", "pymunk")
+    code = (
+        "import sys\n"
+        f"for name in {blocked!r}: sys.modules[name] = None  # importing any of them now fails\n"
+        "import numpy as np\n"
+        "from sb3_hdc.deploy import NumpyCircularEncoder, NumpyStreamingActor\n"
+        "from sb3_hdc.encoders.registry import REGISTRY\n"
+        "enc = NumpyCircularEncoder(np.ones((8, 80), np.float32), np.zeros(80, np.float32), 72, 9, 1.0, 3.0)\n"
+        "actor = NumpyStreamingActor(enc, np.eye(3, 80, dtype=np.float32), 2)\n"
+        "print(actor.reset(np.ones((2, 72))), actor.act(np.ones(72)), sorted(REGISTRY))\n"
+        f"assert not [name for name in {blocked!r} if sys.modules.get(name) is not None]\n"
     )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert "circular" in result.stdout and "corridors" in result.stdout

@@ -98,7 +98,7 @@ def test_numpy_twin_equals_the_torch_encoder():
     got = np.stack([twin.encode(scan.numpy()) for scan in scans])
     assert (got != expected).mean() < 1e-3  # float rounding at sign(cos) = 0 only
     with pytest.raises(ValueError, match="72 ranges"):
-        twin.encode(np.ones(71))
+        twin.check(np.ones(71))
     with pytest.raises(ValueError, match="Expected a NearestAndCircularEncoder"):
         NumpyNearestAndCircularEncoder.from_encoder(encoder.nearest)
 

@@ -126,9 +126,9 @@ def test_numpy_twin_equals_the_torch_encoder():
     got = np.stack([twin.encode(scan.numpy()) for scan in scans])
     assert (got != expected).mean() < 1e-3  # float rounding at sign(cos) = 0 only
     with pytest.raises(ValueError, match="72 ranges"):
-        twin.encode(np.ones(71))
+        twin.check(np.ones(71))
     with pytest.raises(ValueError, match="NaN or inf"):
-        twin.encode(np.full(72, np.inf))
+        twin.check(np.full(72, np.inf))
 
 
 def test_numpy_actor_and_controller_file_decide_as_the_torch_model(tmp_path):
@@ -150,8 +150,8 @@ def test_controller_file_of_the_nearest_encoder_refuses_damage(tmp_path):
         HDCController(header, {**arrays, "projection_matrix": arrays["projection_matrix"][:2]})
     with pytest.raises(ValueError, match="lacks.*range_scale"):
         HDCController({k: v for k, v in header.items() if k != "range_scale"}, arrays)
-    with pytest.raises(ValueError, match="encoder is 'level'"):
-        HDCController({**header, "encoder": "level"}, arrays)
+    with pytest.raises(ValueError, match="encoder is 'spiral'"):
+        HDCController({**header, "encoder": "spiral"}, arrays)
 
 
 def test_save_and_load_restore_the_encoder_exactly(tmp_path):

@@ -1,13 +1,12 @@
 """
 A trained HDC policy as one file that a robot loads with numpy alone, and the controller that acts on it.
 
-The file (``.hdc``) is a numpy ``.npz`` read with ``allow_pickle=False``: a JSON header (format
-version, the encoder and its settings, ``F``, ``L``, ``D``, max range, action count and names, the
-decision rule's stop margin and negative action), the
-arrays (the encoder's: pivots or the permuted structure and phase for ``"circular"``, projection
-matrix and phase for ``"nearest"``, both for ``"nearest+circular"`` with the parts' phases end to
-end; the action hypervectors) and a SHA-256 checksum of the header
-and the arrays, so a truncated or edited file is refused.
+The file (``.hdc``) is a numpy ``.npz`` read with ``allow_pickle=False``: a JSON header (format version,
+the encoder's kind and settings, ``L``, ``D``, the action count and names, the decision rule's stop margin
+and negative action), the arrays (the encoder's, as its file schema declares them, and the action
+hypervectors) and a SHA-256 checksum of the header and the arrays, so a truncated or edited file is
+refused. What a kind's header and arrays hold is declared once, by its numpy twin
+(:mod:`sb3_hdc.encoders.registry`); this module keeps only the file I/O and the checksum.
 """
 
 import hashlib
@@ -21,18 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from sb3_hdc.deploy.runtime import (
-    NumpyCircularEncoder,
-    NumpyNearestAndCircularEncoder,
-    NumpyNearestReturnEncoder,
-    NumpyStreamingActor,
-    _as_array,
-    check_decision_rule,
-    decision_rule,
-)
+from sb3_hdc.deploy.runtime import NumpyStreamingActor, check_decision_rule, decision_rule
+from sb3_hdc.encoders.registry import REGISTRY, twin_class
+from sb3_hdc.tensors import to_numpy
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
 TIE_TOLERANCE = 1e-5  # relative: scores this close are a tie (float32 rounding differs between numpy and torch)
+#: header keys of every kind (each kind's twin adds its settings)
+COMMON_KEYS = ("history", "dim", "n_actions")
 
 
 def _checksum(header: bytes, arrays: dict[str, np.ndarray]) -> str:
@@ -59,35 +54,9 @@ def _write(path: str | Path, header: dict[str, Any], arrays: dict[str, np.ndarra
         raise
 
 
-#: the encoders a controller file can hold: the torch class's name -> the header's ``"encoder"``
-FILE_ENCODERS = {
-    "CircularEncoder": "circular",
-    "NearestReturnEncoder": "nearest",
-    "NearestAndCircularEncoder": "nearest+circular",
-}
-COMMON_KEYS = ("n_features", "history", "dim", "max_range", "n_actions")
-ENCODER_KEYS = {
-    "circular": ("kappa", "bandwidth", "pivot_structure"),
-    "nearest": ("bandwidth", "range_scale"),
-    "nearest+circular": ("kappa", "bandwidth", "scan_bandwidth", "range_scale", "pivot_structure", "nearest_dim"),
-}
-
-
-def _circular_arrays(encoder: Any) -> dict[str, np.ndarray]:
-    """A circular encoder's pivots (or their permuted structure)."""
-    if encoder.pivot_structure == "permuted":
-        return dict(
-            pivot_block=_as_array(encoder.pivot_block),
-            pivot_signs=_as_array(encoder.pivot_signs),
-            pivot_permutations=_as_array(encoder.pivot_permutations, np.int64),
-        )
-    return {"pivots": _as_array(encoder.pivots)}
-
-
 def export(model: Any, path: str | Path) -> Path:
     """
-    Write a trained ``HDCQ`` or ``HDCImitation`` (circular, nearest-return or nearest-and-circular encoder) as a
-    controller file.
+    Write a trained ``HDCQ`` or ``HDCImitation`` (any registered encoder) as a controller file.
 
     :param model: the model (its ``policy`` holds the encoder and the action hypervectors)
     :param path: the file to write (conventionally ``.hdc``)
@@ -95,42 +64,29 @@ def export(model: Any, path: str | Path) -> Path:
     """
     policy = getattr(model, "policy", None)
     encoder = getattr(policy, "encoder", None)
-    kind = FILE_ENCODERS.get(type(encoder).__name__)
     if encoder is None:
         raise ValueError(f"export needs an HDCQ or HDCImitation model; got {type(model).__name__}, which has no HDC encoder")
-    if kind is None:
+    twin = getattr(encoder, "twin", None)
+    if twin is None or REGISTRY.get(twin.kind) is not twin:
         raise ValueError(
-            "export needs a model with a LiDAR scan encoder, the circular encoder (CircularEncoder), the "
-            "nearest-return encoder (NearestReturnEncoder) or both (NearestAndCircularEncoder); "
+            f"export needs a model whose encoder has a registered numpy twin ({', '.join(map(repr, REGISTRY))}); "
             f"got {type(encoder).__name__}"
         )
     n_actions = int(policy.action_hypervectors.shape[0])
-    from sb3_hdc.envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names to the robot
+    from sb3_hdc.envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names
 
     header = {
         "format": FORMAT,
         "version": VERSION,
-        "encoder": kind,
-        "n_features": encoder.n_features,
-        "history": encoder.history,
-        "dim": encoder.dim,
-        "max_range": encoder.max_range,
+        "encoder": twin.kind,
         "n_actions": n_actions,
         "action_names": list(ACTION_NAMES) if n_actions == len(ACTION_NAMES) else [str(a) for a in range(n_actions)],
         "correction_rate": float(getattr(model, "learning_rate", 1.0)) if type(model).__name__ == "HDCImitation" else 1.0,
     }
     # the decision rule: an imitation policy's stop_when_unsure, or the argmax (margin 0)
     header["stop_margin"], header["negative_action"] = decision_rule(policy)
-    header.update({key: getattr(encoder, key) for key in ENCODER_KEYS[kind]})
-    arrays = {"action_hypervectors": _as_array(policy.action_hypervectors)}
-    if kind == "circular":
-        arrays.update(phase=_as_array(encoder.phase), **_circular_arrays(encoder))
-    else:
-        nearest = encoder if kind == "nearest" else encoder.nearest
-        arrays.update(phase=_as_array(nearest.phase), projection_matrix=_as_array(nearest.projection_matrix))
-        if kind == "nearest+circular":  # the circular part's arrays, its phase after the nearest part's
-            arrays.update(_circular_arrays(encoder.circular))
-            arrays["phase"] = np.concatenate([arrays["phase"], _as_array(encoder.circular.phase)])
+    header.update(twin.header_of(encoder))
+    arrays = twin.arrays_of(encoder) | {"action_hypervectors": to_numpy(policy.action_hypervectors, np.float32, copy=True)}
     _write(path, header, arrays)
     return Path(path)
 
@@ -140,44 +96,18 @@ def _encoder_kind(header: dict[str, Any]) -> str:
     return header.get("encoder", "circular")
 
 
-def _expected_arrays(header: dict[str, Any]) -> dict[str, tuple[int, ...]]:
-    """The shape of every array a controller with this header holds."""
-    n_features, dim, n_actions = (header[key] for key in ("n_features", "dim", "n_actions"))
-    expected = {"phase": (dim,), "action_hypervectors": (n_actions, dim)}
-    if header["encoder"] == "nearest":
-        expected["projection_matrix"] = (3, dim)
-        return expected
-    if header["encoder"] == "nearest+circular":
-        nearest_dim = header["nearest_dim"]
-        if not isinstance(nearest_dim, int) or nearest_dim % 8 or not 8 <= nearest_dim <= dim - 8:
-            raise ValueError(f"nearest_dim must be a multiple of 8 in [8, D - 8] (D={dim}), got {nearest_dim!r}")
-        expected["projection_matrix"] = (3, nearest_dim)
-        dim -= nearest_dim  # the circular part's
-    kappa = header["kappa"]
-    n_pivots = -(-n_features // kappa)
-    cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
-    block_length = max(cuts[k] - cuts[k + 1] for k in range(kappa))  # as CircularEncoder lays the blocks out
-    if header["pivot_structure"] == "permuted":
-        expected.update(
-            pivot_block=(n_pivots, block_length), pivot_signs=(kappa, n_pivots), pivot_permutations=(kappa, n_pivots)
-        )
-    elif header["pivot_structure"] == "dense":
-        expected["pivots"] = (n_pivots, dim)
-    else:
-        raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {header['pivot_structure']!r}")
-    return expected
-
-
 def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
     """Refuse a header and arrays that do not make one controller (encoder, shapes, counts, finite values)."""
     kind = _encoder_kind(header)
-    if kind not in ENCODER_KEYS:
-        raise ValueError(f"The controller's encoder is {kind!r}; this runtime reads {' or '.join(map(repr, ENCODER_KEYS))}")
-    missing = [key for key in (*COMMON_KEYS, *ENCODER_KEYS[kind], "action_names") if key not in header]
+    if kind not in REGISTRY:
+        raise ValueError(f"The controller's encoder is {kind!r}; this runtime reads {', '.join(map(repr, REGISTRY))}")
+    twin = twin_class(kind)
+    missing = [key for key in (*COMMON_KEYS, *twin.settings, "action_names") if key not in header]
     if missing:
         raise ValueError(f"The controller header lacks {missing}")
-    n_actions = header["n_actions"]
-    for name, shape in _expected_arrays({**header, "encoder": kind}).items():
+    n_actions, dim = header["n_actions"], header["dim"]
+    expected = twin.array_shapes(header) | {"action_hypervectors": (n_actions, dim)}
+    for name, shape in expected.items():
         if name not in arrays:
             raise ValueError(f"The controller file lacks the array {name!r}")
         if arrays[name].shape != shape:
@@ -194,34 +124,6 @@ def _validate(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
 def _decision_rule(header: dict[str, Any]) -> tuple[Any, Any]:
     """The header's stop margin and negative action (files written before the rule was stored act by argmax)."""
     return header.get("stop_margin", 0.0), header.get("negative_action")
-
-
-def _numpy_encoder(header: dict[str, Any], arrays: dict[str, np.ndarray]) -> Any:
-    """The numpy scan encoder a validated controller file describes."""
-    kind, phase = _encoder_kind(header), arrays["phase"]
-    if kind != "circular":
-        nearest_dim = header["nearest_dim"] if kind == "nearest+circular" else header["dim"]
-        nearest = NumpyNearestReturnEncoder(
-            arrays["projection_matrix"],
-            phase[:nearest_dim],
-            header["n_features"],
-            header["bandwidth"],
-            header["range_scale"],
-            header["max_range"],
-        )
-        if kind == "nearest":
-            return nearest
-        phase = phase[nearest_dim:]  # the circular part's
-    permuted = None
-    if header["pivot_structure"] == "permuted":
-        permuted = (arrays["pivot_block"], arrays["pivot_signs"], arrays["pivot_permutations"])
-        pivots = np.empty((arrays["pivot_block"].shape[0], len(phase)), dtype=np.float32)
-    else:
-        pivots = arrays["pivots"]
-    bandwidth = header["scan_bandwidth" if kind == "nearest+circular" else "bandwidth"]
-    n_features, kappa, max_range = header["n_features"], header["kappa"], header["max_range"]
-    circular = NumpyCircularEncoder(pivots, phase, n_features, kappa, bandwidth, max_range, permuted)
-    return circular if kind == "circular" else NumpyNearestAndCircularEncoder(nearest, circular)
 
 
 class HDCController:
@@ -245,10 +147,10 @@ class HDCController:
     def __init__(self, header: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
         _validate(header, arrays)
         self.header = dict(header)
-        self.n_features, self.history, self.n_actions = header["n_features"], header["history"], header["n_actions"]
+        self.n_features, self.history, self.n_actions = header.get("n_features"), header["history"], header["n_actions"]
         self.correction_rate = float(header.get("correction_rate", 1.0))
-        self._max_range = np.float32(header["max_range"])
-        encoder = _numpy_encoder(header, arrays)
+        kind = _encoder_kind(header)
+        encoder = twin_class(kind).from_file({**header, "encoder": kind}, arrays)
         self._arrays = dict(arrays)
         self.action_hypervectors = np.array(arrays["action_hypervectors"], dtype=np.float32)
         self.actor = NumpyStreamingActor(encoder, self.action_hypervectors, self.history, *_decision_rule(header))
@@ -290,7 +192,7 @@ class HDCController:
             )
         if _checksum(header_bytes, arrays) != checksum:
             raise ValueError(f"{path} fails its checksum: the file was changed or damaged after export")
-        if n_features is not None and header["n_features"] != n_features:
+        if n_features is not None and header.get("n_features") != n_features:
             raise ValueError(
                 f"{path} is a controller for F={header['n_features']} beams; this robot's scans have {n_features}. "
                 f"Export a model trained on {n_features} beams, or resample the scans to {header['n_features']} "
@@ -303,22 +205,11 @@ class HDCController:
         self._started = False
         self._last_action = None
 
-    def _check(self, ranges: np.ndarray) -> np.ndarray:
-        ranges = np.asarray(ranges, dtype=np.float32)
-        if ranges.shape != (self.n_features,):
-            raise ValueError(f"act expects {self.n_features} ranges (this controller's F), got shape {ranges.shape}")
-        if not np.isfinite(ranges).all():
-            raise ValueError("The scan has NaN or inf: pass it through sb3_hdc.deploy.lidar (missing -> max range)")
-        if (ranges < 0).any():
-            raise ValueError(f"The scan has negative ranges (min {ranges.min()}); ranges are metres >= 0")
-        # the simulated sensor reports nothing farther than max_range, so a farther return reads as max_range
-        return np.minimum(ranges, self._max_range)
-
     def act(self, ranges: np.ndarray) -> int:
-        """The action for the newest scan."""
-        ranges = self._check(ranges)
+        """The action for the newest scan (for a non-scan encoder: the newest frame of the observation)."""
+        frame = self.actor.encoder.check(ranges)  # refuses a wrong shape, NaN, inf, negative ranges; clips
         if not self._started:
-            action = self.actor.reset(np.repeat(ranges[None], self.history, axis=0))
+            action = self.actor.reset(np.repeat(frame[None], self.history, axis=0))
             self._started = True
         else:
             action = self.actor.act(ranges)
@@ -331,9 +222,7 @@ class HDCController:
 
     def encoding(self) -> np.ndarray:
         """The last decision's encoding ``E`` (scaled as the torch model's), ``(D,)``."""
-        actor = self.actor
-        stored = 2.0 * actor._count - self.history  # component d of E is stored at (d - t) mod D
-        return np.roll(stored, actor._time % actor.dim) * actor._scale
+        return self.actor.encoding()
 
     def correct(self, action: int) -> None:
         """
@@ -353,10 +242,7 @@ class HDCController:
 
     def _update(self, action: int, step: np.ndarray) -> None:
         self.action_hypervectors[action] += step
-        actor = self.actor
-        actor._twice[action, : actor.dim] = self.action_hypervectors[action]
-        actor._twice[action, actor.dim :] = self.action_hypervectors[action]
-        actor._offset_term[action] = self.history * self.action_hypervectors[action].sum()
+        self.actor.set_action_hypervector(action, self.action_hypervectors[action])
 
     def save(self, path: str | Path) -> Path:
         """Write the controller (with its corrections) as a controller file."""

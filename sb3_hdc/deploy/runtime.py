@@ -1,17 +1,14 @@
 """
-One decision per scan in numpy: the circular encoding of the newest scan (or its nearest-return
-encoding, :class:`NumpyNearestReturnEncoder`, or both, :class:`NumpyNearestAndCircularEncoder`), the
-temporal window and the argmax over the action hypervectors (or an imitation policy's
+One decision per frame in numpy: the encoder's numpy twin (:mod:`sb3_hdc.encoders.registry`: every kind
+has one), the temporal window and the argmax over the action hypervectors (or an imitation policy's
 :func:`stop_when_unsure`), equal to the torch model's (:class:`~sb3_hdc.HDCPolicy`) up to float rounding.
 
 The single-scan path is the one a robot runs, so it is written for it:
 
-- the pivot weights are window sums of the circular scan (one cumulative sum), and the projection
-  uses the pivots cut into their ``kappa`` component intervals, one small matrix-vector product
-  each (``C * D`` multiply-adds, as in :meth:`sb3_hdc.encoders.CircularEncoder.projection`), with
-  ``bandwidth / max_range`` folded into the stored pivots, into preallocated arrays;
+- the twin encodes the newest frame into preallocated arrays (the circular twin: one cumulative sum for
+  the pivot weights, then ``C * D`` multiply-adds);
 - the window keeps the count of ``+1`` components of ``E = sum_l rho^l(H_l)`` in a rotating
-  frame: a permutation of the whole bundle is a change of offset, not a copy, so a new scan costs
+  frame: a permutation of the whole bundle is a change of offset, not a copy, so a new frame costs
   two slice additions and two slice subtractions of ``D`` booleans;
 - the scores ``<A_a, E>`` come from one matrix-vector product with a view of the action
   hypervectors written twice side by side (the offset picks the view, nothing is rolled).
@@ -22,313 +19,63 @@ from typing import Any
 
 import numpy as np
 
+from sb3_hdc.encoders.categorical_numpy import NumpyDiscreteEncoder, NumpyMultiDiscreteEncoder
+from sb3_hdc.encoders.circular_numpy import NumpyCircularEncoder
+from sb3_hdc.encoders.combined_numpy import NumpyNearestAndCircularEncoder
+from sb3_hdc.encoders.level_numpy import NumpyLevelEncoder
+from sb3_hdc.encoders.registry import numpy_encoder
+from sb3_hdc.encoders.rff_numpy import NumpyRFFEncoder
+from sb3_hdc.encoders.scan_features_numpy import NumpyCorridorEncoder, NumpyNearestReturnEncoder
+from sb3_hdc.encoders.twin import NumpyEncoder
+from sb3_hdc.tensors import to_numpy
 
-def _as_array(tensor: Any, dtype: type = np.float32) -> np.ndarray:
-    """A numpy copy of a numpy array or of a torch tensor (read through ``.detach().cpu()``; torch is not imported)."""
-    if hasattr(tensor, "detach"):
-        tensor = tensor.detach().cpu().numpy()
-    return np.array(tensor, dtype=dtype, copy=True)
+__all__ = [
+    "NumpyCircularEncoder",
+    "NumpyCorridorEncoder",
+    "NumpyDiscreteEncoder",
+    "NumpyLevelEncoder",
+    "NumpyMultiDiscreteEncoder",
+    "NumpyNearestAndCircularEncoder",
+    "NumpyNearestReturnEncoder",
+    "NumpyRFFEncoder",
+    "NumpyStreamingActor",
+    "check_decision_rule",
+    "decision_rule",
+    "numpy_encoder",
+    "stop_when_unsure",
+]
 
 
-def _checked_scan(scan: np.ndarray, n_features: int) -> np.ndarray:
-    """One scan as an array, refused unless it holds ``n_features`` finite ranges."""
-    scan = np.asarray(scan)
-    if scan.shape != (n_features,):
-        raise ValueError(f"Expected one scan of {n_features} ranges, got shape {scan.shape}")
-    if not np.isfinite(scan).all():
-        raise ValueError("The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding")
-    return scan
-
-
-class NumpyCircularEncoder:
+def stop_when_unsure(scores: Any, negative: int | None, margin: float) -> Any:
     """
-    The circular encoding of one scan (paper IV-A), as :class:`sb3_hdc.encoders.CircularEncoder`
-    computes it: ``H = sign(cos(bandwidth * sum_i (f_i / max_range) B_i + b))``, with the base
-    hypervectors ``B_i`` interpolated between pivots every ``kappa`` beams and wrapped around.
+    The decision rule of an imitation policy: the best-scoring action, unless it beats the negative
+    action ('stop') by less than ``margin * |its score|``; then the negative action. This is the
+    paper's "recognition of inaction when uncertain" (V-A) made explicit; ``margin=0`` (or
+    ``negative=None``) is the plain argmax of Algorithm 1. The rule is scale-free, so scores
+    proportional to the torch model's similarities decide alike. Ties go to the lowest action index.
 
-    :param pivots: ``(C, D)`` pivot hypervectors, ``C = ceil(F / kappa)``
-    :param phase: ``(D,)`` phase offsets ``b``
-    :param n_features: beams per scan ``F``
-    :param kappa: beams per pivot segment
-    :param bandwidth: multiplies the projection
-    :param max_range: range that maps to 1 before projecting
-    :param permuted: for pivots of ``pivot_structure="permuted"``: the shared Gaussian block
-        ``(C, D / kappa)``, the signs ``(kappa, C)`` and the permutations ``(kappa, C)``; the
-        projection is then one product with the block (``pivots`` are used for their shape only)
+    One function for the robot and for training: a ``(A,)`` numpy array of one decision's scores gives
+    a Python int (the robot's path, no allocation beyond numpy's argmax); a ``(n, A)`` array gives ``(n,)``
+    actions, and a ``(n, A)`` torch tensor gives a ``(n,)`` long tensor on its device.
+
+    :param scores: similarities to every action hypervector, ``(A,)`` or ``(n, A)``
+    :param negative: index of the negative action (None: plain argmax)
+    :param margin: relative margin the best action must win by (0: plain argmax)
     """
-
-    def __init__(
-        self,
-        pivots: np.ndarray,
-        phase: np.ndarray,
-        n_features: int,
-        kappa: int,
-        bandwidth: float,
-        max_range: float,
-        permuted: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-    ) -> None:
-        pivots, phase = np.asarray(pivots, dtype=np.float32), np.asarray(phase, dtype=np.float32)
-        n_pivots, dim = pivots.shape
-        if n_pivots != math.ceil(n_features / kappa) or phase.shape != (dim,):
-            raise ValueError(
-                f"pivots {pivots.shape} and phase {phase.shape} do not fit n_features={n_features}, kappa={kappa}: "
-                f"expected ({math.ceil(n_features / kappa)}, D) and (D,)"
-            )
-        self.n_features, self.kappa, self.n_pivots, self.dim = int(n_features), int(kappa), n_pivots, dim
-        self.bandwidth, self.max_range = float(bandwidth), float(max_range)
-        self.phase = phase
-        # component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda]: interval k is
-        # [cuts[k+1], cuts[k]), where pivot j has one weight; block q = kappa-1-k in component order
-        cuts = [((kappa - lam) * dim) // kappa for lam in range(kappa + 1)]
-        self._intervals = [(cuts[k + 1], cuts[k]) for k in reversed(range(kappa))]
-        # the pivots are stored times bandwidth / max_range, so raw ranges project straight to angles
-        factor = np.float32(self.bandwidth / self.max_range)
-        # weight of pivot j in block q: W[j, kappa - 1 - q], read from the flat (C, kappa) weights
-        self._weight_index = (np.arange(n_pivots)[None, :] * kappa + (kappa - 1 - np.arange(kappa))[:, None]).reshape(-1)
-        self._signs: np.ndarray | None = None
-        if permuted is not None:
-            block, signs, permutations = (np.asarray(a) for a in permuted)
-            # row pi_q[j] of block q's weights is s_q[j] W_q[j]: gather each row from its source
-            source = np.empty(kappa * n_pivots, dtype=np.int64)
-            rows = (np.arange(kappa)[:, None] * n_pivots + permutations.astype(np.int64)).reshape(-1)
-            source[rows] = np.arange(kappa * n_pivots)
-            self._weight_index = self._weight_index[source]
-            self._signs = signs.reshape(-1)[source].astype(np.float32).reshape(kappa, n_pivots)
-            self._shared_block = np.ascontiguousarray(block, dtype=np.float32) * factor  # (C, max length)
-            self._block_out = np.empty((kappa, block.shape[1]), dtype=np.float32)
-        else:
-            self._blocks = [np.ascontiguousarray(pivots[:, lo:hi]) * factor for lo, hi in self._intervals]  # (C, length)
-        # equal intervals (kappa divides D, as by default): one product straight into the output
-        self._equal = len({hi - lo for lo, hi in self._intervals}) == 1
-        self._stacked = np.stack(self._blocks) if permuted is None and self._equal else None  # (kappa, C, length)
-        if self._stacked is not None:
-            self._blocks = list(self._stacked)  # views: the pivots are held once
-        # circular window sums of the scan: kappa wrapped beams, then the beams padded to C * kappa
-        self._circular = np.zeros(kappa + n_pivots * kappa)
-        self._cumulative = np.zeros(len(self._circular) + 1)
-        self._angles = np.empty(dim, dtype=np.float32)
-
-    @classmethod
-    def from_encoder(cls, encoder: Any) -> "NumpyCircularEncoder":
-        """The numpy twin of a trained :class:`sb3_hdc.encoders.CircularEncoder`."""
-        if type(encoder).__name__ != "CircularEncoder":
-            raise ValueError(f"The numpy runtime encodes LiDAR scans with the circular encoder; got {type(encoder).__name__}")
-        permuted = None
-        if getattr(encoder, "pivot_structure", "dense") == "permuted":
-            permuted = (
-                _as_array(encoder.pivot_block),
-                _as_array(encoder.pivot_signs),
-                _as_array(encoder.pivot_permutations, np.int64),
-            )
-        return cls(
-            _as_array(encoder.pivots),
-            _as_array(encoder.phase),
-            encoder.n_features,
-            encoder.kappa,
-            encoder.bandwidth,
-            encoder.max_range,
-            permuted,
-        )
-
-    def weights(self, scan: np.ndarray) -> np.ndarray:
-        """
-        ``W[j, k]``: weight of pivot ``j`` on the components of interval ``k``, ``(C, kappa)``, in
-        metres: the beams ``lambda <= k`` of segment ``j`` and ``lambda > k`` of segment ``j - 1``
-        (whose next pivot is ``j``; segment ``-1`` is the last, the wrap-around). That is the sum of the
-        ``kappa`` beams ending at beam ``j * kappa + k`` of the circular scan: one cumulative sum.
-        """
-        kappa, circular = self.kappa, self._circular
-        circular[kappa : kappa + self.n_features] = scan
-        circular[:kappa] = circular[-kappa:]
-        np.cumsum(circular, out=self._cumulative[1:])
-        return (self._cumulative[kappa + 1 :] - self._cumulative[1:-kappa]).reshape(self.n_pivots, kappa)
-
-    def angles(self, scan: np.ndarray) -> np.ndarray:
-        """``bandwidth * sum_i (f_i / max_range) B_i``, ``(D,)`` (a buffer the next call reuses)."""
-        per_block = self.weights(scan).reshape(-1)[self._weight_index].astype(np.float32).reshape(self.kappa, -1)
-        out = self._angles
-        if self._signs is not None:  # permuted pivots: one product with the shared block
-            per_block *= self._signs
-            if self._equal:
-                np.matmul(per_block, self._shared_block, out=out.reshape(self.kappa, -1))
-                return out
-            np.matmul(per_block, self._shared_block, out=self._block_out)
-            for q, (lo, hi) in enumerate(self._intervals):
-                out[lo:hi] = self._block_out[q, : hi - lo]
-            return out
-        if self._stacked is not None:
-            np.matmul(per_block[:, None, :], self._stacked, out=out.reshape(self.kappa, 1, -1))
-            return out
-        for weights, (lo, hi), block in zip(per_block, self._intervals, self._blocks):
-            np.matmul(weights, block, out=out[lo:hi])
-        return out
-
-    def projection(self, scan: np.ndarray) -> np.ndarray:
-        """``sum_i (f_i / max_range) B_i``, ``(D,)``, as :meth:`sb3_hdc.encoders.CircularEncoder.projection` (a copy)."""
-        return self.angles(scan) / np.float32(self.bandwidth)
-
-    def encode(self, scan: np.ndarray) -> np.ndarray:
-        """
-        The frame hypervector of one scan as booleans, ``H > 0`` (``sign(0) = +1``).
-
-        :param scan: ``(F,)`` ranges in metres, finite
-        :return: ``(D,)`` bool
-        """
-        scan = _checked_scan(scan, self.n_features)
-        angle = self.angles(scan)
-        angle += self.phase
-        return np.cos(angle, out=angle) >= 0
-
-
-class NumpyNearestReturnEncoder:
-    """
-    The nearest-return encoding of one scan, as :class:`sb3_hdc.encoders.NearestReturnEncoder`
-    computes it: ``H = sign(cos(bandwidth * z W + b))`` with ``z = (r / range_scale, cos theta,
-    sin theta)`` of the scan's closest return (the first of equal minima). ``F`` comparisons and
-    ``3 * D`` multiply-adds per scan.
-
-    :param projection_matrix: ``(3, D)`` Gaussian ``W``
-    :param phase: ``(D,)`` phase offsets ``b``
-    :param n_features: beams per scan ``F``
-    :param bandwidth: multiplies the projection
-    :param range_scale: metres per unit of ``z``'s range
-    :param max_range: the sensor's range limit (scans are expected clipped to it, as the controller does)
-    """
-
-    def __init__(
-        self,
-        projection_matrix: np.ndarray,
-        phase: np.ndarray,
-        n_features: int,
-        bandwidth: float,
-        range_scale: float,
-        max_range: float,
-    ) -> None:
-        projection_matrix, phase = np.asarray(projection_matrix, np.float32), np.asarray(phase, np.float32)
-        dim = phase.shape[0] if phase.ndim == 1 else -1
-        if projection_matrix.shape != (3, dim):
-            raise ValueError(f"projection_matrix {projection_matrix.shape} and phase {phase.shape} must be (3, D) and (D,)")
-        self.n_features, self.dim = int(n_features), dim
-        self.bandwidth, self.range_scale, self.max_range = float(bandwidth), float(range_scale), float(max_range)
-        self.phase = phase
-        # bandwidth folded in: the range row also takes 1 / range_scale, so z's range is the raw metres (the
-        # torch encoder divides the range first; the rounding differs by about 1e-7)
-        self._weights = projection_matrix * np.float32(self.bandwidth)
-        self._weights[0] /= np.float32(self.range_scale)
-        bearings = 2 * np.pi * np.arange(n_features, dtype=np.float64) / n_features
-        self._bearings = np.stack([np.cos(bearings), np.sin(bearings)], axis=1).astype(np.float32)
-        self._clipped = np.empty(n_features, dtype=np.float32)
-        self._z = np.empty(3, dtype=np.float32)
-        self._angles = np.empty(dim, dtype=np.float32)
-
-    @classmethod
-    def from_encoder(cls, encoder: Any) -> "NumpyNearestReturnEncoder":
-        """The numpy twin of a trained :class:`sb3_hdc.encoders.NearestReturnEncoder`."""
-        if type(encoder).__name__ != "NearestReturnEncoder":
-            raise ValueError(f"Expected a NearestReturnEncoder, got {type(encoder).__name__}")
-        return cls(
-            _as_array(encoder.projection_matrix),
-            _as_array(encoder.phase),
-            encoder.n_features,
-            encoder.bandwidth,
-            encoder.range_scale,
-            encoder.max_range,
-        )
-
-    def nearest_return(self, scan: np.ndarray) -> tuple[float, int]:
-        """
-        The range (m) and beam index of the scan's closest return, on the scan clipped to
-        ``[0, max_range]`` as the torch encoder clips it (so that ties, e.g. no return anywhere, go to
-        the same beam).
-        """
-        clipped = np.clip(scan, 0.0, self.max_range, out=self._clipped)
-        beam = int(np.argmin(clipped))
-        return float(clipped[beam]), beam
-
-    def encode(self, scan: np.ndarray) -> np.ndarray:
-        """
-        The frame hypervector of one scan as booleans, ``H > 0`` (``sign(0) = +1``).
-
-        :param scan: ``(F,)`` ranges in metres, finite
-        :return: ``(D,)`` bool
-        """
-        scan = _checked_scan(scan, self.n_features)
-        distance, beam = self.nearest_return(scan)
-        z = self._z
-        z[0] = distance
-        z[1:] = self._bearings[beam]
-        angle = np.matmul(z, self._weights, out=self._angles)
-        angle += self.phase
-        return np.cos(angle, out=angle) >= 0
-
-
-class NumpyNearestAndCircularEncoder:
-    """
-    Both encodings of one scan side by side, as :class:`sb3_hdc.encoders.NearestAndCircularEncoder`
-    computes them: the nearest-return part's ``D_n`` components, then the circular part's.
-
-    :param nearest: the nearest-return part
-    :param circular: the circular part (the same ``F``)
-    """
-
-    def __init__(self, nearest: NumpyNearestReturnEncoder, circular: NumpyCircularEncoder) -> None:
-        if nearest.n_features != circular.n_features:
-            raise ValueError(f"The parts encode scans of {nearest.n_features} and {circular.n_features} beams")
-        self.nearest, self.circular = nearest, circular
-        self.n_features, self.dim = nearest.n_features, nearest.dim + circular.dim
-
-    @classmethod
-    def from_encoder(cls, encoder: Any) -> "NumpyNearestAndCircularEncoder":
-        """The numpy twin of a trained :class:`sb3_hdc.encoders.NearestAndCircularEncoder`."""
-        if type(encoder).__name__ != "NearestAndCircularEncoder":
-            raise ValueError(f"Expected a NearestAndCircularEncoder, got {type(encoder).__name__}")
-        nearest, circular = encoder.nearest, encoder.circular
-        return cls(NumpyNearestReturnEncoder.from_encoder(nearest), NumpyCircularEncoder.from_encoder(circular))
-
-    def encode(self, scan: np.ndarray) -> np.ndarray:
-        """
-        The frame hypervector of one scan as booleans, ``H > 0`` (``sign(0) = +1``).
-
-        :param scan: ``(F,)`` ranges in metres, finite
-        :return: ``(D,)`` bool
-        """
-        return np.concatenate([self.nearest.encode(scan), self.circular.encode(scan)])
-
-
-#: the numpy twin of each torch scan encoder, by the torch class's name
-NUMPY_ENCODERS: dict[str, Any] = {
-    "CircularEncoder": NumpyCircularEncoder,
-    "NearestReturnEncoder": NumpyNearestReturnEncoder,
-    "NearestAndCircularEncoder": NumpyNearestAndCircularEncoder,
-}
-
-
-def numpy_encoder(encoder: Any) -> Any:
-    """The numpy twin of a trained torch scan encoder (circular, nearest-return or both side by side)."""
-    twin = NUMPY_ENCODERS.get(type(encoder).__name__)
-    if twin is None:
-        raise ValueError(
-            "The numpy runtime encodes LiDAR scans with the circular encoder (CircularEncoder), the nearest-return "
-            f"encoder (NearestReturnEncoder) or both (NearestAndCircularEncoder); got {type(encoder).__name__}"
-        )
-    return twin.from_encoder(encoder)
-
-
-def stop_when_unsure(scores: np.ndarray, negative: int | None, margin: float) -> int:
-    """
-    One decision by the imitation rule (numpy twin of :func:`sb3_hdc.imitation.hdc_imitation.stop_when_unsure`):
-    the best-scoring action, unless it beats the negative action ('stop') by less than
-    ``margin * |its score|``; then the negative action. ``margin=0`` or ``negative=None``: the argmax.
-    The rule is scale-free, so scores proportional to the torch model's similarities decide alike.
-
-    :param scores: ``(n_actions,)`` scores
-    :param negative: index of the negative action (None: argmax)
-    :param margin: relative margin the best action must win by (0: argmax)
-    """
-    best = int(np.argmax(scores))
-    if negative is None or margin <= 0:
-        return best
-    return int(negative) if scores[best] - scores[negative] < margin * abs(scores[best]) else best
+    if isinstance(scores, np.ndarray) and scores.ndim == 1:
+        best = int(np.argmax(scores))
+        if negative is None or margin <= 0:
+            return best
+        return int(negative) if scores[best] - scores[negative] < margin * abs(scores[best]) else best
+    array = to_numpy(scores)
+    best = np.argmax(array, axis=-1)
+    if negative is not None and margin > 0:
+        best_score = np.take_along_axis(array, best[..., None], axis=-1)[..., 0]
+        unsure = best_score - array[..., negative] < margin * np.abs(best_score)
+        best = np.where(unsure, int(negative), best)
+    if hasattr(scores, "new_tensor"):  # a torch tensor: the actions on its device, as a long tensor
+        return scores.new_tensor(best).long()
+    return best
 
 
 def decision_rule(policy: Any) -> tuple[float, int | None]:
@@ -349,9 +96,9 @@ def check_decision_rule(stop_margin: Any, negative_action: Any, n_actions: int) 
 
 class NumpyStreamingActor:
     """
-    Decisions for a stream of scans: ``argmax_a <A_a, E_t>`` (or, with a stop margin, the imitation
+    Decisions for a stream of frames (scans): ``argmax_a <A_a, E_t>`` (or, with a stop margin, the imitation
     rule :func:`stop_when_unsure`) with ``E_t = sum_(l < L) rho^l(H_(t-l))`` (temporal bundling with
-    permutation, paper IV-A), updated by one new scan per decision. Equal, action for action, to
+    permutation, paper IV-A), updated by one new frame per decision. Equal, action for action, to
     :class:`sb3_hdc.hdcq.policies.StreamingActor` and to the policy's ``predict`` on the stacked
     observation, except in float-rounding ties.
 
@@ -361,17 +108,16 @@ class NumpyStreamingActor:
         action = actor.reset(first_observation)  # (L, F) stack, newest scan first
         action = actor.act(new_scan)  # (F,) newest scan only
 
-    :param encoder: the scan encoder (:class:`NumpyCircularEncoder`, :class:`NumpyNearestReturnEncoder` or
-        :class:`NumpyNearestAndCircularEncoder`)
+    :param encoder: the encoder's numpy twin (any registered kind, :mod:`sb3_hdc.encoders.registry`)
     :param action_hypervectors: ``(n_actions, D)``
-    :param history: scans ``L`` bundled per decision
+    :param history: frames ``L`` bundled per decision
     :param stop_margin: the imitation rule's margin (a finite number >= 0; default 0: the argmax)
     :param negative_action: index of the negative action ('stop') for the rule (default None: the argmax)
     """
 
     def __init__(
         self,
-        encoder: "NumpyCircularEncoder | NumpyNearestReturnEncoder | NumpyNearestAndCircularEncoder",
+        encoder: NumpyEncoder,
         action_hypervectors: np.ndarray,
         history: int,
         stop_margin: float = 0.0,
@@ -399,10 +145,27 @@ class NumpyStreamingActor:
         an imitation policy's stop margin and negative action."""
         return cls(
             numpy_encoder(policy.encoder),
-            _as_array(policy.action_hypervectors),
+            to_numpy(policy.action_hypervectors, np.float32, copy=True),
             policy.encoder.history,
             *decision_rule(policy),
         )
+
+    @property
+    def n_actions(self) -> int:
+        return len(self._twice)
+
+    def action_hypervector(self, action: int) -> np.ndarray:
+        """A copy of action ``action``'s hypervector ``A_a``, ``(D,)``."""
+        return self._twice[action, : self.dim].copy()
+
+    def set_action_hypervector(self, action: int, vector: np.ndarray) -> None:
+        """Replace ``A_a`` (e.g. after an operator's correction); the next decision scores with it."""
+        vector = np.asarray(vector, dtype=np.float32)
+        if vector.shape != (self.dim,) or not np.isfinite(vector).all():
+            raise ValueError(f"An action hypervector is D={self.dim} finite numbers, got shape {vector.shape}")
+        self._twice[action, : self.dim] = vector
+        self._twice[action, self.dim :] = vector
+        self._offset_term[action] = self.history * vector.sum()
 
     def _rotate_in(self, frame: np.ndarray, lag_time: int, sign: int) -> None:
         """Add (``sign=1``) or remove (``-1``) ``rho^(t - lag_time)(H)`` of a frame that arrived at ``lag_time``."""
@@ -416,28 +179,31 @@ class NumpyStreamingActor:
             count[:shift] -= frame[self.dim - shift :]
 
     def reset(self, observation: np.ndarray) -> int:
-        """Start a window from a full ``(L, F)`` observation (newest scan first); returns its action."""
-        observation = np.asarray(observation)
-        if observation.ndim != 2 or observation.shape[0] < self.history:
-            raise ValueError(f"reset expects a stack of at least L={self.history} scans (L, F), got {observation.shape}")
+        """Start a window from a full observation (``(L, F)`` for scans: newest first); returns its action."""
+        frames = self.encoder.frames(observation)
+        if len(frames) < self.history:
+            raise ValueError(
+                f"reset expects a stack of at least L={self.history} frames of shape {self.encoder.frame_shape} "
+                f"(newest first), got {np.shape(observation)}"
+            )
         self._count[:] = 0
         self._time = 0
-        for age, scan in enumerate(observation[: self.history][::-1]):  # oldest first
+        for age, frame in enumerate(frames[: self.history][::-1]):  # oldest first
             self._time = age
-            self._ring[age] = self.encoder.encode(scan)
+            self._ring[age] = self.encoder.encode(self.encoder.check(frame))
             self._rotate_in(self._ring[age], age, 1)
         self._oldest, self._started = 0, True
         return self._decide()
 
-    def act(self, scan: np.ndarray) -> int:
-        """Push the newest scan, drop the oldest, and return the greedy action."""
+    def act(self, frame: np.ndarray) -> int:
+        """Push the newest frame (one scan), drop the oldest, and return the action."""
         if not self._started:
             raise RuntimeError("Call reset(observation) before act(scan)")
-        frame = self.encoder.encode(scan)
+        hypervector = self.encoder.encode(self.encoder.check(frame))
         self._time += 1
         self._rotate_in(self._ring[self._oldest], self._time - self.history, -1)
-        self._ring[self._oldest] = frame
-        self._rotate_in(frame, self._time, 1)
+        self._ring[self._oldest] = hypervector
+        self._rotate_in(hypervector, self._time, 1)
         self._oldest = (self._oldest + 1) % self.history
         return self._decide()
 
@@ -453,3 +219,8 @@ class NumpyStreamingActor:
     def scores(self) -> np.ndarray:
         """The last decision's similarities ``<A_a, E>`` (``E`` scaled as the torch model's), ``(n_actions,)``."""
         return self._scores * self._scale
+
+    def encoding(self) -> np.ndarray:
+        """The last decision's encoding ``E`` (scaled as the torch model's), ``(D,)``."""
+        stored = 2.0 * self._count - self.history  # component d of E is stored at (d - t) mod D
+        return np.roll(stored, self._time % self.dim) * self._scale

@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from sb3_hdc import serialization
 from sb3_hdc.checks import check_bool, check_int, check_real
+from sb3_hdc.deploy.runtime import stop_when_unsure
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.imitation.data import (
     PolicyLearner,
@@ -30,6 +31,7 @@ from sb3_hdc.imitation.data import (
     split_episodes,
 )
 from sb3_hdc.imitation.metrics import accuracy, confusion_matrix, negative_aware_accuracy
+from sb3_hdc.tensors import to_numpy
 from sb3_hdc.threads import check_n_threads, with_own_threads
 
 
@@ -65,25 +67,6 @@ def hard_negatives(weights: np.ndarray, n_draw: int, rng: np.random.Generator) -
         return rng.choice(len(weights), size=n_draw, replace=False)
     replace = n_draw > int(np.count_nonzero(weights))
     return rng.choice(len(weights), size=n_draw, replace=replace, p=weights / total)
-
-
-def stop_when_unsure(similarities: th.Tensor, negative: int | None, margin: float) -> th.Tensor:
-    """
-    The decision rule of an imitation policy: the most similar action, unless it beats the negative
-    action ('stop') by less than ``margin * |its similarity|``; then the negative action. This is the
-    paper's "recognition of inaction when uncertain" (V-A) made explicit; ``margin=0`` is the
-    plain argmax of Algorithm 1.
-
-    :param similarities: ``(n, A)`` similarities to every action hypervector
-    :param negative: index of the negative action (None: plain argmax)
-    :param margin: relative margin the best action must win by (0: plain argmax)
-    :return: ``(n,)`` actions
-    """
-    best_similarity, best = similarities.max(dim=1)
-    if negative is None or margin <= 0:
-        return best
-    unsure = best_similarity - similarities[:, negative] < margin * best_similarity.abs()
-    return th.where(unsure, th.full_like(best, negative), best)
 
 
 @serialization.register_safe_class
@@ -283,7 +266,7 @@ class HDCImitation(PolicyLearner):
     def _scores(self, similarities: th.Tensor, labels: th.Tensor) -> dict[str, float]:
         """Scores of action indices (``labels``: env action minus ``start``)."""
         negative = self._negative_index
-        predicted = stop_when_unsure(similarities, negative, self.policy.stop_margin).cpu().numpy()
+        predicted = to_numpy(stop_when_unsure(similarities, negative, self.policy.stop_margin))
         truth = labels.cpu().numpy()
         return {
             "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, negative),
