@@ -18,6 +18,8 @@ the float bundle.
 import numpy as np
 import torch as th
 
+from sb3_hdc.tensors import to_numpy
+
 
 def random_bipolar(n: int, dim: int, generator: th.Generator | None = None) -> th.Tensor:
     """
@@ -86,7 +88,7 @@ def pack_bipolar(hypervectors: th.Tensor | np.ndarray) -> np.ndarray:
     :return: ``uint8`` array of shape ``(..., D // 8)``
     """
     if isinstance(hypervectors, th.Tensor):
-        hypervectors = hypervectors.detach().cpu().numpy()
+        hypervectors = to_numpy(hypervectors)
     check_packable(hypervectors.shape[-1])
     return np.packbits(hypervectors > 0, axis=-1)
 

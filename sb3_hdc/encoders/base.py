@@ -14,6 +14,7 @@ from torch import nn
 
 from sb3_hdc.checks import check_dim, check_int, check_real
 from sb3_hdc.hypervectors import permute
+from sb3_hdc.tensors import to_numpy
 
 FrameArray = TypeVar("FrameArray", th.Tensor, np.ndarray)
 
@@ -190,7 +191,7 @@ class HDEncoder(nn.Module):
             return th.zeros(0, self.dim, device=device)
         shifted = np.zeros(n, dtype=bool)
         if history > 1 and n > 1:
-            shifted[1:] = (frames[1:, 1:] == frames[:-1, :-1]).reshape(n - 1, -1).all(dim=1).numpy()
+            shifted[1:] = to_numpy((frames[1:, 1:] == frames[:-1, :-1]).reshape(n - 1, -1).all(dim=1))
         # Observation i adds its newest frame to the list of distinct frames when it is the previous
         # one shifted (1 new row), else all its frames (L new rows), at rows [first[i], first[i] + new[i]).
         new = np.where(shifted, 1, history)

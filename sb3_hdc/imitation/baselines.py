@@ -36,6 +36,7 @@ from sb3_hdc.imitation.data import (
     split_episodes,
 )
 from sb3_hdc.imitation.metrics import accuracy, negative_aware_accuracy
+from sb3_hdc.tensors import to_numpy
 
 
 @serialization.register_safe_class
@@ -194,7 +195,7 @@ class BehaviorCloning(PolicyLearner):
                 val_t = th.as_tensor(val_idx, device=self.device)
                 logits = self.policy(obs[val_t])
                 val_loss = float(th.nn.functional.cross_entropy(logits, labels[val_t]))
-                predicted, truth = logits.argmax(dim=1).cpu().numpy(), labels[val_t].cpu().numpy()
+                predicted, truth = to_numpy(logits.argmax(dim=1)), to_numpy(labels[val_t])
             self.epoch_log.append(
                 {
                     "epoch": epoch + 1,

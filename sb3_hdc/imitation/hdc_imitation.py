@@ -211,7 +211,7 @@ class HDCImitation(PolicyLearner):
         all_indices = np.arange(len(labels))
         if not self.hard_negative_mining:
             return rng.permutation(all_indices)
-        labels_np = labels.cpu().numpy()
+        labels_np = to_numpy(labels)
         negative = self._negative_index
         is_negative = labels_np == negative
         negatives, others = all_indices[is_negative], all_indices[~is_negative]
@@ -220,7 +220,7 @@ class HDCImitation(PolicyLearner):
         counts = np.bincount(labels_np[others], minlength=self.action_space.n)
         n_tilde = counts[counts > 0].mean()
         negative_similarities = similarities[th.as_tensor(negatives, device=similarities.device)]
-        weights = hard_negative_weights(negative_similarities, negative).cpu().numpy().astype(np.float64)  # type: ignore[arg-type]
+        weights = to_numpy(hard_negative_weights(negative_similarities, negative), np.float64)  # type: ignore[arg-type]
         drawn = negatives[hard_negatives(weights, int(round(self.hard_negative_ratio * n_tilde)), rng)]
         return rng.permutation(np.concatenate([others, drawn]))
 
@@ -267,7 +267,7 @@ class HDCImitation(PolicyLearner):
         """Scores of action indices (``labels``: env action minus ``start``)."""
         negative = self._negative_index
         predicted = to_numpy(stop_when_unsure(similarities, negative, self.policy.stop_margin))
-        truth = labels.cpu().numpy()
+        truth = to_numpy(labels)
         return {
             "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, negative),
             "accuracy": accuracy(truth, predicted),
@@ -369,7 +369,7 @@ class HDCImitation(PolicyLearner):
         """
         data = as_demonstrations(demonstrations, self.observation_space, self.action_space)
         truth = action_indices(data.actions, self.action_space)
-        predicted = self.policy.decide(self.policy.encoder.encode_sequence(data.observations)).cpu().numpy()
+        predicted = to_numpy(self.policy.decide(self.policy.encoder.encode_sequence(data.observations)))
         return {
             "negative_aware_accuracy": negative_aware_accuracy(truth, predicted, self._negative_index),
             "accuracy": accuracy(truth, predicted),

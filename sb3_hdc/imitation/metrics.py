@@ -6,6 +6,8 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.monitor import Monitor
 
+from sb3_hdc.tensors import to_numpy
+
 
 def negative_aware_accuracy(labels: np.ndarray, predictions: np.ndarray, negative: int | None = 0) -> float:
     """
@@ -18,7 +20,7 @@ def negative_aware_accuracy(labels: np.ndarray, predictions: np.ndarray, negativ
     :param predictions: predicted actions
     :param negative: the negative action (default 0, 'stop')
     """
-    labels, predictions = np.asarray(labels), np.asarray(predictions)
+    labels, predictions = to_numpy(labels), to_numpy(predictions)
     if labels.shape != predictions.shape:
         raise ValueError(f"labels {labels.shape} and predictions {predictions.shape} differ in shape")
     if labels.size == 0:
@@ -31,7 +33,7 @@ def negative_aware_accuracy(labels: np.ndarray, predictions: np.ndarray, negativ
 
 def accuracy(labels: np.ndarray, predictions: np.ndarray) -> float:
     """Fraction of predictions equal to the labels."""
-    labels, predictions = np.asarray(labels), np.asarray(predictions)
+    labels, predictions = to_numpy(labels), to_numpy(predictions)
     if labels.size == 0:
         raise ValueError("No samples to score")
     return float((labels == predictions).mean())
@@ -40,7 +42,7 @@ def accuracy(labels: np.ndarray, predictions: np.ndarray) -> float:
 def confusion_matrix(labels: np.ndarray, predictions: np.ndarray, n_actions: int) -> np.ndarray:
     """``C[i, j]``: samples labelled ``i`` predicted ``j``."""
     matrix = np.zeros((n_actions, n_actions), dtype=np.int64)
-    np.add.at(matrix, (np.asarray(labels), np.asarray(predictions)), 1)
+    np.add.at(matrix, (to_numpy(labels), to_numpy(predictions)), 1)
     return matrix
 
 
