@@ -28,6 +28,7 @@ from sb3_hdc.encoders import HDEncoder
 from sb3_hdc.hypervectors import bipolar_sums, check_countable, pack_bipolar, slide_twice_counts, twice_positive_counts
 from sb3_hdc.serialization import register_safe_class
 from sb3_hdc.sum_tree import SumTree
+from sb3_hdc.tensors import to_numpy
 
 
 class HDCReplayBufferSamples(NamedTuple):
@@ -290,10 +291,11 @@ class HDCReplayBuffer(ReplayBuffer):
     ) -> None:
         encoder = self._require_encoder()
         expected = (self.n_envs, *self.obs_shape)
+        obs, next_obs = to_numpy(obs), to_numpy(next_obs)  # SB3 passes arrays; a tensor may lie on a GPU
         for name, value in (("obs", obs), ("next_obs", next_obs)):
             if np.size(value) != np.prod(expected):
                 raise ValueError(f"{name} has shape {np.shape(value)}, expected {expected} (n_envs, *obs_shape)")
-        actions = np.asarray(action)
+        actions = to_numpy(action)
         n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
         if actions.size != self.n_envs * self.action_dim or not (
             np.all(actions == np.round(actions)) and np.all(actions >= 0) and np.all(actions < n_actions)
@@ -303,9 +305,9 @@ class HDCReplayBuffer(ReplayBuffer):
                 f"space's start), got {actions.tolist()}"
             )
         # Discrete observations arrive as (n_envs,), as in SB3's ReplayBuffer.add
-        obs_frames = self._frames_of(np.asarray(obs).reshape(expected))
-        next_frames = self._frames_of(np.asarray(next_obs).reshape(expected))
-        dones = np.asarray(done).reshape(self.n_envs)
+        obs_frames = self._frames_of(obs.reshape(expected))
+        next_frames = self._frames_of(next_obs.reshape(expected))
+        dones = to_numpy(done).reshape(self.n_envs)
         history = encoder.history
 
         # which frames are new: per env, the observation is its cached stack or new rows, and the
@@ -367,7 +369,7 @@ class HDCReplayBuffer(ReplayBuffer):
             )
         self.oldest_serials[self.pos] = oldest
         self.actions[self.pos] = actions.reshape((self.n_envs, self.action_dim))
-        self.rewards[self.pos] = np.asarray(reward)
+        self.rewards[self.pos] = to_numpy(reward)
         self.dones[self.pos] = dones
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
@@ -398,7 +400,7 @@ class HDCReplayBuffer(ReplayBuffer):
         cache = self._env_cache[env]
         if cache is None or self.encoder is None:
             return None
-        frames = self._frames_of(np.asarray(observation).reshape(1, *self.obs_shape))[0]
+        frames = self._frames_of(to_numpy(observation).reshape(1, *self.obs_shape))[0]
         if not np.array_equal(frames, cache.raw_frames):
             return None
         return cache.encoding
@@ -618,10 +620,8 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         return state
 
     def priority(self, surprise: np.ndarray | th.Tensor) -> np.ndarray:
-        """``(surprise + epsilon) ** alpha``."""
-        if isinstance(surprise, th.Tensor):
-            surprise = surprise.detach().cpu().numpy()
-        return (np.abs(np.asarray(surprise, dtype=np.float64)) + self.epsilon) ** self.alpha
+        """``(surprise + epsilon) ** alpha``, of an array or of a tensor on any device."""
+        return (np.abs(to_numpy(surprise, dtype=np.float64)) + self.epsilon) ** self.alpha
 
     def _on_add(self, pos: int, encodings: th.Tensor, next_encodings: th.Tensor) -> None:
         if self.surprise_fn is None:
@@ -700,10 +700,11 @@ class PrioritizedHDCReplayBuffer(HDCReplayBuffer):
         Set the priorities of sampled transitions from their new surprise ``|q_true - q_pred|``.
 
         :param indices: the ``indices`` field of the sampled batch
-        :param surprise: new surprise per sampled transition
+        :param surprise: new surprise per sampled transition: an array, or a tensor on any device (HDCQ passes
+            one on the policy's device), read through :func:`~sb3_hdc.tensors.to_numpy`
         """
         self.flush_surprise()
-        self.tree.update(np.asarray(indices), self.priority(np.asarray(surprise).reshape(-1)))
+        self.tree.update(to_numpy(indices), self.priority(surprise).reshape(-1))
 
     def reset(self) -> None:
         super().reset()
@@ -719,5 +720,5 @@ def encoder_fingerprint(encoder: HDEncoder) -> str:
     digest = hashlib.sha1(f"{type(encoder).__name__}:{encoder.dim}:{encoder.history}".encode())
     for name, tensor in sorted(encoder.state_dict().items()):
         digest.update(name.encode())
-        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+        digest.update(to_numpy(tensor).tobytes())  # C order, whatever the tensor's strides
     return digest.hexdigest()

@@ -2,6 +2,9 @@
 
 import numpy as np
 
+from sb3_hdc.checks import check_int
+from sb3_hdc.tensors import to_numpy
+
 
 class SumTree:
     """
@@ -14,13 +17,14 @@ class SumTree:
     a power of two); node ``i`` has children ``2i`` and ``2i + 1``, the root is node 1. Parents
     are recomputed from their children, never by adding deltas, so rounding errors do not build up.
 
-    :param capacity: number of leaves
+    Indices and priorities may be numpy arrays or tensors on any device (read through
+    :func:`~sb3_hdc.tensors.to_numpy`).
+
+    :param capacity: number of leaves (an integer >= 1)
     """
 
     def __init__(self, capacity: int) -> None:
-        if capacity < 1:
-            raise ValueError(f"SumTree capacity must be >= 1, got {capacity}")
-        self.capacity = int(capacity)
+        self.capacity = check_int("SumTree capacity", capacity, 1)
         self.size = 1 << max(0, (self.capacity - 1).bit_length())
         self.depth = self.size.bit_length() - 1
         self.nodes = np.zeros(2 * self.size, dtype=np.float64)
@@ -31,7 +35,7 @@ class SumTree:
         return float(self.nodes[1])
 
     def __getitem__(self, indices: np.ndarray) -> np.ndarray:
-        return self.nodes[self.size + np.asarray(indices)]
+        return self.nodes[self.size + to_numpy(indices)]
 
     def update(self, indices: np.ndarray, priorities: np.ndarray) -> None:
         """
@@ -40,8 +44,8 @@ class SumTree:
         :param indices: leaf indices in ``[0, capacity)``
         :param priorities: non-negative finite priorities, same length
         """
-        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
-        priorities = np.asarray(priorities, dtype=np.float64).reshape(-1)
+        indices = to_numpy(indices, dtype=np.int64).reshape(-1)
+        priorities = to_numpy(priorities, dtype=np.float64).reshape(-1)
         if indices.shape != priorities.shape:
             raise ValueError(f"{indices.size} indices but {priorities.size} priorities")
         if indices.size == 0:
@@ -71,7 +75,7 @@ class SumTree:
         :param targets: values in ``[0, total)``
         :return: leaf indices, same shape
         """
-        values = np.asarray(targets, dtype=np.float64).copy()
+        values = to_numpy(targets, dtype=np.float64, copy=True)
         nodes = np.ones(values.shape, dtype=np.int64)
         for _ in range(self.depth):
             left = 2 * nodes

@@ -459,3 +459,99 @@ def test_vec_normalize_reward_scaling_applies_to_sampled_rewards(n_steps):
         drawn = buffer.sample(8).rewards
         np.random.seed(0)  # the same draw, through sample() as HDCQ calls it
         assert th.allclose(buffer.sample(8, env=venv).rewards, drawn * factor, atol=1e-5)
+
+
+class DeviceTensor:
+    """
+    A tensor on a GPU, as a CPU-only machine can have one: numpy cannot read it where it lies (``np.asarray``
+    and ``.numpy()`` raise, as for a CUDA tensor), ``.detach().cpu()`` gives it as a CPU tensor.
+    """
+
+    def __init__(self, tensor: th.Tensor) -> None:
+        self._tensor = tensor
+
+    def detach(self) -> "DeviceTensor":
+        return self
+
+    def cpu(self) -> th.Tensor:
+        return self._tensor.detach().clone()
+
+    def numpy(self):
+        raise TypeError("can't convert cuda:0 device type tensor to numpy. Use Tensor.cpu() to copy the tensor first.")
+
+    __array__ = numpy
+
+    def reshape(self, *shape) -> "DeviceTensor":
+        return DeviceTensor(self._tensor.reshape(*shape))
+
+    def __len__(self) -> int:
+        return len(self._tensor)
+
+
+def test_priority_updates_read_a_surprise_on_any_device():
+    # HDCQ passes update_priorities the surprise as a tensor on the policy's device; np.asarray of it raises on a
+    # GPU (and for a tensor that requires grad, as here on the CPU)
+    surprise = th.linspace(0.0, 2.0, 8)
+    with pytest.raises(TypeError, match="cuda"):
+        np.asarray(DeviceTensor(surprise))
+    with pytest.raises(RuntimeError, match="requires grad"):
+        np.asarray(surprise.clone().requires_grad_())
+    buffer, _, _ = filled_buffer(PrioritizedHDCReplayBuffer, n_envs=2, size=80, n_steps=40, alpha=0.5, epsilon=1e-2)
+    expected = (surprise.double().numpy() + 1e-2) ** 0.5
+    for given in (surprise.clone().requires_grad_(), DeviceTensor(surprise), surprise.numpy()):
+        buffer.update_priorities(np.arange(8), np.zeros(8))
+        buffer.update_priorities(np.arange(8), given)
+        assert np.allclose(buffer.tree[np.arange(8)], expected)
+        assert np.allclose(buffer.priority(given), expected)
+    # the indices too, and the sum-tree's own arguments
+    buffer.update_priorities(DeviceTensor(th.arange(8, 16)), DeviceTensor(surprise))
+    assert np.allclose(buffer.tree[np.arange(8, 16)], expected)
+    tree = SumTree(8)
+    tree.update(DeviceTensor(th.arange(8)), DeviceTensor(surprise))
+    assert np.allclose(tree[DeviceTensor(th.arange(8))], surprise.numpy()) and tree.total == pytest.approx(8.0)
+
+
+def test_surprise_at_insertion_may_lie_on_any_device():
+    # the surprise function HDCQ attaches returns a tensor on the policy's device: flush_surprise reads it so
+    buffer, encoder, _ = filled_buffer(PrioritizedHDCReplayBuffer, n_envs=2, size=80, n_steps=0, alpha=1.0, epsilon=1e-2)
+    buffer.attach(encoder, lambda encodings, *_: DeviceTensor(th.full((len(encodings),), 0.5, requires_grad=True)))
+    rng = np.random.default_rng(1)
+    for obs, next_obs, dones in stacked_stream(rng, 10, 2, (4, 3)):
+        buffer.add(obs, next_obs, rng.integers(0, 9, (2, 1)), np.ones(2), dones, [{}, {}])
+    buffer.flush_surprise()
+    assert np.allclose(buffer.tree[np.arange(20)], 0.5 + 1e-2)
+
+
+def test_add_takes_tensors_on_any_device():
+    # SB3 passes arrays to add; a caller's tensors (on a GPU, or requiring grad) are read through to_numpy as well
+    arrays, _, _ = filled_buffer(n_envs=2, size=40, n_steps=12)
+    tensors, _, _ = filled_buffer(n_envs=2, size=40, n_steps=0)
+    rng = np.random.default_rng(0)
+    for obs, next_obs, dones in stacked_stream(rng, 12, 2, (7, 1)):
+        actions = rng.integers(0, 9, (2, 1))
+        tensors.add(
+            DeviceTensor(th.as_tensor(obs)),
+            th.as_tensor(next_obs).requires_grad_(),
+            DeviceTensor(th.as_tensor(actions)),
+            DeviceTensor(th.ones(2)),
+            DeviceTensor(th.as_tensor(dones)),
+            [{}, {}],
+        )
+    for name in ("frames", "obs_serials", "next_serials", "actions", "rewards", "dones"):
+        assert np.array_equal(getattr(arrays, name), getattr(tensors, name)), name
+
+
+def test_training_on_a_device_passes_the_surprise_as_a_tensor(monkeypatch):
+    # HDCQ.train hands update_priorities its tensors as they are: here each stands for one on a GPU
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=DIM), learning_starts=10, buffer_size=200, seed=0)
+    seen = []
+    update = model.replay_buffer.update_priorities
+
+    def on_device(indices, surprise):
+        assert isinstance(surprise, th.Tensor) and surprise.device == model.policy.device
+        seen.append(len(surprise))
+        update(indices, DeviceTensor(surprise))
+
+    monkeypatch.setattr(model.replay_buffer, "update_priorities", on_device)
+    model.learn(30)
+    assert seen == [model.batch_size] * 20

@@ -563,3 +563,45 @@ def test_surprise_at_insertion_sees_the_rewards_as_vec_normalize_scales_them():
     )
     assert th.allclose(got, expected.abs(), atol=1e-5)
     assert th.allclose(batch.rewards, raw * factor, atol=1e-5)  # what train() learns from
+
+
+@pytest.mark.skipif(not th.cuda.is_available(), reason="needs CUDA")
+def test_gpu_check_passes_on_cuda(capsys):
+    # benchmarks/gpu_check.py: the CUDA path end to end (HDCQ with PER, save/load, predict against the CPU,
+    # imitation, export to the numpy controller)
+    from benchmarks import gpu_check
+
+    status = gpu_check.main([])
+    out = capsys.readouterr().out
+    assert status == 0, out
+    assert "FAIL" not in out and out.count("PASS") == 5, out
+
+
+def test_gpu_check_runs_its_checks_on_the_cpu_and_skips_without_cuda(capsys, monkeypatch):
+    # the script's checks, on the CPU with small settings (so that they run where there is no GPU), and its skip
+    from benchmarks import gpu_check
+
+    assert gpu_check.main(["--device", "cpu", "--dim", "256", "--steps", "150"]) == 0
+    out = capsys.readouterr().out
+    assert "FAIL" not in out and out.count("PASS") == 5, out
+    monkeypatch.setattr(th.cuda, "is_available", lambda: False)
+    assert gpu_check.main([]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("SKIP") and "PASS" not in out
+
+
+def test_gpu_check_reports_each_failure_and_exits_nonzero(capsys, monkeypatch):
+    from benchmarks import gpu_check
+
+    checks = gpu_check.Checks()
+    checks.run("holds", lambda: "fine")
+    checks.run("does not hold", lambda: gpu_check.require(False, "the reason"))
+    checks.run("crashes", lambda: 1 / 0)
+    checks.run("needs another", lambda: "", needs=("model",))
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == ["PASS", "FAIL", "FAIL", "FAIL"]
+    assert "the reason" in lines[1] and "ZeroDivisionError" in lines[2] and "needs model" in lines[3]
+    assert checks.failed == ["does not hold", "crashes", "needs another"]
+    monkeypatch.setattr(gpu_check, "run_checks", lambda *args: ["one"])
+    assert gpu_check.main(["--device", "cpu"]) == 1
+    assert "1 FAILED: one" in capsys.readouterr().out

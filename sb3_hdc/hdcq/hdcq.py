@@ -12,10 +12,11 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_hdc.buffers import HDCReplayBuffer, PrioritizedHDCReplayBuffer
-from sb3_hdc.checks import check_bool, check_int, check_real
+from sb3_hdc.checks import InvalidTypeError, check_bool, check_int, check_real
 from sb3_hdc.encoders import check_observation_space
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.serialization import SafeSaveLoad
+from sb3_hdc.tensors import to_numpy
 from sb3_hdc.threads import check_n_threads, with_own_threads
 
 SelfHDCQ = TypeVar("SelfHDCQ", bound="HDCQ")
@@ -28,7 +29,8 @@ def check_learning_rate(learning_rate: float | Schedule) -> None:
     gives later are checked as training reads them (:meth:`HDCQ.train`).
 
     :param learning_rate: a number or a schedule (a function of the remaining progress, from 1 to 0)
-    :raises TypeError: if it is neither a number nor a callable, or the schedule gives no number
+    :raises InvalidTypeError: (a ``TypeError`` and a ``ValueError``) if it is neither a number nor a callable, or
+        the schedule gives no number
     :raises ValueError: if the number (or the schedule's value at 1.0) is not finite and > 0
     """
     if not callable(learning_rate):
@@ -37,8 +39,8 @@ def check_learning_rate(learning_rate: float | Schedule) -> None:
     value = learning_rate(1.0)
     try:
         check_real("learning_rate(1.0)", value, 0, low_open=True)
-    except TypeError as error:
-        raise TypeError(f"{error}; the learning_rate schedule {learning_rate!r} must return numbers") from error
+    except InvalidTypeError as error:
+        raise InvalidTypeError(f"{error}; the learning_rate schedule {learning_rate!r} must return numbers") from error
     except ValueError as error:
         raise ValueError(
             f"{error}; a learning_rate schedule maps the remaining progress (1 at the start of training, 0 at the "
@@ -49,16 +51,21 @@ def check_learning_rate(learning_rate: float | Schedule) -> None:
 def check_train_freq(train_freq: int | tuple[int, str]) -> int | tuple[int, str]:
     """
     Refuse a ``train_freq`` SB3 would not take, or one that would never train: an integer >= 1, or a
-    tuple ``(frequency >= 1, "step" or "episode")``. SB3's ``TrainFreq`` (what it converts either
-    to) is passed through.
+    tuple ``(frequency >= 1, "step" or "episode")`` (a two-item list, as SB3 takes it, reads as the
+    tuple). SB3's ``TrainFreq`` (what it converts either to) is passed through.
+
+    Every refusal is a ``ValueError``, as SB3's (``train_freq="4"``, ``("1", "episode")``, ``(1, "close")``);
+    a wrong type raises :class:`~sb3_hdc.checks.InvalidTypeError`, a ``TypeError`` too.
 
     :return: ``train_freq`` with its frequency as a Python int
-    :raises TypeError: for another type
-    :raises ValueError: for a frequency < 1 or another unit
+    :raises InvalidTypeError: for another type (a string, a float, a string frequency)
+    :raises ValueError: for a frequency < 1, another unit or another length
     """
     accepted = 'an integer >= 1, or a tuple (frequency >= 1, "step" or "episode")'
     if isinstance(train_freq, TrainFreq):
         return train_freq
+    if isinstance(train_freq, list):  # SB3 indexes train_freq, so it takes [4, "step"] (a YAML config's form)
+        train_freq = tuple(train_freq)
     if isinstance(train_freq, tuple):
         if len(train_freq) != 2:
             raise ValueError(f"train_freq must be {accepted}, got {train_freq!r}")
@@ -249,7 +256,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             check_int("verbose", verbose, 0)
         for name, kwargs in (("policy_kwargs", policy_kwargs), ("replay_buffer_kwargs", replay_buffer_kwargs)):
             if kwargs is not None and not isinstance(kwargs, dict):
-                raise TypeError(f"{name} must be a dict or None, got {kwargs!r}")
+                raise InvalidTypeError(f"{name} must be a dict or None, got {kwargs!r}")
         n_steps = check_n_steps(replay_buffer_kwargs, n_steps, gamma)
         n_threads = check_n_threads(n_threads)
         if replay_buffer_class is None:
@@ -342,7 +349,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
         stored rewards scaled as training sees them, under ``VecNormalize(norm_reward=True)``).
         """
         if self._vec_normalize_env is not None:  # VecNormalize.normalize_reward scales only with norm_reward=True
-            rewards = th.as_tensor(self._vec_normalize_env.normalize_reward(rewards.cpu().numpy()), device=rewards.device)
+            rewards = th.as_tensor(self._vec_normalize_env.normalize_reward(to_numpy(rewards)), device=rewards.device)
         return self.policy.td_errors(encodings, actions, rewards, dones, next_encodings, self.gamma).abs()
 
     def _on_step(self) -> None:
@@ -454,7 +461,7 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             for env, encoding in zip(missing, self.policy.encode(obs_tensor)):  # type: ignore[arg-type]
                 cached[env] = encoding
         greedy = self.policy.q_values(th.stack(cached)).argmax(dim=1)  # type: ignore[arg-type]
-        return self.policy.to_env_actions(greedy).cpu().numpy()
+        return to_numpy(self.policy.to_env_actions(greedy))
 
     @with_own_threads
     def predict(

@@ -1,3 +1,4 @@
+import pathlib
 from typing import Any
 
 import numpy as np
@@ -6,6 +7,8 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 
+from sb3_hdc import serialization
+from sb3_hdc.checks import InvalidTypeError
 from sb3_hdc.encoders import HDEncoder, TemporalWindow, make_encoder
 from sb3_hdc.serialization import register_safe_class
 
@@ -53,7 +56,7 @@ class HDCPolicy(BasePolicy):
         if not isinstance(action_space, spaces.Discrete):
             raise ValueError(f"HDCPolicy supports Discrete action spaces only, got {action_space}")
         if encoder_kwargs is not None and not isinstance(encoder_kwargs, dict):
-            raise TypeError(f"encoder_kwargs must be a dict or None, got {encoder_kwargs!r}")
+            raise InvalidTypeError(f"encoder_kwargs must be a dict or None, got {encoder_kwargs!r}")
         super().__init__(observation_space, action_space)
         self.encoder_name = encoder
         self.dim = dim
@@ -138,6 +141,7 @@ class HDCPolicy(BasePolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
+        data.pop("normalize_images", None)  # BaseModel's, which __init__ does not take (observations are encoded, not images)
         data.update(
             dict(
                 lr_schedule=self._dummy_schedule,
@@ -149,6 +153,38 @@ class HDCPolicy(BasePolicy):
             )
         )
         return data
+
+    def save(self, path: str | pathlib.Path) -> None:  # type: ignore[override]
+        """
+        Save the policy alone (SB3's ``policy.save``): its constructor arguments in safe forms and its
+        hypervectors, in a zip written atomically, without pickle (see :mod:`sb3_hdc.serialization`).
+
+        :param path: the file (``.zip`` added without a suffix)
+        """
+        data = {key: value for key, value in self._get_constructor_parameters().items() if key != "lr_schedule"}
+        serialization.write_zip(path, {"hdc_policy": type(self).__name__, **data}, {"policy": self.state_dict()})
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path, device: th.device | str = "auto", trusted: bool = False) -> "HDCPolicy":  # type: ignore[override]
+        """
+        Load a policy saved with :meth:`save` (SB3's ``policy.load``), exactly.
+
+        :param path: the file
+        :param device: the device to load onto
+        :param trusted: accept pickled constructor arguments (a custom encoder class), which run code from the file
+        :raises ValueError: for a file that is not a policy file of this class
+        """
+        from stable_baselines3.common.utils import get_device
+
+        data, params, _ = serialization.read_zip(path, device=device, trusted=trusted)
+        saved_class = data.pop("hdc_policy", None)
+        if saved_class != cls.__name__ or "policy" not in params:
+            what = f"a {saved_class} file" if saved_class else "not an HDC policy file"
+            raise ValueError(f"{path} is {what}, not one of {cls.__name__}.save")
+        serialization.check_finite(params, path)
+        policy = cls(lr_schedule=cls._dummy_schedule, **data).to(get_device(device))
+        policy.load_state_dict(params["policy"])
+        return policy
 
 
 class StreamingActor:
