@@ -12,7 +12,7 @@ under which they appear (few demonstrations, other kappa or bandwidth, unseen be
 the encoding-similarity panel, show what the encoding does to an obstacle moved across beams.
 
 Protocol (as :mod:`benchmarks.imitation_quality`, but with TRA as registered, three people walking, where that
-benchmark runs one: the paper's task, for the paper's ablations): seeds from ``benchmarks.report.FIRST_SEED`` on,
+benchmark runs one: the paper's task, for the paper's ablations): seeds from ``benchmarks.seeds.FIRST_SEED`` on,
 each giving disjoint training and test seeds (:func:`~benchmarks.imitation_quality.seeds_for`);
 model selection sees only the validation episodes split from the training demonstrations; every
 accuracy is on test episodes recorded from other seeds. Values: mean over seeds with a 95% bootstrap
@@ -64,6 +64,7 @@ from sb3_hdc.envs.experts import AvoidExpert
 
 from benchmarks.common import RESULTS, ROOT, save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.encoders import CircularEncoder
@@ -171,8 +172,6 @@ CONTRASTS: dict[str, list[tuple[str, str]]] = {
 
 def protocol_seeds(n: int) -> list[int]:
     """The report's seeds: ``FIRST_SEED``, ``FIRST_SEED + 1``, ... (never used for tuning)."""
-    from benchmarks.report import FIRST_SEED  # here, not at the top: the report may import this module
-
     return [FIRST_SEED + i for i in range(n)]
 
 

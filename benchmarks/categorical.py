@@ -23,6 +23,7 @@ from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import seeds_for
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
@@ -63,8 +64,6 @@ def run_seed(seed: int, episodes: int, test_episodes: int, epochs: int, closed_l
 
 def protocol_seed(index: int) -> int:
     """The report's seeds: FIRST_SEED on (never used for tuning)."""
-    from benchmarks.report import FIRST_SEED
-
     return FIRST_SEED + index
 
 

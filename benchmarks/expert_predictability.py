@@ -76,6 +76,7 @@ from benchmarks.imitation_quality import (
     TEST_EPISODES,
     seeds_for,
 )
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import accuracy, majority_action, negative_aware_accuracy, scores_on_test_episodes
@@ -679,7 +680,6 @@ def main(argv: list[str] | None = None) -> None:
         "--out", type=Path, default=None, help="JSON path (default benchmarks/results/expert_predictability.json)"
     )
     args = parser.parse_args(argv)
-    from benchmarks.report import FIRST_SEED
 
     tasks, variants = args.tasks.split(","), args.variants.split(",")
     unknown = [v for v in variants if v not in VARIANTS]

@@ -38,6 +38,7 @@ import torch as th
 from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import RESULTS, map_jobs, save_result
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
@@ -443,7 +444,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2, help="processes at a time (one thread each)")
     args = parser.parse_args()
     tasks = args.tasks.split(",")
-    result = run(tasks, [100 + i for i in range(args.seeds)], args.epochs, workers=args.workers)
+    result = run(tasks, [FIRST_SEED + i for i in range(args.seeds)], args.epochs, workers=args.workers)
     table = result["table"] + "\n" + "\n".join(f"- {c}" for c in result["checks"]) + "\n"
     print("\n" + table)
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -45,6 +45,7 @@ from sb3_hdc.envs import demonstrations
 from sb3_hdc.envs.experts import Nav2Expert
 from sb3_hdc.envs.robot import LENGTH, STOP, WIDTH
 
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import (
     envs,  # noqa: F401  (registers the tasks)
     evaluation,
@@ -162,8 +163,6 @@ def measure(
         of the scan-only rule's episodes (seeds from ``DEMO_SEED_BASE + 1000 * seed``); several sizes
         give a pair of rows each (:func:`imitation_rows`; the smaller sets are the first episodes of the larger)
     """
-    from benchmarks.report import FIRST_SEED  # here, not at the top: the report imports this module
-
     sizes = (il_episodes,) if isinstance(il_episodes, int) else tuple(il_episodes)
     if not sizes or len(set(sizes)) < len(sizes) or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in sizes):
         raise ValueError(f"il_episodes must be an integer >= 1 or a non-empty tuple of different ones, got {il_episodes!r}")

@@ -63,6 +63,7 @@ from benchmarks.imitation_quality import (
     record_train_and_test,
     seeds_for,
 )
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
@@ -255,8 +256,8 @@ def run_on_tasks(
 ) -> tuple[dict[str, dict[str, dict]], list[dict]]:
     """``function`` on every task and tuning seed (``settings`` passed to each job): task -> seed -> its outcome,
     and the outcomes in job order."""
-    if any(seed >= 100 for seed in seeds):
-        raise ValueError(f"Tuning seeds must be below 100 (the report's seeds start there), got {seeds}")
+    if any(seed >= FIRST_SEED for seed in seeds):
+        raise ValueError(f"Tuning seeds must be below {FIRST_SEED} (the report's seeds start there), got {seeds}")
     jobs = [
         dict(
             task=task,

@@ -4,7 +4,7 @@ figures, every number from runs made by this script.
 
     python -m benchmarks.report                       # the "short" budget (about 6 h), 2 worker processes
     python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run (the tests use it)
-    sb3-hdc bench report --parts per,maps --resume    # redo some parts, reuse the others' results
+    python -m benchmarks.report --parts per,maps --resume   # redo some parts, reuse the others' results
 
 Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``il_fresh`` (the il part's per-task HDC-IL and BC on AVO and
 TRA again, on ten seeds after the report's: the targets on those seeds and on all fifteen), ``experts`` (how
@@ -73,6 +73,7 @@ from benchmarks import latency as latency_bench
 from benchmarks import nav2_ceiling as nav2_ceiling_bench
 from benchmarks import train_step as train_step_bench
 from benchmarks.common import ROOT
+from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import HDCQ, evaluation
 from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_job, summary_table
 from sb3_hdc.policy_maps import plot_policy_map, policy_map
@@ -86,8 +87,6 @@ RL_VARIANTS = ["HDCQ", "HDCQ-uniform", "DQN"]
 ZOO_BUDGETS = {"CartPole-v1": 50_000, "Acrobot-v1": 100_000, "MountainCar-v0": 120_000}  # rl-zoo's n_timesteps
 #: rl-zoo's published DQN scores at those budgets (its benchmark table), quoted beside ours
 RL_ZOO_DQN = {"CartPole-v1": "500.0", "Acrobot-v1": "-76.6 ± 11.8", "MountainCar-v0": "-100.8 ± 9.9"}
-#: The report's seeds start here: no hyperparameter of zoo_configs/ was chosen on them (the hand probes used 0 and 1).
-FIRST_SEED = 100
 #: Steps-to-score thresholds, fixed before the runs: the first evaluation at or above one (per seed) is "steps to score".
 #: Survival tasks: steps survived of 300; navigation: the task's return (checkpoints); classic control: gymnasium's
 #: reward_threshold.

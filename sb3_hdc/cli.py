@@ -7,25 +7,26 @@ The ``sb3-hdc`` command: the everyday jobs.
     sb3-hdc imitate LidarAvoid-v0 --episodes 20             # expert demos -> HDC-IL and BC
     sb3-hdc evaluate runs/train/hdcq_LidarNav2-v0.zip --gif nav2.gif
     sb3-hdc compare LidarEnv                                # HDCQ vs DQN, one tensorboard folder, PNG, table
-    sb3-hdc bench latency                                   # a script of benchmarks/ (``list``: all of them)
     sb3-hdc export runs/train/hdcq_LidarEnv.zip policy.hdc  # a controller file for the robot (numpy only)
     sb3-hdc drive policy.hdc --replay scans.csv             # replay a recorded scan log through the controller
     sb3-hdc drive policy.hdc --lidar /dev/ttyUSB0 --command motors:drive   # on the robot (numpy + rplidar)
 
-``python -m sb3_hdc.zoo`` is rl-zoo3's own command line with HDCQ registered.
+``python -m sb3_hdc.zoo`` is rl-zoo3's own command line with HDCQ registered. The research scripts of
+``benchmarks/`` are no part of the package: run them from a checkout, as ``python -m benchmarks.NAME``.
 
 Exit status 2, with one line on stderr, means the command was asked for something it cannot do
 (an option's value, a missing or wrong file, an unknown env id); a traceback means a bug.
 """
 
 import argparse
-import math
-import runpy
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from sb3_hdc.checks import check_int, check_real
 
 MAX_SEED = 2**32 - 1  # numpy's legacy seeding (SB3's set_random_seed) takes seeds in [0, 2**32 - 1]
 OUR_PACKAGES = ("sb3_hdc",)  # a ValueError raised in these is one of our checks, with a message for the user
@@ -55,63 +56,44 @@ class UsageExit(SystemExit):
         return self.message
 
 
-def _integer(text: str, low: int, high: int | None = None) -> int:
-    """An integer in ``[low, high]`` (``high=None``: no upper bound), else argparse's error naming what is accepted."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or value < low or (high is not None and value > high):
-        accepted = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
-        raise argparse.ArgumentTypeError(f"must be {accepted}, got {text!r}")
-    return value
+def _checked(check: Callable[..., Any], parse: Callable[[str], Any], **bounds: Any) -> Callable[[str], Any]:
+    """
+    An argparse type: the text parsed, then refused by a check of :mod:`sb3_hdc.checks` unless it is
+    accepted, with the check's message (what is accepted, what was given) after argparse's ``argument --OPTION:``.
+
+    :param check: ``check_int`` or ``check_real``
+    :param parse: ``int`` or ``float``; text it cannot read goes to the check as it is, which refuses it
+    :param bounds: the check's bounds
+    """
+
+    def convert(text: str) -> Any:
+        try:
+            value = parse(text)
+        except ValueError:
+            value = text
+        try:
+            return check("", value, **bounds)
+        except ValueError as error:  # InvalidTypeError too
+            # the check's message less its name (argparse names the option) and the type of text typed (str)
+            raise argparse.ArgumentTypeError(str(error).strip().removesuffix(" (str)")) from error
+
+    return convert
 
 
-def _positive_int(text: str) -> int:
-    """argparse type: an integer >= 1 (counts, budgets, episodes)."""
-    return _integer(text, 1)
-
-
-def _non_negative_int(text: str) -> int:
-    """argparse type: an integer >= 0."""
-    return _integer(text, 0)
-
-
-def _seed(text: str) -> int:
-    """argparse type: a seed, an integer in [0, 2**32 - 1]."""
-    return _integer(text, 0, MAX_SEED)
-
-
-def _finite_float(text: str) -> float:
-    """argparse type: a finite number."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    """argparse type: a finite number >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
-    return value
+# argparse types: counts, budgets, episodes (>= 1); quality thresholds (>= 0); seeds; finite numbers
+_positive_int = _checked(check_int, int, minimum=1)
+_non_negative_int = _checked(check_int, int, minimum=0)
+_seed = _checked(check_int, int, minimum=0, maximum=MAX_SEED, accepted=f"an integer in [0, {MAX_SEED}]")
+_finite_float = _checked(check_real, float)
+_non_negative_float = _checked(check_real, float, low=0)
 
 
 def _seeds(text: str) -> tuple[int, ...]:
     """argparse type: distinct comma-separated seeds, e.g. ``100,101,102``."""
     try:
-        seeds = tuple(int(s) for s in text.split(","))
-    except ValueError:
-        seeds = ()
-    if not seeds or not all(0 <= seed <= MAX_SEED for seed in seeds):
-        raise argparse.ArgumentTypeError(f"must be comma-separated integers in [0, {MAX_SEED}], got {text!r}")
+        seeds = tuple(_seed(s) for s in text.split(","))
+    except argparse.ArgumentTypeError as error:
+        raise argparse.ArgumentTypeError(f"must be comma-separated integers in [0, {MAX_SEED}], got {text!r}") from error
     if len(set(seeds)) < len(seeds):
         raise argparse.ArgumentTypeError(f"must be distinct (each seed is one run), got {text!r}")
     return seeds
@@ -385,33 +367,6 @@ def _compare(args: argparse.Namespace) -> None:
     print(f"tensorboard: tensorboard --logdir {Path(args.log_dir) / args.env}")
 
 
-def benchmarks_dir() -> Path:
-    """The ``benchmarks`` package of the checkout (the scripts are not part of the installed package): in the
-    current folder, or next to this package in an editable checkout."""
-    for candidate in (Path.cwd() / "benchmarks", Path(__file__).resolve().parent.parent / "benchmarks"):
-        if (candidate / "__init__.py").exists() and (candidate / "common.py").exists():
-            return candidate
-    raise CommandLineError("No benchmarks/ package found: run sb3-hdc bench from the sb3-hdc checkout")
-
-
-def _bench(args: argparse.Namespace, rest: list[str]) -> None:
-    folder = benchmarks_dir()
-    scripts = sorted(p.stem for p in folder.glob("*.py") if p.stem not in ("__init__", "common"))
-    if args.name == "list":
-        for name in scripts:
-            doc = (folder / f"{name}.py").read_text().split('"""')[1].strip().splitlines()[0]
-            print(f"{name:17} {doc}")
-        return
-    if args.name not in scripts:
-        raise CommandLineError(f"No benchmark {args.name!r}; choose from {scripts} (or 'list')")
-    # as `python -m benchmarks.NAME` from the checkout's root: the package imported from this checkout
-    root = str(folder.parent)
-    if sys.path[:1] != [root]:
-        sys.path.insert(0, root)
-    sys.argv = [str(folder / f"{args.name}.py"), *rest]
-    runpy.run_module(f"benchmarks.{args.name}", run_name="__main__", alter_sys=True)
-
-
 def _export(args: argparse.Namespace) -> None:
     from sb3_hdc.deploy import export
 
@@ -520,10 +475,6 @@ def build_parser() -> argparse.ArgumentParser:
     drive.add_argument("--max-scans", type=_positive_int, default=None, help="stop after this many scans")
     drive.add_argument("--quiet", action="store_true", help="no line per scan and no summary")
 
-    bench = commands.add_parser(
-        "bench", help="run a script of benchmarks/ as python -m benchmarks.NAME (e.g. latency, report); 'list' shows them"
-    )
-    bench.add_argument("name")
     return parser
 
 
@@ -567,16 +518,11 @@ def main(argv: list[str] | None = None) -> None:
     """
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
-    args, rest = parser.parse_known_args(argv)
-    if rest and args.command != "bench":
-        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    args = parser.parse_args(argv)
     commands = {"train": _train, "imitate": _imitate, "evaluate": _evaluate, "compare": _compare}
     commands.update(export=_export, drive=_drive)
     try:
-        if args.command == "bench":
-            _bench(args, rest)
-        else:
-            commands[args.command](args)
+        commands[args.command](args)
     except _user_error_types() as error:  # evaluated only once something is raised: gymnasium is imported by then
         if not _is_user_error(error):
             raise

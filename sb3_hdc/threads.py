@@ -16,14 +16,16 @@ from typing import Any, TypeVar
 
 import torch as th
 
+from sb3_hdc.checks import check_int
+
 Method = TypeVar("Method", bound=Callable[..., Any])
 
 
 def check_n_threads(n_threads: int | None) -> int | None:
-    """Raise a clear error unless ``n_threads`` is None or a positive integer."""
-    if n_threads is not None and (isinstance(n_threads, bool) or not isinstance(n_threads, int) or n_threads < 1):
-        raise ValueError(f"n_threads must be a positive integer or None (leave torch's setting alone), got {n_threads!r}")
-    return n_threads
+    """``n_threads``: None or a positive integer (:func:`sb3_hdc.checks.check_int`), as a Python int."""
+    if n_threads is None:
+        return None
+    return check_int("n_threads", n_threads, minimum=1, accepted="a positive integer or None (leave torch's setting alone)")
 
 
 @contextmanager

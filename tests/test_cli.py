@@ -1,7 +1,5 @@
 """The command line: rl-zoo3 wrapper (train, enjoy, optimize), and the sb3-hdc subcommands."""
 
-import sys
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -87,8 +85,8 @@ def test_zoo_search_space_option_reaches_the_sampler_and_bad_ones_are_refused(tm
     pytest.importorskip("optuna")
     import optuna
 
-    from sb3_hdc.zoo import _scans_env
     from sb3_hdc.zoo import main as zoo
+    from sb3_hdc.zoo.command import _scans_env
 
     storage = str(tmp_path / "study.log")
     arguments = ["train", "--algo", "hdcq", "--env", "CartPole-v1", "-n", "200", "-f", str(tmp_path), "-optimize"]
@@ -102,9 +100,10 @@ def test_zoo_search_space_option_reaches_the_sampler_and_bad_ones_are_refused(tm
     # CartPole's features are RFF-encoded, which takes no kappa
     assert "learning_rate" in trial.params and not {"kappa", "train_freq"} & set(trial.params)
     assert trial.user_attrs["search_space"] == "q-function"
-    assert _scans_env(["--env", "LidarNav2Fixed-v0"]) and not _scans_env(["--env", "CartPole-v1"])
-    with pytest.raises(SystemExit, match="--search-space must be one of"):
+    assert _scans_env("LidarNav2Fixed-v0") and not _scans_env("CartPole-v1")
+    with pytest.raises(SystemExit, match="argument --search-space: invalid choice: 'everything'") as refusal:
         zoo([*arguments, "--search-space=everything"])
+    assert refusal.value.code == 2
 
 
 def test_zoo_optimize_shares_a_study_through_storage(tmp_path):
@@ -231,28 +230,10 @@ def test_bad_input_is_refused_clearly(tmp_path):
         load_model(str(tmp_path / "missing.zip"))
     with pytest.raises(SystemExit, match="Unknown variant"):  # exit status 2, the message on stderr
         main(["compare", "CartPole-v1", "--variants", "PPO", "--timesteps", "10", "--out", str(tmp_path)])
-    with pytest.raises(SystemExit, match="No benchmark"):
-        main(["bench", "nonsense"])
-
-
-def test_bench_lists_the_benchmark_scripts(capsys):
-    main(["bench", "list"])
-    listing = capsys.readouterr().out
-    names = [line.split()[0] for line in listing.splitlines()]
-    assert {"latency", "imitation_quality", "imitation_speed", "train_step", "report"} <= set(names)
-    assert "common" not in names and "__init__" not in names  # the shared module and the package are no scripts
-
-
-def test_bench_runs_a_script_as_a_module_of_the_benchmarks_package(capsys, monkeypatch):
-    monkeypatch.setattr(sys, "argv", list(sys.argv))  # bench sets sys.argv and sys.path for the script
-    monkeypatch.setattr(sys, "path", list(sys.path))
-    with pytest.raises(SystemExit) as exit_info:
-        main(["bench", "experts", "--episodes", "x"])  # the script's imports and argparse run; it refuses, writing nothing
-    assert exit_info.value.code == 2 and "--episodes: invalid int value: 'x'" in capsys.readouterr().err
 
 
 def test_zoo_defaults_respect_what_the_user_gave():
-    from sb3_hdc.zoo import _with_defaults
+    from sb3_hdc.zoo.command import _with_defaults
 
     ours = _with_defaults("train", ["--algo", "hdcq", "--env", "CartPole-v1"])
     assert (

@@ -177,10 +177,16 @@ def test_compare_refuses_unknown_variants_and_envs_before_training(capsys, tmp_p
     assert not (tmp_path / "tb").exists() and not (tmp_path / "out").exists()
 
 
-def test_export_refuses_a_missing_file_and_a_model_it_cannot_export(cartpole_model, capsys, tmp_path):
+def test_export_refuses_a_missing_file_and_a_model_it_cannot_export(capsys, tmp_path):
+    from stable_baselines3 import DQN
+
+    from sb3_hdc.serialization import save_algorithm
+
     assert "No model file missing.zip" in refused(capsys, ["export", "missing.zip", "c.hdc"])
-    path, _ = cartpole_model
-    assert "circular encoder" in refused(capsys, ["export", str(path), "c.hdc"])
+    # every encoder has a numpy twin to export (sb3_hdc.encoders' registry): a model without an HDC encoder has none
+    dqn = DQN("MlpPolicy", "CartPole-v1", buffer_size=100, policy_kwargs=dict(net_arch=[8]), seed=0)
+    path = save_algorithm(dqn, tmp_path / "dqn_CartPole-v1.zip")
+    assert "no HDC encoder" in refused(capsys, ["export", str(path), "c.hdc"])
     assert not (tmp_path / "c.hdc").exists()
 
 
@@ -193,8 +199,10 @@ def test_drive_refusals_exit_2_with_one_line(controller_and_log, capsys, monkeyp
     assert 'pip install "sb3-hdc[robot]"' in refused(capsys, ["drive", str(controller), "--lidar", "/dev/ttyUSB0"])
 
 
-def test_bench_refuses_an_unknown_script(capsys):
-    assert "No benchmark 'nonsense'" in refused(capsys, ["bench", "nonsense"])
+def test_the_command_runs_no_research_script(capsys):
+    """The benchmarks/ scripts are the lab's, run from a checkout (python -m benchmarks.NAME): no sb3-hdc bench."""
+    assert "invalid choice: 'bench'" in refused_by_argparse(capsys, ["bench", "latency"])
+    assert "unrecognized arguments: --extra" in refused_by_argparse(capsys, ["train", "hdcq", "CartPole-v1", "--extra"])
 
 
 def test_bugs_keep_their_traceback(monkeypatch, controller_and_log, tmp_path):

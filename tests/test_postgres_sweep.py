@@ -276,7 +276,9 @@ def test_best_trial_config_reads_journal_studies_and_refuses_unusable_ones(tmp_p
 
 
 def test_storage_urls_get_an_installed_driver_and_hide_their_password_in_messages():
-    from sb3_hdc.zoo import _shown, _with_storage_driver, storage_url
+    from sb3_hdc.zoo import storage_url
+    from sb3_hdc.zoo.command import _with_storage_driver
+    from sb3_hdc.zoo.storage import _shown
 
     assert _shown("postgresql://me:secret@db.lab:5432/optuna") == "postgresql://me:***@db.lab:5432/optuna"
     assert _shown("sweeps/hdcq.log") == "sweeps/hdcq.log"

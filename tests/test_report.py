@@ -361,3 +361,26 @@ def test_the_fresh_part_refuses_the_reports_own_seeds_and_the_benchmark_unknown_
         report.il_bench.run(["LidarAvoid-v0"], [0], 1, methods=["HDC-IL typo"])
     with pytest.raises(ValueError, match="methods must be a non-empty list of"):
         report.il_bench.run(["LidarAvoid-v0"], [0], 1, methods=[])
+
+
+def test_python_m_benchmarks_lists_the_scripts(capsys):
+    from benchmarks.__main__ import main, scripts
+
+    listed = scripts()
+    assert {"latency", "imitation_quality", "imitation_speed", "train_step", "report", "sweep"} <= set(listed)
+    assert not {"common", "seeds", "__init__", "__main__"} & set(listed)  # the shared modules and the package: no scripts
+    assert listed["report"].startswith("The paper's evaluation")
+    main()
+    assert [line.split()[0] for line in capsys.readouterr().out.splitlines()[: len(listed)]] == list(listed)
+
+
+def test_the_seeds_module_imports_nothing():
+    """The report and the scripts it runs all take FIRST_SEED from benchmarks.seeds: no import cycle through the report."""
+    import ast
+    from pathlib import Path
+
+    from benchmarks import seeds
+
+    tree = ast.parse(Path(seeds.__file__).read_text())
+    assert not [node for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))]
+    assert report.FIRST_SEED == seeds.FIRST_SEED == 100
