@@ -7,7 +7,7 @@ One seeded run under different float paths: why a seed repeats a run on one CPU 
 The run is the report's classic-control job (``experiment.run_job``: its zoo entry, one thread,
 scored on 10 deterministic episodes at the end), each time in a fresh process whose only difference
 is the environment: MKL's instruction set (left to MKL, or capped by ``MKL_ENABLE_INSTRUCTIONS``,
-standing in for another CPU's vector width), with and without the pins of the README's "Reproducibility"
+standing in for another CPU's vector width), with and without the pins of "Reproducibility" in docs/reproducing-the-paper.md
 (``MKL_CBWR=COMPATIBLE ATEN_CPU_CAPABILITY=default``). Unpinned scores that differ show the rounding
 carried into a different run; pinned scores that agree show the pins remove it.
 """

@@ -61,7 +61,7 @@ STOP_MARGIN = 0.3  # one value for every task, not tuned per task
 STOP_MARGIN_ROW = f"HDC-IL stop margin {STOP_MARGIN}"
 NEAREST_RETURN = "HDC-IL nearest return"
 #: HDC-IL with the nearest-return encoder (:class:`~sb3_hdc.encoders.NearestReturnEncoder`, ours, not the paper's):
-#: one setting for every LiDAR task, chosen on tuning seeds 0-2 (README, "How results are judged")
+#: one setting for every LiDAR task, chosen on tuning seeds 0-2 (docs/reproducing-the-paper.md, "How results are judged")
 NEAREST_RETURN_POLICY = dict(encoder="nearest", history=3, encoder_kwargs=dict(bandwidth=3.0))
 #: the nearest-return encoder with a narrower kernel (bandwidth 8): on TRA with one person the grid of
 #: ``benchmarks.nearest_return_tuning`` has it level with bandwidth 3 on plain accuracy at margin 0 and 2.7 points

@@ -1241,7 +1241,7 @@ def cpu() -> str:
     """
     The processor and the float paths torch and MKL take on it. Seeded runs repeat exactly on one
     machine; on another CPU (another vector width) sums round differently and RL runs diverge, unless
-    the paths are pinned (README, "Reproducibility"), so each part records the CPU it ran on.
+    the paths are pinned (docs/reproducing-the-paper.md, "Reproducibility"), so each part records the CPU it ran on.
     """
     model = platform.processor() or platform.machine()
     try:
@@ -1290,7 +1290,8 @@ def write_report(parts: dict, out: Path) -> Path:
         "",
         f"Machine: {machine()}. Each section was made on a machine of this kind (a fresh one per work session); "
         "its CPU is named under it where it was recorded, since a seed repeats a run exactly only on one CPU "
-        "(README, Reproducibility). Training runs go several at a time in separate processes of one thread each, so "
+        "(docs/reproducing-the-paper.md, Reproducibility). Training runs go several at a time in separate "
+        "processes of one thread each, so "
         "wall-clock figures compare runs on one core each. Every number below comes from the runs named under each "
         "section; where HDC loses, the text says so.",
         "",

@@ -452,7 +452,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--no-progress-bar", action="store_true")
 
     exp = commands.add_parser("export", help="write a trained HDCQ or HDCImitation as a controller file (numpy only)")
-    exp.add_argument("model", help="a .zip saved by HDCQ or HDCImitation (circular, nearest or nearest+circular encoder)")
+    exp.add_argument("model", help="a .zip saved by HDCQ or HDCImitation (any built-in encoder)")
     exp.add_argument("out", help="the controller file to write, e.g. policy.hdc")
     exp.add_argument("--trusted", action="store_true", help=TRUSTED_HELP)
 

@@ -303,22 +303,38 @@ def write_zip(
     return atomic_write(_with_suffix(path, ".zip"), write)
 
 
-def read_data_json(path: str | pathlib.Path) -> dict[str, Any]:
-    """The raw (undecoded) JSON ``data`` of a model zip, with clear errors for what is not one."""
+def _source(path: str | pathlib.Path | io.IOBase, suffix: str, what: str) -> tuple[pathlib.Path | io.BytesIO, str]:
+    """
+    What to read a file from, and its name for messages: a path (``suffix`` added where the file has it and the
+    path does not, as SB3 does), or the contents of an open file object, read from its position (SB3's ``load``
+    takes both; the caller's file is left open).
+    """
+    if hasattr(path, "read"):
+        return io.BytesIO(path.read()), str(getattr(path, "name", "the file object"))  # type: ignore[union-attr]
+    if isinstance(path, io.BytesIO):
+        return path, "the file object"
     path = pathlib.Path(path)
-    if not path.exists() and _with_suffix(path, ".zip").exists():
-        path = _with_suffix(path, ".zip")
+    if not path.exists() and _with_suffix(path, suffix).exists():
+        path = _with_suffix(path, suffix)
     if not path.is_file():
-        raise FileNotFoundError(f"No model file {path}")
+        raise FileNotFoundError(f"No {what} file {path}")
+    return path, str(path)
+
+
+def read_data_json(path: str | pathlib.Path | io.IOBase) -> dict[str, Any]:
+    """The raw (undecoded) JSON ``data`` of a model zip (a path or an open file), with clear errors for what is not one."""
+    path, shown = _source(path, ".zip", "model")
+    if isinstance(path, io.BytesIO):
+        path.seek(0)
     try:
         with zipfile.ZipFile(path) as archive:
             if "data" not in archive.namelist():
-                raise ValueError(f"{path} is not a model file: it has no 'data' entry")
+                raise ValueError(f"{shown} is not a model file: it has no 'data' entry")
             raw = json.loads(archive.read("data").decode())
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"{path} is not a readable model file (truncated or not a model zip): {error}") from error
+        raise ValueError(f"{shown} is not a readable model file (truncated or not a model zip): {error}") from error
     if not isinstance(raw, dict):
-        raise ValueError(f"{path} is not a model file: its data is not a JSON object")
+        raise ValueError(f"{shown} is not a model file: its data is not a JSON object")
     return raw
 
 
@@ -328,7 +344,7 @@ def pickled_entries(raw: dict[str, Any]) -> list[str]:
 
 
 def read_zip(
-    path: str | pathlib.Path,
+    path: str | pathlib.Path | io.IOBase,
     device: th.device | str = "auto",
     trusted: bool = False,
     custom_objects: dict[str, Any] | None = None,
@@ -344,15 +360,13 @@ def read_zip(
     """
     from stable_baselines3.common.utils import get_device
 
-    path = pathlib.Path(path)
-    if not path.exists() and _with_suffix(path, ".zip").exists():
-        path = _with_suffix(path, ".zip")
+    path, shown = _source(path, ".zip", "model")
     raw = read_data_json(path)
     custom_objects = custom_objects or {}
     pickled = [key for key in pickled_entries(raw) if key not in custom_objects]
     if pickled and not trusted:
         raise UnsafeFileError(
-            f"{path} holds pickled objects ({', '.join(pickled)}), which would run code when loaded. "
+            f"{shown} holds pickled objects ({', '.join(pickled)}), which would run code when loaded. "
             "sb3-hdc's own saves hold none; pass trusted=True (sb3-hdc: --trusted) only for a file you trust, "
             "e.g. one saved by plain stable-baselines3"
         )
@@ -365,10 +379,12 @@ def read_zip(
 
             data[key] = cloudpickle.loads(base64.b64decode(value[PICKLED].encode()))
         else:
-            data[key] = decode(value, f"{path}: {key}")
+            data[key] = decode(value, f"{shown}: {key}")
     device = get_device(device)
     params: dict[str, dict[str, th.Tensor]] = {}
     pytorch_variables = None
+    if isinstance(path, io.BytesIO):
+        path.seek(0)
     try:
         with zipfile.ZipFile(path) as archive:
             for name in archive.namelist():
@@ -381,7 +397,7 @@ def read_zip(
                 else:
                     params[name[: -len(".pth")]] = loaded
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, RuntimeError) as error:
-        raise ValueError(f"{path} is not a readable model file (truncated or damaged): {error}") from error
+        raise ValueError(f"{shown} is not a readable model file (truncated or damaged): {error}") from error
     return data, params, pytorch_variables
 
 
@@ -475,7 +491,7 @@ def load_algorithm(
 # --- replay buffers -------------------------------------------------------------------------------
 
 
-def save_buffer(buffer: Any, path: str | pathlib.Path) -> pathlib.Path:
+def save_buffer(buffer: Any, path: str | pathlib.Path | io.IOBase) -> pathlib.Path | io.IOBase:
     """
     Write an HDC replay buffer as an ``.npz`` (read with ``allow_pickle=False``): its arrays, and a
     JSON entry of everything else in its safe form. The name keeps SB3's ``.pkl`` convention, so
@@ -500,10 +516,13 @@ def save_buffer(buffer: Any, path: str | pathlib.Path) -> pathlib.Path:
             except _Unsafe as error:
                 raise ValueError(f"The replay buffer's {key} ({type(value).__name__}) has no safe form") from error
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    if hasattr(path, "write"):  # an open file (SB3's save_replay_buffer takes one): written in place, left open
+        np.savez(path, **arrays)
+        return path  # type: ignore[return-value]
     return atomic_write(_with_suffix(path, ".pkl"), lambda file: np.savez(file, **arrays))
 
 
-def load_buffer(path: str | pathlib.Path, trusted: bool = False) -> Any:
+def load_buffer(path: str | pathlib.Path | io.IOBase, trusted: bool = False) -> Any:
     """
     Read a replay buffer written by :func:`save_buffer`. A pickle (SB3's own format) is refused
     unless ``trusted``, since unpickling runs code from the file.
@@ -513,27 +532,25 @@ def load_buffer(path: str | pathlib.Path, trusted: bool = False) -> Any:
     """
     from sb3_hdc.sum_tree import SumTree
 
-    path = pathlib.Path(path)
-    if not path.exists() and _with_suffix(path, ".pkl").exists():
-        path = _with_suffix(path, ".pkl")
-    if not path.is_file():
-        raise FileNotFoundError(f"No replay buffer file {path}")
+    path, shown = _source(path, ".pkl", "replay buffer")
     if not zipfile.is_zipfile(path):
         if trusted:
             from stable_baselines3.common.save_util import load_from_pkl
 
             return load_from_pkl(path)
         raise UnsafeFileError(
-            f"{path} is not an sb3-hdc replay buffer file; if it is a pickle (SB3's format), loading it would run "
+            f"{shown} is not an sb3-hdc replay buffer file; if it is a pickle (SB3's format), loading it would run "
             "code from it: pass trusted=True only for a file you trust"
         )
+    if isinstance(path, io.BytesIO):
+        path.seek(0)
     try:
         with np.load(path, allow_pickle=False) as contents:
             entries = {name: contents[name] for name in contents.files}
         meta = json.loads(entries.pop("meta").tobytes())
     except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError) as error:
-        raise ValueError(f"{path} is not a readable replay buffer file (truncated or damaged): {error}") from error
-    buffer_class = decode({"__class__": meta.pop("__class__", None)}, str(path))
+        raise ValueError(f"{shown} is not a readable replay buffer file (truncated or damaged): {error}") from error
+    buffer_class = decode({"__class__": meta.pop("__class__", None)}, shown)
     meta.pop("format", None)
     state: dict[str, Any] = {}
     for key, value in meta.items():
@@ -542,7 +559,7 @@ def load_buffer(path: str | pathlib.Path, trusted: bool = False) -> Any:
             tree.nodes = entries.pop(f"sum_tree.{key}")
             state[key] = tree
         else:
-            state[key] = decode(value, f"{path}: {key}")
+            state[key] = decode(value, f"{shown}: {key}")
     for name, array in entries.items():
         state[name.removeprefix("array.")] = array
     buffer = buffer_class.__new__(buffer_class)

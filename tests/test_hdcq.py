@@ -529,7 +529,7 @@ print(hashlib.sha256(model.policy.action_hypervectors.numpy().tobytes()).hexdige
 @pytest.mark.skipif(not th.backends.mkl.is_available(), reason="MKL's instruction sets are what differ between CPUs here")
 def test_pinned_float_paths_repeat_a_seeded_run_across_instruction_sets():
     # A seeded run repeats exactly on one CPU; another CPU's vector width rounds sums differently
-    # (MKL_ENABLE_INSTRUCTIONS stands in for it). The README's pins make the run the same on both.
+    # (MKL_ENABLE_INSTRUCTIONS stands in for it). The pins (docs/reproducing-the-paper.md) make the run the same on both.
     import os
     import subprocess
     import sys

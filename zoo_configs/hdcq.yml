@@ -31,7 +31,7 @@
 #   At rl-zoo's 100k steps, seeds 100-104: -107.2 [-118.5, -95.7] in a first run and -123.9
 #   [-157.3, -106.1] in a rerun (RESULTS.md, Classic control; DQN -75.4 [-77.7, -73.4]: behind),
 #   no better than the previous entry: the 30k-step objective did not carry to the full budget.
-#   The two runs were on different machines: a seed repeats a run exactly only on one CPU (README, Reproducibility).
+#   The two runs were on different machines: a seed repeats a run exactly only on one CPU (docs/reproducing-the-paper.md, Reproducibility).
 #   A decaying step (rl-zoo's lin_<x>, 2026-12-17, `python -m benchmarks.sweep --env Acrobot-v1 --steps 100000
 #   --seeds 1 2 --eval-episodes 10 --evaluations 10`, tuning seeds): constant 0.0577 -103.5 (-86.4, -120.6), lin_0.0577
 #   -110.5, lin_0.1 -105.6: no gain, the entry keeps its constant step.

@@ -19,7 +19,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs
 from tqdm import tqdm
 
 from sb3_hdc import serialization
-from sb3_hdc.checks import check_bool, check_int, check_real
+from sb3_hdc.checks import InvalidTypeError, check_bool, check_int, check_real
 from sb3_hdc.deploy.runtime import stop_when_unsure
 from sb3_hdc.hdcq.policies import HDCPolicy
 from sb3_hdc.imitation.data import (
@@ -175,7 +175,7 @@ class HDCImitation(PolicyLearner):
         batch_size = check_int("batch_size", batch_size, 1)
         check_real("validation_fraction", validation_fraction, 0, 1, high_open=True)
         if policy_kwargs is not None and not isinstance(policy_kwargs, dict):
-            raise TypeError(f"policy_kwargs must be a dict or None, got {policy_kwargs!r}")
+            raise InvalidTypeError(f"policy_kwargs must be a dict or None, got {policy_kwargs!r}")
         check_n_threads(n_threads)
         if not isinstance(verbose, bool):
             check_int("verbose", verbose, 0)
