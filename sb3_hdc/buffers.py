@@ -68,6 +68,15 @@ class _EnvCache(NamedTuple):
     encoding: th.Tensor
 
 
+class _FramePlan(NamedTuple):
+    """Where one env's step takes its frames from: its cache, or new frames (rows into the step's new frames)."""
+
+    cached: bool  # the observation is the env's cached stack (the previous step's next observation)
+    obs_rows: np.ndarray | None  # else, (L,): the observation's rows among the new frames
+    shifted: bool  # the next observation is the observation shifted by one new frame
+    next_rows: np.ndarray  # the next observation's rows among the new frames: (1,) if shifted, else (L,)
+
+
 UNSHARED_STEPS_WARNING = 100  # consecutive in-episode steps with no shared frame before the buffer warns
 
 
@@ -277,7 +286,7 @@ class HDCReplayBuffer(ReplayBuffer):
             "first (row 0 the newest scan, as sb3_hdc.envs.world stacks them), so that a step shares L - 1 frames with "
             "the one before; now every step encodes L frames (slower, the same encodings). Check any wrapper "
             "that reorders the stack.",
-            stacklevel=3,
+            stacklevel=4,  # the caller of add (add -> _track_sharing -> here)
         )
 
     def add(
@@ -289,7 +298,48 @@ class HDCReplayBuffer(ReplayBuffer):
         done: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
+        """
+        Store one step of every env: encode the frames that are new, pack them into the frame ring
+        and store the transition as the serials of its frames.
+
+        :param obs: the observations, ``(n_envs, *obs_shape)`` (an array, or a tensor on any device)
+        :param next_obs: the next observations, ``(n_envs, *obs_shape)``
+        :param action: the action indices ``0..n-1``, ``n_envs * action_dim`` of them
+        :param reward: the rewards, ``(n_envs,)``
+        :param done: the ends of episode, ``(n_envs,)``
+        :param infos: the envs' info dicts (``TimeLimit.truncated`` marks a timeout)
+        :raises ValueError: on a wrong shape or action, or frames the encoder refuses (the buffer is left as it was)
+        """
         encoder = self._require_encoder()
+        obs, next_obs, actions = self._checked_step(obs, next_obs, action)
+        obs_frames, next_frames = self._frames_of(obs), self._frames_of(next_obs)
+        dones = to_numpy(done).reshape(self.n_envs)
+        plans, to_encode = self._plan_shared_frames(obs_frames, next_frames)
+        # encode first: an encoder that refuses the frames (NaN, negative ranges) leaves the buffer as it was
+        new_hvs = self._encode_new_frames(to_encode)
+        self._track_sharing(plans, obs_frames, next_frames, dones)
+        if self.encoder_fingerprint is None:  # the first frames: remember whose encoding they are
+            self.encoder_fingerprint = encoder_fingerprint(encoder)
+        new_serials = self._write_packed_frames(new_hvs)
+        stacks = [self._stacks_of(env, plan, new_hvs, new_serials) for env, plan in enumerate(plans)]
+        next_encodings = self._write_serials_and_caches(stacks, next_frames)
+        self._write_transition(actions, reward, dones, infos)
+        self._on_add(self.pos, th.stack([obs_stack.total for obs_stack, _ in stacks]) * encoder.scale, next_encodings)
+        self._advance()
+
+    def _checked_step(
+        self, obs: np.ndarray | th.Tensor, next_obs: np.ndarray | th.Tensor, action: np.ndarray | th.Tensor
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Check the shapes of a step's observations and its action indices.
+
+        :param obs: the observations (an array, or a tensor on any device), ``n_envs * prod(obs_shape)`` values
+        :param next_obs: the next observations, likewise
+        :param action: the action indices, ``n_envs * action_dim`` whole numbers in ``0..n-1``
+        :return: the observations and next observations as ``(n_envs, *obs_shape)`` arrays (Discrete
+            observations arrive as ``(n_envs,)``, as in SB3's ``ReplayBuffer.add``), and the actions as an array
+        :raises ValueError: on a wrong number of values or an action out of ``0..n-1``
+        """
         expected = (self.n_envs, *self.obs_shape)
         obs, next_obs = to_numpy(obs), to_numpy(next_obs)  # SB3 passes arrays; a tensor may lie on a GPU
         for name, value in (("obs", obs), ("next_obs", next_obs)):
@@ -304,14 +354,21 @@ class HDCReplayBuffer(ReplayBuffer):
                 f"action must hold {self.n_envs} action indices in 0..{n_actions - 1} (the env action minus the "
                 f"space's start), got {actions.tolist()}"
             )
-        # Discrete observations arrive as (n_envs,), as in SB3's ReplayBuffer.add
-        obs_frames = self._frames_of(obs.reshape(expected))
-        next_frames = self._frames_of(next_obs.reshape(expected))
-        dones = to_numpy(done).reshape(self.n_envs)
-        history = encoder.history
+        return obs.reshape(expected), next_obs.reshape(expected), actions
 
-        # which frames are new: per env, the observation is its cached stack or new rows, and the
-        # next observation is the observation shifted by one new frame or new rows
+    def _plan_shared_frames(
+        self, obs_frames: np.ndarray, next_frames: np.ndarray
+    ) -> tuple[list[_FramePlan], list[np.ndarray]]:
+        """
+        Decide, per env, which frames of a step are new and which are shared with the previous step:
+        the observation is the env's cached stack or new rows, and the next observation is the
+        observation shifted by one new frame or new rows.
+
+        :param obs_frames: ``(n_envs, L, *frame_shape)`` frames of the observations, newest first
+        :param next_frames: ``(n_envs, L, *frame_shape)`` frames of the next observations, newest first
+        :return: each env's plan, and the new frames to encode (the plans' rows index them)
+        """
+        history = self._require_encoder().history
         to_encode: list[np.ndarray] = []
         plans = []
         for env in range(self.n_envs):
@@ -320,46 +377,121 @@ class HDCReplayBuffer(ReplayBuffer):
             obs_rows = None if cached else self._new_rows(obs_frames[env], to_encode)
             shifted = history > 1 and np.array_equal(next_frames[env, 1:], obs_frames[env, :-1])
             next_rows = self._new_rows(next_frames[env, :1] if shifted else next_frames[env], to_encode)
-            plans.append((cached, obs_rows, shifted, next_rows))
+            plans.append(_FramePlan(cached, obs_rows, shifted, next_rows))
+        return plans, to_encode
 
-        # encode first: an encoder that refuses the frames (NaN, negative ranges) leaves the buffer as it was
-        if to_encode:
-            device = next(iter(encoder.buffers())).device
-            new_hvs = encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
-        for env, (_, _, shifted, _) in enumerate(plans):
-            if shifted:
+    def _encode_new_frames(self, to_encode: list[np.ndarray]) -> th.Tensor:
+        """
+        Encode the new frames of a step, before anything is stored. A step has at least one per env
+        (the next observation's newest frame).
+
+        :param to_encode: the frames, each ``frame_shape``
+        :return: their hypervectors ``(len(to_encode), D)`` on the encoder's device
+        :raises ValueError: if the encoder refuses the frames (NaN, negative ranges)
+        """
+        encoder = self._require_encoder()
+        device = next(iter(encoder.buffers())).device
+        return encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
+
+    def _track_sharing(
+        self, plans: list[_FramePlan], obs_frames: np.ndarray, next_frames: np.ndarray, dones: np.ndarray
+    ) -> None:
+        """
+        Count, per env, the consecutive steps that shared no frame, and warn once when they point to a
+        stack that is not newest first (:meth:`_warn_if_unshared`).
+
+        :param plans: the step's plans (:meth:`_plan_shared_frames`)
+        :param obs_frames: ``(n_envs, L, *frame_shape)`` frames of the observations
+        :param next_frames: ``(n_envs, L, *frame_shape)`` frames of the next observations
+        :param dones: ``(n_envs,)`` ends of episode (a step that ends its episode shares nothing with the next)
+        """
+        for env, plan in enumerate(plans):
+            if plan.shifted:
                 self._unshared_steps[env] = 0
             else:
                 self._warn_if_unshared(env, obs_frames[env], next_frames[env], bool(dones[env]))
-        if self.encoder_fingerprint is None:  # the first frames: remember whose encoding they are
-            self.encoder_fingerprint = encoder_fingerprint(encoder)
-        if to_encode:
-            new_serials = self._reserve_frames(len(to_encode))
-            self.frames[new_serials % len(self.frames)] = pack_bipolar(new_hvs)
 
-        def new_stack(rows: np.ndarray) -> _Stack:
-            hvs = new_hvs[th.as_tensor(rows)]
-            return _Stack(new_serials[rows], hvs, encoder.temporal_sum(hvs[None])[0])
+    def _write_packed_frames(self, new_hvs: th.Tensor) -> np.ndarray:
+        """
+        Pack new frame hypervectors into the frame ring (growing it rather than overwriting live frames).
 
-        obs_totals, next_encodings = [], []
-        for env, (cached, obs_rows, shifted, next_rows) in enumerate(plans):
-            obs_stack = self._env_cache[env].stack if cached else new_stack(obs_rows)  # type: ignore[union-attr]
-            if shifted:  # E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))
-                newest = new_hvs[int(next_rows[0])][None]
-                next_stack = _Stack(
-                    np.concatenate([new_serials[next_rows], obs_stack.serials[:-1]]),
-                    th.cat([newest, obs_stack.hvs[:-1]]),
-                    encoder.slide(obs_stack.total[None], newest, obs_stack.hvs[-1:])[0],
-                )
-            else:
-                next_stack = new_stack(next_rows)
+        :param new_hvs: ``(n_new, D)`` bipolar hypervectors
+        :return: the serials given to them, ``(n_new,)``
+        """
+        new_serials = self._reserve_frames(len(new_hvs))
+        self.frames[new_serials % len(self.frames)] = pack_bipolar(new_hvs)
+        return new_serials
+
+    def _stacks_of(self, env: int, plan: _FramePlan, new_hvs: th.Tensor, new_serials: np.ndarray) -> tuple[_Stack, _Stack]:
+        """
+        The stacks of one env's observation and next observation, from its cache and the new frames.
+        Where the next observation is the observation shifted by one new frame, its bundle slides:
+        ``E_(t+1) = H_(t+1) + rho(E_t) - rho^L(H_(t-L+1))``.
+
+        :param env: env index
+        :param plan: its plan (:meth:`_plan_shared_frames`)
+        :param new_hvs: ``(n_new, D)`` hypervectors of the step's new frames
+        :param new_serials: ``(n_new,)`` their serials
+        :return: the observation's stack and the next observation's
+        """
+        encoder = self._require_encoder()
+        if plan.cached:
+            obs_stack = self._env_cache[env].stack  # type: ignore[union-attr]
+        else:
+            obs_stack = self._new_stack(plan.obs_rows, new_hvs, new_serials)  # type: ignore[arg-type]
+        if not plan.shifted:
+            return obs_stack, self._new_stack(plan.next_rows, new_hvs, new_serials)
+        newest = new_hvs[int(plan.next_rows[0])][None]
+        next_stack = _Stack(
+            np.concatenate([new_serials[plan.next_rows], obs_stack.serials[:-1]]),
+            th.cat([newest, obs_stack.hvs[:-1]]),
+            encoder.slide(obs_stack.total[None], newest, obs_stack.hvs[-1:])[0],
+        )
+        return obs_stack, next_stack
+
+    def _new_stack(self, rows: np.ndarray, new_hvs: th.Tensor, new_serials: np.ndarray) -> _Stack:
+        """
+        A stack of new frames only.
+
+        :param rows: ``(L,)`` the stack's rows among the step's new frames, newest first
+        :param new_hvs: ``(n_new, D)`` hypervectors of the step's new frames
+        :param new_serials: ``(n_new,)`` their serials
+        """
+        hvs = new_hvs[th.as_tensor(rows)]
+        return _Stack(new_serials[rows], hvs, self._require_encoder().temporal_sum(hvs[None])[0])
+
+    def _write_serials_and_caches(self, stacks: list[tuple[_Stack, _Stack]], next_frames: np.ndarray) -> th.Tensor:
+        """
+        Store the serials of the frames of transition ``pos`` and cache each env's next observation
+        (the rollout hands it back as the next step's observation).
+
+        :param stacks: per env, the observation's stack and the next observation's (:meth:`_stacks_of`)
+        :param next_frames: ``(n_envs, L, *frame_shape)`` raw frames of the next observations
+        :return: the next encodings ``E_(t+1)``, ``(n_envs, D)``
+        """
+        scale = self._require_encoder().scale
+        next_encodings = []
+        for env, (obs_stack, next_stack) in enumerate(stacks):
             self.obs_serials[self.pos, env] = obs_stack.serials
             self.next_serials[self.pos, env] = next_stack.serials
-            next_encoding = next_stack.total * encoder.scale
+            next_encoding = next_stack.total * scale
             self._env_cache[env] = _EnvCache(next_frames[env].copy(), next_stack, next_encoding)
-            obs_totals.append(obs_stack.total)
             next_encodings.append(next_encoding)
+        return th.stack(next_encodings)
 
+    def _write_transition(
+        self, actions: np.ndarray, reward: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
+    ) -> None:
+        """
+        Store the rest of transition ``pos``, once its serials are: the oldest frame it holds (checking
+        the frame-liveness ordering), its actions, rewards, ends of episode and timeouts.
+
+        :param actions: the checked action indices, ``n_envs * action_dim`` of them
+        :param reward: the rewards, ``(n_envs,)``
+        :param dones: ``(n_envs,)`` ends of episode
+        :param infos: the envs' info dicts (``TimeLimit.truncated`` marks a timeout)
+        :raises RuntimeError: if the transition holds a frame older than the transition before it does
+        """
         oldest = int(min(self.obs_serials[self.pos].min(), self.next_serials[self.pos].min()))
         previous = (self.pos - 1) % self.buffer_size
         if (self.full or self.pos > 0) and oldest < self.oldest_serials[previous]:
@@ -373,7 +505,9 @@ class HDCReplayBuffer(ReplayBuffer):
         self.dones[self.pos] = dones
         if self.handle_timeout_termination:
             self.timeouts[self.pos] = np.array([info.get("TimeLimit.truncated", False) for info in infos])
-        self._on_add(self.pos, th.stack(obs_totals) * encoder.scale, th.stack(next_encodings))
+
+    def _advance(self) -> None:
+        """Move to the next position of the ring."""
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True

@@ -18,6 +18,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sb3_hdc.checks import check_int, check_real
+
 SCORES = ("steps survived", "return")
 
 
@@ -173,10 +175,12 @@ def run_episodes(policy: Any, env: gym.Env, n_episodes: int, seed: int, determin
     :param policy: anything with SB3's ``predict``
     :param env: a gymnasium env (not vectorized); put :class:`~stable_baselines3.common.monitor.Monitor`
         or any reward wrapper around it as the score needs
+    :param n_episodes: episodes to play (a positive integer)
+    :param seed: seed of the first episode's reset
+    :param deterministic: passed to ``predict``
     :return: ``returns``, ``lengths`` and ``successes`` (``info["success"]``, else "not terminated") per episode
     """
-    if n_episodes <= 0:
-        raise ValueError(f"n_episodes must be positive, got {n_episodes}")
+    check_int("n_episodes", n_episodes, 1, accepted="a positive integer")
     returns, lengths, successes = [], [], []
     for episode in range(n_episodes):
         observation, _ = env.reset(seed=seed + episode)
@@ -198,7 +202,7 @@ def bootstrap_interval(
     The mean of per-seed values and its percentile bootstrap interval (resampling seeds with replacement).
 
     :param values: one value per seed
-    :param confidence: coverage of the interval (default 0.95)
+    :param confidence: coverage of the interval (finite, in (0, 1); default 0.95)
     :param n_resamples: bootstrap resamples (default 10000)
     :param seed: seed of the resampling (the same values always give the same interval)
     :return: ``(mean, low, high)``; a single value gives ``(v, v, v)``
@@ -208,8 +212,7 @@ def bootstrap_interval(
         raise ValueError("bootstrap_interval needs at least one value")
     if not np.all(np.isfinite(values)):
         raise ValueError(f"bootstrap_interval needs finite values, got {values.tolist()}")
-    if not 0 < confidence < 1:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    check_real("confidence", confidence, 0, 1, low_open=True, high_open=True)
     rng = np.random.default_rng(seed)
     means = values[rng.integers(0, values.size, size=(n_resamples, values.size))].mean(axis=1)
     tail = 100 * (1 - confidence) / 2

@@ -18,6 +18,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import evaluation
+from sb3_hdc.checks import check_int
 from sb3_hdc.configs import VARIANTS, make_eval_env, make_model
 from sb3_hdc.serialization import save_algorithm
 
@@ -45,8 +46,8 @@ class LearningCurve(BaseCallback):
     model (for HDCQ, whose action hypervectors start at zero, the tie-breaking action 'stop').
 
     :param env_id: the env to evaluate on
-    :param eval_freq: steps between evaluations
-    :param n_eval_episodes: episodes per evaluation
+    :param eval_freq: steps between evaluations (a positive integer)
+    :param n_eval_episodes: episodes per evaluation (a positive integer)
     :param seed: evaluation episodes use seeds from ``seed + EVAL_SEED_OFFSET``
     :param checkpoints: step counts at which to save the model into ``checkpoint_dir``
     :param checkpoint_dir: where checkpoints go (``steps_N.zip``)
@@ -64,8 +65,8 @@ class LearningCurve(BaseCallback):
         eval_env: gym.Env | None = None,
     ) -> None:
         super().__init__()
-        if eval_freq <= 0 or n_eval_episodes <= 0:
-            raise ValueError(f"eval_freq and n_eval_episodes must be positive, got {eval_freq}, {n_eval_episodes}")
+        check_int("eval_freq", eval_freq, 1, accepted="a positive integer")
+        check_int("n_eval_episodes", n_eval_episodes, 1, accepted="a positive integer")
         self.env_id, self.seed = env_id, seed
         self.eval_env = eval_env if eval_env is not None else Monitor(gym.make(env_id))
         self.eval_freq, self.n_eval_episodes = eval_freq, n_eval_episodes

@@ -363,11 +363,12 @@ def test_oldest_first_stacks_warn_and_still_store_the_right_encodings():
     buffer.attach(encoder)
     rng = np.random.default_rng(0)
     raw = []
-    with pytest.warns(UserWarning, match="oldest first"):
+    with pytest.warns(UserWarning, match="oldest first") as record:
         for obs, next_obs, dones in stacked_stream(rng, 12, 1, (30,)):
             obs, next_obs = obs[:, ::-1].copy(), next_obs[:, ::-1].copy()  # a wrapper that reverses the stack
             buffer.add(obs, next_obs, np.zeros((1, 1)), np.ones(1), dones, [{}])
             raw.append((obs, next_obs))
+    assert [w.filename for w in record if "oldest first" in str(w.message)] == [__file__]  # points at add's caller
     encodings, next_encodings = buffer.encodings(np.arange(12), np.zeros(12, dtype=np.int64))
     assert th.allclose(encodings, encoder(th.as_tensor(np.concatenate([o for o, _ in raw]))), atol=1e-5)
     assert th.allclose(next_encodings, encoder(th.as_tensor(np.concatenate([n for _, n in raw]))), atol=1e-5)

@@ -6,6 +6,7 @@ import pytest
 from sb3_hdc.envs.scaling import ScaleRanges
 
 from sb3_hdc import evaluation
+from sb3_hdc.checks import InvalidTypeError
 from sb3_hdc.configs import make_eval_env, make_model
 from sb3_hdc.experiment import LearningCurve, reference_runs, summary_table
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
@@ -45,6 +46,11 @@ def test_bootstrap_interval_and_verdict():
         evaluation.bootstrap_interval([1.0, float("nan")])
     with pytest.raises(ValueError, match="at least one"):
         evaluation.bootstrap_interval([])
+    for confidence in (0, 1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match=r"confidence must be a finite number in \(0, 1\)"):
+            evaluation.bootstrap_interval([1.0, 2.0], confidence=confidence)
+    with pytest.raises(InvalidTypeError, match="confidence"):
+        evaluation.bootstrap_interval([1.0, 2.0], confidence="0.9")
 
 
 def test_every_policy_meets_the_same_episodes():
@@ -68,8 +74,10 @@ def test_every_policy_meets_the_same_episodes():
         starts[name] = np.array(recording.recorded)
     assert np.allclose(starts["always stop"], starts["random"])
     assert not np.allclose(starts["always stop"][0], starts["always stop"][1])  # and the episodes differ
-    with pytest.raises(ValueError, match="positive"):
+    with pytest.raises(ValueError, match="n_episodes must be a positive integer, got 0"):
         evaluation.run_episodes(evaluation.reference_policies("LidarAvoid-v0")["random"], env, 0, seed=0)
+    with pytest.raises(InvalidTypeError, match="n_episodes"):
+        evaluation.run_episodes(evaluation.reference_policies("LidarAvoid-v0")["random"], env, 2.0, seed=0)
 
 
 def test_first_step_at_a_fixed_threshold():
@@ -115,6 +123,20 @@ def test_no_evaluation_before_the_first_update():
     updates = [point[3] for point in curve.points]
     assert steps == [300, 400] and all(u > 0 for u in updates)  # 100 and 200 came before any update
     assert updates == sorted(updates) and len(curve.points[0][4]) == 1
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        (dict(eval_freq=0), ValueError, "eval_freq must be a positive integer, got 0"),
+        (dict(eval_freq=100.0), InvalidTypeError, "eval_freq"),
+        (dict(n_eval_episodes=-1), ValueError, "n_eval_episodes must be a positive integer, got -1"),
+        (dict(n_eval_episodes=True), InvalidTypeError, "n_eval_episodes"),
+    ],
+)
+def test_learning_curve_checks_its_counts(kwargs, error, message):
+    with pytest.raises(error, match=message):
+        LearningCurve("CartPole-v1", **{**dict(eval_freq=100, n_eval_episodes=1, seed=0), **kwargs})
 
 
 def test_reference_runs_use_each_runs_evaluation_episodes():
