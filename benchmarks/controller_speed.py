@@ -7,7 +7,7 @@ resident memory of the robot's process: a fresh interpreter with numpy alone tha
 Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and beside it the
 ``pivot_structure="permuted"`` option and the nearest-return encoder (``encoder="nearest"``, L = 7).
 
-    python -m benchmarks.controller [--repeats 500]
+    python -m benchmarks.controller_speed [--repeats 500]
 """
 
 import os

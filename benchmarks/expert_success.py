@@ -3,7 +3,7 @@ Success of the scripted experts over 50 seeded episodes per task (targets: at le
 on NAV1, NAV2 and GridNav; AVO and TRA experts survive the step limit in at least 90%), with the
 action statistics of their demonstrations ('stop' against the most frequent other action).
 
-    python -m benchmarks.experts [--episodes 50]
+    python -m benchmarks.expert_success [--episodes 50]
 """
 
 import argparse

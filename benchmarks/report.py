@@ -64,7 +64,7 @@ from benchmarks import ablation_sweeps as ablation_bench
 from benchmarks import acrobot_readout as acrobot_readout_bench
 from benchmarks import busy_machine as busy_bench
 from benchmarks import categorical as categorical_bench
-from benchmarks import controller as controller_bench
+from benchmarks import controller_speed as controller_bench
 from benchmarks import env_speed as env_speed_bench
 from benchmarks import expert_predictability as predictability_bench
 from benchmarks import imitation_quality as il_bench
@@ -1506,7 +1506,7 @@ def write_report(parts: dict, out: Path) -> Path:
         us = robot["us"]
         text += [
             *section_head(PART_HEADINGS["robot"], robot),
-            f"`benchmarks/controller.py`: default HDCQ on `LidarEnv` (D = {robot['dim']}, L = 7, F = 720) exported with "
+            f"`benchmarks/controller_speed.py`: default HDCQ on `LidarEnv` (D = {robot['dim']}, L = 7, F = 720) exported with "
             "`sb3_hdc.deploy.export` and loaded by `HDCController.load`; one decision per new scan on one thread, "
             "against SB3's 3x512 `q_net` in torch and the same MLP in numpy (alternating rounds, best round each). "
             "Memory: the arrays a loaded controller holds (tracemalloc), and the resident memory of a fresh "

@@ -90,7 +90,9 @@ def run_without_the_training_stack(module: Path, name: str, use: str) -> None:
 
 def test_the_lidar_adapters_need_numpy_only():
     run_without_the_training_stack(
-        RUNTIME.parent / "lidar.py", "lidar", "print(lidar.from_rplidar([(15, 10.0, 1500.0), (15, 200.0, 900.0)]).shape)\n"
+        RUNTIME.parent / "lidar_adapters.py",
+        "lidar",
+        "print(lidar.from_rplidar([(15, 10.0, 1500.0), (15, 200.0, 900.0)]).shape)\n",
     )
 
 

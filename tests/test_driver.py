@@ -9,7 +9,7 @@ from sb3_hdc.envs.robot import ACTION_NAMES
 from sb3_hdc.cli import main
 from sb3_hdc.deploy import HDCController, export
 from sb3_hdc.deploy.driver import drive, load_command, replay_scans
-from sb3_hdc.deploy.lidar import from_rplidar
+from sb3_hdc.deploy.lidar_adapters import from_rplidar
 from tests.test_controller import small_model
 
 

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from sb3_hdc.deploy.lidar import from_laserscan, from_rplidar
+from sb3_hdc.deploy.lidar_adapters import from_laserscan, from_rplidar
 
 RNG = np.random.default_rng(0)
 RANGES = RNG.uniform(0.3, 8.0, 720).astype(np.float32)  # a scan in the model's convention

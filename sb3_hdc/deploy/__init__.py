@@ -7,6 +7,7 @@ kind has its numpy twin (:mod:`sb3_hdc.encoders.registry`), so every model expor
 """
 
 from sb3_hdc.deploy.controller import HDCController, export
+from sb3_hdc.deploy.lidar_adapters import from_laserscan, from_rplidar
 from sb3_hdc.deploy.runtime import (
     NumpyCircularEncoder,
     NumpyCorridorEncoder,
@@ -31,4 +32,6 @@ __all__ = [
     "NumpyRFFEncoder",
     "NumpyStreamingActor",
     "export",
+    "from_laserscan",
+    "from_rplidar",
 ]

@@ -196,7 +196,7 @@ class HDCController:
             raise ValueError(
                 f"{path} is a controller for F={header['n_features']} beams; this robot's scans have {n_features}. "
                 f"Export a model trained on {n_features} beams, or resample the scans to {header['n_features']} "
-                "(sb3_hdc.deploy.lidar's n_beams)"
+                "(sb3_hdc.deploy.lidar_adapters's n_beams)"
             )
         return cls(header, arrays)
 

@@ -21,7 +21,7 @@ from typing import TextIO
 import numpy as np
 
 from sb3_hdc.deploy.controller import HDCController
-from sb3_hdc.deploy.lidar import from_rplidar
+from sb3_hdc.deploy.lidar_adapters import from_rplidar
 
 Command = Callable[[int, str], object]
 
@@ -30,7 +30,7 @@ def replay_scans(path: str | Path, n_beams: int, max_range: float, **rplidar_kwa
     """
     The scans of a recorded log: an ``.npz`` with ``ranges`` ``(T, F)`` in metres, or a CSV of rplidar
     measurements with the columns ``scan, quality, angle, distance`` (one row per point; degrees,
-    millimetres; a header row is skipped), turned into ranges by :func:`sb3_hdc.deploy.lidar.from_rplidar`.
+    millimetres; a header row is skipped), turned into ranges by :func:`sb3_hdc.deploy.lidar_adapters.from_rplidar`.
 
     :param path: the log
     :param n_beams: the controller's ``F`` (CSV logs are binned to it)

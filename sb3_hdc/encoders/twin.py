@@ -121,7 +121,7 @@ class ScanTwin(NumpyEncoder):
         if not np.isfinite(ranges).all():
             raise ValueError(
                 "The scan contains NaN or inf: replace LiDAR no-returns by the maximum range before encoding "
-                "(sb3_hdc.deploy.lidar does: missing -> max range)"
+                "(sb3_hdc.deploy.lidar_adapters does: missing -> max range)"
             )
         if (ranges < 0).any():
             raise ValueError(f"The scan has negative ranges (min {ranges.min()}); ranges are metres >= 0")
