@@ -114,7 +114,7 @@ def check_dim(dim: Any) -> int:
 def check_bool(name: str, value: Any) -> bool:
     """A flag: ``True`` or ``False`` (or a numpy bool), not ``1``, ``"yes"`` or None."""
     if not isinstance(value, (bool, np.bool_)):
-        raise InvalidTypeError(f"{name} must be True or False, got {_given(value)}")
+        raise InvalidTypeError(f"{name} must be a bool (True or False), got {_given(value)}")
     return bool(value)
 
 
