@@ -58,9 +58,6 @@ import gymnasium as gym
 import matplotlib
 import numpy as np
 import torch as th
-from sb3_hdc.envs import demonstrations
-from sb3_hdc.envs.avoid import OBSTACLE_RADIUS
-from sb3_hdc.envs.experts import AvoidExpert
 
 from benchmarks.common import RESULTS, ROOT, save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
@@ -68,6 +65,9 @@ from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.encoders import CircularEncoder
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.avoid import OBSTACLE_RADIUS
+from sb3_hdc.envs.experts import AvoidExpert
 from sb3_hdc.imitation import majority_action
 from sb3_hdc.imitation.metrics import accuracy, negative_aware_accuracy
 from sb3_hdc.threads import torch_threads

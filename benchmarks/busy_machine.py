@@ -17,7 +17,6 @@ import gymnasium as gym
 from benchmarks.common import save_result
 from sb3_hdc import (
     HDCQ,
-    envs,  # noqa: F401
 )
 
 

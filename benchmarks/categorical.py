@@ -19,13 +19,13 @@ import argparse
 
 import gymnasium as gym
 import numpy as np
-from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import seeds_for
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
+from sb3_hdc.envs import demonstrations
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
 
 TASK = "GridNav-v0"

@@ -10,8 +10,6 @@ from typing import Any
 
 import gymnasium as gym
 
-from sb3_hdc import envs  # noqa: F401  (registers the robot world)
-
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
 

@@ -15,7 +15,6 @@ import numpy as np
 import torch as th
 
 from benchmarks.common import save_result
-from sb3_hdc import envs  # noqa: F401
 
 
 def steps_per_second(env_id: str, steps: int, caster: str) -> tuple[float, float, int]:

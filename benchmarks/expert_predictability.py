@@ -62,10 +62,6 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from sb3_hdc.envs.avoid import LidarAvoidEnv
-from sb3_hdc.envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
-from sb3_hdc.envs.robot import N_ACTIONS, STOP
-from sb3_hdc.envs.track import LidarTrackEnv
 
 from benchmarks.common import map_jobs, save_result
 from benchmarks.imitation_quality import (
@@ -79,6 +75,10 @@ from benchmarks.imitation_quality import (
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
+from sb3_hdc.envs.avoid import LidarAvoidEnv
+from sb3_hdc.envs.experts import AvoidExpert, Expert, TrackExpert, make_expert
+from sb3_hdc.envs.robot import N_ACTIONS, STOP
+from sb3_hdc.envs.track import LidarTrackEnv
 from sb3_hdc.imitation import accuracy, majority_action, negative_aware_accuracy, scores_on_test_episodes
 from sb3_hdc.imitation.data import Demonstrations, split_episodes
 

@@ -9,9 +9,9 @@ action statistics of their demonstrations ('stop' against the most frequent othe
 import argparse
 
 import numpy as np
-from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import save_result
+from sb3_hdc.envs import demonstrations
 
 TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0", "GridNav-v0"]
 

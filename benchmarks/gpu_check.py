@@ -127,10 +127,9 @@ class Checks:
 
 def run_checks(device: th.device, dim: int, steps: int, folder: Path) -> list[str]:
     """All the checks on ``device``; returns the names of those that failed."""
-    from sb3_hdc.envs import demonstrations
-
     from sb3_hdc import HDCQ, HDCImitation, PrioritizedHDCReplayBuffer
     from sb3_hdc.deploy import HDCController, export
+    from sb3_hdc.envs import demonstrations
 
     checks = Checks()
     state = checks.state

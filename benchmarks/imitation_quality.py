@@ -35,12 +35,12 @@ from typing import Any
 import matplotlib
 import numpy as np
 import torch as th
-from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import RESULTS, map_jobs, save_result
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc import evaluation as protocol
+from sb3_hdc.envs import demonstrations
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
 
 matplotlib.use("Agg")

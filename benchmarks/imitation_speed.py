@@ -14,11 +14,11 @@ import time
 
 import numpy as np
 import torch as th
-from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import LIDAR, TASKS, seeds_for
 from sb3_hdc import BehaviorCloning, HDCImitation
+from sb3_hdc.envs import demonstrations
 from sb3_hdc.evaluation import task_facts
 
 SEED = 100

@@ -41,15 +41,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
-from sb3_hdc.envs import demonstrations
-from sb3_hdc.envs.experts import Nav2Expert
-from sb3_hdc.envs.robot import LENGTH, STOP, WIDTH
 
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import (
-    envs,  # noqa: F401  (registers the tasks)
     evaluation,
 )
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.experts import Nav2Expert
+from sb3_hdc.envs.robot import LENGTH, STOP, WIDTH
 from sb3_hdc.experiment import EVAL_SEED_OFFSET
 from sb3_hdc.imitation import HDCImitation
 from sb3_hdc.imitation.baselines import BehaviorCloning

@@ -13,11 +13,11 @@ import argparse
 
 import numpy as np
 import torch as th
-from sb3_hdc.envs import demonstrations
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import LIDAR, TASKS, TEST_EPISODES, seeds_for
 from sb3_hdc import HDCImitation
+from sb3_hdc.envs import demonstrations
 from sb3_hdc.evaluation import format_interval, verdict
 from sb3_hdc.imitation import scores_on_test_episodes
 

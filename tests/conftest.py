@@ -7,7 +7,6 @@ import pytest
 from hypothesis import settings as hypothesis_settings
 from hypothesis.configuration import set_hypothesis_home_dir
 
-from sb3_hdc import envs  # noqa: F401  (registers the robot world's env ids)
 from tests.lidar_stub import StubLidarEnv
 
 # hypothesis keeps no example database and its cache in a temporary folder, not .hypothesis/ in the checkout,

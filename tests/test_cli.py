@@ -256,9 +256,8 @@ def test_encoder_arguments_an_encoder_does_not_take_are_refused():
 
 
 def test_navigation_configs_train_through_progress_shaping():
-    from sb3_hdc.envs.shaping import ProgressShaping
-
     from sb3_hdc.configs import load_env_wrappers, make_model
+    from sb3_hdc.envs.shaping import ProgressShaping
 
     assert load_env_wrappers("hdcq", "LidarAvoid-v0") == []
     for variant in ("HDCQ", "DQN"):
@@ -275,9 +274,8 @@ def test_navigation_configs_train_through_progress_shaping():
 
 @pytest.mark.parametrize("variant", ["HDCQ", "DQN"])
 def test_training_without_reward_wrappers_keeps_the_observation_wrappers(variant):
-    from sb3_hdc.envs.shaping import ProgressShaping
-
     from sb3_hdc.configs import make_eval_env
+    from sb3_hdc.envs.shaping import ProgressShaping
     from sb3_hdc.experiment import train_and_evaluate
 
     overrides = dict(learning_starts=10, buffer_size=100)
@@ -298,9 +296,8 @@ def _chain(env):
 
 
 def test_unimportable_env_wrapper_is_refused_by_name(tmp_path, monkeypatch):
-    from sb3_hdc.envs.shaping import ProgressShaping
-
     from sb3_hdc.configs import load_env_wrappers, make_model
+    from sb3_hdc.envs.shaping import ProgressShaping
 
     (tmp_path / "hdcq.yml").write_text("LidarNav1-v0:\n  env_wrapper: sb3_hdc.envs.shaping.NoSuchWrapper\n")
     monkeypatch.setenv("SB3_HDC_CONFIGS", str(tmp_path))

@@ -58,7 +58,7 @@ def cartpole_model(tmp_path_factory):
 def controller_and_log(tmp_path_factory):
     """A controller file of LidarAvoid-v0 and a log of two of its scans."""
     from sb3_hdc.deploy import export
-    from tests.test_controller import small_model
+    from tests.test_deploy_controller import small_model
 
     folder = tmp_path_factory.mktemp("drive")
     model = small_model("LidarAvoid-v0")

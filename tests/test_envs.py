@@ -4,6 +4,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
 from sb3_hdc.envs import demonstrations
 from sb3_hdc.envs.avoid import LidarAvoidEnv
 from sb3_hdc.envs.experts import action_towards, make_expert
@@ -11,7 +13,6 @@ from sb3_hdc.envs.lidar import Lidar
 from sb3_hdc.envs.nav2 import LidarNav2Env
 from sb3_hdc.envs.robot import LENGTH, WIDTH, action_direction, forward_kinematics, inverse_kinematics
 from sb3_hdc.envs.world import CONTROL_DT, OBSTACLE_FILTER
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -425,9 +426,8 @@ def test_map_curriculum_adds_objects_with_the_steps_taken_up_to_the_tasks_own():
 
 
 def test_map_curriculum_is_a_training_aid_of_drawn_map_nav2_only():
-    from sb3_hdc.envs.curriculum import MapCurriculum
-
     from sb3_hdc.configs import make_eval_env, make_model
+    from sb3_hdc.envs.curriculum import MapCurriculum
 
     for variant in ("HDCQ", "DQN"):  # both learners get it, and no evaluation does
         env = make_model(variant, "LidarNav2-v0", seed=0, learning_starts=10, buffer_size=100).get_env().envs[0]

@@ -3,11 +3,11 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from sb3_hdc.envs.scaling import ScaleRanges
 
 from sb3_hdc import evaluation
 from sb3_hdc.checks import InvalidTypeError
 from sb3_hdc.configs import make_eval_env, make_model
+from sb3_hdc.envs.scaling import ScaleRanges
 from sb3_hdc.experiment import LearningCurve, reference_runs, summary_table
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
 

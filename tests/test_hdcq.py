@@ -332,7 +332,7 @@ def test_streaming_actor_matches_predict():
 
 
 def test_save_load_restores_model_exactly(tmp_path):
-    # SB3's schedule classes are saved in a safe form (a lambda would be pickled: see test_safe_loading.py)
+    # SB3's schedule classes are saved in a safe form (a lambda would be pickled: see test_serialization.py)
     model = small_model(seed=1, learning_rate=LinearSchedule(0.1, 0.0, 1.0), average_per_action=True)
     model.learn(80)
     obs = np.stack([StubLidarEnv().reset(seed=s)[0] for s in range(6)])

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
-from sb3_hdc.envs import demonstrations
 
 from sb3_hdc import HDCQ, BehaviorCloning, HDCImitation, SinglePassHDC
+from sb3_hdc.envs import demonstrations
 from sb3_hdc.imitation import (
     closed_loop_score,
     confusion_matrix,

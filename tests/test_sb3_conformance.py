@@ -7,7 +7,7 @@ on purpose, the test asserts HDCQ's documented behaviour and says why. SB3 tests
 q-network and CNN ones (HDCQ has no network: ``test_save_load_q_net``, ``test_cnn.py``,
 ``test_train_eval_mode.py``'s batch norm), ``test_her.py`` and ``test_dict_env.py`` (no Dict observations: see
 ``test_replay_buffer_and_spaces_dqn_takes_are_refused_by_name``), and the ones on pickled lambdas' bytes
-(``test_load_invalid_object``: HDCQ refuses pickles unless trusted, see test_safe_loading.py).
+(``test_load_invalid_object``: HDCQ refuses pickles unless trusted, see test_serialization.py).
 """
 
 import os

@@ -4,10 +4,10 @@ import json
 
 import numpy as np
 import pytest
-from sb3_hdc.envs import demonstrations
 
 from benchmarks import ablation_sweeps as sweeps
 from benchmarks import common
+from sb3_hdc.envs import demonstrations
 
 TINY = dict(epochs=2, dim=256)
 

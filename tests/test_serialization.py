@@ -252,7 +252,6 @@ def test_training_killed_and_resumed_from_checkpoints_keeps_its_transitions(tmp_
 
 def test_imitation_models_and_bc_policies_save_safely_and_refuse_crafted_files(tmp_path):
     from sb3_hdc.envs import demonstrations
-
     from sb3_hdc.imitation import BehaviorCloning
     from sb3_hdc.imitation.baselines import BCPolicy
 

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
-from sb3_hdc.envs import demonstrations
 
 from sb3_hdc import HDCQ, HDCImitation, MultiDiscreteEncoder, make_encoder
+from sb3_hdc.envs import demonstrations
 
 SPACE = spaces.MultiDiscrete([2, 2, 2, 2, 19, 19, 5])
 

@@ -4,13 +4,13 @@ import types
 
 import numpy as np
 import pytest
-from sb3_hdc.envs.robot import ACTION_NAMES
 
 from sb3_hdc.cli import main
 from sb3_hdc.deploy import HDCController, export
 from sb3_hdc.deploy.driver import drive, load_command, replay_scans
 from sb3_hdc.deploy.lidar_adapters import from_rplidar
-from tests.test_controller import small_model
+from sb3_hdc.envs.robot import ACTION_NAMES
+from tests.test_deploy_controller import small_model
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
-from sb3_hdc.envs import demonstrations
 
 from sb3_hdc import HDCQ, CircularEncoder, HDCImitation, NearestAndCircularEncoder, NearestReturnEncoder, make_encoder
 from sb3_hdc.deploy import HDCController, NumpyNearestAndCircularEncoder, NumpyStreamingActor, export
+from sb3_hdc.envs import demonstrations
 from tests.lidar_stub import StubLidarEnv, assert_stub_rollout_decides_alike
 
 

@@ -12,13 +12,13 @@ import re
 import gymnasium as gym
 import numpy as np
 import pytest
+
+from sb3_hdc import envs
 from sb3_hdc.envs.avoid import LidarAvoidEnv
 from sb3_hdc.envs.grid_nav import GridNavEnv
 from sb3_hdc.envs.nav1 import LidarNav1Env
 from sb3_hdc.envs.nav2 import LidarNav2Env
 from sb3_hdc.envs.track import LidarTrackEnv
-
-from sb3_hdc import envs
 
 TASKS = ["avoid", "track", "nav1", "nav2"]
 TASK_CLASSES = {"avoid": LidarAvoidEnv, "track": LidarTrackEnv, "nav1": LidarNav1Env, "nav2": LidarNav2Env}

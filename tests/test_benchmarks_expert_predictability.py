@@ -4,10 +4,10 @@ import json
 
 import numpy as np
 import pytest
-from sb3_hdc.envs import demonstrations
-from sb3_hdc.envs.experts import AvoidExpert
 
 from benchmarks import expert_predictability as bench
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.experts import AvoidExpert
 
 
 def test_recording_matches_the_demonstrations_and_reads_the_noise_free_decisions():

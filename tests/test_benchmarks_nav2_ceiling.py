@@ -5,9 +5,9 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from sb3_hdc.envs.robot import STOP
 
 from benchmarks import nav2_ceiling
+from sb3_hdc.envs.robot import STOP
 
 
 @pytest.fixture

@@ -3,12 +3,12 @@ import json
 import numpy as np
 import pytest
 import torch as th
-from sb3_hdc.envs import demonstrations
-from sb3_hdc.envs.robot import ACTION_NAMES
 
 from sb3_hdc import HDCQ, HDCImitation
 from sb3_hdc.deploy import HDCController, export
 from sb3_hdc.deploy.controller import TIE_TOLERANCE
+from sb3_hdc.envs import demonstrations
+from sb3_hdc.envs.robot import ACTION_NAMES
 
 TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0"]
 
