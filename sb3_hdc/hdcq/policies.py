@@ -31,9 +31,10 @@ class HDCPolicy(BasePolicy):
     :param action_space: Action space (Discrete)
     :param lr_schedule: learning rate schedule (kept for SB3's interface; HDCQ reads its own)
     :param encoder: ``"auto"`` (circular for (L, F) scan stacks, RFF for flat Box, codebook for
-        Discrete, bound value-position codebooks for MultiDiscrete), ``"circular"``, ``"nearest"`` (scans by
-        their nearest return), ``"nearest+circular"`` (both side by side), ``"rff"``, ``"discrete"``,
-        ``"multidiscrete"``, ``"level"`` or an ``HDEncoder`` class
+        Discrete, bound value-position codebooks for MultiDiscrete), or a kind of the encoder registry
+        (:data:`sb3_hdc.encoders.registry.REGISTRY`): ``"circular"``, ``"nearest"`` (scans by their nearest return),
+        ``"nearest+circular"`` (both side by side), ``"corridors"`` (scans by their free corridors), ``"rff"``,
+        ``"discrete"``, ``"level"``, ``"multidiscrete"``; or an ``HDEncoder`` class
     :param dim: hypervector dimension ``D``, a positive multiple of 8 (default 10000, the paper's)
     :param kappa: beams per pivot of the circular encoder (default 10)
     :param history: scans ``L`` bundled per observation (default: all rows of the observation)
