@@ -22,54 +22,23 @@ import numpy as np
 import pymunk
 
 from sb3_hdc.checks import check_real
-
-WHEEL_RADIUS = 0.0375  # m (75 mm wheels)
-HALF_TRACK = 0.093  # m
-HALF_WHEELBASE = 0.085  # m
-LENGTH, WIDTH = 0.27, 0.22  # m
-N_ACTIONS = 9
-ACTION_NAMES = (
-    "stop",
-    "forward",
-    "forward-left",
-    "left",
-    "backward-left",
-    "backward",
-    "backward-right",
-    "right",
-    "forward-right",
+from sb3_hdc.envs.kinematics import (  # noqa: F401  (re-exported: the robot's facts, as before)
+    ACTION_NAMES,
+    HALF_TRACK,
+    HALF_WHEELBASE,
+    LENGTH,
+    N_ACTIONS,
+    STOP,
+    WHEEL_RADIUS,
+    WIDTH,
+    action_direction,
+    forward_kinematics,
+    inverse_kinematics,
 )
-STOP = ACTION_NAMES.index("stop")  # the action that does nothing: the reference policy 'always stop'
 
 ROBOT_CATEGORY = 0b1
 OBSTACLE_CATEGORY = 0b10
 ROBOT_COLLISION_TYPE, OBSTACLE_COLLISION_TYPE = 1, 2
-
-
-def action_direction(action: int) -> np.ndarray:
-    """Unit vector of an action in the robot frame (zeros for stop)."""
-    if not 0 <= int(action) < N_ACTIONS:
-        raise ValueError(f"Action must be an integer in [0, {N_ACTIONS - 1}], got {action}")
-    if action == 0:
-        return np.zeros(2)
-    angle = (int(action) - 1) * math.pi / 4
-    return np.array([math.cos(angle), math.sin(angle)])
-
-
-def inverse_kinematics(vx: float, vy: float, wz: float = 0.0) -> np.ndarray:
-    """Wheel angular speeds (FL, FR, RL, RR) for a body velocity in the robot frame."""
-    k = HALF_TRACK + HALF_WHEELBASE
-    return np.array([vx - vy - k * wz, vx + vy + k * wz, vx + vy - k * wz, vx - vy + k * wz]) / WHEEL_RADIUS
-
-
-def forward_kinematics(wheels: np.ndarray | list[float]) -> tuple[float, float, float]:
-    """Body velocity (vx, vy, wz) in the robot frame from wheel speeds (FL, FR, RL, RR)."""
-    fl, fr, rl, rr = wheels
-    k = HALF_TRACK + HALF_WHEELBASE
-    vx = WHEEL_RADIUS / 4 * (fl + fr + rl + rr)
-    vy = WHEEL_RADIUS / 4 * (-fl + fr + rl - rr)
-    wz = WHEEL_RADIUS / (4 * k) * (-fl + fr - rl + rr)
-    return vx, vy, wz
 
 
 class MecanumRobot:

@@ -45,7 +45,7 @@ def plot_policy_map(grid: dict[str, np.ndarray], axis: Any, title: str, stop_act
 
     :param stop_action: the task's stop action (``task_facts(env_id).stop_action``; None: the LiDAR robot's)
     """
-    from sb3_hdc.envs.robot import STOP
+    from sb3_hdc.envs.kinematics import STOP
 
     stop_action = STOP if stop_action is None else stop_action
     xs, ys, actions = np.asarray(grid["xs"]), np.asarray(grid["ys"]), np.asarray(grid["actions"])

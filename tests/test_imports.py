@@ -126,3 +126,15 @@ def test_hdcq_on_cartpole_imports_no_pymunk():
         "model.predict(model.observation_space.sample())\n"
         "assert 'pymunk' not in sys.modules, 'HDCQ on CartPole imported pymunk'\n"
     )
+
+
+def test_exporting_a_model_imports_no_pymunk(tmp_path):
+    run(
+        "import sys\n"
+        "from sb3_hdc import HDCQ\n"
+        "from sb3_hdc.deploy import HDCController, export\n"
+        "model = HDCQ('HDCPolicy', 'CartPole-v1', policy_kwargs=dict(dim=64), seed=0)\n"
+        f"controller = HDCController.load(export(model, {str(tmp_path / 'cartpole.hdc')!r}))\n"
+        "controller.act(model.observation_space.sample())\n"
+        "assert 'pymunk' not in sys.modules, 'export imported the simulator'\n"
+    )

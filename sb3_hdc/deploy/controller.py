@@ -73,7 +73,7 @@ def export(model: Any, path: str | Path) -> Path:
             f"got {type(encoder).__name__}"
         )
     n_actions = int(policy.action_hypervectors.shape[0])
-    from sb3_hdc.envs.robot import ACTION_NAMES  # exporting runs beside the simulator; the file carries the names
+    from sb3_hdc.envs.kinematics import ACTION_NAMES  # the robot's action names, which the file carries (no pymunk)
 
     header = {
         "format": FORMAT,
