@@ -25,9 +25,9 @@ takes a heading (the rules of :mod:`sb3_hdc.envs.world`; trajectories of valid i
 from typing import Any
 
 import numpy as np
-from sb3_hdc.envs.world import LidarWorldEnv
 
 from sb3_hdc.checks import check_int, check_real
+from sb3_hdc.envs.world import LidarWorldEnv
 
 OBSTACLE_RADIUS = 0.25
 

@@ -29,6 +29,7 @@ import math
 from typing import Any
 
 import gymnasium as gym
+
 from sb3_hdc.envs.nav2 import LidarNav2Env
 
 

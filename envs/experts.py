@@ -21,6 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from sb3_hdc.envs.avoid import OBSTACLE_RADIUS, LidarAvoidEnv
 from sb3_hdc.envs.grid_nav import MOVES, GridNavEnv
 from sb3_hdc.envs.nav1 import LidarNav1Env

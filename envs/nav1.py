@@ -24,6 +24,7 @@ takes a heading (the rules of :mod:`sb3_hdc.envs.world`; trajectories of valid i
 from typing import Any
 
 import numpy as np
+
 from sb3_hdc.envs.world import LidarWorldEnv
 
 CHECKPOINT_RADIUS = 0.45

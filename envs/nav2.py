@@ -29,10 +29,10 @@ behaviour of v0 is unchanged); later within v0: arguments, reset options and act
 from typing import Any
 
 import numpy as np
-from sb3_hdc.envs.planning import astar, free_grid, turning_points
-from sb3_hdc.envs.world import LidarWorldEnv
 
 from sb3_hdc.checks import check_int
+from sb3_hdc.envs.planning import astar, free_grid, turning_points
+from sb3_hdc.envs.world import LidarWorldEnv
 
 CHECKPOINT_RADIUS, GOAL_RADIUS = 0.4, 0.35
 GRID_RESOLUTION, PATH_CLEARANCE = 0.1, 0.3

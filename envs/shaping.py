@@ -50,6 +50,7 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+
 from sb3_hdc.envs.world import LidarWorldEnv
 
 

@@ -38,18 +38,6 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 from gymnasium.error import DependencyNotInstalled
-from sb3_hdc.envs.lidar import MAX_RANGE, Lidar
-from sb3_hdc.envs.robot import (
-    LENGTH,
-    N_ACTIONS,
-    OBSTACLE_CATEGORY,
-    OBSTACLE_COLLISION_TYPE,
-    ROBOT_CATEGORY,
-    ROBOT_COLLISION_TYPE,
-    STOP,
-    WIDTH,
-    MecanumRobot,
-)
 
 from sb3_hdc.checks import (
     NO_EPISODE,
@@ -61,6 +49,18 @@ from sb3_hdc.checks import (
     check_int,
     check_options,
     check_real,
+)
+from sb3_hdc.envs.lidar import MAX_RANGE, Lidar
+from sb3_hdc.envs.robot import (
+    LENGTH,
+    N_ACTIONS,
+    OBSTACLE_CATEGORY,
+    OBSTACLE_COLLISION_TYPE,
+    ROBOT_CATEGORY,
+    ROBOT_COLLISION_TYPE,
+    STOP,
+    WIDTH,
+    MecanumRobot,
 )
 
 CONTROL_DT = 1 / 8.5  # one LiDAR scan per control step (about 8.5 Hz)
