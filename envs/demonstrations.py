@@ -165,6 +165,94 @@ def save(path: str | Path, dataset: dict[str, Any]) -> Path:
     return path
 
 
+def save_rosbag(
+    path: str | Path,
+    dataset: dict[str, Any],
+    scan_topic: str = "/scan",
+    command_topic: str = "/cmd_vel",
+    speed: float | None = None,
+    dt: float | None = None,
+    max_range: float | None = None,
+) -> Path:
+    """
+    Write a dataset of the LiDAR tasks as a ROS bag, as a robot's log would hold the same drive: each step's
+    newest scan as a ``sensor_msgs/LaserScan`` on ``scan_topic`` and its action as a ``geometry_msgs/Twist``
+    on ``command_topic`` (the mecanum move's body velocity, ``linear.x`` ahead and ``linear.y`` left; zero for
+    stop), stamped alike, one step every ``dt`` seconds. A range at ``max_range`` (the simulated sensor's
+    no-return) is written ``+inf``, as REP 117 has it. ``sb3_hdc.imitation.from_rosbag`` reads it back, each
+    scan paired with the command in force at its stamp (written at the same stamp, so each its own action).
+
+    A path ending in ``.bag`` is a ROS 1 bag; any other path a ROS 2 bag folder (sqlite3). Needs ``rosbags``
+    (``pip install rosbags``, the ``ros`` extra).
+
+    :param path: the bag to write (it must not exist)
+    :param dataset: from :func:`record` on a LiDAR task (observations ``(N, L, F)``, newest scan first)
+    :param scan_topic: topic of the scans (default ``"/scan"``)
+    :param command_topic: topic of the velocity commands (default ``"/cmd_vel"``)
+    :param speed: m/s of a move (default: the dataset's ``env_kwargs`` ``speed``, else the envs' 0.35)
+    :param dt: seconds between steps (default: the envs' control period, 1 / 8.5 s)
+    :param max_range: the sensor's range (default: the dataset's ``env_kwargs`` ``max_range``, else 12 m)
+    :return: the path
+    """
+    from rosbags.typesys import Stores, get_typestore
+
+    from sb3_hdc.envs.kinematics import action_direction
+    from sb3_hdc.envs.world import CONTROL_DT
+
+    observations = np.asarray(dataset["observations"], dtype=np.float32)
+    actions = np.asarray(dataset["actions"], dtype=np.int64)
+    if observations.ndim != 3 or len(actions) != len(observations):
+        raise ValueError(
+            f"save_rosbag needs a LiDAR dataset: observations (N, L, F) and N actions, got {observations.shape} "
+            f"and {actions.shape}"
+        )
+    env_kwargs = dict(dataset.get("env_kwargs") or {})
+    speed = float(env_kwargs.get("speed", 0.35) if speed is None else speed)
+    dt = float(CONTROL_DT if dt is None else dt)
+    max_range = float(env_kwargs.get("max_range", 12.0) if max_range is None else max_range)
+    path = Path(path)
+    ros1 = path.suffix == ".bag"
+    typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    types = typestore.types
+    scan_type, twist_type = "sensor_msgs/msg/LaserScan", "geometry_msgs/msg/Twist"
+    n_beams = observations.shape[2]
+    if ros1:
+        from rosbags.rosbag1 import Writer
+
+        writer, serialize = Writer(path), typestore.serialize_ros1
+    else:
+        from rosbags.rosbag2 import Writer
+
+        writer, serialize = Writer(path, version=8), typestore.serialize_cdr
+    vector, time = types["geometry_msgs/msg/Vector3"], types["builtin_interfaces/msg/Time"]
+    start_ns = 1_700_000_000 * 10**9  # a plausible wall-clock start, so that stamps are positive and realistic
+    with writer:
+        scans = writer.add_connection(scan_topic, scan_type, typestore=typestore)
+        commands = writer.add_connection(command_topic, twist_type, typestore=typestore)
+        for step, (observation, action) in enumerate(zip(observations, actions)):
+            stamp_ns = start_ns + round(step * dt * 1e9)
+            stamp = time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+            header_fields = {"stamp": stamp, "frame_id": "laser"} | ({"seq": step} if ros1 else {})
+            ranges = np.where(observation[0] >= max_range, np.inf, observation[0]).astype(np.float32)
+            scan = types[scan_type](
+                header=types["std_msgs/msg/Header"](**header_fields),
+                angle_min=0.0,
+                angle_max=float(2 * np.pi * (n_beams - 1) / n_beams),
+                angle_increment=float(2 * np.pi / n_beams),
+                time_increment=0.0,
+                scan_time=dt,
+                range_min=0.0,
+                range_max=max_range,
+                ranges=ranges,
+                intensities=np.zeros(0, dtype=np.float32),
+            )
+            vx, vy = speed * action_direction(int(action))
+            twist = types[twist_type](linear=vector(x=float(vx), y=float(vy), z=0.0), angular=vector(x=0.0, y=0.0, z=0.0))
+            writer.write(scans, stamp_ns, serialize(scan, scan_type))
+            writer.write(commands, stamp_ns, serialize(twist, twist_type))
+    return path
+
+
 def load(path: str | Path, env: gym.Env | None = None) -> dict[str, Any]:
     """
     Load and check a demonstration dataset.

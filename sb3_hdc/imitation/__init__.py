@@ -7,6 +7,7 @@ from sb3_hdc.imitation.hdc_imitation import (
     hard_negatives,
     stop_when_unsure,
 )
+from sb3_hdc.imitation.logs import actions_from_velocities, from_carmen, from_rosbag
 from sb3_hdc.imitation.metrics import (
     accuracy,
     closed_loop_score,
@@ -23,9 +24,12 @@ __all__ = [
     "HDCImitationPolicy",
     "SinglePassHDC",
     "accuracy",
+    "actions_from_velocities",
     "as_demonstrations",
     "closed_loop_score",
     "confusion_matrix",
+    "from_carmen",
+    "from_rosbag",
     "hard_negative_weights",
     "hard_negatives",
     "majority_action",
