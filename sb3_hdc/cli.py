@@ -5,6 +5,8 @@ The ``sb3-hdc`` command: the everyday jobs.
 
     sb3-hdc train hdcq LidarNav2-v0 --timesteps 20000      # HDCQ or DQN with the zoo config
     sb3-hdc imitate LidarAvoid-v0 --episodes 20             # expert demos -> HDC-IL and BC
+    sb3-hdc record LidarAvoid-v0 --rosbag drive.bag         # an expert's drive as a ROS bag (/scan, /cmd_vel)
+    sb3-hdc imitate-log drive.bag --compare --out policy.hdc   # a robot's log -> HDC-IL -> a controller file
     sb3-hdc evaluate runs/train/hdcq_LidarNav2-v0.zip --gif nav2.gif
     sb3-hdc compare LidarEnv                                # HDCQ vs DQN, one tensorboard folder, PNG, table
     sb3-hdc export runs/train/hdcq_LidarEnv.zip policy.hdc  # a controller file for the robot (numpy only)
@@ -86,6 +88,8 @@ _non_negative_int = _checked(check_int, int, minimum=0)
 _seed = _checked(check_int, int, minimum=0, maximum=MAX_SEED, accepted=f"an integer in [0, {MAX_SEED}]")
 _finite_float = _checked(check_real, float)
 _non_negative_float = _checked(check_real, float, low=0)
+_positive_float = _checked(check_real, float, low=0, low_open=True)
+_fraction = _checked(check_real, float, low=0, high=1, low_open=True, high_open=True)
 
 
 def _seeds(text: str) -> tuple[int, ...]:
@@ -167,6 +171,76 @@ def _imitate(args: argparse.Namespace) -> None:
             flush=True,
         )
     print(f"models saved in {out}/ (HDC-IL: HDCImitation.load; BC: BCPolicy.load)")
+
+
+def _record(args: argparse.Namespace) -> None:
+    from sb3_hdc.envs import demonstrations
+
+    data = demonstrations.record(args.env, args.episodes, seed=args.seed)  # refuses an env without an expert
+    if args.out:
+        print(f"demonstrations -> {demonstrations.save(args.out, data)}")
+    if args.rosbag:
+        if Path(args.rosbag).exists():
+            raise CommandLineError(f"{args.rosbag} exists; a bag is never overwritten")
+        print(f"ROS bag (/scan, /cmd_vel) -> {demonstrations.save_rosbag(args.rosbag, data)}")
+    print(f"recorded {args.episodes} expert episodes of {args.env} ({len(data['actions'])} steps)")
+
+
+def read_log(path: str, args: argparse.Namespace) -> dict[str, Any]:
+    """A robot log as demonstrations: a ROS bag (``.bag``, ``.db3``, ``.mcap`` or a ROS 2 bag folder) or a CARMEN log."""
+    from sb3_hdc.imitation import from_carmen, from_rosbag
+
+    shape = dict(history=args.history, n_beams=args.n_beams, max_range=args.max_range)
+    thresholds = dict(stop_speed=args.stop_speed, turn_rate=args.turn_rate)
+    kind = args.format
+    if kind == "auto":
+        kind = "rosbag" if Path(path).is_dir() or Path(path).suffix in (".bag", ".db3", ".mcap") else "carmen"
+    if kind == "rosbag":
+        odom = args.odom_topic
+        command = None if odom and args.command_topic == "/cmd_vel" else args.command_topic
+        drive = args.drive or "mecanum"
+        return from_rosbag(path, args.scan_topic, command, odom, drive, **shape, **thresholds)
+    return from_carmen(path, **shape, drive=args.drive or "differential", **thresholds)
+
+
+def _imitate_log(args: argparse.Namespace) -> None:
+    from gymnasium import spaces
+
+    from sb3_hdc.deploy import export
+    from sb3_hdc.envs.kinematics import ACTION_NAMES
+    from sb3_hdc.imitation import BehaviorCloning, HDCImitation, accuracy, majority_action
+
+    data = read_log(args.log, args)
+    counts = np.bincount(data["actions"], minlength=len(ACTION_NAMES))
+    print(
+        f"read {len(data['actions'])} labelled scans from {args.log}: "
+        + ", ".join(f"{name} {count}" for name, count in zip(ACTION_NAMES, counts) if count)
+    )
+    # chronological split: the model learns from the first part and is scored on the last, as a robot meets its future
+    n = len(data["actions"])
+    cut = int(round(n * (1 - args.test_fraction)))
+    if cut < 2 or n - cut < 1:
+        raise CommandLineError(f"{args.log} has {n} labelled scans: too few to hold out {args.test_fraction:.0%} of them")
+    part = {key: data[key] for key in ("observations", "actions", "episode_starts")}
+    train = {key: value[:cut] for key, value in part.items()}
+    test = {key: value[cut:].copy() for key, value in part.items()}
+    test["episode_starts"][0] = True
+    space = spaces.Box(0.0, args.max_range, data["observations"].shape[1:], np.float32)
+    learners: dict[str, Any] = {
+        "HDC-IL": HDCImitation(observation_space=space, action_space=spaces.Discrete(len(ACTION_NAMES)), seed=args.seed)
+    }
+    if args.compare:
+        learners["BC (3x512)"] = BehaviorCloning(
+            observation_space=space, action_space=spaces.Discrete(len(ACTION_NAMES)), seed=args.seed
+        )
+    majority = majority_action(train["actions"])
+    print(f"| held-out last {args.test_fraction:.0%} ({n - cut} scans) | accuracy | fit s |\n|---|---|---|")
+    for name, learner in learners.items():
+        learner.learn(train, **({"epochs": args.epochs} if isinstance(learner, HDCImitation) else {}))
+        predicted = learner.predict(test["observations"], deterministic=True)[0]
+        print(f"| {name} | {accuracy(test['actions'], predicted):.3f} | {learner.train_seconds:.1f} |", flush=True)
+    print(f"| majority class ({ACTION_NAMES[majority]}) | {float(np.mean(test['actions'] == majority)):.3f} | - |")
+    print(f"controller (HDC-IL, trained on the first {1 - args.test_fraction:.0%}) -> {export(learners['HDC-IL'], args.out)}")
 
 
 def load_model(path: str, device: str = "auto", trusted: bool = False) -> Any:
@@ -429,6 +503,31 @@ def build_parser() -> argparse.ArgumentParser:
     imitate.add_argument("--seed", type=_seed, default=0)
     imitate.add_argument("--out", default="runs/imitate")
 
+    record = commands.add_parser("record", help="record a task's scripted expert: demonstrations and/or a ROS bag")
+    record.add_argument("env", help="a task with a scripted expert, e.g. LidarAvoid-v0")
+    record.add_argument("--episodes", type=_positive_int, default=10)
+    record.add_argument("--seed", type=_seed, default=0, help="episode i is played from seed SEED + i")
+    record.add_argument("--out", default=None, help="write the demonstrations .npz here")
+    record.add_argument("--rosbag", default=None, help="write the drive as a ROS bag: a .bag (ROS 1) or a folder (ROS 2)")
+
+    log = commands.add_parser("imitate-log", help="a robot's log (ROS bag or CARMEN) -> HDC-IL -> a controller file")
+    log.add_argument("log", help="a ROS 1 .bag, a ROS 2 bag (.db3, .mcap or its folder) or a CARMEN log")
+    log.add_argument("--out", required=True, help="the controller file to write, e.g. policy.hdc")
+    log.add_argument("--compare", action="store_true", help="also train BC (3x512) and print its held-out accuracy")
+    log.add_argument("--format", choices=("auto", "rosbag", "carmen"), default="auto", help="default: by the file's suffix")
+    log.add_argument("--scan-topic", default="/scan")
+    log.add_argument("--command-topic", default="/cmd_vel", help="Twist or TwistStamped commands (the labels)")
+    log.add_argument("--odom-topic", default=None, help="label by the odometry motion to the next scan instead")
+    log.add_argument("--drive", choices=("mecanum", "differential"), default=None, help="velocity -> action table")
+    log.add_argument("--stop-speed", type=_non_negative_float, default=0.05, help="m/s below which a command is stop")
+    log.add_argument("--turn-rate", type=_non_negative_float, default=0.2, help="rad/s from which a command turns")
+    log.add_argument("--history", type=_positive_int, default=7, help="scans stacked per observation")
+    log.add_argument("--n-beams", type=_positive_int, default=720, help="beams of the model's scan circle")
+    log.add_argument("--max-range", type=_positive_float, default=12.0, help="m; farther readings read as this")
+    log.add_argument("--epochs", type=_positive_int, default=20, help="HDC-IL's retraining epochs")
+    log.add_argument("--test-fraction", type=_fraction, default=0.2, help="the log's last share, held out")
+    log.add_argument("--seed", type=_seed, default=0)
+
     evaluate = commands.add_parser("evaluate", help="score a saved model; optionally record a GIF or video")
     evaluate.add_argument("model", help="a .zip saved by HDCQ, DQN or HDCImitation, or a BC policy file")
     evaluate.add_argument("--trusted", action="store_true", help=TRUSTED_HELP)
@@ -520,7 +619,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = build_parser()
     args = parser.parse_args(argv)
     commands = {"train": _train, "imitate": _imitate, "evaluate": _evaluate, "compare": _compare}
-    commands.update(export=_export, drive=_drive)
+    commands.update(export=_export, drive=_drive, record=_record)
+    commands["imitate-log"] = _imitate_log
     try:
         commands[args.command](args)
     except _user_error_types() as error:  # evaluated only once something is raised: gymnasium is imported by then
