@@ -147,7 +147,7 @@ def command_bag(kind: str) -> Bag:
 @pytest.mark.parametrize("kind", KINDS)
 def test_commands_label_scans_by_header_stamp(kind, tmp_path):
     path = command_bag(kind).write(tmp_path)
-    data = from_rosbag(path)
+    data = from_rosbag(path, fill="max_range")  # the per-beam conventions below, with the simulator's fill
     n = 9  # the scan at 10.0 s comes before the first command (10.05 s): dropped
     assert data["observations"].shape == (n, 7, 720) and data["observations"].dtype == np.float32
     assert data["actions"].tolist() == [1, 1, 3, 3, 5, 5, 0, 8, 7]
@@ -392,7 +392,7 @@ def carmen_log(folder: Path) -> Path:
 
 def test_carmen_flaser_with_motion_and_velocity_labels(tmp_path):
     path = carmen_log(tmp_path)
-    data = from_carmen(path)
+    data = from_carmen(path, fill="max_range")
     assert data["observations"].shape == (9, 7, 720)
     assert data["actions"].tolist() == [1] * 5 + [3] * 3 + [0]  # differential: forward, turn left on the spot, stop
     np.testing.assert_allclose(data["velocities"][0], [0.3, 0.0, 0.0], atol=1e-6)
@@ -424,7 +424,7 @@ def test_carmen_robotlaser_reads_its_own_angles_and_velocities(tmp_path):
     lines.append(flaser_line(10.5, (0.0, 0.0, 0.0)))  # a FLASER line beside them: ignored
     path = tmp_path / "robotlaser.log"
     path.write_text("\n".join(lines) + "\n")
-    data = from_carmen(path, labels="velocity")
+    data = from_carmen(path, labels="velocity", fill="max_range")
     assert data["actions"].tolist() == [1, 7, 2] and data["info"]["laser"] == "ROBOTLASER1"
     assert data["info"]["lines_ignored"] == {"FLASER": 1}
     scan = data["observations"][0, 0]
@@ -481,3 +481,14 @@ def test_a_simulated_drive_written_as_a_bag_reads_back_exactly(tmp_path, name):
     assert np.array_equal(read["actions"], data["actions"])
     assert np.array_equal(read["observations"], data["observations"])  # no-returns go out as +inf and come back
     assert np.allclose(np.diff(read["timestamps"]), 1 / 8.5)
+
+
+def test_by_default_dropped_readings_are_interpolated_and_no_returns_read_as_max_range(tmp_path):
+    """A reading that drops out (NaN, 0) takes its neighbours' range; +inf (nothing within range) stays max_range."""
+    pytest.importorskip("rosbags")
+    path = command_bag(KINDS[0]).write(tmp_path)
+    interpolated, constant = from_rosbag(path)["observations"][1, 0], from_rosbag(path, fill="max_range")["observations"][1, 0]
+    bin_of = [round(((AS_SENT[0] + AS_SENT[1] * i) % (2 * math.pi)) / (math.pi / 360)) % 720 for i in range(N_READINGS)]
+    assert interpolated[bin_of[0]] == constant[bin_of[0]] == 12.0  # +inf: no return
+    assert constant[bin_of[1]] == 12.0 and interpolated[bin_of[1]] < 12.0  # NaN: invalid, from its neighbours
+    assert constant[bin_of[3]] == 12.0 and interpolated[bin_of[3]] < 12.0  # 0: invalid, from its neighbours

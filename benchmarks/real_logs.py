@@ -1,0 +1,164 @@
+"""
+Imitation on real robots' logs: HDC-IL, BC (3x512), single-pass HDC and the majority class, on the TUNING part of
+each log (its first half, in time order): trained on the part's first 80%, scored on its last 20%, as a robot meets
+its future. Beside it, why HDC-IL memorises real scans: the median cosine of the encodings of consecutive scans
+(a few centimetres apart) and of scans 300 apart, and the mean range change between consecutive scans.
+
+    python -m benchmarks.real_logs --carmen freiburg-079-corrected.log aces-corrected.log \\
+        --breezyslam exp1.dat exp2.dat [--fill neighbours] [--seeds 0,1,2]
+
+The logs are not in the repository (their licences do not allow it; docs/reproducing-the-paper.md says where they
+are): CARMEN logs of the Radish datasets (SICK LMS, 180 degrees) through ``sb3_hdc.imitation.from_carmen``, and the
+BreezySLAM / CoreSLAM logs (Hokuyo URG-04LX, 240 degrees, 682 beams, wheel ticks per scan) through the reader below.
+Labels: the differential table of ``actions_from_velocities`` on the motion to the next scan. The scoring parts
+(each log's second half) and seeds from 100 on are the report's: this script refuses those seeds, since its
+settings are chosen on what it prints.
+"""
+
+import argparse
+import math
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+
+from benchmarks.seeds import FIRST_SEED
+from sb3_hdc.deploy.lidar_adapters import from_laserscan
+from sb3_hdc.encoders import make_encoder
+from sb3_hdc.envs.kinematics import N_ACTIONS
+from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC, accuracy, actions_from_velocities, from_carmen
+
+#: BreezySLAM's robot (its examples' mines.py): wheel radius (m), half axle (m), ticks per wheel turn
+WHEEL_RADIUS, HALF_AXLE, TICKS_PER_TURN = 0.077, 0.165, 4000
+URG_BEAMS, URG_FOV, URG_RANGE = 682, math.radians(240), (0.02, 5.6)
+
+
+def from_breezyslam(path: str | Path, history: int = 7, fill: str = "neighbours") -> dict[str, Any]:
+    """A BreezySLAM ``.dat`` log: per line a timestamp (us), two wheel tick counts (tokens 2, 3) and, from token 24,
+    682 URG ranges (mm, 0 = no reading). Labels from the wheel odometry to the next scan (differential table)."""
+    rows = [line.split() for line in Path(path).read_text().splitlines() if line.strip()]
+    if not rows or len(rows[0]) < 24 + URG_BEAMS:
+        raise ValueError(f"{path} is not a BreezySLAM log: expected lines of at least {24 + URG_BEAMS} numbers")
+    times = np.array([float(row[0]) for row in rows]) * 1e-6
+    ticks = np.array([[float(row[2]), float(row[3])] for row in rows])
+    millimetres = np.array([[float(x) for x in row[24 : 24 + URG_BEAMS]] for row in rows])
+    scans = np.stack(
+        [
+            from_laserscan(
+                np.where(r > 0, r / 1000.0, np.nan), -URG_FOV / 2, URG_FOV / (URG_BEAMS - 1), *URG_RANGE, 720, 12.0, fill
+            )
+            for r in millimetres
+        ]
+    )
+    wheels = np.diff(ticks, axis=0) * 2 * math.pi * WHEEL_RADIUS / TICKS_PER_TURN  # (T - 1, 2) metres, left and right
+    dt = np.diff(times)
+    velocities = np.stack(
+        [wheels.mean(axis=1) / dt, np.zeros(len(dt)), (wheels[:, 1] - wheels[:, 0]) / (2 * HALF_AXLE) / dt], 1
+    )
+    actions = actions_from_velocities(velocities, "differential")
+    frames = np.maximum(np.arange(len(actions))[:, None] - np.arange(history)[None, :], 0)  # newest first
+    starts = np.zeros(len(actions), dtype=bool)
+    starts[0] = True
+    return {"observations": scans[frames].astype(np.float32), "actions": actions, "episode_starts": starts}
+
+
+def tuning_part(data: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The log's first half, split in time: its first 80% to learn from, its last 20% to score on."""
+    half = len(data["actions"]) // 2
+    cut = int(0.8 * half)
+    keys = ("observations", "actions", "episode_starts")
+    train = {key: np.asarray(data[key][:cut]) for key in keys}
+    test = {key: np.asarray(data[key][cut:half]).copy() for key in keys}
+    test["episode_starts"][0] = True
+    return train, test
+
+
+def similarity(observations: np.ndarray, bandwidth: float = 0.2, n: int = 600) -> dict[str, float]:
+    """How alike the circular encoding finds consecutive scans, and scans 300 apart (newest scan, D = 4096)."""
+    scans = observations[:n, :1]
+    th.manual_seed(0)
+    encoder = make_encoder(spaces.Box(0.0, 12.0, (1, scans.shape[2]), np.float32), "circular", dim=4096, bandwidth=bandwidth)
+    encodings = encoder(th.as_tensor(scans)).numpy()
+    encodings /= np.linalg.norm(encodings, axis=1, keepdims=True)
+    return {
+        "consecutive_cosine": float(np.median(np.sum(encodings[:-1] * encodings[1:], axis=1))),
+        "cosine_300_apart": float(np.median(np.sum(encodings[:-300] * encodings[300:], axis=1))),
+        "consecutive_range_change_m": float(np.median(np.abs(np.diff(scans[:, 0], axis=0)).mean(axis=1))),
+    }
+
+
+def learners(space: spaces.Box, seed: int) -> dict[str, Any]:
+    actions = spaces.Discrete(N_ACTIONS)
+    return {
+        "HDC-IL": HDCImitation(observation_space=space, action_space=actions, seed=seed),
+        "BC (3x512)": BehaviorCloning(observation_space=space, action_space=actions, seed=seed),
+        "single-pass HDC": SinglePassHDC(observation_space=space, action_space=actions, seed=seed),
+    }
+
+
+def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...]) -> dict[str, Any]:
+    results = {}
+    for name, data in logs.items():
+        train, test = tuning_part(data)
+        space = spaces.Box(0.0, 12.0, train["observations"].shape[1:], np.float32)
+        majority = int(np.bincount(train["actions"], minlength=N_ACTIONS).argmax())
+        rows: dict[str, list[float]] = {}
+        fit: dict[str, list[float]] = {}
+        for seed in seeds:
+            for method, learner in learners(space, seed).items():
+                start = time.process_time()
+                learner.learn(train)
+                fit.setdefault(method, []).append(time.process_time() - start)
+                predicted = learner.predict(test["observations"], deterministic=True)[0]
+                rows.setdefault(method, []).append(accuracy(test["actions"], predicted))
+        results[name] = {
+            "n_train": len(train["actions"]),
+            "n_test": len(test["actions"]),
+            "class_counts": np.bincount(data["actions"], minlength=N_ACTIONS).tolist(),
+            "majority": float(np.mean(test["actions"] == majority)),
+            "accuracy": rows,
+            "fit_cpu_seconds": {method: float(np.mean(seconds)) for method, seconds in fit.items()},
+            **similarity(data["observations"]),
+        }
+    return results
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--carmen", nargs="*", default=[], help="CARMEN logs (FLASER + ODOM)")
+    parser.add_argument("--breezyslam", nargs="*", default=[], help="BreezySLAM .dat logs")
+    parser.add_argument("--fill", choices=("neighbours", "max_range"), default="neighbours", help="for dropped readings")
+    parser.add_argument("--seeds", default="0,1,2", help=f"comma-separated, below {FIRST_SEED}")
+    args = parser.parse_args()
+    seeds = tuple(int(s) for s in args.seeds.split(","))
+    if any(seed >= FIRST_SEED for seed in seeds):
+        parser.error(f"seeds from {FIRST_SEED} on are sealed for the report; tune on seeds below {FIRST_SEED}")
+    warnings.filterwarnings("ignore", category=UserWarning)
+    th.set_num_threads(1)
+    logs = {Path(p).name: from_carmen(p, fill=args.fill) for p in args.carmen}
+    logs |= {Path(p).name: from_breezyslam(p, fill=args.fill) for p in args.breezyslam}
+    if not logs:
+        parser.error("name at least one log (--carmen or --breezyslam)")
+    results = measure(logs, seeds)
+    print(f"fill={args.fill}, seeds {seeds}: held-out accuracy on each log's tuning part, mean [min, max] over seeds")
+    print(
+        "| log | train / test | majority | HDC-IL | BC (3x512) | single-pass HDC | HDC-IL / BC fit CPU s | consecutive cos |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for name, r in results.items():
+        cells = [f"{np.mean(a):.3f} [{min(a):.3f}, {max(a):.3f}]" for a in r["accuracy"].values()]
+        fits = r["fit_cpu_seconds"]
+        print(
+            f"| {name} | {r['n_train']} / {r['n_test']} | {r['majority']:.3f} | {' | '.join(cells)} | "
+            f"{fits['HDC-IL']:.1f} / {fits['BC (3x512)']:.1f} | {r['consecutive_cosine']:.2f} "
+            f"(300 apart {r['cosine_300_apart']:.2f}; |d range| {r['consecutive_range_change_m']:.2f} m) |",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
