@@ -190,7 +190,7 @@ def read_log(path: str, args: argparse.Namespace) -> dict[str, Any]:
     """A robot log as demonstrations: a ROS bag (``.bag``, ``.db3``, ``.mcap`` or a ROS 2 bag folder) or a CARMEN log."""
     from sb3_hdc.imitation import from_carmen, from_rosbag
 
-    shape = dict(history=args.history, n_beams=args.n_beams, max_range=args.max_range)
+    shape = dict(history=args.history, n_beams=args.n_beams, max_range=args.max_range, fill=args.fill)
     thresholds = dict(stop_speed=args.stop_speed, turn_rate=args.turn_rate)
     kind = args.format
     if kind == "auto":
@@ -240,7 +240,8 @@ def _imitate_log(args: argparse.Namespace) -> None:
         predicted = learner.predict(test["observations"], deterministic=True)[0]
         print(f"| {name} | {accuracy(test['actions'], predicted):.3f} | {learner.train_seconds:.1f} |", flush=True)
     print(f"| majority class ({ACTION_NAMES[majority]}) | {float(np.mean(test['actions'] == majority)):.3f} | - |")
-    print(f"controller (HDC-IL, trained on the first {1 - args.test_fraction:.0%}) -> {export(learners['HDC-IL'], args.out)}")
+    written = export(learners["HDC-IL"], args.out, scan_fill=args.fill)
+    print(f"controller (HDC-IL, trained on the first {1 - args.test_fraction:.0%}) -> {written}")
 
 
 def load_model(path: str, device: str = "auto", trusted: bool = False) -> Any:
@@ -456,6 +457,7 @@ def _drive(args: argparse.Namespace) -> None:
     controller = HDCController.load(args.controller)
     command = load_command(args.motor_command) if args.motor_command else None
     adapter = dict(yaw_offset_deg=args.yaw_offset, clockwise=not args.counter_clockwise, min_quality=args.min_quality)
+    adapter["fill"] = args.fill or controller.scan_fill  # fill the robot's scans as the ones it learned from
     source = replay_scans if args.replay else live_scans
     scans = source(args.replay or args.lidar, controller.n_features, controller.header["max_range"], **adapter)
     try:
@@ -525,6 +527,9 @@ def build_parser() -> argparse.ArgumentParser:
     log.add_argument("--n-beams", type=_positive_int, default=720, help="beams of the model's scan circle")
     log.add_argument("--max-range", type=_positive_float, default=12.0, help="m; farther readings read as this")
     log.add_argument("--epochs", type=_positive_int, default=20, help="HDC-IL's retraining epochs")
+    log.add_argument(
+        "--fill", choices=("neighbours", "max_range"), default="neighbours", help="dropped readings (recorded in the file)"
+    )
     log.add_argument("--test-fraction", type=_fraction, default=0.2, help="the log's last share, held out")
     log.add_argument("--seed", type=_seed, default=0)
 
@@ -572,6 +577,9 @@ def build_parser() -> argparse.ArgumentParser:
     drive.add_argument("--counter-clockwise", action="store_true", help="the sensor's angles grow counter-clockwise")
     drive.add_argument("--min-quality", type=_non_negative_int, default=0, help="drop rplidar points of lower quality")
     drive.add_argument("--max-scans", type=_positive_int, default=None, help="stop after this many scans")
+    drive.add_argument(
+        "--fill", choices=("max_range", "neighbours"), default=None, help="beams without a return (default: the file's)"
+    )
     drive.add_argument("--quiet", action="store_true", help="no line per scan and no summary")
 
     return parser

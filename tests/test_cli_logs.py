@@ -44,6 +44,7 @@ def test_simulator_to_bag_to_controller_to_simulator(tmp_path, capsys):
     scans = from_rosbag(bag)["observations"][:, 0]
     np.savez(tmp_path / "scans.npz", ranges=scans)
     controller = HDCController.load(controller_file)
+    assert controller.scan_fill == "neighbours"  # recorded, so that drive fills the robot's scans as the log's were
     replayed = drive(controller, replay_scans(tmp_path / "scans.npz", 720, 12.0), out=None).actions
     controller.reset()
     assert replayed == [controller.act(scan) for scan in scans]

@@ -246,3 +246,11 @@ def test_files_without_a_decision_rule_act_by_argmax_and_bad_rules_are_refused(t
     ):
         with pytest.raises(ValueError, match=words):
             HDCController({**header, **bad}, arrays)
+
+
+def test_the_file_records_how_its_scans_were_filled(tmp_path):
+    model = small_model("LidarAvoid-v0")
+    assert HDCController.load(export(model, tmp_path / "plain.hdc")).scan_fill == "max_range"  # not recorded
+    assert HDCController.load(export(model, tmp_path / "log.hdc", scan_fill="neighbours")).scan_fill == "neighbours"
+    with pytest.raises(ValueError, match="scan_fill must be None or one of"):
+        export(model, tmp_path / "bad.hdc", scan_fill="zeros")

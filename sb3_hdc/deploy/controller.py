@@ -54,14 +54,23 @@ def _write(path: str | Path, header: dict[str, Any], arrays: dict[str, np.ndarra
         raise
 
 
-def export(model: Any, path: str | Path) -> Path:
+#: how the robot's LiDAR adapters fill a beam without a valid reading (``sb3_hdc.deploy.lidar_adapters``)
+SCAN_FILLS = ("max_range", "neighbours")
+
+
+def export(model: Any, path: str | Path, scan_fill: str | None = None) -> Path:
     """
     Write a trained ``HDCQ`` or ``HDCImitation`` (any registered encoder) as a controller file.
 
     :param model: the model (its ``policy`` holds the encoder and the action hypervectors)
     :param path: the file to write (conventionally ``.hdc``)
+    :param scan_fill: how the scans the model learned from filled beams without a valid reading, ``"max_range"`` or
+        ``"neighbours"``, recorded so that ``sb3-hdc drive`` fills the robot's scans alike (default: not recorded,
+        which reads as ``"max_range"``, the simulator's)
     :return: the path
     """
+    if scan_fill is not None and scan_fill not in SCAN_FILLS:
+        raise ValueError(f"scan_fill must be None or one of {SCAN_FILLS}, got {scan_fill!r}")
     policy = getattr(model, "policy", None)
     encoder = getattr(policy, "encoder", None)
     if encoder is None:
@@ -85,6 +94,8 @@ def export(model: Any, path: str | Path) -> Path:
     }
     # the decision rule: an imitation policy's stop_when_unsure, or the argmax (margin 0)
     header["stop_margin"], header["negative_action"] = decision_rule(policy)
+    if scan_fill is not None:
+        header["scan_fill"] = scan_fill
     header.update(twin.header_of(encoder))
     arrays = twin.arrays_of(encoder) | {"action_hypervectors": to_numpy(policy.action_hypervectors, np.float32, copy=True)}
     _write(path, header, arrays)
@@ -156,6 +167,11 @@ class HDCController:
         self.actor = NumpyStreamingActor(encoder, self.action_hypervectors, self.history, *_decision_rule(header))
         self._started = False
         self._last_action: int | None = None
+
+    @property
+    def scan_fill(self) -> str:
+        """How the scans it learned from filled beams without a valid reading (``"max_range"`` unless recorded)."""
+        return str(self.header.get("scan_fill", "max_range"))
 
     @property
     def action_names(self) -> list[str]:
