@@ -707,12 +707,8 @@ def from_carmen(
     :param no_return: readings at or beyond it are no returns (m, > 0; default 80)
     :param stop_speed: the drive table's speed below which the robot stands (m/s, >= 0; default 0.05)
     :param turn_rate: the differential table's turn rate from which the robot turns (rad/s, >= 0; default 0.2)
-    :param fill: ``"neighbours"`` (default) or ``"max_range"``, for invalid readings (NaN, 0, out of range) and beams
-        outside the field of view (see ``from_laserscan``; a no-return, +inf, reads as ``max_range`` either way). Real
-        scanners drop readings from one scan to the next: filled with ``max_range``, a beam that flickers between a
-        wall and 12 m makes consecutive scans a few centimetres apart nearly orthogonal once encoded (median cosine
-        0.08 on a Hokuyo URG log with 52% dropouts, against 0.86 in the simulator), and HDC-IL memorises them;
-        interpolated from their neighbours, 0.65 (``python -m benchmarks.real_logs``)
+    :param fill: ``"neighbours"`` (default) or ``"max_range"``, for invalid readings and beams outside the field of
+        view, as :func:`from_rosbag`'s (which says why dropped readings are interpolated by default)
     :return: the demonstrations dict (``record``'s keys plus ``timestamps``, ``velocities``,
         ``class_counts``, ``info``)
     :raises FileNotFoundError: if ``path`` does not exist
