@@ -36,13 +36,18 @@ def _given(value: Any) -> str:
     return f"{value!r} ({type(value).__name__})"
 
 
+def _number(value: float) -> str:
+    """A bound as a person writes it: integers whole (``4294967295``, not ``4.29497e+09``), other numbers short."""
+    return str(int(value)) if float(value).is_integer() else f"{value:g}"
+
+
 def _bounds(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
     if low is not None and high is not None:
-        return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        return f"in {'(' if low_open else '['}{_number(low)}, {_number(high)}{')' if high_open else ']'}"
     if low is not None:
-        return f"{'>' if low_open else '>='} {low:g}"
+        return f"{'>' if low_open else '>='} {_number(low)}"
     if high is not None:
-        return f"{'<' if high_open else '<='} {high:g}"
+        return f"{'<' if high_open else '<='} {_number(high)}"
     return ""
 
 

@@ -116,9 +116,9 @@ class ConstantPolicy(ReferencePolicy):
 
     def __init__(self, observation_space: spaces.Space, action_space: spaces.Space, action: int) -> None:
         super().__init__(observation_space, action_space)
-        if not action_space.contains(int(action)):
-            raise ValueError(f"Action {action} is not in the action space {action_space}")
-        self.action = int(action)
+        start, n = int(getattr(action_space, "start", 0)), int(getattr(action_space, "n", 0))
+        accepted = f"an action of {action_space}, an integer in [{start}, {start + n - 1}]"
+        self.action = check_int("action", action, start, start + n - 1, accepted=accepted)  # 1.5 or True: refused
 
     def _actions(self, batch: int | None) -> np.ndarray:
         return np.full(() if batch is None else batch, self.action, dtype=np.int64)

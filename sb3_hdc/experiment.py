@@ -126,6 +126,7 @@ def train_and_evaluate(
     :return: the learning curve (``steps``, ``train_seconds``, ``scores``, ``updates``: gradient
         steps so far, ``episode_scores``: each evaluation's episodes) and summary figures
     """
+    check_int("eval_freq", eval_freq, 1, accepted="a positive integer")  # before the model is built, not after
     env = env_id if reward_wrappers else make_eval_env(VARIANTS[variant][0], env_id)
     if without_wrappers and not reward_wrappers:
         raise ValueError("without_wrappers leaves some of the config's wrappers out; reward_wrappers=False leaves them all")

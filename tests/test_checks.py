@@ -507,3 +507,23 @@ def test_lidar_ranges_outside_zero_to_max_range_are_clipped_with_one_warning():
         assert th.equal(encoder(scan), encoder(scan))  # in range: no warning, unchanged
     with refused(ValueError, "NaN or inf"):
         encoder(th.full((1, 72), INF))
+
+
+def test_bounds_are_written_as_a_person_writes_them():
+    from sb3_hdc.checks import check_int, check_real
+
+    with pytest.raises(ValueError, match=r"in \[0, 4294967295\], got 4294967296"):
+        check_int("seed", 2**32, 0, 2**32 - 1)
+    with pytest.raises(ValueError, match=r"in \(0, 0\.5\]"):
+        check_real("share", 0.75, 0, 0.5, low_open=True)
+
+
+@pytest.mark.parametrize("action", [1.5, True, 9, "1"])
+def test_a_constant_reference_policy_refuses_what_is_no_action(action):
+    from gymnasium import spaces
+
+    from sb3_hdc.evaluation import ConstantPolicy
+
+    with pytest.raises(ValueError, match="action must be an action of Discrete"):
+        ConstantPolicy(spaces.Box(0, 1, (3,)), spaces.Discrete(9), action)
+    assert ConstantPolicy(spaces.Box(0, 1, (3,)), spaces.Discrete(9), np.int64(4)).action == 4

@@ -26,7 +26,7 @@ def test_reference_policies_do_nothing_or_act_at_random():
     assert list(evaluation.reference_policies("MountainCar-v0")) == ["do nothing", "random"]
     with_majority = evaluation.reference_policies("GridNav-v0", majority=2)
     assert list(with_majority) == ["majority class", "random"] and with_majority["majority class"].predict(np.zeros(7))[0] == 2
-    with pytest.raises(ValueError, match="not in the action space"):
+    with pytest.raises(ValueError, match=r"action must be an action of Discrete\(3\), an integer in \[0, 2\], got 5"):
         evaluation.ConstantPolicy(gym.spaces.Box(0, 1, (2,)), gym.spaces.Discrete(3), 5)
 
 
