@@ -27,7 +27,7 @@ import torch as th
 from gymnasium import spaces
 
 from benchmarks.seeds import FIRST_SEED
-from sb3_hdc.deploy.lidar_adapters import from_laserscan
+from sb3_hdc.deploy.lidar_adapters import FILLS, from_laserscan
 from sb3_hdc.encoders import make_encoder
 from sb3_hdc.envs.kinematics import N_ACTIONS
 from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC, accuracy, actions_from_velocities, from_carmen
@@ -131,7 +131,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--carmen", nargs="*", default=[], help="CARMEN logs (FLASER + ODOM)")
     parser.add_argument("--breezyslam", nargs="*", default=[], help="BreezySLAM .dat logs")
-    parser.add_argument("--fill", choices=("neighbours", "max_range"), default="neighbours", help="for dropped readings")
+    parser.add_argument("--fill", choices=FILLS, default="neighbours", help="for dropped readings")
     parser.add_argument("--seeds", default="0,1,2", help=f"comma-separated, below {FIRST_SEED}")
     args = parser.parse_args()
     seeds = tuple(int(s) for s in args.seeds.split(","))

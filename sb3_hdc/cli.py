@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from sb3_hdc.checks import check_int, check_real
+from sb3_hdc.deploy.lidar_adapters import FILLS
 
 MAX_SEED = 2**32 - 1  # numpy's legacy seeding (SB3's set_random_seed) takes seeds in [0, 2**32 - 1]
 OUR_PACKAGES = ("sb3_hdc",)  # a ValueError raised in these is one of our checks, with a message for the user
@@ -527,9 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
     log.add_argument("--n-beams", type=_positive_int, default=720, help="beams of the model's scan circle")
     log.add_argument("--max-range", type=_positive_float, default=12.0, help="m; farther readings read as this")
     log.add_argument("--epochs", type=_positive_int, default=20, help="HDC-IL's retraining epochs")
-    log.add_argument(
-        "--fill", choices=("neighbours", "max_range"), default="neighbours", help="dropped readings (recorded in the file)"
-    )
+    log.add_argument("--fill", choices=FILLS, default="neighbours", help="dropped readings (recorded in the file)")
     log.add_argument("--test-fraction", type=_fraction, default=0.2, help="the log's last share, held out")
     log.add_argument("--seed", type=_seed, default=0)
 
@@ -577,9 +576,7 @@ def build_parser() -> argparse.ArgumentParser:
     drive.add_argument("--counter-clockwise", action="store_true", help="the sensor's angles grow counter-clockwise")
     drive.add_argument("--min-quality", type=_non_negative_int, default=0, help="drop rplidar points of lower quality")
     drive.add_argument("--max-scans", type=_positive_int, default=None, help="stop after this many scans")
-    drive.add_argument(
-        "--fill", choices=("max_range", "neighbours"), default=None, help="beams without a return (default: the file's)"
-    )
+    drive.add_argument("--fill", choices=FILLS, default=None, help="beams without a return (default: the file's)")
     drive.add_argument("--quiet", action="store_true", help="no line per scan and no summary")
 
     return parser

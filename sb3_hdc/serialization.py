@@ -309,10 +309,10 @@ def _source(path: str | pathlib.Path | io.IOBase, suffix: str, what: str) -> tup
     path does not, as SB3 does), or the contents of an open file object, read from its position (SB3's ``load``
     takes both; the caller's file is left open).
     """
+    if isinstance(path, io.BytesIO):  # read_zip's copy, handed on to read_data_json: used as it is
+        return path, "the file object"
     if hasattr(path, "read"):
         return io.BytesIO(path.read()), str(getattr(path, "name", "the file object"))  # type: ignore[union-attr]
-    if isinstance(path, io.BytesIO):
-        return path, "the file object"
     path = pathlib.Path(path)
     if not path.exists() and _with_suffix(path, suffix).exists():
         path = _with_suffix(path, suffix)

@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
+from sb3_hdc.deploy.lidar_adapters import FILLS
 from sb3_hdc.deploy.runtime import NumpyStreamingActor, check_decision_rule, decision_rule
-from sb3_hdc.encoders.registry import REGISTRY, twin_class
+from sb3_hdc.encoders.registry import REGISTRY, twin_class, twin_of
 from sb3_hdc.tensors import to_numpy
 
 FORMAT, VERSION = "sb3-hdc-controller", 1
@@ -54,10 +55,6 @@ def _write(path: str | Path, header: dict[str, Any], arrays: dict[str, np.ndarra
         raise
 
 
-#: how the robot's LiDAR adapters fill a beam without a valid reading (``sb3_hdc.deploy.lidar_adapters``)
-SCAN_FILLS = ("max_range", "neighbours")
-
-
 def export(model: Any, path: str | Path, scan_fill: str | None = None) -> Path:
     """
     Write a trained ``HDCQ`` or ``HDCImitation`` (any registered encoder) as a controller file.
@@ -69,18 +66,13 @@ def export(model: Any, path: str | Path, scan_fill: str | None = None) -> Path:
         which reads as ``"max_range"``, the simulator's)
     :return: the path
     """
-    if scan_fill is not None and scan_fill not in SCAN_FILLS:
-        raise ValueError(f"scan_fill must be None or one of {SCAN_FILLS}, got {scan_fill!r}")
+    if scan_fill is not None and scan_fill not in FILLS:
+        raise ValueError(f"scan_fill must be None or one of {FILLS}, got {scan_fill!r}")
     policy = getattr(model, "policy", None)
     encoder = getattr(policy, "encoder", None)
     if encoder is None:
         raise ValueError(f"export needs an HDCQ or HDCImitation model; got {type(model).__name__}, which has no HDC encoder")
-    twin = getattr(encoder, "twin", None)
-    if twin is None or REGISTRY.get(twin.kind) is not twin:
-        raise ValueError(
-            f"export needs a model whose encoder has a registered numpy twin ({', '.join(map(repr, REGISTRY))}); "
-            f"got {type(encoder).__name__}"
-        )
+    twin = twin_of(encoder)
     n_actions = int(policy.action_hypervectors.shape[0])
     from sb3_hdc.envs.kinematics import ACTION_NAMES  # the robot's action names, which the file carries (no pymunk)
 
@@ -223,12 +215,12 @@ class HDCController:
 
     def act(self, ranges: np.ndarray) -> int:
         """The action for the newest scan (for a non-scan encoder: the newest frame of the observation)."""
-        frame = self.actor.encoder.check(ranges)  # refuses a wrong shape, NaN, inf, negative ranges; clips
         if not self._started:
+            frame = self.actor.encoder.check(ranges)  # refused here, before it is repeated into a stack
             action = self.actor.reset(np.repeat(frame[None], self.history, axis=0))
             self._started = True
         else:
-            action = self.actor.act(ranges)
+            action = self.actor.act(ranges)  # the actor checks the scan (shape, NaN, inf, negative) and clips it
         self._last_action = int(action)
         return self._last_action
 

@@ -40,12 +40,17 @@ def twin_class(kind: str) -> type[NumpyEncoder]:
     return REGISTRY[kind]
 
 
-def numpy_encoder(encoder: Any) -> NumpyEncoder:
-    """The numpy twin of a trained torch encoder (any registered kind)."""
+def twin_of(encoder: Any) -> type[NumpyEncoder]:
+    """The registered numpy twin class of a torch encoder, or a ``ValueError`` naming the encoders that have one."""
     twin = getattr(encoder, "twin", None)
     if twin is None or REGISTRY.get(getattr(twin, "kind", None)) is not twin:
         raise ValueError(
             f"{type(encoder).__name__} has no registered numpy twin; the runtime encodes with "
             f"{', '.join(REGISTRY[kind].torch_class.split(':')[1] for kind in REGISTRY)}"
         )
-    return twin.from_encoder(encoder)
+    return twin
+
+
+def numpy_encoder(encoder: Any) -> NumpyEncoder:
+    """The numpy twin of a trained torch encoder (any registered kind)."""
+    return twin_of(encoder).from_encoder(encoder)
