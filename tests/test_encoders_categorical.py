@@ -6,7 +6,7 @@ import pytest
 import torch as th
 from gymnasium import spaces
 
-from sb3_hdc import HDCQ, HDCImitation, MultiDiscreteEncoder, make_encoder
+from sb3_hdc import HDCQ, BehaviorCloning, HDCImitation, MultiDiscreteEncoder, SinglePassHDC, make_encoder
 from sb3_hdc.envs import demonstrations
 
 SPACE = spaces.MultiDiscrete([2, 2, 2, 2, 19, 19, 5])
@@ -68,3 +68,21 @@ def test_imitation_on_categorical_features_beats_the_majority_class():
     accuracy = float(np.mean(model.predict(test["observations"], deterministic=True)[0] == test["actions"]))
     majority = float(np.mean(test["actions"] == np.bincount(data["actions"]).argmax()))
     assert accuracy > majority + 0.1
+
+
+def test_bc_and_single_pass_take_categories_one_hot_and_by_value_hypervectors():
+    kwargs = dict(observation="multidiscrete")
+    data = demonstrations.record("GridNav-v0", 20, seed=0, env_kwargs=kwargs)
+    test = demonstrations.record("GridNav-v0", 10, seed=500, env_kwargs=kwargs)
+    env = gym.make("GridNav-v0", **kwargs)
+    majority = float(np.mean(test["actions"] == np.bincount(data["actions"]).argmax()))
+    bc = BehaviorCloning(env, seed=0, negative_action=None, net_arch=(64, 64)).learn(data)
+    # one input per category: 2 + 2 + 2 + 2 + 19 + 19 + 5
+    assert bc.policy.n_inputs == int(env.observation_space.nvec.sum())
+    one_hot = bc.policy.net[0].weight.shape[1]
+    assert one_hot == bc.policy.n_inputs
+    single = SinglePassHDC(env, dim=2048, seed=0).learn(data)
+    assert isinstance(single.policy.encoder, MultiDiscreteEncoder)
+    for model in (bc, single):
+        accuracy = float(np.mean(model.predict(test["observations"], deterministic=True)[0] == test["actions"]))
+        assert accuracy > majority + 0.1, type(model).__name__

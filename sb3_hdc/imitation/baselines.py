@@ -19,6 +19,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.preprocessing import get_flattened_obs_dim, preprocess_obs
 from stable_baselines3.common.torch_layers import create_mlp
 from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.common.utils import get_device
@@ -42,17 +43,18 @@ from sb3_hdc.tensors import to_numpy
 @serialization.register_safe_class
 class BCPolicy(BasePolicy):
     """
-    An MLP classifier over flattened observations (scaled by the observation space's finite bounds),
-    predicting the action with the highest logit. Logit ``i`` is the env action ``start + i`` of a
+    An MLP classifier over flattened observations, predicting the action with the highest logit. A ``Box``
+    is scaled by its finite bounds; ``Discrete`` and ``MultiDiscrete`` categories are one-hot encoded, as SB3's
+    ``preprocess_obs`` does for its own policies. Logit ``i`` is the env action ``start + i`` of a
     ``Discrete(n, start)`` action space: ``predict`` returns env actions.
 
-    :param observation_space: a Box observation space
+    :param observation_space: a Box, Discrete or MultiDiscrete observation space
     :param action_space: a Discrete action space
     :param net_arch: hidden layer sizes, integers >= 1 (default the paper's 3 x 512)
     """
 
     def __init__(
-        self, observation_space: spaces.Box, action_space: spaces.Discrete, net_arch: tuple[int, ...] = (512, 512, 512)
+        self, observation_space: spaces.Space, action_space: spaces.Discrete, net_arch: tuple[int, ...] = (512, 512, 512)
     ):
         message = f"net_arch must be a sequence of layer sizes (integers >= 1), got {net_arch!r}"
         if isinstance(net_arch, (str, bytes)) or not hasattr(net_arch, "__iter__"):
@@ -63,16 +65,25 @@ class BCPolicy(BasePolicy):
             raise ValueError(message)
         super().__init__(observation_space, action_space)
         self.net_arch = tuple(net_arch)
-        high = np.abs(np.asarray(observation_space.high, dtype=np.float64)).reshape(-1)
-        scale = np.where(np.isfinite(high) & (high > 0), 1.0 / np.where(high > 0, high, 1.0), 1.0)
+        if not isinstance(observation_space, (spaces.Box, spaces.Discrete, spaces.MultiDiscrete)):
+            raise ValueError(
+                f"BehaviorCloning supports Box, Discrete and MultiDiscrete observation spaces, got {observation_space}"
+            )
+        self.categorical = not isinstance(observation_space, spaces.Box)
+        n_inputs = get_flattened_obs_dim(observation_space)  # one input per category of a categorical space
+        scale = np.ones(n_inputs)
+        if not self.categorical:
+            high = np.abs(np.asarray(observation_space.high, dtype=np.float64)).reshape(-1)
+            scale = np.where(np.isfinite(high) & (high > 0), 1.0 / np.where(high > 0, high, 1.0), 1.0)
         self.register_buffer("input_scale", th.as_tensor(scale, dtype=th.float32))
-        n_inputs = int(np.prod(observation_space.shape))
         self.n_inputs = n_inputs
         self.action_start = int(action_space.start)  # env action of logit 0
         self.net = th.nn.Sequential(*create_mlp(n_inputs, int(action_space.n), list(self.net_arch)))
 
     def forward(self, obs: PyTorchObs) -> th.Tensor:  # type: ignore[override]
         assert isinstance(obs, th.Tensor)
+        if self.categorical:
+            obs = preprocess_obs(obs.long(), self.observation_space)  # one-hot
         return self.net(obs.float().reshape(obs.shape[0], self.n_inputs) * self.input_scale)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = True) -> th.Tensor:
@@ -221,14 +232,17 @@ class BehaviorCloning(PolicyLearner):
 
 class SinglePassHDC(PolicyLearner):
     """
-    The older HDC robot learner: level/position encoding of the newest frame and one bundle per
-    action in a single pass; the action is the most (cosine-)similar bundle.
+    The older HDC robot learner (the paper's [13]): one bundle per action in a single pass; the action is the
+    most (cosine-)similar bundle. A ``Box`` observation gets the level/position encoding of its newest frame; a
+    ``Discrete`` or ``MultiDiscrete`` one (categories, as in the RORB grid task) gets [13]'s own encoding, a value
+    hypervector bound to its feature's position hypervector and bundled over the features
+    (:class:`~sb3_hdc.encoders.MultiDiscreteEncoder`).
 
     :param env: the env (or env id) the demonstrations come from
     :param observation_space: the observation space, when no env is given
     :param action_space: the Discrete action space, when no env is given
     :param dim: hypervector dimension (a positive multiple of 8)
-    :param levels: quantisation levels of the value hypervectors (an integer >= 2)
+    :param levels: quantisation levels of the value hypervectors of a ``Box`` (an integer >= 2)
     :param seed: seed of the random hypervectors and of the validation split
     :param device: torch device
     """
@@ -248,17 +262,12 @@ class SinglePassHDC(PolicyLearner):
         self.seed = seed
         self.observation_space, self.action_space = resolve_spaces(env, observation_space, action_space)
         self._setup_device(device, seed)
-        history = 1 if len(self.observation_space.shape) == 2 else None
-        encoder_kwargs = {"levels": levels}
-        self.policy = HDCPolicy(
-            self.observation_space,
-            self.action_space,
-            lambda _: 0.0,
-            encoder="level",
-            dim=dim,
-            history=history,
-            encoder_kwargs=encoder_kwargs,
-        ).to(self.device)
+        if isinstance(self.observation_space, (spaces.Discrete, spaces.MultiDiscrete)):
+            encoding: dict[str, Any] = {"encoder": "auto"}  # the categories' own encoder
+        else:
+            history = 1 if len(self.observation_space.shape) == 2 else None
+            encoding = {"encoder": "level", "history": history, "encoder_kwargs": {"levels": levels}}
+        self.policy = HDCPolicy(self.observation_space, self.action_space, lambda _: 0.0, dim=dim, **encoding).to(self.device)
 
     @th.no_grad()
     def learn(self, demonstrations: Any, validation_fraction: float = 0.1, seed: int | None = None) -> "SinglePassHDC":
