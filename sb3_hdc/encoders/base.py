@@ -217,12 +217,14 @@ class HDEncoder(nn.Module):
         # integers), any other is summed from its L frames.
         sums = frame_hvs.new_empty(n, self.dim)
         index_t = th.as_tensor(index, device=device)
-        for i in range(n):
-            if shifted[i]:
-                oldest = frame_hvs[index_t[i - 1, -1]]
-                sums[i] = self.slide(sums[i - 1 : i], frame_hvs[index_t[i, :1]], oldest[None])[0]
-            else:
-                sums[i] = self.temporal_sum(frame_hvs[index_t[i]][None])[0]
+        fresh = th.as_tensor(np.flatnonzero(~shifted), device=device)
+        step = max(1, batch_size // history)
+        for i in range(0, len(fresh), step):  # the observations summed from their own frames, in batches
+            rows = fresh[i : i + step]
+            sums[rows] = self.temporal_sum(frame_hvs[index_t[rows]])
+        for i in np.flatnonzero(shifted):  # in time order: each slides the sum before it
+            oldest = frame_hvs[index_t[i - 1, -1]]
+            sums[i] = self.slide(sums[i - 1 : i], frame_hvs[index_t[i, :1]], oldest[None])[0]
         return sums.mul_(self.scale)
 
     @property

@@ -142,8 +142,11 @@ class MultiDiscreteEncoder(HDEncoder):
                 f"MultiDiscrete observation: feature {feature} is {int(index[outside][0] + self.start[feature])}, "
                 f"outside its values {low}..{high}"
             )
-        bound = self.values[index] * self.positions  # (N, n, D): V_(x_i) * P_i
-        return bipolarize(bound.sum(dim=1))
+        # sum_i V_(x_i) * P_i, one feature at a time: no (N, n, D) intermediate (exact: integer-valued sums)
+        total = self.values[index[:, 0]] * self.positions[0]
+        for feature in range(1, index.shape[1]):
+            total.addcmul_(self.values[index[:, feature]], self.positions[feature])
+        return bipolarize(total)
 
     def extra_repr(self) -> str:
         return f"{super().extra_repr()}, nvec={self.nvec.tolist()}"
