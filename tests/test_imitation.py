@@ -16,6 +16,7 @@ from sb3_hdc.imitation import (
 )
 from sb3_hdc.imitation.baselines import BCPolicy
 from sb3_hdc.imitation.data import as_demonstrations, split_episodes
+from sb3_hdc.imitation.hdc_imitation import _Average
 
 
 def test_negative_aware_accuracy_on_hand_made_labels():
@@ -110,10 +111,33 @@ def test_retraining_update_rule_on_one_sample():
     query = model.policy.encoder.encode_sequence(np.array([[0.3, -0.2]], dtype=np.float32))
     model.policy.action_hypervectors.copy_(th.stack([query[0], -query[0]]))  # predicts 0
     before = model.policy.action_hypervectors.clone()
-    corrections = model._retrain(query, th.tensor([1]), np.array([0]))
+    average = _Average(before)
+    corrections = model._retrain(query, th.tensor([1]), np.array([0]), average)
     assert corrections == 1
-    assert th.allclose(model.policy.action_hypervectors[0], before[0] - 0.5 * query[0])
-    assert th.allclose(model.policy.action_hypervectors[1], before[1] + 0.5 * query[0])
+    assert th.allclose(average.live[0], before[0] - 0.5 * query[0])
+    assert th.allclose(average.live[1], before[1] + 0.5 * query[0])
+    assert th.equal(model.policy.action_hypervectors, before)  # retraining corrects the live copy only
+
+
+def test_averaged_retraining_acts_with_the_mean_of_every_step():
+    space = spaces.Box(-1, 1, (2,), np.float32)
+    model = HDCImitation(
+        observation_space=space,
+        action_space=spaces.Discrete(2),
+        negative_action=None,
+        batch_size=1,
+        seed=0,
+        policy_kwargs=dict(dim=64),
+    )
+    queries = model.policy.encoder.encode_sequence(np.array([[0.3, -0.2], [-0.5, 0.4]], dtype=np.float32))
+    start = th.stack([queries[0], -queries[0]])  # predicts 0 for the first query
+    average = _Average(start)
+    model._retrain(queries, th.tensor([1, 0]), np.array([0, 1]), average)
+    after_first = start + th.stack([-queries[0], queries[0]])  # learning rate 1: A_0 -= Q, A_1 += Q
+    second_missed = bool((queries[1] @ after_first.T).argmax() != 0)
+    after_second = after_first + (th.stack([queries[1], -queries[1]]) if second_missed else 0)
+    assert th.allclose(average.live, after_second)
+    assert th.allclose(average.mean(), (after_first + after_second) / 2)
 
 
 class _AlwaysStop:

@@ -69,6 +69,25 @@ def hard_negatives(weights: np.ndarray, n_draw: int, rng: np.random.Generator) -
     return rng.choice(len(weights), size=n_draw, replace=replace, p=weights / total)
 
 
+class _Average:
+    """
+    The averaged perceptron (Freund and Schapire, 1999): the live action hypervectors that retraining
+    corrects, and the running mean of their states after every mini-batch, which the model acts with.
+    """
+
+    def __init__(self, start: th.Tensor) -> None:
+        self.live = start.clone()
+        self.total = th.zeros_like(start)
+        self.steps = 0
+
+    def add(self) -> None:
+        self.total += self.live
+        self.steps += 1
+
+    def mean(self) -> th.Tensor:
+        return self.total / self.steps if self.steps else self.live
+
+
 @serialization.register_safe_class
 class HDCImitationPolicy(HDCPolicy):
     """
@@ -111,8 +130,10 @@ class HDCImitation(PolicyLearner):
 
     Samples are processed in mini-batches of ``batch_size``: a batch is classified with the model
     as it stands, then all its corrections are applied (``batch_size=1`` is the strictly sequential
-    rule). The action hypervectors start from one single-pass bundle per action. After each epoch
-    the validation accuracies are logged; the epoch with the best plain validation accuracy is kept
+    rule). The action hypervectors start from one single-pass bundle per action. With ``averaged``
+    the corrections go to live hypervectors and the model acts with their mean over every mini-batch
+    so far (the averaged perceptron); by default, with the live ones. After each epoch
+    the validation accuracies of the model that acts are logged; the epoch with the best plain validation accuracy is kept
     (not the best negative-aware one: a model that always stops scores 100% on that metric).
 
     Actions are env actions throughout (demonstrations, ``negative_action``, :meth:`predict`): for a
@@ -135,6 +156,10 @@ class HDCImitation(PolicyLearner):
         0.3``), which changes how the model acts, not which epoch was kept
     :param similarity_weighted: scale each correction by ``1 - cos(Q, A_true)`` (an OnlineHD-style
         variant; off by default: the paper's rule); a bool
+    :param averaged: act with the mean of the action hypervectors over every mini-batch of retraining so far,
+        the averaged perceptron (default False: the last ones, as the paper). The mean keeps what the
+        corrections agree on and drops the last ones' noise; it stops more, which raises negative-aware accuracy
+        and lowers the closed-loop score (docs/algorithms.md, "Averaged retraining"); a bool
     :param batch_size: samples classified before their corrections are applied (an integer >= 1)
     :param validation_fraction: fraction of the episodes held out for validation, in [0, 1)
     :param policy_kwargs: encoder settings as for HDCQ (``encoder``, ``dim``, ``kappa``, ``history``, ``encoder_kwargs``)
@@ -157,6 +182,7 @@ class HDCImitation(PolicyLearner):
         hard_negative_ratio: float = 1.0,
         stop_margin: float = 0.0,
         similarity_weighted: bool = False,
+        averaged: bool = False,
         batch_size: int = 32,
         validation_fraction: float = 0.1,
         policy_kwargs: dict[str, Any] | None = None,
@@ -172,6 +198,7 @@ class HDCImitation(PolicyLearner):
         check_real("hard_negative_ratio", hard_negative_ratio, 0)
         check_real("stop_margin", stop_margin, 0)
         check_bool("similarity_weighted", similarity_weighted)
+        check_bool("averaged", averaged)
         batch_size = check_int("batch_size", batch_size, 1)
         check_real("validation_fraction", validation_fraction, 0, 1, high_open=True)
         if policy_kwargs is not None and not isinstance(policy_kwargs, dict):
@@ -185,6 +212,7 @@ class HDCImitation(PolicyLearner):
         self.learning_rate, self.negative_action = learning_rate, negative_action
         self.hard_negative_mining = hard_negative_mining and negative_action is not None
         self.hard_negative_ratio, self.similarity_weighted = hard_negative_ratio, similarity_weighted
+        self.averaged = averaged
         self.batch_size, self.validation_fraction = batch_size, validation_fraction
         self.policy_kwargs = dict(policy_kwargs or {})
         self.n_threads = check_n_threads(n_threads)
@@ -225,25 +253,28 @@ class HDCImitation(PolicyLearner):
         return rng.permutation(np.concatenate([others, drawn]))
 
     @th.no_grad()
-    def _retrain(self, encodings: th.Tensor, labels: th.Tensor, order: np.ndarray) -> int:
-        """One pass of iterative retraining over ``order``; returns the number of corrections."""
-        action_hvs = self.policy.action_hypervectors
+    def _retrain(self, encodings: th.Tensor, labels: th.Tensor, order: np.ndarray, average: "_Average") -> int:
+        """
+        One pass of iterative retraining over ``order`` on the live hypervectors ``average.live``, adding
+        them to the running mean after every mini-batch; returns the number of corrections.
+        """
+        action_hvs = average.live
         corrections = 0
         for start in range(0, len(order), self.batch_size):
             batch = th.as_tensor(order[start : start + self.batch_size], device=encodings.device)
             queries, truth = encodings[batch], labels[batch]
             predicted = (queries @ action_hvs.T).argmax(dim=1)
             missed = predicted != truth
-            if not bool(missed.any()):
-                continue
-            queries, truth, predicted = queries[missed], truth[missed], predicted[missed]
-            # A_true += lr * Q ; A_miss -= lr * Q
-            if self.similarity_weighted:
-                cosine = th.nn.functional.cosine_similarity(queries, action_hvs[truth], dim=1)
-                queries = queries * (1 - cosine)[:, None]
-            action_hvs.index_add_(0, truth, queries, alpha=self.learning_rate)
-            action_hvs.index_add_(0, predicted, queries, alpha=-self.learning_rate)
-            corrections += len(truth)
+            if bool(missed.any()):
+                queries, truth, predicted = queries[missed], truth[missed], predicted[missed]
+                # A_true += lr * Q ; A_miss -= lr * Q
+                if self.similarity_weighted:
+                    cosine = th.nn.functional.cosine_similarity(queries, action_hvs[truth], dim=1)
+                    queries = queries * (1 - cosine)[:, None]
+                action_hvs.index_add_(0, truth, queries, alpha=self.learning_rate)
+                action_hvs.index_add_(0, predicted, queries, alpha=-self.learning_rate)
+                corrections += len(truth)
+            average.add()
         return corrections
 
     @property
@@ -316,12 +347,14 @@ class HDCImitation(PolicyLearner):
             action_hvs.index_add_(0, train_lab, train_enc)
             self.epoch_log, self.n_epochs = [], 0
         best = (-1.0, action_hvs.clone())
+        average = _Average(action_hvs)
         # similarities of the training samples to the current model: the hard negatives of the next
         # epoch are mined from the same ones that score this epoch (one matmul per epoch, not two)
         train_similarities = self.policy.q_values(train_enc)
         for _ in tqdm(range(epochs), desc="HDCImitation epochs", disable=not progress_bar):
             order = self._epoch_indices(train_similarities, train_lab, rng)
-            corrections = self._retrain(train_enc, train_lab, order)
+            corrections = self._retrain(train_enc, train_lab, order, average)
+            action_hvs.copy_(average.mean() if self.averaged else average.live)  # the model that acts and is scored
             self.n_epochs += 1
             train_similarities = self.policy.q_values(train_enc)
             val_similarities = self.policy.q_values(val_enc)
@@ -410,6 +443,7 @@ class HDCImitation(PolicyLearner):
         "hard_negative_ratio",
         "stop_margin",
         "similarity_weighted",
+        "averaged",
         "batch_size",
         "validation_fraction",
         "policy_kwargs",
@@ -436,6 +470,7 @@ class HDCImitation(PolicyLearner):
         data, params, _ = serialization.read_zip(path, device=device, trusted=trusted)
         if "policy" not in params or "hard_negative_mining" not in data:
             raise ValueError(f"{path} is not an HDCImitation model file")
+        data.setdefault("averaged", False)  # files from before averaged retraining were trained without it
         serialization.check_finite(params, path)
         missing = [name for name in cls._saved_attributes if name not in data]
         if missing:
