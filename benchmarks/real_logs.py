@@ -5,7 +5,7 @@ its future. Beside it, why HDC-IL memorises real scans: the median cosine of the
 (a few centimetres apart) and of scans 300 apart, and the mean range change between consecutive scans.
 
     python -m benchmarks.real_logs --carmen freiburg-079-corrected.log aces-corrected.log \\
-        --breezyslam exp1.dat exp2.dat [--fill neighbours] [--seeds 0,1,2]
+        --breezyslam exp1.dat exp2.dat --rorb game_dat.out [--fill neighbours] [--seeds 0,1,2]
 
 The logs are not in the repository (their licences do not allow it; docs/reproducing-the-paper.md says where they
 are): CARMEN logs of the Radish datasets (SICK LMS, 180 degrees) through ``sb3_hdc.imitation.from_carmen``, and the
@@ -13,6 +13,12 @@ BreezySLAM / CoreSLAM logs (Hokuyo URG-04LX, 240 degrees, 682 beams, wheel ticks
 Labels: the differential table of ``actions_from_velocities`` on the motion to the next scan. The scoring parts
 (each log's second half) and seeds from 100 on are the report's: this script refuses those seeds, since its
 settings are chosen on what it prints.
+
+``--rorb``: the human demonstrations of the RORB grid task from the older HDC robot work the paper compares
+against (its [13]; Menon et al.'s ``hd_recall_2d_nav``, ``data/game_dat.out``: 1,001 moves of a person playing,
+per row four obstacle flags, the goal offset in x and y (-9..9), the last move and the move made, 0-3), as
+``MultiDiscrete([2, 2, 2, 2, 19, 19, 4])`` categories. Its scoring part is the issue's split, rows 800 on (learned
+from the first 800); its tuning part is the first 800 rows, learned from their first 640.
 """
 
 import argparse
@@ -66,9 +72,31 @@ def from_breezyslam(path: str | Path, history: int = 7, fill: str = "neighbours"
     return {"observations": scans[frames].astype(np.float32), "actions": actions, "episode_starts": starts}
 
 
+#: RORB's human demonstrations: the categories of each column, and the rows its scoring part starts at
+RORB_SPACE, RORB_SCORING_START = spaces.MultiDiscrete([2, 2, 2, 2, 19, 19, 4]), 800
+
+
+def from_rorb(path: str | Path) -> dict[str, Any]:
+    """Menon et al.'s RORB ``game_dat.out``: rows of eight integers, the last the human's move (0-3)."""
+    try:
+        rows = np.loadtxt(path, delimiter=",", dtype=np.int64, ndmin=2)
+    except ValueError as error:
+        raise ValueError(f"{path} is not a RORB demonstration file (rows of 8 comma-separated integers): {error}") from None
+    if rows.shape[1] != 8:
+        raise ValueError(f"{path} is not a RORB demonstration file: rows of {rows.shape[1]} numbers, expected 8")
+    observations = rows[:, :7].copy()
+    observations[:, 4:6] += 9  # goal offsets -9..9 as categories 0..18
+    if np.any(observations < 0) or np.any(observations >= RORB_SPACE.nvec) or not np.isin(rows[:, 7], range(4)).all():
+        raise ValueError(f"{path}: values outside the RORB categories {RORB_SPACE}")
+    starts = np.zeros(len(rows), dtype=bool)
+    starts[0] = True
+    return {"observations": observations, "actions": rows[:, 7], "episode_starts": starts, "rorb": True}
+
+
 def tuning_part(data: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """The log's first half, split in time: its first 80% to learn from, its last 20% to score on."""
-    half = len(data["actions"]) // 2
+    """The log's first half (RORB: its first 800 rows), split in time: its first 80% to learn from, its last 20%
+    to score on."""
+    half = RORB_SCORING_START if data.get("rorb") else len(data["actions"]) // 2
     cut = int(0.8 * half)
     keys = ("observations", "actions", "episode_starts")
     train = {key: np.asarray(data[key][:cut]) for key in keys}
@@ -91,11 +119,11 @@ def similarity(observations: np.ndarray, bandwidth: float = 0.2, n: int = 600) -
     }
 
 
-def learners(space: spaces.Box, seed: int) -> dict[str, Any]:
-    actions = spaces.Discrete(N_ACTIONS)
+def learners(space: spaces.Space, n_actions: int, negative: int | None, seed: int) -> dict[str, Any]:
+    actions = spaces.Discrete(n_actions)
     return {
-        "HDC-IL": HDCImitation(observation_space=space, action_space=actions, seed=seed),
-        "BC (3x512)": BehaviorCloning(observation_space=space, action_space=actions, seed=seed),
+        "HDC-IL": HDCImitation(observation_space=space, action_space=actions, negative_action=negative, seed=seed),
+        "BC (3x512)": BehaviorCloning(observation_space=space, action_space=actions, negative_action=negative, seed=seed),
         "single-pass HDC": SinglePassHDC(observation_space=space, action_space=actions, seed=seed),
     }
 
@@ -104,12 +132,15 @@ def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...]) -> dict[str
     results = {}
     for name, data in logs.items():
         train, test = tuning_part(data)
-        space = spaces.Box(0.0, 12.0, train["observations"].shape[1:], np.float32)
-        majority = int(np.bincount(train["actions"], minlength=N_ACTIONS).argmax())
+        rorb = bool(data.get("rorb"))
+        # RORB: four moves and no 'stop' to mine; the logs: the robot's nine actions, 'stop' the negative
+        space = RORB_SPACE if rorb else spaces.Box(0.0, 12.0, train["observations"].shape[1:], np.float32)
+        n_actions, negative = (4, None) if rorb else (N_ACTIONS, 0)
+        majority = int(np.bincount(train["actions"], minlength=n_actions).argmax())
         rows: dict[str, list[float]] = {}
         fit: dict[str, list[float]] = {}
         for seed in seeds:
-            for method, learner in learners(space, seed).items():
+            for method, learner in learners(space, n_actions, negative, seed).items():
                 start = time.process_time()
                 learner.learn(train)
                 fit.setdefault(method, []).append(time.process_time() - start)
@@ -118,11 +149,11 @@ def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...]) -> dict[str
         results[name] = {
             "n_train": len(train["actions"]),
             "n_test": len(test["actions"]),
-            "class_counts": np.bincount(data["actions"], minlength=N_ACTIONS).tolist(),
+            "class_counts": np.bincount(data["actions"], minlength=n_actions).tolist(),
             "majority": float(np.mean(test["actions"] == majority)),
             "accuracy": rows,
             "fit_cpu_seconds": {method: float(np.mean(seconds)) for method, seconds in fit.items()},
-            **similarity(data["observations"]),
+            **({} if rorb else similarity(data["observations"])),
         }
     return results
 
@@ -131,6 +162,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--carmen", nargs="*", default=[], help="CARMEN logs (FLASER + ODOM)")
     parser.add_argument("--breezyslam", nargs="*", default=[], help="BreezySLAM .dat logs")
+    parser.add_argument("--rorb", default=None, help="RORB human demonstrations (game_dat.out)")
     parser.add_argument("--fill", choices=FILLS, default="neighbours", help="for dropped readings")
     parser.add_argument("--seeds", default="0,1,2", help=f"comma-separated, below {FIRST_SEED}")
     args = parser.parse_args()
@@ -141,8 +173,10 @@ def main() -> None:
     th.set_num_threads(1)
     logs = {Path(p).name: from_carmen(p, fill=args.fill) for p in args.carmen}
     logs |= {Path(p).name: from_breezyslam(p, fill=args.fill) for p in args.breezyslam}
+    if args.rorb:
+        logs["RORB " + Path(args.rorb).name] = from_rorb(args.rorb)
     if not logs:
-        parser.error("name at least one log (--carmen or --breezyslam)")
+        parser.error("name at least one log (--carmen, --breezyslam or --rorb)")
     results = measure(logs, seeds)
     print(f"fill={args.fill}, seeds {seeds}: held-out accuracy on each log's tuning part, mean [min, max] over seeds")
     print(
@@ -152,10 +186,15 @@ def main() -> None:
     for name, r in results.items():
         cells = [f"{np.mean(a):.3f} [{min(a):.3f}, {max(a):.3f}]" for a in r["accuracy"].values()]
         fits = r["fit_cpu_seconds"]
+        alike = "(categories)"
+        if "consecutive_cosine" in r:
+            alike = (
+                f"{r['consecutive_cosine']:.2f} (300 apart {r['cosine_300_apart']:.2f}; "
+                f"|d range| {r['consecutive_range_change_m']:.2f} m)"
+            )
         print(
             f"| {name} | {r['n_train']} / {r['n_test']} | {r['majority']:.3f} | {' | '.join(cells)} | "
-            f"{fits['HDC-IL']:.1f} / {fits['BC (3x512)']:.1f} | {r['consecutive_cosine']:.2f} "
-            f"(300 apart {r['cosine_300_apart']:.2f}; |d range| {r['consecutive_range_change_m']:.2f} m) |",
+            f"{fits['HDC-IL']:.1f} / {fits['BC (3x512)']:.1f} ({fits['BC (3x512)'] / fits['HDC-IL']:.1f}x) | {alike} |",
             flush=True,
         )
 
