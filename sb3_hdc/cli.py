@@ -227,8 +227,11 @@ def _imitate_log(args: argparse.Namespace) -> None:
     test = {key: value[cut:].copy() for key, value in part.items()}
     test["episode_starts"][0] = True
     space = spaces.Box(0.0, args.max_range, data["observations"].shape[1:], np.float32)
+    encoding = {"encoder_kwargs": {"bandwidth": args.bandwidth}}
     learners: dict[str, Any] = {
-        "HDC-IL": HDCImitation(observation_space=space, action_space=spaces.Discrete(len(ACTION_NAMES)), seed=args.seed)
+        "HDC-IL": HDCImitation(
+            observation_space=space, action_space=spaces.Discrete(len(ACTION_NAMES)), policy_kwargs=encoding, seed=args.seed
+        )
     }
     if args.compare:
         learners["BC (3x512)"] = BehaviorCloning(
@@ -528,6 +531,12 @@ def build_parser() -> argparse.ArgumentParser:
     log.add_argument("--n-beams", type=_positive_int, default=720, help="beams of the model's scan circle")
     log.add_argument("--max-range", type=_positive_float, default=12.0, help="m; farther readings read as this")
     log.add_argument("--epochs", type=_positive_int, default=20, help="HDC-IL's retraining epochs")
+    log.add_argument(
+        "--bandwidth",
+        type=_positive_float,
+        default=0.2,
+        help="the circular encoding's inverse kernel width (lower: smoother; docs/reproducing-the-paper.md)",
+    )
     log.add_argument("--fill", choices=FILLS, default="neighbours", help="dropped readings (recorded in the file)")
     log.add_argument("--test-fraction", type=_fraction, default=0.2, help="the log's last share, held out")
     log.add_argument("--seed", type=_seed, default=0)

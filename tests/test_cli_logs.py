@@ -76,3 +76,13 @@ def test_imitate_log_refuses_a_log_too_short_to_hold_out(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["imitate-log", str(bag), "--out", str(tmp_path / "x.hdc"), "--test-fraction", "0.999"])
     assert "too few to hold out" in capsys.readouterr().err
+
+
+def test_imitate_log_takes_the_encodings_bandwidth_into_the_controller_file(tmp_path, capsys):
+    bag = tmp_path / "avo.bag"
+    main(["record", TASK, "--episodes", "2", "--rosbag", str(bag)])
+    main(["imitate-log", str(bag), "--out", str(tmp_path / "smooth.hdc"), "--bandwidth", "0.05", "--epochs", "2"])
+    assert HDCController.load(tmp_path / "smooth.hdc").header["bandwidth"] == 0.05
+    with pytest.raises(SystemExit):
+        main(["imitate-log", str(bag), "--out", str(tmp_path / "x.hdc"), "--bandwidth", "0"])
+    assert "bandwidth" in capsys.readouterr().err
