@@ -338,3 +338,24 @@ def test_hdc_imitation_learns_on_its_threads_and_restores_the_callers(avoid_demo
         assert _small_il(n_threads=None).n_threads is None
     finally:
         th.set_num_threads(callers)
+
+
+def test_patience_stops_once_validation_stops_improving_and_keeps_the_best_epoch(avoid_demos):
+    full = _small_il().learn(avoid_demos, epochs=15)
+    scores = [record["val_accuracy"] for record in full.epoch_log]
+    best_epoch = int(np.argmax(scores)) + 1  # the first epoch with the best score
+    patient = _small_il(patience=2).learn(avoid_demos, epochs=15)
+    # it runs until two epochs pass without a better score than the best so far
+    running_best, stop = -1.0, len(scores)
+    for epoch, score in enumerate(scores, 1):
+        if score > running_best:
+            running_best, last_better = score, epoch
+        elif epoch - last_better >= 2:
+            stop = epoch
+            break
+    assert stop < len(scores) and patient.n_epochs == stop
+    assert [r["val_accuracy"] for r in patient.epoch_log] == scores[:stop]  # the same epochs, then stopped
+    if stop == len(scores) or best_epoch <= stop:
+        assert th.equal(patient.policy.action_hypervectors, full.policy.action_hypervectors)
+    with pytest.raises(ValueError, match="patience"):
+        _small_il(patience=0)

@@ -161,6 +161,11 @@ class HDCImitation(PolicyLearner):
         corrections agree on and drops the last ones' noise; it stops more, which raises negative-aware accuracy
         and lowers the closed-loop score (docs/algorithms.md, "Averaged retraining"); a bool
     :param batch_size: samples classified before their corrections are applied (an integer >= 1)
+    :param patience: stop :meth:`learn` early after this many epochs without a better validation accuracy
+        (an integer >= 1; default None: run every epoch asked for). The epoch kept is the best one seen. On
+        tuning seeds 0-2 (20 epochs) patience 5 cut AVO's fit from 6.2 to 5.7 CPU s and TRA's from 5.6 to 4.1
+        and changed no test accuracy but TRA's on one seed (0.583 to 0.535); patience 3 dropped AVO's from 0.543
+        to 0.390
     :param validation_fraction: fraction of the episodes held out for validation, in [0, 1)
     :param policy_kwargs: encoder settings as for HDCQ (``encoder``, ``dim``, ``kappa``, ``history``, ``encoder_kwargs``)
     :param n_threads: torch intra-op threads while the model learns and predicts (default 1, as
@@ -184,6 +189,7 @@ class HDCImitation(PolicyLearner):
         similarity_weighted: bool = False,
         averaged: bool = False,
         batch_size: int = 32,
+        patience: int | None = None,
         validation_fraction: float = 0.1,
         policy_kwargs: dict[str, Any] | None = None,
         n_threads: int | None = 1,
@@ -200,6 +206,7 @@ class HDCImitation(PolicyLearner):
         check_bool("similarity_weighted", similarity_weighted)
         check_bool("averaged", averaged)
         batch_size = check_int("batch_size", batch_size, 1)
+        patience = None if patience is None else check_int("patience", patience, 1)
         check_real("validation_fraction", validation_fraction, 0, 1, high_open=True)
         if policy_kwargs is not None and not isinstance(policy_kwargs, dict):
             raise InvalidTypeError(f"policy_kwargs must be a dict or None, got {policy_kwargs!r}")
@@ -213,7 +220,7 @@ class HDCImitation(PolicyLearner):
         self.hard_negative_mining = hard_negative_mining and negative_action is not None
         self.hard_negative_ratio, self.similarity_weighted = hard_negative_ratio, similarity_weighted
         self.averaged = averaged
-        self.batch_size, self.validation_fraction = batch_size, validation_fraction
+        self.batch_size, self.patience, self.validation_fraction = batch_size, patience, validation_fraction
         self.policy_kwargs = dict(policy_kwargs or {})
         self.n_threads = check_n_threads(n_threads)
         self.tensorboard_log, self.verbose, self.seed = tensorboard_log, verbose, seed
@@ -321,7 +328,7 @@ class HDCImitation(PolicyLearner):
         :param demonstrations: a demonstration file (``.npz`` of :mod:`sb3_hdc.envs.demonstrations`), a dict
             with ``observations`` and ``actions`` (env actions; and optionally ``episode_starts``), or a
             ``(observations, actions)`` pair
-        :param epochs: retraining epochs (an integer >= 1)
+        :param epochs: retraining epochs at most (an integer >= 1; fewer with ``patience``)
         :param progress_bar: show a progress bar over epochs (a bool)
         :param tb_log_name: tensorboard run name
         :param reset: start from scratch (False: continue from the current hypervectors); a bool
@@ -346,7 +353,7 @@ class HDCImitation(PolicyLearner):
             action_hvs.zero_()
             action_hvs.index_add_(0, train_lab, train_enc)
             self.epoch_log, self.n_epochs = [], 0
-        best = (-1.0, action_hvs.clone())
+        best, best_epoch = (-1.0, action_hvs.clone()), self.n_epochs
         average = _Average(action_hvs)
         # similarities of the training samples to the current model: the hard negatives of the next
         # epoch are mined from the same ones that score this epoch (one matmul per epoch, not two)
@@ -378,7 +385,9 @@ class HDCImitation(PolicyLearner):
                     f"val accuracy {val_scores['accuracy']:.3f}, corrections {corrections}"
                 )
             if val_scores["accuracy"] > best[0]:
-                best = (val_scores["accuracy"], action_hvs.clone())
+                best, best_epoch = (val_scores["accuracy"], action_hvs.clone()), self.n_epochs
+            elif self.patience is not None and self.n_epochs - best_epoch >= self.patience:
+                break
         action_hvs.copy_(best[1])
         self.best_validation_accuracy = best[0]
         self.train_seconds = time.perf_counter() - start
@@ -445,6 +454,7 @@ class HDCImitation(PolicyLearner):
         "similarity_weighted",
         "averaged",
         "batch_size",
+        "patience",
         "validation_fraction",
         "policy_kwargs",
         "n_threads",
@@ -470,7 +480,8 @@ class HDCImitation(PolicyLearner):
         data, params, _ = serialization.read_zip(path, device=device, trusted=trusted)
         if "policy" not in params or "hard_negative_mining" not in data:
             raise ValueError(f"{path} is not an HDCImitation model file")
-        data.setdefault("averaged", False)  # files from before averaged retraining were trained without it
+        data.setdefault("averaged", False)  # files from before averaged retraining and early stopping
+        data.setdefault("patience", None)
         serialization.check_finite(params, path)
         missing = [name for name in cls._saved_attributes if name not in data]
         if missing:
