@@ -36,6 +36,7 @@ from benchmarks.seeds import FIRST_SEED
 from sb3_hdc.deploy.lidar_adapters import FILLS, from_laserscan
 from sb3_hdc.encoders import make_encoder
 from sb3_hdc.envs.kinematics import N_ACTIONS
+from sb3_hdc.evaluation import bootstrap_interval, format_interval
 from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC, accuracy, actions_from_velocities, from_carmen
 
 #: BreezySLAM's robot (its examples' mines.py): wheel radius (m), half axle (m), ticks per wheel turn
@@ -105,6 +106,20 @@ def tuning_part(data: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, 
     return train, test
 
 
+def scoring_part(data: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """What the report scores: learned from the log's first 80% (RORB: its first 800 rows), scored on the rest, a
+    stretch of the second half that tuning never scored on or learned from."""
+    cut = RORB_SCORING_START if data.get("rorb") else int(0.8 * len(data["actions"]))
+    keys = ("observations", "actions", "episode_starts")
+    train = {key: np.asarray(data[key][:cut]) for key in keys}
+    test = {key: np.asarray(data[key][cut:]).copy() for key in keys}
+    test["episode_starts"][0] = True
+    return train, test
+
+
+PARTS = {"tuning": tuning_part, "scoring": scoring_part}
+
+
 def similarity(observations: np.ndarray, bandwidth: float = 0.2, n: int = 600) -> dict[str, float]:
     """How alike the circular encoding finds consecutive scans, and scans 300 apart (newest scan, D = 4096)."""
     scans = observations[:n, :1]
@@ -114,7 +129,9 @@ def similarity(observations: np.ndarray, bandwidth: float = 0.2, n: int = 600) -
     encodings /= np.linalg.norm(encodings, axis=1, keepdims=True)
     return {
         "consecutive_cosine": float(np.median(np.sum(encodings[:-1] * encodings[1:], axis=1))),
-        "cosine_300_apart": float(np.median(np.sum(encodings[:-300] * encodings[300:], axis=1))),
+        "cosine_300_apart": (
+            float(np.median(np.sum(encodings[:-300] * encodings[300:], axis=1))) if len(encodings) > 300 else float("nan")
+        ),
         "consecutive_range_change_m": float(np.median(np.abs(np.diff(scans[:, 0], axis=0)).mean(axis=1))),
     }
 
@@ -128,10 +145,19 @@ def learners(space: spaces.Space, n_actions: int, negative: int | None, seed: in
     }
 
 
-def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...]) -> dict[str, Any]:
+def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...], part: str = "tuning") -> dict[str, Any]:
+    """
+    Every learner on every log, once per seed.
+
+    :param logs: name -> demonstrations (:func:`from_breezyslam`, :func:`from_rorb`, ``from_carmen``)
+    :param seeds: one run per seed (the scoring part: the report's sealed seeds)
+    :param part: ``"tuning"`` (:func:`tuning_part`) or ``"scoring"`` (:func:`scoring_part`)
+    :return: per log: sizes, class counts, the majority class's accuracy, per method the accuracy and fit CPU
+        seconds of each seed, and (scans) how alike consecutive encodings are
+    """
     results = {}
     for name, data in logs.items():
-        train, test = tuning_part(data)
+        train, test = PARTS[part](data)
         rorb = bool(data.get("rorb"))
         # RORB: four moves and no 'stop' to mine; the logs: the robot's nine actions, 'stop' the negative
         space = RORB_SPACE if rorb else spaces.Box(0.0, 12.0, train["observations"].shape[1:], np.float32)
@@ -147,15 +173,67 @@ def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...]) -> dict[str
                 predicted = learner.predict(test["observations"], deterministic=True)[0]
                 rows.setdefault(method, []).append(accuracy(test["actions"], predicted))
         results[name] = {
+            "rorb": rorb,
             "n_train": len(train["actions"]),
             "n_test": len(test["actions"]),
             "class_counts": np.bincount(data["actions"], minlength=n_actions).tolist(),
             "majority": float(np.mean(test["actions"] == majority)),
             "accuracy": rows,
-            "fit_cpu_seconds": {method: float(np.mean(seconds)) for method, seconds in fit.items()},
+            "fit_cpu_seconds": fit,
             **({} if rorb else similarity(data["observations"])),
         }
     return results
+
+
+def interval_verdict(values: Any, target: float) -> str:
+    """'met' where the whole interval over seeds is at or above ``target``, 'MISSED' where all of it is below."""
+    _, low, high = bootstrap_interval(values)
+    return "met" if low >= target else "MISSED" if high < target else "undecided"
+
+
+def checks(results: dict[str, Any]) -> list[str]:
+    """
+    The issue's targets on each log, by the interval over seeds (never the means): HDC-IL at least BC - 2 points
+    (the paired per-seed difference), at least the majority class + 5 points, + 10 where BC's whole interval clears
+    the majority by 10; on RORB at least 0.85; the fit at least 5x faster than BC's (the per-seed ratio).
+    """
+    lines = []
+    for name, r in results.items():
+        hdc, bc = np.asarray(r["accuracy"]["HDC-IL"]), np.asarray(r["accuracy"]["BC (3x512)"])
+        bars = [("HDC-IL - BC >= -2 points", 100 * (hdc - bc), -2.0)]
+        if r["rorb"]:
+            bars.append(("HDC-IL >= 0.85", 100 * hdc, 85.0))
+        else:
+            bars.append(("HDC-IL >= majority + 5", 100 * (hdc - r["majority"]), 5.0))
+            if bootstrap_interval(100 * (bc - r["majority"]))[1] >= 10:
+                bars.append(("HDC-IL >= majority + 10 (BC clears it by 10)", 100 * (hdc - r["majority"]), 10.0))
+        fits = r["fit_cpu_seconds"]
+        bars.append(("fit >= 5x faster than BC's", np.asarray(fits["BC (3x512)"]) / np.asarray(fits["HDC-IL"]), 5.0))
+        for text, values, target in bars:
+            lines.append(f"- {name}: {text}: **{interval_verdict(values, target)}** ({format_interval(values, 2)})")
+    return lines
+
+
+def table(results: dict[str, Any]) -> list[str]:
+    """The results as a markdown table: accuracy mean [95% interval] over seeds, fit CPU seconds (means)."""
+    lines = [
+        "| log | train / test | majority | HDC-IL | BC (3x512) | single-pass HDC | HDC-IL / BC fit CPU s | consecutive cos |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        cells = [format_interval(accuracy, 3) for accuracy in r["accuracy"].values()]
+        hdc_fit, bc_fit = (float(np.mean(r["fit_cpu_seconds"][m])) for m in ("HDC-IL", "BC (3x512)"))
+        alike = "(categories)"
+        if "consecutive_cosine" in r:
+            alike = (
+                f"{r['consecutive_cosine']:.2f} (300 apart {r['cosine_300_apart']:.2f}; "
+                f"|d range| {r['consecutive_range_change_m']:.2f} m)"
+            )
+        lines.append(
+            f"| {name} | {r['n_train']} / {r['n_test']} | {r['majority']:.3f} | {' | '.join(cells)} | "
+            f"{hdc_fit:.1f} / {bc_fit:.1f} ({bc_fit / hdc_fit:.1f}x) | {alike} |"
+        )
+    return lines
 
 
 def main() -> None:
@@ -178,25 +256,10 @@ def main() -> None:
     if not logs:
         parser.error("name at least one log (--carmen, --breezyslam or --rorb)")
     results = measure(logs, seeds)
-    print(f"fill={args.fill}, seeds {seeds}: held-out accuracy on each log's tuning part, mean [min, max] over seeds")
-    print(
-        "| log | train / test | majority | HDC-IL | BC (3x512) | single-pass HDC | HDC-IL / BC fit CPU s | consecutive cos |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
-    for name, r in results.items():
-        cells = [f"{np.mean(a):.3f} [{min(a):.3f}, {max(a):.3f}]" for a in r["accuracy"].values()]
-        fits = r["fit_cpu_seconds"]
-        alike = "(categories)"
-        if "consecutive_cosine" in r:
-            alike = (
-                f"{r['consecutive_cosine']:.2f} (300 apart {r['cosine_300_apart']:.2f}; "
-                f"|d range| {r['consecutive_range_change_m']:.2f} m)"
-            )
-        print(
-            f"| {name} | {r['n_train']} / {r['n_test']} | {r['majority']:.3f} | {' | '.join(cells)} | "
-            f"{fits['HDC-IL']:.1f} / {fits['BC (3x512)']:.1f} ({fits['BC (3x512)'] / fits['HDC-IL']:.1f}x) | {alike} |",
-            flush=True,
-        )
+    print(f"fill={args.fill}, seeds {seeds}: held-out accuracy on each log's tuning part, mean [95% interval] over seeds")
+    print("\n".join(table(results)))
+    print("\nThe issue's targets on the tuning parts (interval rule):")
+    print("\n".join(checks(results)), flush=True)
 
 
 if __name__ == "__main__":

@@ -71,11 +71,13 @@ from benchmarks import imitation_quality as il_bench
 from benchmarks import imitation_speed as il_speed_bench
 from benchmarks import latency as latency_bench
 from benchmarks import nav2_ceiling as nav2_ceiling_bench
+from benchmarks import real_logs as real_logs_bench
 from benchmarks import train_step as train_step_bench
 from benchmarks.common import ROOT
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import HDCQ, evaluation
 from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_job, summary_table
+from sb3_hdc.imitation import from_carmen
 from sb3_hdc.policy_maps import plot_policy_map, policy_map
 
 matplotlib.use("Agg")
@@ -117,6 +119,7 @@ PARTS = (
     "maps",
     "classic",
     "acrobot_readout",
+    "real_logs",
 )
 BUDGETS = {
     "tiny": dict(
@@ -158,6 +161,7 @@ BUDGETS = {
         il_speed_episodes={"LidarNav2-v0": 1},
         il_speed_rounds=1,
         categorical=dict(seeds=1, episodes=6, test_episodes=4, epochs=2, closed_loop=1),
+        real_logs=dict(seeds=1),
         experts=dict(
             seeds=1, variants={"as demonstrated": ["LidarAvoid-v0"]}, episodes=2, test_episodes=1, epochs=1, closed_loop=1
         ),
@@ -233,6 +237,7 @@ BUDGETS = {
         il_speed_episodes=None,
         il_speed_rounds=2,
         categorical=dict(seeds=5, episodes=60, test_episodes=40, epochs=20, closed_loop=10),
+        real_logs=dict(seeds=5),
         # the evidence behind the AVO expert's change, and TRA's; 3 seeds (about 20 min)
         experts=dict(
             seeds=3,
@@ -282,6 +287,7 @@ PART_HEADINGS = {
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
     "classic": "Classic control",
     "acrobot_readout": "What holds HDCQ back on Acrobot: its hypervectors or its learning",
+    "real_logs": "Real robots' logs and RORB's human demonstrations: the scoring parts",
 }
 NO_CURRICULUM = "HDCQ, no curriculum"  # the nav2 part's HDCQ runs on drawn maps without sb3_hdc.envs.curriculum.MapCurriculum
 CORRIDORS = "HDCQ, corridor encoder"  # the nav2_long part's HDCQ runs with CORRIDOR_POLICY
@@ -314,7 +320,16 @@ def left_out(budget: dict) -> str:
 
 
 #: parts whose budget entry sets its own seed count (the others run the budget's ``seeds``)
-OWN_SEEDS = ("experts", "ablations")
+OWN_SEEDS = ("experts", "ablations", "real_logs")
+#: the real_logs part's files, looked for in --real-logs DIR (not in the repository: docs/reproducing-the-paper.md,
+#: "Real robots' logs", says where each comes from): name -> (reader of benchmarks/real_logs.py, file name)
+REAL_LOG_FILES = {
+    "FR079": ("carmen", "freiburg-079-corrected.log"),
+    "ACES": ("carmen", "aces-corrected.log"),
+    "Mines exp1": ("breezyslam", "exp1.dat"),
+    "Mines exp2": ("breezyslam", "exp2.dat"),
+    "RORB": ("rorb", "game_dat.out"),
+}
 
 
 def seeds_of(budget: dict) -> list[int]:
@@ -793,6 +808,21 @@ def part_categorical(budget: dict) -> dict:
         for i in range(b["seeds"])
     ]
     return {"runs": runs, **b}
+
+
+def part_real_logs(budget: dict, directory: str | None) -> dict:
+    """HDC-IL, BC, single-pass HDC and the majority class on the scoring part of each real log found in ``directory``
+    (:func:`benchmarks.real_logs.scoring_part`), on the report's seeds."""
+    readers = {"carmen": from_carmen, "breezyslam": real_logs_bench.from_breezyslam, "rorb": real_logs_bench.from_rorb}
+    found = {
+        name: Path(directory) / file
+        for name, (_, file) in REAL_LOG_FILES.items()
+        if directory is not None and (Path(directory) / file).is_file()
+    }
+    missing = [f"{name} ({REAL_LOG_FILES[name][1]})" for name in REAL_LOG_FILES if name not in found]
+    logs = {name: readers[REAL_LOG_FILES[name][0]](path) for name, path in found.items()}
+    results = real_logs_bench.measure(logs, tuple(seeds_of(budget["real_logs"])), part="scoring") if logs else {}
+    return {"directory": directory, "missing": missing, "results": results}
 
 
 def part_maps(budget: dict, out: Path, per: dict) -> dict:
@@ -1562,6 +1592,33 @@ def write_report(parts: dict, out: Path) -> Path:
             ]
             text.append(f"- MultiDiscrete HDC-IL against {other}: accuracy {verdicts[0]}, closed-loop return {verdicts[1]}.")
         text.append("")
+    if "real_logs" in parts:
+        real = parts["real_logs"]
+        text += [*section_head(PART_HEADINGS["real_logs"], real)]
+        if not real["results"]:
+            text += [
+                f"Not run: none of the files was found (folder {real['directory']!r}). The logs are not in the repository "
+                '(their licences do not allow it); docs/reproducing-the-paper.md, "Real robots\' logs", says where each '
+                "comes from. Pass their folder with `--real-logs DIR`.",
+                "",
+            ]
+        else:
+            text += [
+                "`benchmarks/real_logs.py`: each learner with its defaults, trained on the first 80% of each log (RORB: "
+                "its first 800 rows) and scored on the rest, which no choice of a default saw (the defaults were chosen "
+                "on the tuning parts, each log's first half). Labels from the robot's motion to the next scan "
+                "(differential table); RORB's are a person's moves. Accuracy mean [95% interval] over seeds; fit CPU "
+                "seconds, one thread, means.",
+                "",
+                *real_logs_bench.table(real["results"]),
+                "",
+                "The issue's targets, by the interval over seeds:",
+                "",
+                *real_logs_bench.checks(real["results"]),
+                "",
+            ]
+            if real["missing"]:
+                text += [f"Not found, so not run: {', '.join(real['missing'])}.", ""]
     if "nav2" in parts:
         budget = budget_of(parts["nav2"])
         text += curves_section(
@@ -1781,6 +1838,12 @@ def main(argv: list[str] | None = None) -> None:
         default=",".join(CLASSIC_VARIANTS),
         help="the classic part trains these only (of HDCQ, DQN); with --resume the others' saved runs are kept",
     )
+    parser.add_argument(
+        "--real-logs",
+        default=os.environ.get("SB3_HDC_REAL_LOGS"),
+        help=f"folder of the real_logs part's files ({', '.join(f for _, f in REAL_LOG_FILES.values())}); "
+        "default $SB3_HDC_REAL_LOGS",
+    )
     args = parser.parse_args(argv)
     budget, out = BUDGETS[args.budget], Path(args.out)
     if args.classic_tasks is not None:
@@ -1847,6 +1910,8 @@ def main(argv: list[str] | None = None) -> None:
             parts[name] = part_nav2_ceiling(budget)
         elif name == "acrobot_readout":
             parts[name] = part_acrobot_readout(budget)
+        elif name == "real_logs":
+            parts[name] = part_real_logs(budget, args.real_logs)
         else:
             earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
             parts[name] = part_classic(budget, out, args.workers, variants, earlier)

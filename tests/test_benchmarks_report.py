@@ -384,3 +384,24 @@ def test_the_seeds_module_imports_nothing():
     tree = ast.parse(Path(seeds.__file__).read_text())
     assert not [node for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))]
     assert report.FIRST_SEED == seeds.FIRST_SEED == 100
+
+
+def test_the_real_logs_part_scores_the_logs_it_finds_and_says_which_it_did_not(tmp_path):
+    from tests.test_benchmarks_real_logs import breezyslam_log, rorb_file
+
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    breezyslam_log(logs / "exp1.dat", n=40)
+    rorb_file(logs / "game_dat.out")
+    part = report.part_real_logs(report.BUDGETS["tiny"], str(logs))
+    assert sorted(part["results"]) == ["Mines exp1", "RORB"]
+    assert part["results"]["RORB"]["n_train"] == 800 and part["results"]["Mines exp1"]["n_train"] == 31  # first 80%
+    assert len(part["results"]["RORB"]["accuracy"]["HDC-IL"]) == 1  # the tiny budget's one seed
+    text = report.write_report({"real_logs": part}, tmp_path).read_text()
+    section = text[text.index("## " + report.PART_HEADINGS["real_logs"]) :]
+    assert "| RORB | 800 / 100 |" in section and "| Mines exp1 | 31 / 8 |" in section
+    assert "- RORB: HDC-IL >= 0.85: **" in section and "- Mines exp1: HDC-IL >= majority + 5: **" in section
+    assert "Not found, so not run: FR079 (freiburg-079-corrected.log), ACES (aces-corrected.log)" in section
+    nothing = report.part_real_logs(report.BUDGETS["tiny"], str(tmp_path / "nowhere"))
+    text = report.write_report({"real_logs": nothing}, tmp_path).read_text()
+    assert "Not run: none of the files was found" in text
