@@ -8,6 +8,7 @@ import torch as th
 
 from sb3_hdc import HDCQ, CircularEncoder
 from sb3_hdc.deploy import NumpyCircularEncoder, NumpyStreamingActor
+from sb3_hdc.hdcq.policies import StreamingActor
 from tests.lidar_stub import StubLidarEnv
 
 RUNTIME = Path(__file__).resolve().parent.parent / "sb3_hdc" / "deploy" / "runtime.py"
@@ -34,7 +35,7 @@ def test_numpy_actor_decides_action_for_action_as_the_torch_model(structure):
     # a learned stub policy nearly always stops; random action hypervectors make every decision count
     model.policy.action_hypervectors.normal_(generator=th.Generator().manual_seed(0))
     env = StubLidarEnv()
-    torch_actor, numpy_actor = model.policy.streaming_actor(), NumpyStreamingActor.from_policy(model.policy)
+    torch_actor, numpy_actor = StreamingActor(model.policy), NumpyStreamingActor.from_policy(model.policy)
     rng = np.random.default_rng(0)
     obs, _ = env.reset(seed=0)
     decisions = []

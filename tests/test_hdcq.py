@@ -11,8 +11,10 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_hdc import HDCQ, CircularEncoder, HDCPolicy, HDCReplayBuffer, PrioritizedHDCReplayBuffer, RFFEncoder
+from sb3_hdc.deploy.runtime import PolicyStreamingActor
 from sb3_hdc.encoders import DiscreteEncoder
 from sb3_hdc.hdcq.hdcq import td_loss
+from sb3_hdc.hdcq.policies import StreamingActor
 from tests.lidar_stub import StubLidarEnv
 
 SMALL = dict(dim=256)
@@ -329,6 +331,72 @@ def test_streaming_actor_matches_predict():
     for action in [1, 2, 3, 0, 5]:
         obs, *_ = env.step(action)
         assert actor.act(obs[0]) == int(model.predict(obs, deterministic=True)[0])
+
+
+def test_streaming_actor_on_the_cpu_is_the_numpy_runtime_and_follows_every_update():
+    model = small_model(learning_starts=0, train_freq=1, gradient_steps=1)
+    actor = model.policy.streaming_actor()
+    assert isinstance(actor, PolicyStreamingActor)
+    env = StubLidarEnv()
+    obs, _ = env.reset(seed=2)
+    assert actor.reset(obs) == int(model.predict(obs, deterministic=True)[0])
+    rng = np.random.default_rng(0)
+    for step in range(30):
+        if step % 5 == 0:
+            before = model.policy.action_hypervectors.clone()
+            model.learn(10, reset_num_timesteps=False)  # updates the hypervectors in place
+            assert not th.equal(before, model.policy.action_hypervectors)
+        if step == 15:
+            model.policy.action_hypervectors.normal_()  # any in-place change, not only an update
+        obs, *_ = env.step(int(rng.integers(0, 9)))
+        assert actor.act(obs[0]) == int(model.predict(obs, deterministic=True)[0]), step
+
+
+def test_streaming_actor_follows_an_imitation_models_stop_margin():
+    from sb3_hdc import HDCImitation
+
+    env = StubLidarEnv()
+    model = HDCImitation(env, seed=0, policy_kwargs=SMALL)
+    model.policy.action_hypervectors.normal_(generator=th.Generator().manual_seed(1))
+    actor = model.policy.streaming_actor()
+    obs, _ = env.reset(seed=0)
+    actor.reset(obs)
+    stops = {}
+    for margin in (0.0, 10.0):  # 10: 'stop' unless the best action wins by ten times its similarity: always stop
+        model.stop_margin = margin
+        decisions = []
+        for step in range(12):
+            obs, _, terminated, truncated, _ = env.step(step % 9)
+            if terminated or truncated:
+                obs, _ = env.reset(seed=step)
+                decisions.append(actor.reset(obs))
+            else:
+                decisions.append(actor.act(obs[0]))
+            assert decisions[-1] == int(model.predict(obs, deterministic=True)[0])
+        stops[margin] = decisions.count(0)
+    assert stops[10.0] == 12 and stops[0.0] < 12
+
+
+def test_streaming_actor_of_an_encoder_subclass_is_the_torch_one():
+    class Shifted(CircularEncoder):  # encodes otherwise than the circular twin would
+        def encode_frames(self, frames):
+            return super().encode_frames(frames.flip(-1))
+
+    space = StubLidarEnv().observation_space
+    model = small_model(policy_kwargs=dict(encoder=Shifted, dim=256, kappa=8))
+    assert isinstance(model.policy.encoder, Shifted)
+    assert type(model.policy.streaming_actor()) is StreamingActor and space.shape[0] == model.policy.encoder.history
+
+
+def test_streaming_actor_takes_new_encoder_bases_at_reset():
+    model, other = small_model(seed=0), small_model(seed=1)
+    other.policy.action_hypervectors.normal_()
+    actor = model.policy.streaming_actor()
+    obs, _ = StubLidarEnv().reset(seed=3)
+    actor.reset(obs)
+    model.policy.load_state_dict(other.policy.state_dict())  # new bases and hypervectors, copied in place
+    assert actor.reset(obs) == int(model.predict(obs, deterministic=True)[0])
+    assert np.allclose(actor.scores(), model.policy.q_values(model.policy.encode(th.as_tensor(obs)[None]))[0], atol=1e-4)
 
 
 def test_save_load_restores_model_exactly(tmp_path):

@@ -224,3 +224,62 @@ class NumpyStreamingActor:
         """The last decision's encoding ``E`` (scaled as the torch model's), ``(D,)``."""
         stored = 2.0 * self._count - self.history  # component d of E is stored at (d - t) mod D
         return np.roll(stored, self._time % self.dim) * self._scale
+
+
+class PolicyStreamingActor(NumpyStreamingActor):
+    """
+    :class:`NumpyStreamingActor` that follows a live CPU :class:`~sb3_hdc.HDCPolicy` (what ``policy.streaming_actor()``
+    gives on the CPU): before each decision it compares the version counter of the policy's action hypervectors
+    and its stop margin with those it last took (a few hundred nanoseconds), and takes the hypervectors and the
+    decision rule again when either changed (about 75 us at D = 10,000), so it decides as ``policy.predict`` does
+    after every update, at the numpy runtime's speed. The encoder's bases, and a replaced hypervector tensor, are
+    taken at :meth:`reset` (they change only when a state dict is loaded). Actions are env actions (the action
+    space's ``start`` added), as :class:`~sb3_hdc.hdcq.policies.StreamingActor` returns.
+
+    :param policy: the policy to follow (on the CPU; its encoder's kind has a numpy twin)
+    """
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+        super().__init__(
+            numpy_encoder(policy.encoder),
+            to_numpy(policy.action_hypervectors, np.float32, copy=True),
+            policy.encoder.history,
+            *decision_rule(policy),
+        )
+        self._action_start = int(policy.action_start)
+        self._vectors = policy.action_hypervectors
+        self._version = self._vectors._version
+        self._encoder_taken = self._encoder_state()
+
+    def _encoder_state(self) -> tuple:
+        return tuple((buffer.data_ptr(), buffer._version) for buffer in self.policy.encoder.buffers())
+
+    def refresh(self) -> None:
+        """Take the policy's action hypervectors and decision rule now (done before a decision when they changed)."""
+        self._vectors = self.policy.action_hypervectors
+        vectors = to_numpy(self._vectors, np.float32)
+        if vectors.shape != self._twice[:, : self.dim].shape:
+            raise ValueError(
+                f"The policy's action hypervectors are now {tuple(vectors.shape)}, not {self._twice[:, : self.dim].shape}"
+            )
+        stop_margin, negative = decision_rule(self.policy)
+        check_decision_rule(stop_margin, negative, len(vectors))
+        self._twice[:, : self.dim] = vectors
+        self._twice[:, self.dim :] = vectors
+        self._offset_term[:] = self.history * vectors.sum(axis=1)
+        self.stop_margin, self.negative_action = stop_margin, negative
+        self._version = self._vectors._version
+
+    def reset(self, observation: np.ndarray) -> int:
+        if self._encoder_state() != self._encoder_taken:  # new bases (a loaded state dict): a new twin
+            self.encoder = numpy_encoder(self.policy.encoder)
+            self._encoder_taken = self._encoder_state()
+        self.refresh()  # a replaced tensor or a new negative action, too
+        return super().reset(observation)
+
+    def _decide(self) -> int:
+        # the instance dict, not getattr: a policy without a margin would go through nn.Module's slow __getattr__
+        if self._vectors._version != self._version or self.policy.__dict__.get("stop_margin", 0.0) != self.stop_margin:
+            self.refresh()
+        return super()._decide() + self._action_start

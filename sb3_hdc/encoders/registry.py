@@ -40,15 +40,27 @@ def twin_class(kind: str) -> type[NumpyEncoder]:
     return REGISTRY[kind]
 
 
-def twin_of(encoder: Any) -> type[NumpyEncoder]:
-    """The registered numpy twin class of a torch encoder, or a ``ValueError`` naming the encoders that have one."""
+def has_twin(encoder: Any, exact_class: bool = False) -> bool:
+    """
+    Whether a torch encoder's class has a registered numpy twin.
+
+    :param exact_class: only if the encoder is of the twin's own torch class, not a subclass (which may encode
+        otherwise)
+    """
     twin = getattr(encoder, "twin", None)
     if twin is None or REGISTRY.get(getattr(twin, "kind", None)) is not twin:
+        return False
+    return not exact_class or f"{type(encoder).__module__}:{type(encoder).__qualname__}" == twin.torch_class
+
+
+def twin_of(encoder: Any) -> type[NumpyEncoder]:
+    """The registered numpy twin class of a torch encoder, or a ``ValueError`` naming the encoders that have one."""
+    if not has_twin(encoder):
         raise ValueError(
             f"{type(encoder).__name__} has no registered numpy twin; the runtime encodes with "
             f"{', '.join(REGISTRY[kind].torch_class.split(':')[1] for kind in REGISTRY)}"
         )
-    return twin
+    return encoder.twin
 
 
 def numpy_encoder(encoder: Any) -> NumpyEncoder:

@@ -1,5 +1,5 @@
 import pathlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -11,6 +11,9 @@ from sb3_hdc import serialization
 from sb3_hdc.checks import InvalidTypeError
 from sb3_hdc.encoders import HDEncoder, TemporalWindow, make_encoder
 from sb3_hdc.serialization import register_safe_class
+
+if TYPE_CHECKING:
+    from sb3_hdc.deploy.runtime import PolicyStreamingActor
 
 
 @register_safe_class
@@ -136,8 +139,19 @@ class HDCPolicy(BasePolicy):
         """``A' <- A``."""
         self.target_action_hypervectors.copy_(self.action_hypervectors)
 
-    def streaming_actor(self) -> "StreamingActor":
-        """A greedy actor that encodes one new scan per decision (see :class:`StreamingActor`)."""
+    def streaming_actor(self) -> "StreamingActor | PolicyStreamingActor":
+        """
+        An actor that encodes one new scan per decision by the policy's decision rule. On the CPU it is the
+        numpy runtime (:class:`~sb3_hdc.deploy.runtime.PolicyStreamingActor`, about twice as fast as torch at
+        one scan), which takes the action hypervectors again whenever they changed; on another device, or for
+        an encoder of a class other than a registered twin's (a user's subclass), the torch
+        :class:`StreamingActor`. Both return env actions.
+        """
+        from sb3_hdc.deploy.runtime import PolicyStreamingActor  # numpy only: no cycle, no cost until asked for
+        from sb3_hdc.encoders.registry import has_twin
+
+        if self.action_hypervectors.device.type == "cpu" and has_twin(self.encoder, exact_class=True):
+            return PolicyStreamingActor(self)
         return StreamingActor(self)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
