@@ -114,3 +114,41 @@ def test_the_runtime_needs_numpy_only():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert "circular" in result.stdout and "corridors" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("structure", "dim", "kappa"), [("permuted", 1000, 8), ("dense", 1000, 8), ("dense", 1000, 7), ("permuted", 1000, 7)]
+)
+def test_the_compiled_kernel_decides_as_the_numpy_path(structure, dim, kappa):
+    pytest.importorskip("numba")
+    policy_kwargs = dict(dim=dim, kappa=kappa, encoder_kwargs=dict(pivot_structure=structure))
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=policy_kwargs, seed=4)
+    model.policy.action_hypervectors.normal_(generator=th.Generator().manual_seed(2))
+    compiled = NumpyStreamingActor.from_policy(model.policy)
+    numpy_path = NumpyStreamingActor(
+        NumpyCircularEncoder.from_encoder(model.policy.encoder), model.policy.action_hypervectors.numpy(), 3, kernel="numpy"
+    )
+    assert compiled._compiled and not numpy_path._compiled
+    env, rng = StubLidarEnv(), np.random.default_rng(1)
+    obs, _ = env.reset(seed=5)
+    assert compiled.reset(obs) == numpy_path.reset(obs)
+    high = float(env.observation_space.high.max())
+    scan = obs[0]
+    for step in range(120):
+        # a drifting scan with ranges of every size, some beyond max_range (clipped alike)
+        scan = np.clip(scan + rng.normal(0, 0.3, scan.shape), 0, 1.3 * high).astype(np.float32)
+        assert compiled.act(scan) == numpy_path.act(scan), step
+        assert np.allclose(compiled.scores(), numpy_path.scores(), rtol=1e-4, atol=1e-4)
+        assert np.array_equal(compiled.encoding(), numpy_path.encoding())  # the same window, bit for bit
+    for bad, message in [(np.full(72, np.nan), "NaN or inf"), (-np.ones(72), "negative"), (np.ones(71), "72 ranges")]:
+        with pytest.raises(ValueError, match=message):
+            compiled.act(bad.astype(np.float32))
+    assert np.array_equal(compiled.encoding(), numpy_path.encoding())  # a refused scan changes nothing
+
+
+def test_the_kernel_argument_is_checked_and_numpy_can_be_asked_for():
+    model = HDCQ("HDCPolicy", StubLidarEnv(), policy_kwargs=dict(dim=256))
+    twin = NumpyCircularEncoder.from_encoder(model.policy.encoder)
+    assert not NumpyStreamingActor(twin, model.policy.action_hypervectors.numpy(), 3, kernel="numpy")._compiled
+    with pytest.raises(ValueError, match="kernel must be one of 'auto', 'numpy'"):
+        NumpyStreamingActor(twin, model.policy.action_hypervectors.numpy(), 3, kernel="cuda")

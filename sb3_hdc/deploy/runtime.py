@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_hdc.deploy import kernels
 from sb3_hdc.encoders.categorical_numpy import NumpyDiscreteEncoder, NumpyMultiDiscreteEncoder
 from sb3_hdc.encoders.circular_numpy import NumpyCircularEncoder
 from sb3_hdc.encoders.combined_numpy import NumpyNearestAndCircularEncoder
@@ -78,6 +79,10 @@ def stop_when_unsure(scores: Any, negative: int | None, margin: float) -> Any:
     return best
 
 
+#: how :class:`NumpyStreamingActor` runs a decision (its ``kernel`` argument)
+KERNELS = ("auto", "numpy")
+
+
 def decision_rule(policy: Any) -> tuple[float, int | None]:
     """A policy's stop margin and negative action: an imitation policy's, or ``(0.0, None)`` (the argmax)."""
     negative = getattr(policy, "negative_action", None)
@@ -113,6 +118,9 @@ class NumpyStreamingActor:
     :param history: frames ``L`` bundled per decision
     :param stop_margin: the imitation rule's margin (a finite number >= 0; default 0: the argmax)
     :param negative_action: index of the negative action ('stop') for the rule (default None: the argmax)
+    :param kernel: ``"auto"`` (default): a circular encoder's decision runs as one compiled kernel
+        (:mod:`sb3_hdc.deploy.kernels`) where numba is installed (the extra ``fast``), else in numpy;
+        ``"numpy"``: always numpy
     """
 
     def __init__(
@@ -122,6 +130,7 @@ class NumpyStreamingActor:
         history: int,
         stop_margin: float = 0.0,
         negative_action: int | None = None,
+        kernel: str = "auto",
     ) -> None:
         action_hypervectors = np.asarray(action_hypervectors, dtype=np.float32)
         if action_hypervectors.ndim != 2 or action_hypervectors.shape[1] != encoder.dim:
@@ -138,6 +147,11 @@ class NumpyStreamingActor:
         self._ring = np.zeros((self.history, self.dim), dtype=bool)  # the last L frames, oldest at _oldest
         self._oldest, self._time, self._started = 0, 0, False
         self._scores = np.zeros(len(action_hypervectors), dtype=np.float32)
+        if kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {kernel!r}")
+        self.kernel = kernel
+        self._compiled = kernel == "auto" and kernels.available() and type(encoder) is NumpyCircularEncoder
+        self._kernel_arrays = encoder.kernel_arrays() if self._compiled else ()
 
     @classmethod
     def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
@@ -186,6 +200,7 @@ class NumpyStreamingActor:
                 f"reset expects a stack of at least L={self.history} frames of shape {self.encoder.frame_shape} "
                 f"(newest first), got {np.shape(observation)}"
             )
+        self._sync()
         self._count[:] = 0
         self._time = 0
         for age, frame in enumerate(frames[: self.history][::-1]):  # oldest first
@@ -199,6 +214,9 @@ class NumpyStreamingActor:
         """Push the newest frame (one scan), drop the oldest, and return the action."""
         if not self._started:
             raise RuntimeError("Call reset(observation) before act(scan)")
+        self._sync()
+        if self._compiled:
+            return self._act_compiled(frame)
         hypervector = self.encoder.encode(self.encoder.check(frame))
         self._time += 1
         self._rotate_in(self._ring[self._oldest], self._time - self.history, -1)
@@ -207,6 +225,26 @@ class NumpyStreamingActor:
         self._oldest = (self._oldest + 1) % self.history
         return self._decide()
 
+    def _act_compiled(self, frame: np.ndarray) -> int:
+        """:meth:`act` as one call of :func:`sb3_hdc.deploy.kernels.circular_decision`."""
+        scan = np.asarray(frame, dtype=np.float32)
+        if scan.ndim != 1 or scan.shape[0] != self.encoder.n_features:
+            return self._act_refused(frame)
+        slot = self._ring[self._oldest]
+        status = kernels.circular_decision(
+            scan, *self._kernel_arrays, slot, slot, self._time + 1, self.history, self._count, self._twice,
+            self._offset_term, self._scores,
+        )  # fmt: skip
+        if status != kernels.OK:
+            return self._act_refused(frame)
+        self._time += 1
+        self._oldest = (self._oldest + 1) % self.history
+        return self._choose()
+
+    def _act_refused(self, frame: np.ndarray) -> int:
+        self.encoder.check(frame)  # raises the numpy path's error, naming what is wrong
+        raise AssertionError("the compiled kernel refused a scan that the numpy check accepts")
+
     def _decide(self) -> int:
         offset = -self._time % self.dim
         # sum_d A[d] count[(d - t) mod D] = sum_i A[(i + t) mod D] count[i]: a view of A written twice
@@ -214,6 +252,13 @@ class NumpyStreamingActor:
         np.matmul(view, self._count, out=self._scores)
         self._scores *= 2.0
         self._scores -= self._offset_term
+        return self._choose()
+
+    def _sync(self) -> None:
+        """Before a decision: nothing here (:class:`PolicyStreamingActor` takes its policy's changes)."""
+
+    def _choose(self) -> int:
+        """The action the decision rule picks from the last scores."""
         return stop_when_unsure(self._scores, self.negative_action, self.stop_margin)
 
     def scores(self) -> np.ndarray:
@@ -274,12 +319,15 @@ class PolicyStreamingActor(NumpyStreamingActor):
     def reset(self, observation: np.ndarray) -> int:
         if self._encoder_state() != self._encoder_taken:  # new bases (a loaded state dict): a new twin
             self.encoder = numpy_encoder(self.policy.encoder)
+            self._kernel_arrays = self.encoder.kernel_arrays() if self._compiled else ()
             self._encoder_taken = self._encoder_state()
         self.refresh()  # a replaced tensor or a new negative action, too
         return super().reset(observation)
 
-    def _decide(self) -> int:
+    def _sync(self) -> None:
         # the instance dict, not getattr: a policy without a margin would go through nn.Module's slow __getattr__
         if self._vectors._version != self._version or self.policy.__dict__.get("stop_margin", 0.0) != self.stop_margin:
             self.refresh()
-        return super()._decide() + self._action_start
+
+    def _choose(self) -> int:
+        return super()._choose() + self._action_start

@@ -123,6 +123,38 @@ class NumpyCircularEncoder(ScanTwin):
             pivots = arrays["pivots"]
         return cls(pivots, phase, header["n_features"], header["kappa"], header["bandwidth"], header["max_range"], permuted)
 
+    def kernel_arrays(self) -> tuple:
+        """
+        This twin's arrays in the order :func:`sb3_hdc.deploy.kernels.circular_decision` takes them after the scan:
+        ``max_range, kappa, circular, weight_index, signs, blocks, block_of, starts, lengths, phase, angles`` (the
+        work arrays are this twin's own, so one twin serves one stream at a time, as it does in numpy).
+        """
+        starts = np.array([lo for lo, _ in self._intervals], dtype=np.int64)
+        lengths = np.array([hi - lo for lo, hi in self._intervals], dtype=np.int64)
+        if self._signs is not None:
+            signs, blocks = self._signs, self._shared_block[None]
+            block_of = np.zeros(self.kappa, dtype=np.int64)
+        else:
+            signs = np.ones((self.kappa, self.n_pivots), dtype=np.float32)
+            blocks = np.zeros((self.kappa, self.n_pivots, int(lengths.max())), dtype=np.float32)
+            for q, block in enumerate(self._blocks):
+                blocks[q, :, : block.shape[1]] = block
+            block_of = np.arange(self.kappa, dtype=np.int64)
+        index = np.ascontiguousarray(self._weight_index, dtype=np.int64)
+        return (
+            np.float32(self.max_range),
+            self.kappa,
+            self._circular,
+            index,
+            signs,
+            blocks,
+            block_of,
+            starts,
+            lengths,
+            self.phase,
+            self._angles,
+        )
+
     def weights(self, scan: np.ndarray) -> np.ndarray:
         """
         ``W[j, k]``: weight of pivot ``j`` on the components of interval ``k``, ``(C, kappa)``, in
