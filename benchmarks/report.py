@@ -1500,9 +1500,14 @@ def write_report(parts: dict, out: Path) -> Path:
         text += [
             f"| RL minibatch update (batch 64) | {step['hdcq_ms']:.2f} ms | {step['dqn_3x512_ms']:.2f} ms | "
             f"{step['speedup_vs_3x512']:.1f}x | 5.3x |",
-            f"| decision per LiDAR scan: numpy runtime vs SB3's q_net in torch | {latency['hdc_streaming_us']:.0f} us | "
-            f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio']:.1f}x | 14.2x |",
         ]
+        if "us" in latency:  # latency.py's table, as it prints it
+            text += latency_bench.rows(latency)
+        else:  # a part saved before the default actor was measured
+            text.append(
+                f"| decision per LiDAR scan: numpy runtime vs SB3's q_net in torch | {latency['hdc_streaming_us']:.0f} us | "
+                f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio']:.1f}x | 14.2x |"
+            )
         if "mlp_3x512_numpy_us" in latency:
             text += [
                 f"| decision: numpy runtime vs the same MLP in numpy | {latency['hdc_streaming_us']:.0f} us | "
