@@ -4,8 +4,9 @@ numpy (one thread, alternating rounds, best round each), the file's size, its lo
 memory a loaded controller holds (``tracemalloc``, which numpy reports its allocations to) and the
 resident memory of the robot's process: a fresh interpreter with numpy alone that imports
 ``sb3_hdc.deploy``, loads the file and decides once (Linux ``VmRSS``, against numpy imported alone).
-Default HDCQ on ``LidarEnv`` (D = 10000, L = 7, F = 720), dense pivots, and beside it the
-``pivot_structure="permuted"`` option and the nearest-return encoder (``encoder="nearest"``, L = 7).
+The default file (HDCQ's defaults on ``LidarEnv``, L = 7, F = 720; its decision compiled where numba is installed),
+and beside it both pivot structures at the default D and the nearest-return encoder (``encoder="nearest"``, L = 7);
+wall-clock and process CPU time.
 
     python -m benchmarks.controller_speed [--repeats 500]
 """
@@ -26,7 +27,7 @@ from pathlib import Path  # noqa: E402
 
 import torch as th  # noqa: E402
 
-from benchmarks.common import DIM, lidar_env, save_result  # noqa: E402
+from benchmarks.common import lidar_env, save_result  # noqa: E402
 from benchmarks.latency import best_of_alternating_rounds, mlp_decisions, recorded_scans  # noqa: E402
 from sb3_hdc import HDCQ  # noqa: E402
 from sb3_hdc.deploy import HDCController, export  # noqa: E402
@@ -49,11 +50,17 @@ print(json.dumps({"numpy_alone": numpy_alone, "with_controller": rss(), "numpy_o
 
 #: the controllers measured: name -> HDCQ's policy_kwargs beside ``dim``
 CONTROLLERS = {
+    "default": {},
     "dense": dict(encoder_kwargs=dict(pivot_structure="dense")),
     "permuted": dict(encoder_kwargs=dict(pivot_structure="permuted")),
     "nearest": dict(encoder="nearest"),
 }
-CONTROLLER_NAMES = {"dense": "dense pivots", "permuted": "permuted pivots", "nearest": "nearest return"}
+CONTROLLER_NAMES = {
+    "default": "the default",
+    "dense": "dense pivots",
+    "permuted": "permuted pivots",
+    "nearest": "nearest return",
+}
 
 
 def robot_process_rss(path: Path) -> dict:
@@ -69,11 +76,12 @@ def measure(repeats: int = 500) -> dict:
     th.set_num_threads(1)
     env = lidar_env()
     obs, scans = recorded_scans(env)
-    result: dict = {"threads": 1, "dim": DIM}
+    result: dict = {"threads": 1}
     contenders = {}
     with tempfile.TemporaryDirectory() as folder:
         for structure, policy_kwargs in CONTROLLERS.items():
-            model = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=DIM, **policy_kwargs), seed=0)
+            model = HDCQ("HDCPolicy", env, policy_kwargs=policy_kwargs, seed=0)
+            result.setdefault("dim", model.policy.encoder.dim)
             model.policy.action_hypervectors.normal_()
             path = export(model, Path(folder) / f"{structure}.hdc")
             loads = []
@@ -99,9 +107,10 @@ def measure(repeats: int = 500) -> dict:
             stream = iter(scans * 10_000)
             contenders[f"controller_{structure}"] = lambda c=controller, s=stream: c.act(next(s))
     contenders.update(mlp_decisions(env, obs))
-    seconds = best_of_alternating_rounds(contenders, repeats=max(repeats // 5, 1))
+    seconds, cpu = best_of_alternating_rounds(contenders, repeats=max(repeats // 5, 1))
     th.set_num_threads(previous)
     result["us"] = {name: value * 1e6 for name, value in seconds.items()}
+    result["cpu_us"] = {name: value * 1e6 for name, value in cpu.items()}
     return result
 
 
@@ -117,6 +126,7 @@ def main() -> None:
         print(
             f"  {CONTROLLER_NAMES[structure]:15}: {us[f'controller_{structure}']:6.0f} us per decision "
             f"({us['mlp_torch'] / us[f'controller_{structure}']:.1f}x faster than the torch MLP, "
+            f"{r['cpu_us']['mlp_torch'] / r['cpu_us'][f'controller_{structure}']:.1f}x in CPU time, "
             f"{us['mlp_numpy'] / us[f'controller_{structure}']:.1f}x than the numpy MLP); "
             f"file {s['file_bytes'] / 1e6:.2f} MB, load {s['load_s'] * 1e3:.1f} ms, "
             f"arrays held {s['array_bytes'] / 1e6:.2f} MB"

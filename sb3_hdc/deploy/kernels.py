@@ -7,23 +7,20 @@ computes what the numpy path computes, from the same arrays, to float rounding (
 ``frac(a / 2 pi + 1/4) <= 1/2``, in float64. Without numba the actor keeps the numpy path.
 """
 
+import importlib.util
 import math
 from typing import Any
 
 import numpy as np
-
-try:
-    import numba
-except ImportError:  # the extra is not installed: the numpy path
-    numba = None
 
 #: the kernel's return codes for a scan it refuses (the actor raises the numpy path's error for it)
 OK, NOT_FINITE, NEGATIVE = 0, 1, 2
 
 
 def available() -> bool:
-    """Whether numba is installed, so that :func:`circular_decision` can be compiled."""
-    return numba is not None
+    """Whether numba is installed (the extra ``fast``), so that :func:`circular_decision` can be compiled; numba
+    itself is imported at the first compiled decision, not with this module."""
+    return importlib.util.find_spec("numba") is not None
 
 
 def _circular_decision(
@@ -128,8 +125,10 @@ def circular_decision(*arguments: Any) -> int:
     """:func:`_circular_decision`, compiled on first use (about a second, once per process)."""
     global _compiled
     if _compiled is None:
-        if numba is None:
+        if not available():
             raise RuntimeError("circular_decision needs numba: pip install sb3-hdc[fast]")
+        import numba
+
         # reassociation lets the sums vectorise (the scores' rounding changes, not their meaning); no flag that
         # assumes finite values, so the kernel's own check of the scan stays
         _compiled = numba.njit(cache=False, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})(
