@@ -103,7 +103,7 @@ def _circular_decision(
     inverse_two_pi = 1.0 / (2.0 * math.pi)
     for d in range(dim):
         phase_turns = (np.float64(angles[d]) + np.float64(phase[d])) * inverse_two_pi + 0.25
-        new[d] = phase_turns - math.floor(phase_turns) <= 0.5
+        new[d] = phase_turns - np.floor(phase_turns) <= 0.5
     for d in range(arriving, dim):
         count[d - arriving] += np.float32(new[d])
     for d in range(arriving):
