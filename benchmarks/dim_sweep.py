@@ -72,8 +72,9 @@ def decision_us(setting: str, repeats: int = 300) -> float:
     return best * 1e6
 
 
-def il_job(job: dict[str, Any]) -> dict[str, Any]:
-    """HDC-IL with one setting on one task and seed: test scores, closed loop (5 episodes) and fit CPU seconds."""
+def il_job(job: dict[str, Any]) -> list[dict[str, Any]]:
+    """HDC-IL with each setting on one task and seed (one recording of the demonstrations for all): test scores,
+    closed loop (5 episodes) and fit CPU seconds."""
     import gymnasium as gym
     import torch as th
 
@@ -81,16 +82,20 @@ def il_job(job: dict[str, Any]) -> dict[str, Any]:
     from sb3_hdc.imitation import HDCImitation, scores_on_test_episodes
 
     th.set_num_threads(1)
-    task, seed, setting = job["task"], job["seed"], job["setting"]
+    task, seed = job["task"], job["seed"]
     data, test = record_train_and_test(task, seed, TASKS[task], TEST_EPISODES[task])
-    env = gym.make(task, **env_kwargs_for(task))
-    start = time.process_time()
-    model = HDCImitation(env, seed=seed, policy_kwargs=policy_kwargs(setting)).learn(data, epochs=20)
-    fit = time.process_time() - start
-    scores = scores_on_test_episodes(
-        model, test, task, 0, 5, seeds_for(seed)["closed_loop"], env_kwargs=env_kwargs_for(task) or None
-    )
-    return {**job, **scores, "fit_cpu_s": fit}
+    env_kwargs = env_kwargs_for(task)
+    rows = []
+    for setting in job["settings"]:
+        start = time.process_time()
+        model = HDCImitation(gym.make(task, **env_kwargs), seed=seed, policy_kwargs=policy_kwargs(setting))
+        model.learn(data, epochs=20)
+        fit = time.process_time() - start
+        scores = scores_on_test_episodes(
+            model, test, task, 0, 5, seeds_for(seed)["closed_loop"], env_kwargs=env_kwargs or None
+        )
+        rows.append({"task": task, "seed": seed, "setting": setting, **scores, "fit_cpu_s": fit})
+    return rows
 
 
 def rl_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -144,7 +149,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(error))
     tasks = [t for t in args.tasks.split(",") if t]
     result: dict[str, Any] = {"settings": settings, "seeds": seeds, "decision_us": {s: decision_us(s) for s in settings}}
-    il_rows = map_jobs(il_job, [dict(task=t, seed=s, setting=v) for t in tasks for s in seeds for v in settings], args.workers)
+    il_jobs = [dict(task=t, seed=s, settings=settings) for t in tasks for s in seeds]
+    il_rows = [row for rows in map_jobs(il_job, il_jobs, args.workers) for row in rows]
     result["il"] = summarize(il_rows, ("accuracy", "negative_aware_accuracy", "closed_loop_score", "fit_cpu_s"))
     if args.rl:
         rl_rows = map_jobs(
