@@ -152,6 +152,12 @@ class NumpyStreamingActor:
         self.kernel = kernel
         self._compiled = kernel == "auto" and kernels.available() and type(encoder) is NumpyCircularEncoder
         self._kernel_arrays = encoder.kernel_arrays() if self._compiled else ()
+        if self._compiled:  # compile now (about a second, once per process), not at the robot's first scan
+            scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count), np.zeros_like(self._scores))
+            kernels.circular_decision(
+                np.zeros(encoder.n_features, dtype=np.float32), *self._kernel_arrays, scratch[0], scratch[0], 1,
+                self.history, scratch[1], self._twice, self._offset_term, scratch[2],
+            )  # fmt: skip
 
     @classmethod
     def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
