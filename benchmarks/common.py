@@ -10,10 +10,13 @@ from typing import Any
 
 import gymnasium as gym
 
+from sb3_hdc.encoders.base import DEFAULT_DIM
+
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
 
-N_BEAMS, HISTORY, DIM = 720, 7, 10_000
+N_BEAMS, HISTORY = 720, 7
+DIM = DEFAULT_DIM  # the benchmarks measure the library's default D
 
 
 def lidar_env() -> gym.Env:

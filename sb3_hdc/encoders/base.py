@@ -16,6 +16,10 @@ from sb3_hdc.checks import check_dim, check_int, check_real
 from sb3_hdc.hypervectors import permute
 from sb3_hdc.tensors import to_numpy
 
+#: the hypervector dimension ``D`` every encoder and :class:`~sb3_hdc.HDCPolicy` default to (the paper's example is
+#: 10,000; ``benchmarks/dim_sweep.py`` measures the choice)
+DEFAULT_DIM = 10_000
+
 FrameArray = TypeVar("FrameArray", th.Tensor, np.ndarray)
 
 
@@ -64,7 +68,7 @@ class HDEncoder(nn.Module):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,

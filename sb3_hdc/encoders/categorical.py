@@ -7,7 +7,7 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_hdc.checks import check_int
-from sb3_hdc.encoders.base import HDEncoder
+from sb3_hdc.encoders.base import DEFAULT_DIM, HDEncoder
 from sb3_hdc.encoders.categorical_numpy import NumpyDiscreteEncoder, NumpyMultiDiscreteEncoder
 from sb3_hdc.hypervectors import bipolarize, random_bipolar
 
@@ -31,7 +31,7 @@ class DiscreteEncoder(HDEncoder):
     def example_space(cls) -> spaces.Space:
         return spaces.Discrete(7, start=-2)
 
-    def __init__(self, n_values: int, dim: int = 10_000, start: int = 0) -> None:
+    def __init__(self, n_values: int, dim: int = DEFAULT_DIM, start: int = 0) -> None:
         check_int("n_values", n_values, 1)
         check_int("start", start)
         super().__init__(dim, 1, ())
@@ -43,7 +43,7 @@ class DiscreteEncoder(HDEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,
@@ -96,7 +96,7 @@ class MultiDiscreteEncoder(HDEncoder):
     def example_space(cls) -> spaces.Space:
         return spaces.MultiDiscrete([3, 4, 2])
 
-    def __init__(self, nvec: Any, dim: int = 10_000, start: Any = None) -> None:
+    def __init__(self, nvec: Any, dim: int = DEFAULT_DIM, start: Any = None) -> None:
         nvec_arr = np.asarray(nvec)
         if nvec_arr.ndim != 1 or nvec_arr.size == 0 or not np.issubdtype(nvec_arr.dtype, np.integer) or (nvec_arr < 1).any():
             raise ValueError(f"nvec must be a non-empty 1-D sequence of integers >= 1, got {nvec!r}")
@@ -113,7 +113,7 @@ class MultiDiscreteEncoder(HDEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,

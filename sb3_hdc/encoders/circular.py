@@ -9,7 +9,7 @@ from gymnasium import spaces
 from torch import nn
 
 from sb3_hdc.checks import check_int, check_real
-from sb3_hdc.encoders.base import ScanEncoder
+from sb3_hdc.encoders.base import DEFAULT_DIM, ScanEncoder
 from sb3_hdc.encoders.circular_numpy import NumpyCircularEncoder
 from sb3_hdc.encoders.layout import n_pivots, pivot_cuts
 from sb3_hdc.hypervectors import bipolarize, random_bipolar
@@ -68,7 +68,7 @@ class CircularEncoder(ScanEncoder):
     def __init__(
         self,
         n_features: int,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int = 10,
         history: int = 1,
         bandwidth: float = 0.2,
@@ -107,7 +107,7 @@ class CircularEncoder(ScanEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,

@@ -7,7 +7,7 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_hdc.checks import check_real
-from sb3_hdc.encoders.base import ScanEncoder
+from sb3_hdc.encoders.base import DEFAULT_DIM, ScanEncoder
 from sb3_hdc.encoders.circular import CircularEncoder
 from sb3_hdc.encoders.combined_numpy import NumpyNearestAndCircularEncoder
 from sb3_hdc.encoders.layout import nearest_part_dim
@@ -53,7 +53,7 @@ class NearestAndCircularEncoder(ScanEncoder):
     def __init__(
         self,
         n_features: int,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int = 10,
         history: int = 1,
         bandwidth: float = 3.0,
@@ -112,7 +112,7 @@ class NearestAndCircularEncoder(ScanEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,

@@ -8,7 +8,7 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_hdc.checks import check_int
-from sb3_hdc.encoders.base import FrameArray, HDEncoder, _box_rows, _check_finite
+from sb3_hdc.encoders.base import DEFAULT_DIM, FrameArray, HDEncoder, _box_rows, _check_finite
 from sb3_hdc.encoders.level_numpy import NumpyLevelEncoder
 from sb3_hdc.hypervectors import bipolarize, random_bipolar
 
@@ -42,7 +42,7 @@ class LevelEncoder(HDEncoder):
         n_features: int,
         low: float | np.ndarray,
         high: float | np.ndarray,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         levels: int = 16,
         history: int = 1,
     ) -> None:
@@ -69,7 +69,7 @@ class LevelEncoder(HDEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,

@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.preprocessing import is_image_space
 
-from sb3_hdc.encoders.base import HDEncoder
+from sb3_hdc.encoders.base import DEFAULT_DIM, HDEncoder
 from sb3_hdc.encoders.registry import REGISTRY
 from sb3_hdc.encoders.twin import NumpyEncoder
 from sb3_hdc.serialization import register_safe_class
@@ -64,7 +64,7 @@ def check_observation_space(space: spaces.Space) -> None:
 def make_encoder(
     observation_space: spaces.Space,
     encoder: str | type[HDEncoder] = "auto",
-    dim: int = 10_000,
+    dim: int = DEFAULT_DIM,
     kappa: int | None = None,
     history: int | None = None,
     **encoder_kwargs: Any,

@@ -8,7 +8,7 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_hdc.checks import check_int, check_real
-from sb3_hdc.encoders.base import FrameArray, HDEncoder, _check_finite, _input_scale
+from sb3_hdc.encoders.base import DEFAULT_DIM, FrameArray, HDEncoder, _check_finite, _input_scale
 from sb3_hdc.encoders.rff_numpy import NumpyRFFEncoder
 from sb3_hdc.hypervectors import bipolarize
 
@@ -37,7 +37,7 @@ class RFFEncoder(HDEncoder):
     def __init__(
         self,
         n_features: int,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         bandwidth: float = 1.0,
         input_scale: np.ndarray | None = None,
     ) -> None:
@@ -60,7 +60,7 @@ class RFFEncoder(HDEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,

@@ -11,7 +11,7 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_hdc.checks import check_int, check_real
-from sb3_hdc.encoders.base import ScanEncoder
+from sb3_hdc.encoders.base import DEFAULT_DIM, ScanEncoder
 from sb3_hdc.encoders.layout import bearing_cos_sin, corridor_factors
 from sb3_hdc.encoders.scan_features_numpy import NumpyCorridorEncoder, NumpyNearestReturnEncoder
 from sb3_hdc.hypervectors import bipolarize
@@ -47,7 +47,7 @@ class ScanFeatureEncoder(ScanEncoder):
     def from_space(
         cls,
         observation_space: spaces.Space,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         **kwargs: Any,
@@ -115,7 +115,7 @@ class NearestReturnEncoder(ScanFeatureEncoder):
     def __init__(
         self,
         n_features: int,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         history: int = 1,
         bandwidth: float = 3.0,
         range_scale: float = 1.0,
@@ -185,7 +185,7 @@ class CorridorEncoder(ScanFeatureEncoder):
     def __init__(
         self,
         n_features: int,
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         history: int = 1,
         bandwidth: float = 1.0,
         n_directions: int = 8,

@@ -10,6 +10,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from sb3_hdc import serialization
 from sb3_hdc.checks import InvalidTypeError
 from sb3_hdc.encoders import HDEncoder, TemporalWindow, make_encoder
+from sb3_hdc.encoders.base import DEFAULT_DIM
 from sb3_hdc.serialization import register_safe_class
 
 if TYPE_CHECKING:
@@ -38,7 +39,7 @@ class HDCPolicy(BasePolicy):
         (:data:`sb3_hdc.encoders.registry.REGISTRY`): ``"circular"``, ``"nearest"`` (scans by their nearest return),
         ``"nearest+circular"`` (both side by side), ``"corridors"`` (scans by their free corridors), ``"rff"``,
         ``"discrete"``, ``"level"``, ``"multidiscrete"``; or an ``HDEncoder`` class
-    :param dim: hypervector dimension ``D``, a positive multiple of 8 (default 10000, the paper's)
+    :param dim: hypervector dimension ``D``, a positive multiple of 8 (default :data:`~sb3_hdc.encoders.base.DEFAULT_DIM`)
     :param kappa: beams per pivot of the circular encoder (default 10)
     :param history: scans ``L`` bundled per observation (default: all rows of the observation)
     :param encoder_kwargs: further encoder arguments, e.g. ``dict(bandwidth=2.0)``
@@ -52,7 +53,7 @@ class HDCPolicy(BasePolicy):
         action_space: spaces.Discrete,
         lr_schedule: Schedule,
         encoder: str | type[HDEncoder] = "auto",
-        dim: int = 10_000,
+        dim: int = DEFAULT_DIM,
         kappa: int | None = None,
         history: int | None = None,
         encoder_kwargs: dict[str, Any] | None = None,
