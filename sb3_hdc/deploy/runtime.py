@@ -152,11 +152,14 @@ class NumpyStreamingActor:
         self.kernel = kernel
         self._compiled = kernel == "auto" and kernels.available() and type(encoder) is NumpyCircularEncoder
         self._kernel_arrays = encoder.kernel_arrays() if self._compiled else ()
-        if self._compiled:  # compile now (about a second, once per process), not at the robot's first scan
+        if self._compiled:
+            self._per_block = np.zeros((encoder.kappa, encoder.n_pivots), dtype=np.float32)
+            # compile now (about a second, once per process), not at the robot's first scan
             scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count), np.zeros_like(self._scores))
-            kernels.circular_decision(
-                np.zeros(encoder.n_features, dtype=np.float32), *self._kernel_arrays, scratch[0], scratch[0], 1,
-                self.history, scratch[1], self._twice, self._offset_term, scratch[2],
+            kernels.scan_weights(np.zeros(encoder.n_features, dtype=np.float32), *self._kernel_arrays, self._per_block)
+            kernels.window_and_scores(
+                encoder.project(self._per_block), encoder.phase, scratch[0], scratch[0], 1, self.history, scratch[1],
+                self._twice, self._offset_term, scratch[2],
             )  # fmt: skip
 
     @classmethod
@@ -232,18 +235,18 @@ class NumpyStreamingActor:
         return self._decide()
 
     def _act_compiled(self, frame: np.ndarray) -> int:
-        """:meth:`act` as one call of :func:`sb3_hdc.deploy.kernels.circular_decision`."""
+        """:meth:`act` through :mod:`sb3_hdc.deploy.kernels`: compiled weights, numpy's product, compiled rest."""
         scan = np.asarray(frame, dtype=np.float32)
         if scan.ndim != 1 or scan.shape[0] != self.encoder.n_features:
             return self._act_refused(frame)
-        slot = self._ring[self._oldest]
-        status = kernels.circular_decision(
-            scan, *self._kernel_arrays, slot, slot, self._time + 1, self.history, self._count, self._twice,
-            self._offset_term, self._scores,
-        )  # fmt: skip
-        if status != kernels.OK:
+        if kernels.scan_weights(scan, *self._kernel_arrays, self._per_block) != kernels.OK:
             return self._act_refused(frame)
+        slot = self._ring[self._oldest]
         self._time += 1
+        kernels.window_and_scores(
+            self.encoder.project(self._per_block), self.encoder.phase, slot, slot, self._time, self.history, self._count,
+            self._twice, self._offset_term, self._scores,
+        )  # fmt: skip
         self._oldest = (self._oldest + 1) % self.history
         return self._choose()
 

@@ -125,35 +125,13 @@ class NumpyCircularEncoder(ScanTwin):
 
     def kernel_arrays(self) -> tuple:
         """
-        This twin's arrays in the order :func:`sb3_hdc.deploy.kernels.circular_decision` takes them after the scan:
-        ``max_range, kappa, circular, weight_index, signs, blocks, block_of, starts, lengths, phase, angles`` (the
-        work arrays are this twin's own, so one twin serves one stream at a time, as it does in numpy).
+        This twin's arrays in the order :func:`sb3_hdc.deploy.kernels.scan_weights` takes them after the scan:
+        ``max_range, kappa, circular, weight_index, signs`` (the work array is this twin's own, so one twin serves
+        one stream at a time, as it does in numpy).
         """
-        starts = np.array([lo for lo, _ in self._intervals], dtype=np.int64)
-        lengths = np.array([hi - lo for lo, hi in self._intervals], dtype=np.int64)
-        if self._signs is not None:
-            signs, blocks = self._signs, self._shared_block[None]
-            block_of = np.zeros(self.kappa, dtype=np.int64)
-        else:
-            signs = np.ones((self.kappa, self.n_pivots), dtype=np.float32)
-            blocks = np.zeros((self.kappa, self.n_pivots, int(lengths.max())), dtype=np.float32)
-            for q, block in enumerate(self._blocks):
-                blocks[q, :, : block.shape[1]] = block
-            block_of = np.arange(self.kappa, dtype=np.int64)
+        signs = self._signs if self._signs is not None else np.ones((self.kappa, self.n_pivots), dtype=np.float32)
         index = np.ascontiguousarray(self._weight_index, dtype=np.int64)
-        return (
-            np.float32(self.max_range),
-            self.kappa,
-            self._circular,
-            index,
-            signs,
-            blocks,
-            block_of,
-            starts,
-            lengths,
-            self.phase,
-            self._angles,
-        )
+        return np.float32(self.max_range), self.kappa, self._circular, index, np.ascontiguousarray(signs)
 
     def weights(self, scan: np.ndarray) -> np.ndarray:
         """
@@ -171,9 +149,17 @@ class NumpyCircularEncoder(ScanTwin):
     def angles(self, scan: np.ndarray) -> np.ndarray:
         """``bandwidth * sum_i (f_i / max_range) B_i``, ``(D,)`` (a buffer the next call reuses)."""
         per_block = self.weights(scan).reshape(-1)[self._weight_index].astype(np.float32).reshape(self.kappa, -1)
+        if self._signs is not None:
+            per_block *= self._signs
+        return self.project(per_block)
+
+    def project(self, per_block: np.ndarray) -> np.ndarray:
+        """
+        The angles from each block's pivot weights (signed, for permuted pivots), ``(kappa, C)`` float32: the
+        products with the pivot blocks, into the buffer :meth:`angles` returns.
+        """
         out = self._angles
         if self._signs is not None:  # permuted pivots: one product with the shared block
-            per_block *= self._signs
             if self._equal:
                 np.matmul(per_block, self._shared_block, out=out.reshape(self.kappa, -1))
                 return out
