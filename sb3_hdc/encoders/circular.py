@@ -14,6 +14,10 @@ from sb3_hdc.encoders.circular_numpy import NumpyCircularEncoder
 from sb3_hdc.encoders.layout import n_pivots, pivot_cuts
 from sb3_hdc.hypervectors import bipolarize, random_bipolar
 
+#: the circular encoding's pivot structures (:class:`CircularEncoder`'s ``pivot_structure``), and the default
+PIVOT_STRUCTURES = ("dense", "permuted")
+DEFAULT_PIVOT_STRUCTURE = "dense"
+
 
 class CircularEncoder(ScanEncoder):
     """
@@ -73,7 +77,7 @@ class CircularEncoder(ScanEncoder):
         history: int = 1,
         bandwidth: float = 0.2,
         max_range: float = 1.0,
-        pivot_structure: str = "dense",
+        pivot_structure: str = DEFAULT_PIVOT_STRUCTURE,
     ) -> None:
         super().__init__(n_features, dim, history, max_range)
         check_int("kappa", kappa, 1, n_features, accepted=f"an integer in [1, n_features={n_features}]")
@@ -81,7 +85,7 @@ class CircularEncoder(ScanEncoder):
         self.kappa = int(kappa)
         self.n_pivots = n_pivots(n_features, kappa)
         self.bandwidth = float(bandwidth)
-        if pivot_structure not in ("dense", "permuted"):
+        if pivot_structure not in PIVOT_STRUCTURES:
             raise ValueError(f"pivot_structure must be 'dense' or 'permuted', got {pivot_structure!r}")
         self.pivot_structure = pivot_structure
         # Component d of beam j*kappa + lambda comes from pivot j iff d < cuts[lambda], so the

@@ -8,7 +8,7 @@ from gymnasium import spaces
 
 from sb3_hdc.checks import check_real
 from sb3_hdc.encoders.base import DEFAULT_DIM, ScanEncoder
-from sb3_hdc.encoders.circular import CircularEncoder
+from sb3_hdc.encoders.circular import DEFAULT_PIVOT_STRUCTURE, CircularEncoder
 from sb3_hdc.encoders.combined_numpy import NumpyNearestAndCircularEncoder
 from sb3_hdc.encoders.layout import nearest_part_dim
 from sb3_hdc.encoders.scan_features import NearestReturnEncoder
@@ -61,7 +61,7 @@ class NearestAndCircularEncoder(ScanEncoder):
         range_scale: float = 1.0,
         nearest_share: float = 0.5,
         max_range: float = 1.0,
-        pivot_structure: str = "dense",
+        pivot_structure: str = DEFAULT_PIVOT_STRUCTURE,
     ) -> None:
         super().__init__(n_features, dim, history, max_range)
         if self.dim < 16:
