@@ -7,7 +7,8 @@ the scores), so these run as two compiled loops around the one product numpy's B
 - :func:`scan_weights`: check and clip the scan, the pivot weights (one running sum over the wrapped scan) and each
   block's signed weights;
 - the projection, ``weights @ pivot block`` (numpy, :meth:`~sb3_hdc.deploy.NumpyCircularEncoder.project`);
-- :func:`window_and_scores`: the sign, the window update and the scores.
+- :func:`window`: the sign and the window update;
+- the scores, one matrix-vector product (numpy, as the numpy path: numba's own reduction ran 7x slower).
 
 They compute what the numpy path computes, from the same arrays, to float rounding (tested): where numpy takes
 ``cos`` of every angle, the kernel reads its sign from the angle's phase, ``cos(a) >= 0`` iff
@@ -76,22 +77,13 @@ def _scan_weights(
     return OK
 
 
-def _window_and_scores(
-    angles: np.ndarray,
-    phase: np.ndarray,
-    old: np.ndarray,
-    new: np.ndarray,
-    time: int,
-    history: int,
-    count: np.ndarray,
-    twice: np.ndarray,
-    offset_term: np.ndarray,
-    scores: np.ndarray,
+def _window(
+    angles: np.ndarray, phase: np.ndarray, old: np.ndarray, new: np.ndarray, time: int, history: int, count: np.ndarray
 ) -> None:
     """
-    The new frame's bits (``cos(angle + phase) >= 0``) into ``new``, the window update and the scores: the oldest
-    frame ``old`` (its bit ``d`` stored at ``(d - time + history) mod D``) leaves, the new one arrives at ``time``;
-    ``old`` and ``new`` may be the same ring slot (each bit is read before it is written).
+    The new frame's bits (``cos(angle + phase) >= 0``) into ``new`` and the window update: the oldest frame ``old``
+    (its bit ``d`` stored at ``(d - time + history) mod D``) leaves, the new one arrives at ``time``; ``old`` and
+    ``new`` may be the same ring slot (each bit is read before it is written).
     """
     dim = phase.shape[0]
     leaving = (time - history) % dim
@@ -108,13 +100,6 @@ def _window_and_scores(
         count[d - arriving] += np.float32(new[d])
     for d in range(arriving):
         count[d - arriving + dim] += np.float32(new[d])
-    # <A, E> = 2 sum_i A[(i + t) mod D] count[i] - L sum(A): a view of A written twice, as the numpy path's
-    for a in range(twice.shape[0]):
-        total = np.float32(0.0)
-        row = twice[a]
-        for i in range(dim):
-            total += row[i + arriving] * count[i]
-        scores[a] = 2.0 * total - offset_term[a]
 
 
 _compiled: dict[str, Callable[..., Any]] = {}
@@ -139,6 +124,6 @@ def scan_weights(*arguments: Any) -> int:
     return _compile(_scan_weights)(*arguments)
 
 
-def window_and_scores(*arguments: Any) -> None:
-    """:func:`_window_and_scores`, compiled on first use."""
-    _compile(_window_and_scores)(*arguments)
+def window(*arguments: Any) -> None:
+    """:func:`_window`, compiled on first use."""
+    _compile(_window)(*arguments)

@@ -155,12 +155,11 @@ class NumpyStreamingActor:
         if self._compiled:
             self._per_block = np.zeros((encoder.kappa, encoder.n_pivots), dtype=np.float32)
             # compile now (about a second, once per process), not at the robot's first scan
-            scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count), np.zeros_like(self._scores))
+            scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count))
             kernels.scan_weights(np.zeros(encoder.n_features, dtype=np.float32), *self._kernel_arrays, self._per_block)
-            kernels.window_and_scores(
-                encoder.project(self._per_block), encoder.phase, scratch[0], scratch[0], 1, self.history, scratch[1],
-                self._twice, self._offset_term, scratch[2],
-            )  # fmt: skip
+            kernels.window(
+                encoder.project(self._per_block), encoder.phase, scratch[0], scratch[0], 1, self.history, scratch[1]
+            )
 
     @classmethod
     def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
@@ -235,7 +234,7 @@ class NumpyStreamingActor:
         return self._decide()
 
     def _act_compiled(self, frame: np.ndarray) -> int:
-        """:meth:`act` through :mod:`sb3_hdc.deploy.kernels`: compiled weights, numpy's product, compiled rest."""
+        """:meth:`act` through :mod:`sb3_hdc.deploy.kernels`: compiled weights, numpy's product, compiled window, scores."""
         scan = np.asarray(frame, dtype=np.float32)
         if scan.ndim != 1 or scan.shape[0] != self.encoder.n_features:
             return self._act_refused(frame)
@@ -243,12 +242,11 @@ class NumpyStreamingActor:
             return self._act_refused(frame)
         slot = self._ring[self._oldest]
         self._time += 1
-        kernels.window_and_scores(
-            self.encoder.project(self._per_block), self.encoder.phase, slot, slot, self._time, self.history, self._count,
-            self._twice, self._offset_term, self._scores,
-        )  # fmt: skip
+        kernels.window(
+            self.encoder.project(self._per_block), self.encoder.phase, slot, slot, self._time, self.history, self._count
+        )
         self._oldest = (self._oldest + 1) % self.history
-        return self._choose()
+        return self._decide()
 
     def _act_refused(self, frame: np.ndarray) -> int:
         self.encoder.check(frame)  # raises the numpy path's error, naming what is wrong
