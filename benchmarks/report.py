@@ -198,8 +198,8 @@ BUDGETS = {
             closed_loop=10,
         ),
         # PER against uniform replay is the per part's question (at 2.5x the budget): the rl part runs HDCQ and DQN
-        # HDCQ-permuted: the encoder option pivot_structure="permuted", judged against HDCQ's default dense pivots
-        rl_variants=["HDCQ", "HDCQ-permuted", "DQN"],
+        # HDCQ-dense: the encoder option pivot_structure="dense" (the paper's), judged against HDCQ's default permuted pivots
+        rl_variants=["HDCQ", "HDCQ-dense", "DQN"],
         # the navigation tasks get twice the steps: their episodes are 2-2.7x longer (600 and 800 steps); drawn-map
         # NAV2 (every method near zero at this budget) only in --budget full
         rl_steps={
@@ -1091,14 +1091,20 @@ def rl_checks(grouped: dict, references: dict) -> list[str]:
                 f"{evaluation.format_interval(finals(dqn))}){reach}; gradient steps per env step HDCQ "
                 f"{updates_per_step(hdcq):.2f}, DQN {updates_per_step(dqn):.2f}; training wall-clock DQN / HDCQ = {clock:.2f}x"
             )
-        if "HDCQ" in variants and "HDCQ-permuted" in variants:
+        if "HDCQ" in variants and "HDCQ-dense" in variants:
+            # a part made before the default changed holds HDCQ-permuted runs: then HDCQ's are the dense ones
+            permuted, hdcq = variants["HDCQ"], variants["HDCQ-dense"]
+        elif "HDCQ" in variants and "HDCQ-permuted" in variants:
             permuted, hdcq = variants["HDCQ-permuted"], variants["HDCQ"]
+        else:
+            permuted = hdcq = None
+        if permuted is not None and hdcq is not None:
             said = evaluation.verdict(finals(permuted), finals(hdcq))
             clock = mean_of(hdcq, "train_seconds_total") / mean_of(permuted, "train_seconds_total")
             against_dqn = ""
             if "DQN" in variants:
                 ratio = mean_of(variants["DQN"], "train_seconds_total") / mean_of(permuted, "train_seconds_total")
-                against_dqn = f", DQN / HDCQ-permuted = {ratio:.2f}x"
+                against_dqn = f", DQN / permuted = {ratio:.2f}x"
             lines.append(
                 f"{task}: permuted vs dense pivots, final score: **{said}** ({evaluation.format_interval(finals(permuted))} "
                 f"vs {evaluation.format_interval(finals(hdcq))}); training wall-clock dense / permuted = {clock:.2f}x"
@@ -1458,7 +1464,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "fig5b_rl.png",
             "Fig. 5b",
             f"{', '.join(budget['rl_variants'])} (HDCQ: prioritized replay by surprise; HDCQ-uniform: uniform replay; "
-            "HDCQ-permuted: HDCQ with the encoder option `pivot_structure='permuted'`; DQN: "
+            "HDCQ-dense: HDCQ with the encoder option `pivot_structure='dense'`, the paper's pivots; DQN: "
             "SB3's with the paper's 3x512 MLP), hyperparameters from `zoo_configs/`, "
             + ", ".join(
                 f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"

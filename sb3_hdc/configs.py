@@ -48,7 +48,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "HDCQ": ("hdcq", {}),
     "HDCQ-uniform": ("hdcq", {"replay_buffer_class": HDCReplayBuffer}),  # no prioritized replay (paper Fig. 6)
     # the circular encoder's pivots drawn as one shared block with signed permutations (encoder option)
-    "HDCQ-permuted": ("hdcq", {"encoder_kwargs": {"pivot_structure": "permuted"}}),
+    "HDCQ-dense": ("hdcq", {"encoder_kwargs": {"pivot_structure": "dense"}}),
     "DQN": ("dqn", {}),
 }
 
@@ -233,7 +233,7 @@ def make_model(
     """
     A model of one of :data:`VARIANTS` with its zoo-config hyperparameters for the env.
 
-    :param variant: ``"HDCQ"``, ``"HDCQ-uniform"``, ``"HDCQ-permuted"`` or ``"DQN"`` (a variant's
+    :param variant: ``"HDCQ"``, ``"HDCQ-uniform"``, ``"HDCQ-dense"`` or ``"DQN"`` (a variant's
         ``encoder_kwargs`` are merged into the config's ``policy_kwargs``)
     :param env: env id (the config's ``env_wrapper``, if any, is applied: :func:`make_training_env`),
         or an env, used as given (its spec id picks the config entry)

@@ -149,7 +149,7 @@ def test_sweep_grid_and_dotted_overrides():
         sweep.main(["--env", "CartPole-v1", "--steps", "10", "--grid", "gamma=0.9", "--setting", ""])
     overrides = sweep.overrides_for("HDCQ", "LidarNav1-v0", {"policy_kwargs.encoder_kwargs.bandwidth": 0.5, "gamma": 0.9})
     # the entry's other policy_kwargs are kept; the config itself is not changed
-    assert overrides == {"policy_kwargs": {"dim": 10000, "kappa": 10, "encoder_kwargs": {"bandwidth": 0.5}}, "gamma": 0.9}
+    assert overrides == {"policy_kwargs": {"dim": 4096, "kappa": 10, "encoder_kwargs": {"bandwidth": 0.5}}, "gamma": 0.9}
     assert "encoder_kwargs" not in sweep.load_hyperparameters("hdcq", "LidarNav1-v0")[2]["policy_kwargs"]
 
 

@@ -348,13 +348,13 @@ def test_uniform_variant_drops_the_entrys_priority_settings_only():
         make_model("HDCQ-uniform", "LidarNav2Fixed-v0", buffer_size=100, replay_buffer_kwargs={"alpha": 0.5})
 
 
-def test_permuted_variant_merges_its_encoder_option_into_the_config():
+def test_dense_variant_merges_its_encoder_option_into_the_config():
     from sb3_hdc.configs import load_hyperparameters, make_model
 
     _, _, config = load_hyperparameters("hdcq", "LidarTrack-v0")
-    model = make_model("HDCQ-permuted", "LidarTrack-v0", seed=0, buffer_size=100)
+    model = make_model("HDCQ-dense", "LidarTrack-v0", seed=0, buffer_size=100)
     encoder = model.policy.encoder
-    assert encoder.pivot_structure == "permuted"
+    assert encoder.pivot_structure == "dense"
     configured = config.get("policy_kwargs", {}).get("encoder_kwargs", {})
     assert all(getattr(encoder, key) == value for key, value in configured.items())  # the config's own settings stay
-    assert make_model("HDCQ", "LidarTrack-v0", seed=0, buffer_size=100).policy.encoder.pivot_structure == "dense"
+    assert make_model("HDCQ", "LidarTrack-v0", seed=0, buffer_size=100).policy.encoder.pivot_structure == "permuted"

@@ -127,8 +127,8 @@ def test_controller_file_refuses_a_bad_split_or_missing_part(tmp_path):
         HDCController({**header, "nearest_dim": 136}, arrays)
     with pytest.raises(ValueError, match="lacks.*scan_bandwidth"):
         HDCController({k: v for k, v in header.items() if k != "scan_bandwidth"}, arrays)
-    with pytest.raises(ValueError, match="lacks the array 'pivots'"):
-        HDCController(header, {k: v for k, v in arrays.items() if k != "pivots"})
+    with pytest.raises(ValueError, match="lacks the array 'pivot_block'"):  # the default permuted pivots' block
+        HDCController(header, {k: v for k, v in arrays.items() if k != "pivot_block"})
 
 
 def test_an_imitation_policy_saves_loads_and_exports_exactly(tmp_path):

@@ -158,7 +158,11 @@ GridNav-v0:
   exploration_final_eps: 0.05
   policy_kwargs: "dict(dim=4096, encoder_kwargs=dict(bandwidth=2.0))"
 
-# The LiDAR robot: obstacle avoidance (LidarEnv's default task), D and L of the paper.
+# The LiDAR robot: obstacle avoidance (LidarEnv's default task), the paper's L. D = 4096 with the library's default
+# permuted pivots (2026-12-22, `python -m benchmarks.dim_sweep` and its --rl part, tuning seeds 0-2, TRA 0-4): at the
+# report's short-budget steps HDCQ's final score is level with D = 10,000 dense pivots by the interval rule on AVO
+# (134 against 141), TRA (88 against 112, five seeds) and NAV1 (1.0 both), and so is HDC-IL on the four LiDAR tasks;
+# D = 2048 is behind on TRA (83 against 123). The decision is about twice as fast (docs/reproducing-the-paper.md).
 LidarEnv: &lidar
   n_timesteps: !!float 2e4
   policy: 'HDCPolicy'
@@ -170,7 +174,7 @@ LidarEnv: &lidar
   target_update_interval: 1000
   exploration_fraction: 0.3
   gamma: 0.98
-  policy_kwargs: "dict(dim=10000, kappa=10)"
+  policy_kwargs: "dict(dim=4096, kappa=10)"
 
 LidarAvoid-v0:
   <<: *lidar
@@ -199,11 +203,13 @@ LidarNav1-v0: &nav
 # ceiling trials share: kappa 20 and a bandwidth of 0.05-0.16 (a smoother kernel than the default 1.0). Every
 # trial: benchmarks/sweeps/hdcq-nav2fixed-20k.csv. At 20k steps, seeds 100-104 (RESULTS.md, NAV2 section): final
 # return 4.08 on the fixed map (DQN 3.72; the earlier entry had 0.8) and 0.23 on drawn maps (DQN 0.24).
+# Its pivots stay dense, as swept: with the default permuted pivots this entry's final return fell from 5.0 to 0.9
+# [0.5, 1.1] on tuning seeds 0-2 (behind; `benchmarks/dim_sweep.py --rl`, 2026-12-22).
 LidarNav2Fixed-v0: &nav2
   <<: *nav
   learning_rate: 0.29829981854398524
   average_per_action: true
-  policy_kwargs: "dict(dim=4096, kappa=20, encoder_kwargs=dict(bandwidth=0.05600342527114836))"
+  policy_kwargs: "dict(dim=4096, kappa=20, encoder_kwargs=dict(bandwidth=0.05600342527114836, pivot_structure='dense'))"
   replay_buffer_kwargs:
     alpha: 0.9915916837173292
 

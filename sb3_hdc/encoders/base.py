@@ -18,7 +18,7 @@ from sb3_hdc.tensors import to_numpy
 
 #: the hypervector dimension ``D`` every encoder and :class:`~sb3_hdc.HDCPolicy` default to (the paper's example is
 #: 10,000; ``benchmarks/dim_sweep.py`` measures the choice)
-DEFAULT_DIM = 10_000
+DEFAULT_DIM = 4_096
 
 FrameArray = TypeVar("FrameArray", th.Tensor, np.ndarray)
 

@@ -16,7 +16,7 @@ from sb3_hdc.hypervectors import bipolarize, random_bipolar
 
 #: the circular encoding's pivot structures (:class:`CircularEncoder`'s ``pivot_structure``), and the default
 PIVOT_STRUCTURES = ("dense", "permuted")
-DEFAULT_PIVOT_STRUCTURE = "dense"
+DEFAULT_PIVOT_STRUCTURE = "permuted"
 
 
 class CircularEncoder(ScanEncoder):
@@ -49,7 +49,8 @@ class CircularEncoder(ScanEncoder):
     intervals at the same offset are signed permutations of one Gaussian vector instead of
     independent ones. The projection is then one ``(kappa, C) @ (C, D / kappa)`` product per scan
     on a block that stays in cache (on this machine's CPU the robot's numpy decision took about
-    half the time). The default ``"dense"`` draws every pivot independently, as the paper does.
+    half the time). It is the default (``benchmarks/dim_sweep.py``: level with dense pivots in imitation and RL on tuning
+    seeds); ``"dense"`` draws every pivot independently, as the paper does.
 
     :param n_features: beams per scan ``F`` (an integer >= 1)
     :param dim: hypervector dimension ``D`` (a positive multiple of 8)
@@ -59,8 +60,8 @@ class CircularEncoder(ScanEncoder):
         finite and > 0). The default 0.2 was chosen on imitation of the tracking task: at 1.0 the
         encodings of nearby scans are already nearly orthogonal and the learners memorise instead of generalising.
     :param max_range: range that maps to 1 before projecting (finite and > 0); scans are clipped to ``[0, max_range]``
-    :param pivot_structure: ``"dense"`` (independent Gaussian pivots, the paper's) or ``"permuted"``
-        (one Gaussian block shared by the component intervals through signed permutations, see above)
+    :param pivot_structure: ``"permuted"`` (default: one Gaussian block shared by the component intervals through
+        signed permutations, see above) or ``"dense"`` (independent Gaussian pivots, the paper's)
     """
 
     twin = NumpyCircularEncoder

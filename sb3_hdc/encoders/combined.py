@@ -41,7 +41,7 @@ class NearestAndCircularEncoder(ScanEncoder):
     :param nearest_share: the share of ``D`` for the nearest-return part (in ``(0, 1)``, default 0.5; ``D_n`` is
         rounded to the nearest multiple of 8, halves to even, and keeps at least 8 components for each part)
     :param max_range: the sensor's range limit (finite and > 0); scans are clipped to ``[0, max_range]``
-    :param pivot_structure: the circular part's pivots, ``"dense"`` (default) or ``"permuted"`` (:class:`CircularEncoder`)
+    :param pivot_structure: the circular part's pivots, ``"permuted"`` (default) or ``"dense"`` (:class:`CircularEncoder`)
     """
 
     twin = NumpyNearestAndCircularEncoder
