@@ -217,18 +217,13 @@ class HDEncoder(nn.Module):
         frame_hvs = th.cat(
             [self.encode_frames(distinct[i : i + batch_size].to(device)) for i in range(0, len(distinct), batch_size)]
         )
-        # Bundle: a shifted observation slides the previous sum (one frame in, one out: O(D), exact in
-        # integers), any other is summed from its L frames.
+        # Bundle every observation from its L frames, in batches: the sums are integer-valued, so this is exactly
+        # what sliding each shifted observation's sum along the sequence would give, without a Python step each.
         sums = frame_hvs.new_empty(n, self.dim)
         index_t = th.as_tensor(index, device=device)
-        fresh = th.as_tensor(np.flatnonzero(~shifted), device=device)
         step = max(1, batch_size // history)
-        for i in range(0, len(fresh), step):  # the observations summed from their own frames, in batches
-            rows = fresh[i : i + step]
-            sums[rows] = self.temporal_sum(frame_hvs[index_t[rows]])
-        for i in np.flatnonzero(shifted):  # in time order: each slides the sum before it
-            oldest = frame_hvs[index_t[i - 1, -1]]
-            sums[i] = self.slide(sums[i - 1 : i], frame_hvs[index_t[i, :1]], oldest[None])[0]
+        for start in range(0, n, step):
+            sums[start : start + step] = self.temporal_sum(frame_hvs[index_t[start : start + step]])
         return sums.mul_(self.scale)
 
     @property
