@@ -151,15 +151,20 @@ class NumpyStreamingActor:
             raise ValueError(f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {kernel!r}")
         self.kernel = kernel
         self._compiled = kernel == "auto" and kernels.available() and type(encoder) is NumpyCircularEncoder
-        self._kernel_arrays = encoder.kernel_arrays() if self._compiled else ()
-        if self._compiled:
-            self._per_block = np.zeros((encoder.kappa, encoder.n_pivots), dtype=np.float32)
-            # compile now (about a second, once per process), not at the robot's first scan
+        self._take_encoder(encoder)
+        if self._compiled:  # compile now (about a second, once per process), not at the robot's first scan
             scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count))
             kernels.scan_weights(np.zeros(encoder.n_features, dtype=np.float32), *self._kernel_arrays, self._per_block)
             kernels.window(
                 encoder.project(self._per_block), encoder.phase, scratch[0], scratch[0], 1, self.history, scratch[1]
             )
+
+    def _take_encoder(self, encoder: NumpyEncoder) -> None:
+        """Use ``encoder`` (a twin of the same kind and shape), with the compiled path's arrays of it."""
+        self.encoder = encoder
+        if self._compiled:
+            self._kernel_arrays = encoder.kernel_arrays()
+            self._per_block = np.zeros((encoder.kappa, encoder.n_pivots), dtype=np.float32)
 
     @classmethod
     def from_policy(cls, policy: Any) -> "NumpyStreamingActor":
@@ -185,9 +190,13 @@ class NumpyStreamingActor:
         vector = np.asarray(vector, dtype=np.float32)
         if vector.shape != (self.dim,) or not np.isfinite(vector).all():
             raise ValueError(f"An action hypervector is D={self.dim} finite numbers, got shape {vector.shape}")
-        self._twice[action, : self.dim] = vector
-        self._twice[action, self.dim :] = vector
-        self._offset_term[action] = self.history * vector.sum()
+        self._store(action, vector)
+
+    def _store(self, rows: int | slice, vectors: np.ndarray) -> None:
+        """Write action hypervectors (checked by the caller) into both halves of the doubled view, and their sums."""
+        self._twice[rows, : self.dim] = vectors
+        self._twice[rows, self.dim :] = vectors
+        self._offset_term[rows] = self.history * vectors.sum(axis=-1)
 
     def _rotate_in(self, frame: np.ndarray, lag_time: int, sign: int) -> None:
         """Add (``sign=1``) or remove (``-1``) ``rho^(t - lag_time)(H)`` of a frame that arrived at ``lag_time``."""
@@ -317,16 +326,13 @@ class PolicyStreamingActor(NumpyStreamingActor):
             )
         stop_margin, negative = decision_rule(self.policy)
         check_decision_rule(stop_margin, negative, len(vectors))
-        self._twice[:, : self.dim] = vectors
-        self._twice[:, self.dim :] = vectors
-        self._offset_term[:] = self.history * vectors.sum(axis=1)
+        self._store(slice(None), vectors)
         self.stop_margin, self.negative_action = stop_margin, negative
         self._version = self._vectors._version
 
     def reset(self, observation: np.ndarray) -> int:
         if self._encoder_state() != self._encoder_taken:  # new bases (a loaded state dict): a new twin
-            self.encoder = numpy_encoder(self.policy.encoder)
-            self._kernel_arrays = self.encoder.kernel_arrays() if self._compiled else ()
+            self._take_encoder(numpy_encoder(self.policy.encoder))
             self._encoder_taken = self._encoder_state()
         self.refresh()  # a replaced tensor or a new negative action, too
         return super().reset(observation)
