@@ -72,20 +72,24 @@ def hard_negatives(weights: np.ndarray, n_draw: int, rng: np.random.Generator) -
 class _Average:
     """
     The averaged perceptron (Freund and Schapire, 1999): the live action hypervectors that retraining
-    corrects, and the running mean of their states after every mini-batch, which the model acts with.
+    corrects, and, when ``averaged``, the running mean of their states after every mini-batch, which the
+    model then acts with (otherwise it acts with the live ones, and no mean is kept).
     """
 
-    def __init__(self, start: th.Tensor) -> None:
+    def __init__(self, start: th.Tensor, averaged: bool = True) -> None:
         self.live = start.clone()
-        self.total = th.zeros_like(start)
+        self.total = th.zeros_like(start) if averaged else None
         self.steps = 0
 
     def add(self) -> None:
-        self.total += self.live
-        self.steps += 1
+        if self.total is not None:
+            self.total += self.live
+            self.steps += 1
 
     def mean(self) -> th.Tensor:
-        return self.total / self.steps if self.steps else self.live
+        """The hypervectors the model acts with: the running mean when averaged (before any step, and otherwise,
+        the live ones)."""
+        return self.total / self.steps if self.total is not None and self.steps else self.live
 
 
 @serialization.register_safe_class
@@ -354,14 +358,14 @@ class HDCImitation(PolicyLearner):
             action_hvs.index_add_(0, train_lab, train_enc)
             self.epoch_log, self.n_epochs = [], 0
         best, best_epoch = (-1.0, action_hvs.clone()), self.n_epochs
-        average = _Average(action_hvs)
+        average = _Average(action_hvs, self.averaged)
         # similarities of the training samples to the current model: the hard negatives of the next
         # epoch are mined from the same ones that score this epoch (one matmul per epoch, not two)
         train_similarities = self.policy.q_values(train_enc)
         for _ in tqdm(range(epochs), desc="HDCImitation epochs", disable=not progress_bar):
             order = self._epoch_indices(train_similarities, train_lab, rng)
             corrections = self._retrain(train_enc, train_lab, order, average)
-            action_hvs.copy_(average.mean() if self.averaged else average.live)  # the model that acts and is scored
+            action_hvs.copy_(average.mean())  # the model that acts and is scored
             self.n_epochs += 1
             train_similarities = self.policy.q_values(train_enc)
             val_similarities = self.policy.q_values(val_enc)
