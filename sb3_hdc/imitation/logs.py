@@ -301,10 +301,15 @@ def _pick_clock(stamps: list[int], bag_times: list[int], clock: str) -> tuple[np
     return np.asarray(bag_times, dtype=np.int64), "bag"
 
 
+def _first_step_back(times: np.ndarray) -> int | None:
+    """The index of the first time earlier than the one before it, or None where the times never go back."""
+    back = np.flatnonzero(np.diff(times) < 0)
+    return int(back[0]) + 1 if back.size else None
+
+
 def _check_time_order(path: Path, times_ns: np.ndarray, topic: str, clock: str) -> None:
-    back = np.flatnonzero(np.diff(times_ns) < 0)
-    if back.size:
-        i = int(back[0]) + 1
+    i = _first_step_back(times_ns)
+    if i is not None:
         raise ValueError(
             f"{path}: the timestamps on {topic} go backwards: message {i} is stamped {times_ns[i] / 1e9:.9f} s, "
             f"before message {i - 1} at {times_ns[i - 1] / 1e9:.9f} s ({CLOCK_NAMES[clock]}); "
@@ -751,9 +756,8 @@ def from_carmen(
     ]
     numbers = np.array([number for number, _ in lines[kind]])
     times = np.array([record["time"] for record in records])
-    back = np.flatnonzero(np.diff(times) < 0)
-    if back.size:
-        i = int(back[0]) + 1
+    i = _first_step_back(times)
+    if i is not None:
         raise ValueError(
             f"{path}, line {numbers[i]}: {kind} timestamp {times[i]:.6f} s is earlier than line {numbers[i - 1]}'s "
             f"{times[i - 1]:.6f} s; the scans of a log must be in time order"
