@@ -3,8 +3,8 @@ How the hypervector dimension D and the pivot structure were chosen (issue "fast
 ``STRUCTURE-D`` (e.g. ``permuted-4096``), the one-thread decision time of the default actor
 (``policy.streaming_actor()``), HDC-IL's test accuracy, negative-aware accuracy, closed-loop score and fit CPU time
 on the LiDAR tasks (the imitation benchmark's demonstrations, 20 epochs), and with ``--rl`` HDCQ's final score and
-training time at the report's short-budget steps; on tuning seeds only (below 100: seeds from 100 on are the
-report's, sealed). Values are means over seeds with the per-seed values beside them.
+training time at the report's short-budget steps (``report.BUDGETS["short"]``); on tuning seeds only (below 100:
+seeds from 100 on are the report's, sealed). Values are means over seeds with the per-seed values beside them.
 
     python -m benchmarks.dim_sweep [--settings dense-10000,permuted-10000,permuted-4096,permuted-2048]
         [--seeds 0,1,2] [--tasks LidarAvoid-v0,...] [--rl] [--workers 2]
@@ -22,14 +22,12 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from benchmarks.common import map_jobs, save_result  # noqa: E402
+from benchmarks import report  # noqa: E402
+from benchmarks.common import map_jobs, save_result, time_per_call  # noqa: E402
+from benchmarks.imitation_quality import LIDAR  # noqa: E402
 from benchmarks.seeds import FIRST_SEED  # noqa: E402
 
 SETTINGS = ("dense-10000", "permuted-10000", "permuted-8192", "permuted-4096", "permuted-2048")
-IL_TASKS = ("LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0")
-#: the report's short-budget RL steps and evaluations on the fixed-map LiDAR tasks
-RL_STEPS = {"LidarAvoid-v0": 10_000, "LidarTrack-v0": 10_000, "LidarNav1-v0": 20_000, "LidarNav2Fixed-v0": 20_000}
-RL_EVALUATIONS = {"LidarAvoid-v0": 10, "LidarTrack-v0": 10, "LidarNav1-v0": 5, "LidarNav2Fixed-v0": 5}
 
 
 def policy_kwargs(setting: str, base: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -63,13 +61,8 @@ def decision_us(setting: str, repeats: int = 300) -> float:
     model.policy.action_hypervectors.normal_()
     actor = model.policy.streaming_actor()
     actor.reset(obs)
-    best = float("inf")
-    for _ in range(5):
-        start = time.perf_counter()
-        for i in range(repeats):
-            actor.act(scans[i % len(scans)])
-        best = min(best, (time.perf_counter() - start) / repeats)
-    return best * 1e6
+    stream = iter(scans * 10_000)
+    return time_per_call(lambda: actor.act(next(stream)), repeats) * 1e6
 
 
 def il_job(job: dict[str, Any]) -> list[dict[str, Any]]:
@@ -106,13 +99,14 @@ def rl_job(job: dict[str, Any]) -> dict[str, Any]:
     from sb3_hdc.experiment import train_and_evaluate
 
     th.set_num_threads(1)
-    task = job["task"]
+    task, budget = job["task"], report.BUDGETS["short"]
     _, _, hyperparameters = load_hyperparameters("hdcq", task)
     kwargs = policy_kwargs(job["setting"], hyperparameters.get("policy_kwargs"))
-    steps = RL_STEPS[task]
+    steps, evaluations = budget["rl_steps"][task], budget["rl_evaluations"][task]
     run = train_and_evaluate(
-        "HDCQ", task, steps, seed=job["seed"], eval_freq=steps // RL_EVALUATIONS[task], eval_episodes=10, policy_kwargs=kwargs
-    )
+        "HDCQ", task, steps, seed=job["seed"], eval_freq=steps // evaluations, eval_episodes=budget["rl_eval_episodes"],
+        policy_kwargs=kwargs,
+    )  # fmt: skip
     return {**job, "final_score": run["final_score"], "train_seconds": run["train_seconds_total"]}
 
 
@@ -134,7 +128,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--settings", default=",".join(SETTINGS))
     parser.add_argument("--seeds", default="0,1,2", help=f"comma-separated tuning seeds, below {FIRST_SEED}")
-    parser.add_argument("--tasks", default=",".join(IL_TASKS), help="the imitation tasks")
+    parser.add_argument("--tasks", default=",".join(LIDAR), help="the imitation tasks")
     parser.add_argument("--rl", action="store_true", help="also HDCQ on the fixed-map LiDAR tasks (about 40 min)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
@@ -153,9 +147,9 @@ def main(argv: list[str] | None = None) -> None:
     il_rows = [row for rows in map_jobs(il_job, il_jobs, args.workers) for row in rows]
     result["il"] = summarize(il_rows, ("accuracy", "negative_aware_accuracy", "closed_loop_score", "fit_cpu_s"))
     if args.rl:
-        rl_rows = map_jobs(
-            rl_job, [dict(task=t, seed=s, setting=v) for t in RL_STEPS for s in seeds for v in settings], args.workers
-        )
+        rl_tasks = report.BUDGETS["short"]["rl_steps"]
+        rl_jobs = [dict(task=t, seed=s, setting=v) for t in rl_tasks for s in seeds for v in settings]
+        rl_rows = map_jobs(rl_job, rl_jobs, args.workers)
         result["rl"] = summarize(rl_rows, ("final_score", "train_seconds"))
     print(f"seeds {seeds}; means, per-seed values in brackets")
     print("| setting | decision us |\n|---|---|")

@@ -32,6 +32,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 
+from benchmarks.imitation_quality import interval_verdict
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc.deploy.lidar_adapters import FILLS, from_laserscan
 from sb3_hdc.encoders import make_encoder
@@ -185,12 +186,6 @@ def measure(logs: dict[str, dict[str, Any]], seeds: tuple[int, ...], part: str =
     return results
 
 
-def interval_verdict(values: Any, target: float) -> str:
-    """'met' where the whole interval over seeds is at or above ``target``, 'MISSED' where all of it is below."""
-    _, low, high = bootstrap_interval(values)
-    return "met" if low >= target else "MISSED" if high < target else "undecided"
-
-
 def checks(results: dict[str, Any]) -> list[str]:
     """
     The issue's targets on each log, by the interval over seeds (never the means): HDC-IL at least BC - 2 points
@@ -210,7 +205,9 @@ def checks(results: dict[str, Any]) -> list[str]:
         fits = r["fit_cpu_seconds"]
         bars.append(("fit >= 5x faster than BC's", np.asarray(fits["BC (3x512)"]) / np.asarray(fits["HDC-IL"]), 5.0))
         for text, values, target in bars:
-            lines.append(f"- {name}: {text}: **{interval_verdict(values, target)}** ({format_interval(values, 2)})")
+            _, low, high = bootstrap_interval(values)
+            said = interval_verdict(low, high, target, f"{target:g}")
+            lines.append(f"- {name}: {text}: **{said}** ({format_interval(values, 2)})")
     return lines
 
 
