@@ -98,16 +98,21 @@ def test_retraining_fixes_what_single_pass_bundling_gets_wrong():
     assert epoch_log[-1]["train_accuracy"] == 1.0
 
 
-def test_retraining_update_rule_on_one_sample():
+def _two_action_model(**kwargs):
+    """HDC-IL on two features and two actions, without a negative action, at D = 64."""
     space = spaces.Box(-1, 1, (2,), np.float32)
-    model = HDCImitation(
+    return HDCImitation(
         observation_space=space,
         action_space=spaces.Discrete(2),
         negative_action=None,
-        learning_rate=0.5,
         seed=0,
         policy_kwargs=dict(dim=64),
+        **kwargs,
     )
+
+
+def test_retraining_update_rule_on_one_sample():
+    model = _two_action_model(learning_rate=0.5)
     query = model.policy.encoder.encode_sequence(np.array([[0.3, -0.2]], dtype=np.float32))
     model.policy.action_hypervectors.copy_(th.stack([query[0], -query[0]]))  # predicts 0
     before = model.policy.action_hypervectors.clone()
@@ -120,15 +125,7 @@ def test_retraining_update_rule_on_one_sample():
 
 
 def test_averaged_retraining_acts_with_the_mean_of_every_step():
-    space = spaces.Box(-1, 1, (2,), np.float32)
-    model = HDCImitation(
-        observation_space=space,
-        action_space=spaces.Discrete(2),
-        negative_action=None,
-        batch_size=1,
-        seed=0,
-        policy_kwargs=dict(dim=64),
-    )
+    model = _two_action_model(batch_size=1)
     queries = model.policy.encoder.encode_sequence(np.array([[0.3, -0.2], [-0.5, 0.4]], dtype=np.float32))
     start = th.stack([queries[0], -queries[0]])  # predicts 0 for the first query
     average = _Average(start)
