@@ -1,8 +1,9 @@
 """
 Env steps per second on one core for LidarNav2-v0 with 720 beams and history 7, render off
-(target >= 1500), with the vectorized numpy LiDAR beside the same env using pymunk's per-ray
-segment queries. Random actions; the time counts the resets (each one draws a map and plans its
-checkpoint path), as a user's training loop meets them; steps/s without them is printed beside.
+(target >= 2000), as the env is made by default (the LiDAR's compiled cast where numba is installed), beside the
+numpy cast and pymunk's per-ray segment queries, all three in one run. Random actions; the time counts the resets
+(each one draws a map and plans its checkpoint path), as a user's training loop meets them; steps/s without them is
+printed beside. The compiled cast is compiled once per process, before the timing; that one-off time is printed.
 
     python -m benchmarks.env_speed [--steps 3000] [--env LidarNav2-v0]
 """
@@ -15,11 +16,26 @@ import numpy as np
 import torch as th
 
 from benchmarks.common import save_result
+from sb3_hdc.envs.lidar import Lidar
+
+TARGET = 2000
 
 
-def steps_per_second(env_id: str, steps: int, caster: str) -> tuple[float, float, int]:
+def compile_seconds() -> float:
+    """Seconds to compile the LiDAR's cast (once per process; 0 where numba is missing)."""
+    lidar = Lidar()
+    if not lidar.compiled:
+        return 0.0
+    start = time.perf_counter()
+    lidar.true_ranges((0.0, 0.0), 0.0, np.zeros((1, 2, 2)), np.ones(1), np.ones((1, 3)))
+    return time.perf_counter() - start
+
+
+def steps_per_second(env_id: str, steps: int, caster: str, compiled: bool | None = None) -> tuple[float, float, int]:
     """Steps/s counting resets, steps/s of ``step`` alone, and the number of resets."""
     env = gym.make(env_id, lidar_caster=caster)
+    if compiled is not None:
+        env.unwrapped.lidar.compiled = compiled
     rng = np.random.default_rng(0)
     actions = rng.integers(0, 9, steps)
     stepping = 0.0
@@ -42,7 +58,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3000)
     args = parser.parse_args()
     th.set_num_threads(1)
-    numpy_rate, numpy_step_rate, resets = steps_per_second(args.env, args.steps, "numpy")
+    compiling = compile_seconds()
+    default_rate, default_step_rate, resets = steps_per_second(args.env, args.steps, "numpy")
+    numpy_rate, numpy_step_rate, _ = steps_per_second(args.env, args.steps, "numpy", compiled=False)
     pymunk_rate, _, _ = steps_per_second(args.env, max(args.steps // 5, 200), "pymunk")
     result = {
         "env": args.env,
@@ -50,17 +68,24 @@ def main() -> None:
         "history": 7,
         "steps": args.steps,
         "resets": resets,
+        "compiled_cast": compiling > 0,
+        "compile_seconds": compiling,
+        "default_steps_per_s": default_rate,
+        "default_steps_per_s_without_resets": default_step_rate,
         "numpy_lidar_steps_per_s": numpy_rate,
         "numpy_lidar_steps_per_s_without_resets": numpy_step_rate,
         "pymunk_per_ray_steps_per_s": pymunk_rate,
-        "speedup": numpy_rate / pymunk_rate,
-        "target_steps_per_s": 1500,
+        "speedup": default_rate / pymunk_rate,
+        "target_steps_per_s": TARGET,
     }
     print(f"{args.env}, 720 beams, history 7, render off, one core, random actions, {resets} resets in {args.steps} steps")
-    verdict = "met" if numpy_rate >= 1500 else "MISSED"
-    print(f"  vectorized numpy LiDAR:    {numpy_rate:7.0f} steps/s counting resets (target >= 1500: {verdict})")
-    print(f"                             {numpy_step_rate:7.0f} steps/s of step() alone")
-    print(f"  pymunk per-ray queries:    {pymunk_rate:7.0f} steps/s counting resets ({numpy_rate / pymunk_rate:.1f}x slower)")
+    verdict = "met" if default_rate >= TARGET else "MISSED"
+    cast = f"compiled cast, compiled once in {compiling:.1f} s" if compiling else "numba missing: the numpy cast"
+    print(f"  default ({cast}):")
+    print(f"                             {default_rate:7.0f} steps/s counting resets (target >= {TARGET}: {verdict})")
+    print(f"                             {default_step_rate:7.0f} steps/s of step() alone")
+    print(f"  numpy cast:                {numpy_rate:7.0f} steps/s counting resets ({numpy_step_rate:.0f} without)")
+    print(f"  pymunk per-ray queries:    {pymunk_rate:7.0f} steps/s counting resets ({default_rate / pymunk_rate:.1f}x fewer)")
     print(f"  written to {save_result('env_speed', result)}")
 
 

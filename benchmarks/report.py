@@ -1539,7 +1539,8 @@ def write_report(parts: dict, out: Path) -> Path:
             speed = efficiency["env_speed"]
             text += [
                 f"- `LidarNav2-v0` runs {speed['steps_per_s']:.0f} steps/s counting its {speed['resets']} resets "
-                f"({speed['steps_per_s_without_resets']:.0f} without them), random actions, one core (target >= 1500).",
+                f"({speed['steps_per_s_without_resets']:.0f} without them), random actions, one core "
+                f"(target >= {env_speed_bench.TARGET}).",
             ]
         text.append("")
     if "robot" in parts:

@@ -13,13 +13,20 @@ the env's seeded generator; both can be switched off.
 The caster reads the geometry of every shape that passes the filter: segments (walls, with their
 radius), polygons (boxes, as their edges) and circles (people, posts). A broad phase keeps only the
 beams inside each object's angular extent, so the work grows with the number of (beam, object)
-pairs that can hit rather than beams x objects.
+pairs that can hit rather than beams x objects. With numba installed (the extra ``fast``) the whole cast is one
+compiled loop that does the numpy expressions' IEEE operations in their order, and calls the same C library for
+``atan2``, ``hypot`` and ``asin``, so the ranges are the same bits as numpy's (tested, scene by scene and env by env);
+it is 3-4x faster than the numpy cast, whose time goes to a few dozen small array calls per scan.
 """
+
+import math
 
 import numpy as np
 import pymunk
 
 from sb3_hdc.checks import check_choice, check_int, check_real
+from sb3_hdc.compiled import available as compiled_loops_available
+from sb3_hdc.compiled import compiled as compiled_loop
 
 MAX_RANGE = 12.0  # the RPLidar A1's range (m)
 
@@ -34,6 +41,9 @@ class Lidar:
     :param dropout: probability that a beam returns nothing (reads ``max_range``)
     :param caster: ``"numpy"`` (vectorized, default) or ``"pymunk"`` (one ``segment_query_first`` per
         beam: the slow reference, kept for checks and benchmarks)
+    :param compiled: for ``"numpy"``, cast in one compiled loop (:func:`_compiled_ranges`): ``None`` (default)
+        where numba is installed, ``True`` always (an error without numba), ``False`` never. The ranges are the
+        same bits either way (tested).
     """
 
     def __init__(
@@ -45,11 +55,17 @@ class Lidar:
         noise_fraction: float = 0.01,
         dropout: float = 0.002,
         caster: str = "numpy",
+        compiled: bool | None = None,
     ) -> None:
         n_beams = check_int("n_beams", n_beams, minimum=1)
         min_range = check_real("min_range", min_range, low=0.0, low_open=True)
         max_range = check_real("max_range", max_range, low=min_range, low_open=True)  # must be > min_range
         self.caster = check_choice("caster", caster, ("numpy", "pymunk"))
+        if compiled not in (None, True, False):
+            raise TypeError(f"compiled must be None, True or False, got {compiled!r}")
+        if compiled and not compiled_loops_available():
+            raise RuntimeError("compiled=True needs numba: pip install sb3-hdc[fast]")
+        self.compiled = compiled_loops_available() if compiled is None else bool(compiled)
         self.n_beams = n_beams
         self.min_range, self.max_range = min_range, max_range
         self.noise_floor = check_real("noise_floor", noise_floor, low=0.0)
@@ -86,12 +102,17 @@ class Lidar:
             np.asarray(circles, dtype=np.float64).reshape(-1, 3),
         )
 
-    def _beams_in(self, centre_angle: np.ndarray, half_width: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:
-        """(object index, beam index) pairs for beams within each object's angular extent."""
+    def _beam_windows(self, centre_angle: np.ndarray, half_width: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:
+        """Each object's angular extent as beams: the first (unwrapped) beam and the number of beams from it."""
         first = np.floor((centre_angle - half_width - heading) / self.resolution).astype(np.int64)
         count = np.minimum(
             np.ceil((centre_angle + half_width - heading) / self.resolution).astype(np.int64) - first + 1, self.n_beams
         )
+        return first, count
+
+    def _beams_in(self, centre_angle: np.ndarray, half_width: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:
+        """(object index, beam index) pairs for beams within each object's angular extent."""
+        first, count = self._beam_windows(centre_angle, half_width, heading)
         owner = np.repeat(np.arange(len(first)), count)
         offsets = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
         return owner, (np.repeat(first, count) + offsets) % self.n_beams
@@ -118,6 +139,10 @@ class Lidar:
         ranges = np.full(self.n_beams, np.inf)
         theta = self.angles + heading
         directions = (np.cos(theta), np.sin(theta))  # of every beam, once per scan
+        if self.compiled:
+            cast = compiled_loop(_compiled_ranges, exact=True)
+            cast(float(ox), float(oy), float(heading), self.resolution, *directions, segments, segment_radii, circles, ranges)
+            return ranges
         if len(segments):
             # thick segments: cast against the two offset edges and the two end caps
             a, b = segments[:, 0] - (ox, oy), segments[:, 1] - (ox, oy)
@@ -237,3 +262,105 @@ def _point_segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     u = np.clip(-(a * edge).sum(axis=1) / length_sq, 0, 1)
     closest = a + u[:, None] * edge
     return np.hypot(closest[:, 0], closest[:, 1])
+
+
+def _compiled_ranges(
+    ox: float,
+    oy: float,
+    heading: float,
+    resolution: float,
+    direction_x: np.ndarray,
+    direction_y: np.ndarray,
+    segments: np.ndarray,
+    segment_radii: np.ndarray,
+    circles: np.ndarray,
+    ranges: np.ndarray,
+) -> None:
+    """
+    :meth:`Lidar.true_ranges` as one loop (compiled with ``exact=True``): every expression below is the numpy
+    path's, operation for operation, so each range is the same float64 (a minimum does not depend on the order of
+    the hits). Thick segments become their line and two offset edges (``lines``) and two end caps (``discs``).
+    """
+    n_beams = ranges.shape[0]
+    n_segments, n_circles = segments.shape[0], circles.shape[0]
+    lines = np.empty((3 * n_segments, 4))
+    discs = np.empty((2 * n_segments + n_circles, 3))
+    n_lines = n_discs = 0
+    for i in range(n_segments):
+        ax, ay = segments[i, 0, 0] - ox, segments[i, 0, 1] - oy
+        bx, by = segments[i, 1, 0] - ox, segments[i, 1, 1] - oy
+        lines[n_lines, 0] = ax
+        lines[n_lines, 1] = ay
+        lines[n_lines, 2] = bx
+        lines[n_lines, 3] = by
+        n_lines += 1
+        radius = segment_radii[i]
+        if radius > 0:
+            ex, ey = bx - ax, by - ay
+            length = max(math.hypot(ex, ey), 1e-12)
+            offset_x, offset_y = (-ey / length) * radius, (ex / length) * radius
+            lines[n_lines, 0] = ax + offset_x
+            lines[n_lines, 1] = ay + offset_y
+            lines[n_lines, 2] = bx + offset_x
+            lines[n_lines, 3] = by + offset_y
+            lines[n_lines + 1, 0] = ax - offset_x
+            lines[n_lines + 1, 1] = ay - offset_y
+            lines[n_lines + 1, 2] = bx - offset_x
+            lines[n_lines + 1, 3] = by - offset_y
+            n_lines += 2
+            discs[n_discs, 0] = ax
+            discs[n_discs, 1] = ay
+            discs[n_discs, 2] = radius
+            discs[n_discs + 1, 0] = bx
+            discs[n_discs + 1, 1] = by
+            discs[n_discs + 1, 2] = radius
+            n_discs += 2
+    for k in range(n_circles):
+        discs[n_discs, 0] = circles[k, 0] - ox
+        discs[n_discs, 1] = circles[k, 1] - oy
+        discs[n_discs, 2] = circles[k, 2]
+        n_discs += 1
+
+    for i in range(n_lines):
+        ax, ay, bx, by = lines[i, 0], lines[i, 1], lines[i, 2], lines[i, 3]
+        angle_a = math.atan2(ay, ax)
+        turn = math.atan2(by, bx) - angle_a
+        span = math.atan2(math.sin(turn), math.cos(turn))  # np.angle(np.exp(1j * turn)): the turn in (-pi, pi]
+        centre = angle_a + span / 2
+        ex, ey = bx - ax, by - ay
+        # _point_segment_distance: a segment passing (nearly) through the sensor covers every direction
+        u = min(max(-(ax * ex + ay * ey) / max(ex * ex + ey * ey, 1e-24), 0.0), 1.0)
+        touching = math.hypot(ax + u * ex, ay + u * ey) < 1e-9
+        half = math.pi if touching else abs(span) / 2
+        first = int(math.floor((centre - half - heading) / resolution))
+        count = min(int(math.ceil((centre + half - heading) / resolution)) - first + 1, n_beams)
+        for k in range(count):
+            beam = (first + k) % n_beams
+            dx, dy = direction_x[beam], direction_y[beam]
+            # solve t * d = a + u * e: t = (a x e) / (d x e), u = (a x d) / (d x e)
+            denom = dx * ey - dy * ex
+            if not abs(denom) > 1e-12:
+                continue
+            t = (ax * ey - ay * ex) / denom
+            along_edge = (ax * dy - ay * dx) / denom
+            if t >= 0 and along_edge >= 0 and along_edge <= 1 and t < ranges[beam]:
+                ranges[beam] = t
+
+    for i in range(n_discs):
+        cx, cy, r = discs[i, 0], discs[i, 1], discs[i, 2]
+        distance = math.hypot(cx, cy)
+        inside = distance <= r
+        half = math.pi if inside else math.asin(min(max(r / max(distance, 1e-12), 0.0), 1.0))
+        centre = math.atan2(cy, cx)
+        first = int(math.floor((centre - half - heading) / resolution))
+        count = min(int(math.ceil((centre + half - heading) / resolution)) - first + 1, n_beams)
+        for k in range(count):
+            beam = (first + k) % n_beams
+            along = cx * direction_x[beam] + cy * direction_y[beam]
+            chord = r * r - (cx * cx + cy * cy - along * along)
+            if not chord >= 0:
+                continue
+            root = math.sqrt(chord)
+            t = along + root if inside else along - root
+            if t >= 0 and t < ranges[beam]:
+                ranges[beam] = t

@@ -1,6 +1,7 @@
 """Grid path planning over a LiDAR world (used by the NAV2 checkpoints and the navigation experts)."""
 
 import heapq
+import math
 
 import numpy as np
 
@@ -25,6 +26,10 @@ def astar(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> li
     if not (grid[start] and grid[goal]):
         return None
     nx, ny = grid.shape
+    # one numpy call for every cell's heuristic and Python lists for the lookups: the loop below runs per cell
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    heuristics = np.hypot(goal[0] - ix, goal[1] - iy).tolist()
+    free = np.asarray(grid, dtype=bool).tolist()
     best = {start: 0.0}
     parent: dict[tuple[int, int], tuple[int, int]] = {}
     frontier = [(0.0, 0.0, start)]
@@ -36,20 +41,21 @@ def astar(grid: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> li
                 cell = parent[cell]
                 path.append(cell)
             return path[::-1]
-        if cost > best.get(cell, np.inf):
+        if cost > best.get(cell, math.inf):
             continue
+        x, y = cell
         for dx, dy, step in MOVES:
-            nxt = (cell[0] + dx, cell[1] + dy)
-            if not (0 <= nxt[0] < nx and 0 <= nxt[1] < ny) or not grid[nxt]:
+            nxt_x, nxt_y = x + dx, y + dy
+            if not (0 <= nxt_x < nx and 0 <= nxt_y < ny) or not free[nxt_x][nxt_y]:
                 continue
-            if dx and dy and not (grid[cell[0] + dx, cell[1]] and grid[cell[0], cell[1] + dy]):
+            if dx and dy and not (free[nxt_x][y] and free[x][nxt_y]):
                 continue
+            nxt = (nxt_x, nxt_y)
             new_cost = cost + step
-            if new_cost < best.get(nxt, np.inf):
+            if new_cost < best.get(nxt, math.inf):
                 best[nxt] = new_cost
                 parent[nxt] = cell
-                heuristic = float(np.hypot(goal[0] - nxt[0], goal[1] - nxt[1]))
-                heapq.heappush(frontier, (new_cost + heuristic, new_cost, nxt))
+                heapq.heappush(frontier, (new_cost + heuristics[nxt_x][nxt_y], new_cost, nxt))
     return None
 
 

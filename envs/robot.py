@@ -67,6 +67,7 @@ class MecanumRobot:
         # wheel speeds and their command, as plain floats: the ramp runs at every physics substep
         self.wheels = [0.0] * 4
         self.command = [0.0] * 4
+        self._world_velocity: tuple[float, float] | None = None  # of the wheels' speeds, while they hold
         self.body = pymunk.Body(mass=1.5, moment=float("inf"))
         self.body.position = position
         self.body.angle = heading
@@ -95,9 +96,13 @@ class MecanumRobot:
         self.command = command.tolist()
 
     def _velocity_func(self, body: pymunk.Body, gravity: tuple[float, float], damping: float, dt: float) -> None:
-        step = self.max_wheel_acceleration * dt
-        self.wheels = [wheel + min(max(command - wheel, -step), step) for wheel, command in zip(self.wheels, self.command)]
-        vx, vy, _ = forward_kinematics(self.wheels)
-        cos, sin = math.cos(self.heading), math.sin(self.heading)
-        body.velocity = (vx * cos - vy * sin, vx * sin + vy * cos)
+        if self.wheels != self.command or self._world_velocity is None:
+            step = self.max_wheel_acceleration * dt
+            self.wheels = [wheel + min(max(command - wheel, -step), step) for wheel, command in zip(self.wheels, self.command)]
+            vx, vy, _ = forward_kinematics(self.wheels)
+            cos, sin = math.cos(self.heading), math.sin(self.heading)
+            self._world_velocity = (vx * cos - vy * sin, vx * sin + vy * cos)
+        # once the wheels have reached their command the velocity holds, but contacts change the body's, so it is
+        # set again at every substep
+        body.velocity = self._world_velocity
         body.angular_velocity = 0.0

@@ -6,6 +6,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+from sb3_hdc.compiled import available as compiled_loops_available
 from sb3_hdc.envs import demonstrations
 from sb3_hdc.envs.avoid import LidarAvoidEnv
 from sb3_hdc.envs.experts import action_towards, make_expert
@@ -120,6 +121,55 @@ def test_lidar_matches_pymunk_segment_queries(env_id):
             hit = env.space.segment_query_first(tuple(position), tuple(end), 0, OBSTACLE_FILTER)
             expected = np.inf if hit is None else hit.alpha * 20
             assert exact[i] == pytest.approx(expected, abs=1e-6), (i, exact[i], expected)
+
+
+needs_numba = pytest.mark.skipif(not compiled_loops_available(), reason="the compiled cast needs numba (extra fast)")
+
+
+@needs_numba
+def test_compiled_lidar_cast_gives_the_numpy_cast_s_bits():
+    compiled, numpy_cast = Lidar(compiled=True), Lidar(compiled=False)
+    rng, hits = np.random.default_rng(0), 0
+    for scene in range(400):
+        n_segments, n_circles = rng.integers(0, 25), rng.integers(0, 8)
+        segments = rng.uniform(-8, 8, (n_segments, 2, 2))
+        radii = np.where(rng.random(n_segments) < 0.5, 0.0, rng.uniform(0, 0.3, n_segments))  # thin and thick walls
+        circles = np.c_[rng.uniform(-8, 8, (n_circles, 2)), rng.uniform(0.05, 1.0, n_circles)]
+        origin = tuple(rng.uniform(-1, 1, 2))
+        if scene % 5 == 0 and n_segments:  # a wall through the sensor, and a post around it
+            segments[0, 0] = origin
+        if scene % 7 == 0 and n_circles:
+            circles[0] = (*origin, 0.5)
+        heading = float(rng.uniform(-7, 7))
+        fast = compiled.true_ranges(origin, heading, segments, radii, circles)
+        reference = numpy_cast.true_ranges(origin, heading, segments, radii, circles)
+        np.testing.assert_array_equal(fast.view(np.int64), reference.view(np.int64))  # bit for bit, inf included
+        hits += np.isfinite(reference).sum()
+    assert hits > 400 * 720 / 2  # most beams hit something: the scenes test the casts
+
+
+@needs_numba
+@pytest.mark.parametrize("env_id", [*LIDAR_IDS, "LidarNav2Fixed-v0"])
+def test_envs_with_the_compiled_cast_run_as_with_the_numpy_cast(env_id):
+    runs = []
+    for compiled in (True, False):
+        env = gym.make(env_id)
+        env.unwrapped.lidar.compiled = compiled
+        observations = [env.reset(seed=3)[0]]
+        for action in np.random.default_rng(1).integers(0, 9, 150):
+            observation, reward, terminated, truncated, info = env.step(int(action))
+            observations.append(observation)
+            if terminated or truncated:
+                observations.append(env.reset()[0])
+        runs.append(np.array(observations))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_lidar_compiled_option_is_checked():
+    assert Lidar(compiled=False).compiled is False
+    assert Lidar().compiled is compiled_loops_available()  # the default: compiled where numba is installed
+    with pytest.raises(TypeError, match="compiled must be None, True or False"):
+        Lidar(compiled="yes")
 
 
 def test_lidar_noise_dropout_and_limits():

@@ -16,20 +16,15 @@ They compute what the numpy path computes, from the same arrays, to float roundi
 first compiled call, not with this module.
 """
 
-import importlib.util
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from sb3_hdc.compiled import compiled
+
 #: :func:`scan_weights`' return codes: the scan was taken, or why it was refused (nothing is changed then)
 OK, NOT_FINITE, NEGATIVE = 0, 1, 2
-
-
-def available() -> bool:
-    """Whether numba is installed (the extra ``fast``), so that the kernels can be compiled."""
-    return importlib.util.find_spec("numba") is not None
 
 
 def _scan_weights(
@@ -102,28 +97,11 @@ def _window(
         count[d - arriving + dim] += np.float32(new[d])
 
 
-_compiled: dict[str, Callable[..., Any]] = {}
-
-
-def _compile(function: Callable[..., Any]) -> Callable[..., Any]:
-    if function.__name__ not in _compiled:
-        if not available():
-            raise RuntimeError("the compiled decision needs numba: pip install sb3-hdc[fast]")
-        import numba
-
-        # reassociation lets the sums vectorise (the scores' rounding changes, not their meaning); no flag that
-        # assumes finite values, so the kernel's own check of the scan stays
-        _compiled[function.__name__] = numba.njit(
-            cache=False, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"}
-        )(function)
-    return _compiled[function.__name__]
-
-
 def scan_weights(*arguments: Any) -> int:
     """:func:`_scan_weights`, compiled on first use (about a second, once per process)."""
-    return _compile(_scan_weights)(*arguments)
+    return compiled(_scan_weights)(*arguments)
 
 
 def window(*arguments: Any) -> None:
     """:func:`_window`, compiled on first use."""
-    _compile(_window)(*arguments)
+    compiled(_window)(*arguments)

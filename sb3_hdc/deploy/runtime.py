@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_hdc.compiled import available as compiled_loops_available
 from sb3_hdc.deploy import kernels
 from sb3_hdc.encoders.categorical_numpy import NumpyDiscreteEncoder, NumpyMultiDiscreteEncoder
 from sb3_hdc.encoders.circular_numpy import NumpyCircularEncoder
@@ -150,7 +151,7 @@ class NumpyStreamingActor:
         if kernel not in KERNELS:
             raise ValueError(f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {kernel!r}")
         self.kernel = kernel
-        self._compiled = kernel == "auto" and kernels.available() and type(encoder) is NumpyCircularEncoder
+        self._compiled = kernel == "auto" and compiled_loops_available() and type(encoder) is NumpyCircularEncoder
         self._take_encoder(encoder)
         if self._compiled:  # compile now (about a second, once per process), not at the robot's first scan
             scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count))

@@ -401,7 +401,9 @@ class HDCQ(SafeSaveLoad, OffPolicyAlgorithm):
             if not abs(alpha) <= th.finfo(action_hypervectors.dtype).max:
                 raise RuntimeError(f"HDCQ diverged: the step {alpha:g} overflows float32; lower the learning rate")
             action_hypervectors.addmm_(per_action, encodings, alpha=alpha)
-            if not th.isfinite(action_hypervectors).all():  # stop here: later steps and priorities would spread it
+            # stop here: later steps and priorities would spread it (a max propagates inf and NaN, and
+            # costs a tenth of isfinite().all() on a few thousand components)
+            if not math.isfinite(float(action_hypervectors.abs().amax())):
                 raise RuntimeError(
                     f"HDCQ diverged at update {self._n_updates + len(losses) + 1}: the action hypervectors overflowed "
                     f"(learning_rate={learning_rate:g}, td errors up to {float(td_errors.abs().max()):.3g}). Lower the "
