@@ -1,3 +1,4 @@
+import os
 import subprocess
 import tempfile
 from pathlib import Path
@@ -14,6 +15,9 @@ from tests.lidar_stub import StubLidarEnv
 set_hypothesis_home_dir(tempfile.mkdtemp(prefix="hypothesis-"))
 hypothesis_settings.register_profile("sb3-hdc", database=None, derandomize=True)
 hypothesis_settings.load_profile("sb3-hdc")
+# numba caches compiled loops beside a module's bytecode by default; a test run keeps them in a temporary folder
+# (read when numba is imported, which sb3_hdc.compiled does only at the first compilation, after this)
+os.environ.setdefault("NUMBA_CACHE_DIR", tempfile.mkdtemp(prefix="numba-cache-"))
 
 CHECKOUT = Path(__file__).resolve().parent.parent
 # what a test run may leave in the checkout: caches and the editable install's metadata
