@@ -184,6 +184,29 @@ def test_encode_sequence_encodes_each_scan_once_and_equals_forward():
     assert sum(calls[:-1]) <= 30 + 2 * 4  # one frame per step, plus the first stack of each episode
 
 
+@pytest.mark.parametrize("history", [1, 2, 5])
+def test_encode_sequence_bundles_exactly_as_temporal_sum(history):
+    # frames are looked up by the scan's index (its first beam), so that any difference is the bundling's own
+    encoder = CircularEncoder(16, 256, kappa=4, history=history, max_range=1e4)
+    table = th.where(th.rand(800, 256, generator=th.Generator().manual_seed(0)) < 0.5, -1.0, 1.0)
+    encoder.encode_frames = lambda frames: table[frames[:, 0].long()]
+    rng = np.random.default_rng(history)
+    stacks, scan, since_start = [], 0, 0
+    for t in range(700):  # episodes of random lengths, some steps that break the shift (a sensor glitch)
+        if t == 0 or rng.random() < 0.01:
+            window, since_start = [scan] * history, 0
+        elif rng.random() < 0.02:
+            window = list(rng.integers(0, 800, history))
+        else:
+            window = [scan] + window[:-1]
+        stacks.append(np.stack([np.full(16, index, dtype=np.float32) for index in window]))
+        scan, since_start = (scan + 1) % 800, since_start + 1
+    stacks = np.stack(stacks)  # (700, history, 16): more than one chunk of BUNDLE_CHUNK observations
+    expected = encoder.bundle(table[th.as_tensor(stacks[:, :, 0]).long()])
+    for batch_size in (3, 4096):
+        assert th.equal(encoder.encode_sequence(stacks, batch_size=batch_size), expected)
+
+
 @pytest.mark.parametrize("dim, kappa", [(1000, 10), (1008, 7), (96, 72)])
 def test_permuted_pivots_project_like_their_dense_form(dim, kappa):
     th.manual_seed(0)

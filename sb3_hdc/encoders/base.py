@@ -32,6 +32,10 @@ def _check_finite(x: th.Tensor, what: str) -> None:
         )
 
 
+#: observations bundled at a time by encode_sequence: a few MB of hypervectors, so that a chunk stays in cache
+BUNDLE_CHUNK = 256
+
+
 class HDEncoder(nn.Module):
     """
     Base class of the hypervector encoders.
@@ -196,34 +200,31 @@ class HDEncoder(nn.Module):
         shifted = np.zeros(n, dtype=bool)
         if history > 1 and n > 1:
             shifted[1:] = to_numpy((frames[1:, 1:] == frames[:-1, :-1]).reshape(n - 1, -1).all(dim=1))
-        # Observation i adds its newest frame to the list of distinct frames when it is the previous
-        # one shifted (1 new row), else all its frames (L new rows), at rows [first[i], first[i] + new[i]).
+        # A run starts at each observation that is not the previous one shifted: its L frames, oldest first, are
+        # the run's first rows of distinct frames, and each later observation of the run adds its newest frame.
+        # The rows are then in time order, and frame l of observation i is row newest_row[i] - l.
         new = np.where(shifted, 1, history)
-        first = np.concatenate([[0], np.cumsum(new)[:-1]])
+        first = np.concatenate([[0], np.cumsum(new)[:-1]])  # observation i's first new row
+        run_start = np.maximum.accumulate(np.where(shifted, 0, np.arange(n)))
         obs_of_row = np.repeat(np.arange(n), new)
-        lag_of_row = np.arange(len(obs_of_row)) - first[obs_of_row]
+        rows = np.arange(len(obs_of_row))
+        lag_of_row = np.where(shifted[obs_of_row], 0, history - 1 - (rows - first[obs_of_row]))
+        newest_row = th.as_tensor(first[run_start] + history - 1 + (np.arange(n) - run_start), device=device)
         distinct = frames[th.as_tensor(obs_of_row), th.as_tensor(lag_of_row)]
-        # frame l of observation i: the newest frame of observation i - l while inside i's shifted run
-        # (which starts at observation start[i], p[i] = i - start[i] steps in), else frame l - p[i] of the start
-        start = np.maximum.accumulate(np.where(shifted, 0, np.arange(n)))
-        p = np.arange(n) - start
-        lags = np.arange(history)
-        inside = lags[None, :] <= p[:, None]
-        index = np.where(
-            inside,
-            first[np.maximum(np.arange(n)[:, None] - lags[None, :], 0)],
-            first[start][:, None] + lags[None, :] - p[:, None],
-        )
         frame_hvs = th.cat(
             [self.encode_frames(distinct[i : i + batch_size].to(device)) for i in range(0, len(distinct), batch_size)]
         )
-        # Bundle every observation from its L frames, in batches: the sums are integer-valued, so this is exactly
-        # what sliding each shifted observation's sum along the sequence would give, without a Python step each.
+        # temporal_sum's bundle, sum_l rho^l(H_l) in the same order, one lag at a time over a few hundred
+        # observations (so that the work stays in cache): integer sums, so the same bits as temporal_sum
         sums = frame_hvs.new_empty(n, self.dim)
-        index_t = th.as_tensor(index, device=device)
-        step = max(1, batch_size // history)
-        for start in range(0, n, step):
-            sums[start : start + step] = self.temporal_sum(frame_hvs[index_t[start : start + step]])
+        for chunk in range(0, n, BUNDLE_CHUNK):
+            newest = newest_row[chunk : chunk + BUNDLE_CHUNK]
+            total = sums[chunk : chunk + BUNDLE_CHUNK]
+            th.index_select(frame_hvs, 0, newest, out=total)
+            for lag in range(1, history):
+                lagged = frame_hvs.index_select(0, newest - lag)
+                total[:, lag:] += lagged[:, :-lag]  # rho^lag: component d takes component d - lag
+                total[:, :lag] += lagged[:, -lag:]
         return sums.mul_(self.scale)
 
     @property
