@@ -24,7 +24,8 @@ from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_hdc.checks import check_bool, check_int, check_real
-from sb3_hdc.encoders import HDEncoder
+from sb3_hdc.encoders import CircularEncoder, HDEncoder
+from sb3_hdc.encoders.registry import numpy_encoder
 from sb3_hdc.hypervectors import bipolar_sums, check_countable, pack_bipolar, slide_twice_counts, twice_positive_counts
 from sb3_hdc.serialization import register_safe_class
 from sb3_hdc.sum_tree import SumTree
@@ -66,6 +67,31 @@ class _EnvCache(NamedTuple):
     raw_frames: np.ndarray
     stack: _Stack
     encoding: th.Tensor
+
+
+class _FrameTwin:
+    """
+    A step's few new scans encoded on the CPU through the circular encoder's numpy twin: a single scan costs the
+    torch encoder's two dozen small tensor operations (about 220 us at D = 4096), the twin's a few array calls
+    (about 60 us). The twin is taken again whenever the encoder's bases change (a loaded state dict). Its bits are
+    the torch encoder's up to float rounding (the registry's agreement tests; 5 of 12.3M bits differed on 3,000
+    simulated scans), and scans outside ``[0, max_range]`` or not finite go to the torch encoder, which warns
+    and clips, or refuses, as it does elsewhere.
+    """
+
+    def __init__(self) -> None:
+        self._twin: Any = None
+        self._taken: tuple = ()
+
+    def encode(self, encoder: HDEncoder, frames: np.ndarray) -> np.ndarray | None:
+        """``(n, D)`` booleans ``H > 0`` of ``(n, F)`` scans, or None where the torch encoder must take them."""
+        frames = np.asarray(frames, dtype=np.float32)
+        if not (np.isfinite(frames).all() and frames.min() >= 0 and frames.max() <= encoder.max_range):
+            return None
+        state = (id(encoder), *((buffer.data_ptr(), buffer._version) for buffer in encoder.buffers()))
+        if state != self._taken:
+            self._twin, self._taken = numpy_encoder(encoder), state
+        return np.stack([self._twin.encode(frame) for frame in frames])
 
 
 class _FramePlan(NamedTuple):
@@ -161,6 +187,7 @@ class HDCReplayBuffer(ReplayBuffer):
         self._env_cache: list[_EnvCache | None] = [None] * self.n_envs
         self._unshared_steps = np.zeros(self.n_envs, dtype=np.int64)
         self._warned_unshared = False
+        self._frame_twin = _FrameTwin()  # the CPU path of a step's new scans (_encode_new_frames)
 
     # --- encoder -------------------------------------------------------------------------------
 
@@ -212,6 +239,7 @@ class HDCReplayBuffer(ReplayBuffer):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["encoder"] = None  # the model re-attaches its encoder after loading
+        state.pop("_frame_twin", None)  # a cache of the encoder, taken again after loading
         state["_env_cache"] = [None] * self.n_envs
         return state
 
@@ -391,7 +419,12 @@ class HDCReplayBuffer(ReplayBuffer):
         """
         encoder = self._require_encoder()
         device = next(iter(encoder.buffers())).device
-        return encoder.encode_frames(th.as_tensor(np.stack(to_encode), device=device))
+        frames = np.stack(to_encode)
+        if device.type == "cpu" and type(encoder) is CircularEncoder:
+            bits = self.__dict__.setdefault("_frame_twin", _FrameTwin()).encode(encoder, frames)
+            if bits is not None:
+                return th.from_numpy(np.where(bits, np.float32(1.0), np.float32(-1.0)))
+        return encoder.encode_frames(th.as_tensor(frames, device=device))
 
     def _track_sharing(
         self, plans: list[_FramePlan], obs_frames: np.ndarray, next_frames: np.ndarray, dones: np.ndarray

@@ -556,3 +556,36 @@ def test_training_on_a_device_passes_the_surprise_as_a_tensor(monkeypatch):
     monkeypatch.setattr(model.replay_buffer, "update_priorities", on_device)
     model.learn(30)
     assert seen == [model.batch_size] * 20
+
+
+def test_cpu_buffer_encodes_new_scans_through_the_numpy_twin_and_follows_new_bases():
+    buffer, encoder, _ = filled_buffer(n_envs=1, size=40, n_steps=0)
+    rng = np.random.default_rng(1)
+    calls = []
+    encode_frames = encoder.encode_frames
+    encoder.encode_frames = lambda frames: (calls.append(len(frames)), encode_frames(frames))[1]
+
+    def add(obs, next_obs):
+        buffer.add(obs[None], next_obs[None], np.zeros((1, 1)), np.ones(1), np.zeros(1), [{}])
+
+    def newest_frame_bits():  # the packed frame of the newest scan stored
+        return np.unpackbits(buffer.frames[(buffer.frames_written - 1) % len(buffer.frames)]).astype(bool)
+
+    obs = np.repeat(rng.uniform(0, 3, (1, N_BEAMS)).astype(np.float32), HISTORY, axis=0)
+    mismatched = 0
+    for _ in range(30):
+        next_obs = np.concatenate([rng.uniform(0, 3, (1, N_BEAMS)).astype(np.float32), obs[:-1]])
+        add(obs, next_obs)
+        mismatched += int((newest_frame_bits() != (encode_frames(th.as_tensor(next_obs[:1]))[0] > 0).numpy()).sum())
+        obs = next_obs
+    assert calls == [] and mismatched <= 2  # the twin took every scan; its bits are the torch encoder's (rounding)
+    # new bases (a loaded state dict): the twin is taken again, so the scans are encoded with the new ones
+    encoder.load_state_dict(CircularEncoder(N_BEAMS, DIM, kappa=4, history=HISTORY, max_range=3.0).state_dict())
+    next_obs = np.concatenate([rng.uniform(0, 3, (1, N_BEAMS)).astype(np.float32), obs[:-1]])
+    add(obs, next_obs)
+    assert (newest_frame_bits() != (encode_frames(th.as_tensor(next_obs[:1]))[0] > 0).numpy()).sum() <= 1
+    # a scan out of range goes to the torch encoder, which warns and clips it
+    far = np.concatenate([np.full((1, N_BEAMS), 5.0, np.float32), next_obs[:-1]])
+    with pytest.warns(UserWarning, match="outside"):
+        add(next_obs, far)
+    assert calls == [1]
