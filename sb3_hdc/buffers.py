@@ -88,7 +88,9 @@ class _FrameTwin:
         frames = np.asarray(frames, dtype=np.float32)
         if not (np.isfinite(frames).all() and frames.min() >= 0 and frames.max() <= encoder.max_range):
             return None
-        state = (id(encoder), *((buffer.data_ptr(), buffer._version) for buffer in encoder.buffers()))
+        # the encoder's own buffer dict (it has no submodules): Module.buffers()'s generator costs more than the scan
+        tensors = encoder._buffers.values() if not encoder._modules else encoder.buffers()
+        state = (id(encoder), *((tensor.data_ptr(), tensor._version) for tensor in tensors if tensor is not None))
         if state != self._taken:
             self._twin, self._taken = numpy_encoder(encoder), state
         return np.stack([self._twin.encode(frame) for frame in frames])
