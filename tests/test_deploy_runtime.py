@@ -117,7 +117,8 @@ def test_the_runtime_needs_numpy_only():
 
 
 @pytest.mark.parametrize(
-    ("structure", "dim", "kappa"), [("permuted", 1000, 8), ("dense", 1000, 8), ("dense", 1000, 7), ("permuted", 1000, 7)]
+    ("structure", "dim", "kappa"),
+    [("permuted", 1000, 8), ("dense", 1000, 8), ("dense", 1000, 7), ("permuted", 1000, 7), ("permuted", 4096, 10)],
 )
 def test_the_compiled_kernel_decides_as_the_numpy_path(structure, dim, kappa):
     pytest.importorskip("numba")

@@ -6,14 +6,15 @@ the scores), so these run as two compiled loops around the one product numpy's B
 
 - :func:`scan_weights`: check and clip the scan, the pivot weights (one running sum over the wrapped scan) and each
   block's signed weights;
-- the projection, ``weights @ pivot block`` (numpy, :meth:`~sb3_hdc.deploy.NumpyCircularEncoder.project`);
+- the projection, ``weights @ pivot block`` (numpy, :meth:`~sb3_hdc.deploy.NumpyCircularEncoder.project_blocks`,
+  read in place by the window);
 - :func:`window`: the sign and the window update;
 - the scores, one matrix-vector product (numpy, as the numpy path: numba's own reduction ran 7x slower).
 
-They compute what the numpy path computes, from the same arrays, to float rounding (tested): where numpy takes
-``cos`` of every angle, the kernel reads its sign from the angle's phase, ``cos(a) >= 0`` iff
-``frac(a / 2 pi + 1/4) <= 1/2``, in float64. Without numba the actor keeps the numpy path. numba is imported at the
-first compiled call, not with this module.
+They compute what the numpy path computes, from the same arrays, to float rounding (tested; the frame bits and the
+window are the same bits): where numpy takes ``cos`` of every angle ``a`` (summed in float32, as numpy sums it), the
+kernel reads its sign from the angle's phase, ``cos(a) >= 0`` iff ``frac(a / 2 pi + 1/4) <= 1/2``, in float64.
+Without numba the actor keeps the numpy path. numba is imported at the first compiled call, not with this module.
 """
 
 import math
@@ -73,10 +74,19 @@ def _scan_weights(
 
 
 def _window(
-    angles: np.ndarray, phase: np.ndarray, old: np.ndarray, new: np.ndarray, time: int, history: int, count: np.ndarray
+    angles: np.ndarray,
+    source: np.ndarray,
+    phase: np.ndarray,
+    old: np.ndarray,
+    new: np.ndarray,
+    time: int,
+    history: int,
+    count: np.ndarray,
 ) -> None:
     """
-    The new frame's bits (``cos(angle + phase) >= 0``) into ``new`` and the window update: the oldest frame ``old``
+    The new frame's bits (``cos(angle + phase) >= 0``, component ``d``'s angle read at ``angles[source[d]]``: the
+    products of :meth:`~sb3_hdc.deploy.NumpyCircularEncoder.project_blocks` as they lie) into ``new`` and the window
+    update: the oldest frame ``old``
     (its bit ``d`` stored at ``(d - time + history) mod D``) leaves, the new one arrives at ``time``; ``old`` and
     ``new`` may be the same ring slot (each bit is read before it is written).
     """
@@ -89,7 +99,10 @@ def _window(
         count[d - leaving + dim] -= np.float32(old[d])
     inverse_two_pi = 1.0 / (2.0 * math.pi)
     for d in range(dim):
-        turns = (np.float64(angles[d]) + np.float64(phase[d])) * inverse_two_pi + 0.25
+        # the angle summed in float32, as the numpy path's `angle += phase`, so that both take the cosine of the
+        # same number (summed in float64, a few bits a thousand scans differed at D = 4096)
+        angle = angles[source[d]] + phase[d]
+        turns = np.float64(angle) * inverse_two_pi + 0.25
         new[d] = turns - np.floor(turns) <= 0.5
     for d in range(arriving, dim):
         count[d - arriving] += np.float32(new[d])

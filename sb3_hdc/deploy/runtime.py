@@ -157,7 +157,14 @@ class NumpyStreamingActor:
             scratch = (np.zeros(self.dim, dtype=bool), np.zeros_like(self._count))
             kernels.scan_weights(np.zeros(encoder.n_features, dtype=np.float32), *self._kernel_arrays, self._per_block)
             kernels.window(
-                encoder.project(self._per_block), encoder.phase, scratch[0], scratch[0], 1, self.history, scratch[1]
+                encoder.project_blocks(self._per_block),
+                encoder.component_source,
+                encoder.phase,
+                scratch[0],
+                scratch[0],
+                1,
+                self.history,
+                scratch[1],
             )
 
     def _take_encoder(self, encoder: NumpyEncoder) -> None:
@@ -252,9 +259,9 @@ class NumpyStreamingActor:
             return self._act_refused(frame)
         slot = self._ring[self._oldest]
         self._time += 1
-        kernels.window(
-            self.encoder.project(self._per_block), self.encoder.phase, slot, slot, self._time, self.history, self._count
-        )
+        encoder = self.encoder
+        angles = encoder.project_blocks(self._per_block)
+        kernels.window(angles, encoder.component_source, encoder.phase, slot, slot, self._time, self.history, self._count)
         self._oldest = (self._oldest + 1) % self.history
         return self._decide()
 

@@ -88,6 +88,13 @@ class NumpyCircularEncoder(ScanTwin):
         self._circular = np.zeros(kappa + count * kappa)
         self._cumulative = np.zeros(len(self._circular) + 1)
         self._angles = np.empty(dim, dtype=np.float32)
+        # where component d's angle lies in project_blocks' output: unequal permuted blocks stay in their
+        # (kappa, max length) product, read in place by the compiled window instead of copied into order
+        self.component_source = np.arange(dim, dtype=np.int64)
+        if self._signs is not None and not self._equal:
+            length = self._block_out.shape[1]
+            for q, (lo, hi) in enumerate(self._intervals):
+                self.component_source[lo:hi] = q * length + np.arange(hi - lo)
 
     @classmethod
     def arrays_of(cls, encoder: Any) -> dict[str, np.ndarray]:
@@ -173,6 +180,16 @@ class NumpyCircularEncoder(ScanTwin):
         for weights, (lo, hi), block in zip(per_block, self._intervals, self._blocks):
             np.matmul(weights, block, out=out[lo:hi])
         return out
+
+    def project_blocks(self, per_block: np.ndarray) -> np.ndarray:
+        """
+        :meth:`project`'s products, flat, without putting unequal permuted blocks into component order: component
+        ``d``'s angle is at :attr:`component_source` ``[d]`` (a buffer the next call reuses).
+        """
+        if self._signs is not None and not self._equal:
+            np.matmul(per_block, self._shared_block, out=self._block_out)
+            return self._block_out.reshape(-1)
+        return self.project(per_block)
 
     def projection(self, scan: np.ndarray) -> np.ndarray:
         """``sum_i (f_i / max_range) B_i``, ``(D,)``, as :meth:`sb3_hdc.encoders.CircularEncoder.projection` (a copy)."""
