@@ -44,12 +44,12 @@ def measure(tasks: tuple[str, ...] = TASKS, steps: int = 5000, seed: int = 0) ->
     return {"steps": steps, "seed": seed, "threads": th.get_num_threads(), "target_ratio": TARGET, "tasks": rows}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=5000, help="env steps each learner takes (default 5000)")
     parser.add_argument("--seed", type=int, default=0, help="a tuning seed, below the report's")
     parser.add_argument("--tasks", nargs="+", default=list(TASKS))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     try:
         result = measure(tuple(args.tasks), args.steps, args.seed)
     except ValueError as error:

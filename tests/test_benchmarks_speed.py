@@ -1,0 +1,59 @@
+"""The issue-37 speed scripts: what they refuse, and that what they time computes what it says."""
+
+import numpy as np
+import pytest
+
+from benchmarks import il_early_stopping, seeds, train_wallclock
+
+
+def test_tuning_seeds_are_refused_from_the_first_sealed_seed_on():
+    assert seeds.check_tuning_seeds((0, 99)) == [0, 99]
+    for bad in ([100], [3, 101], [], [-1]):
+        with pytest.raises(ValueError, match="sealed for the final report"):
+            seeds.check_tuning_seeds(bad)
+
+
+@pytest.mark.parametrize(
+    ("main", "argv"),
+    [
+        (il_early_stopping.main, ["--seeds", "0,100"]),
+        (il_early_stopping.main, ["--patience", "0"]),
+        (train_wallclock.main, ["--seed", "100"]),
+    ],
+)
+def test_the_scripts_refuse_sealed_seeds_and_bad_settings_before_anything_runs(main, argv, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "sealed" in err or "patience" in err
+
+
+def test_train_wallclock_times_both_learners_at_equal_steps():
+    result = train_wallclock.measure(("LidarAvoid-v0",), steps=40, seed=0)
+    row = result["tasks"]["LidarAvoid-v0"]
+    assert result["threads"] == 1 and row["HDCQ"]["wall_s"] > 0 and row["DQN"]["cpu_s"] > 0
+    assert row["wall_ratio"] == pytest.approx(row["DQN"]["wall_s"] / row["HDCQ"]["wall_s"])
+
+
+def test_the_fastfood_kernel_is_the_dense_fastfood_product():
+    pytest.importorskip("numba")
+    from benchmarks.fastfood_projection import _fastfood
+    from sb3_hdc.compiled import compiled
+
+    d, n_blocks, rng = 16, 2, np.random.default_rng(0)
+    hadamard = np.array([[1.0]])
+    while len(hadamard) < d:
+        hadamard = np.block([[hadamard, hadamard], [hadamard, -hadamard]])
+    scan = rng.uniform(0, 5, 11).astype(np.float32)  # zero-padded to d
+    signs = rng.choice([-1.0, 1.0], (n_blocks, d)).astype(np.float32)
+    permutation = np.stack([rng.permutation(d) for _ in range(n_blocks)])
+    gaussian, scale = (rng.standard_normal((n_blocks, d)).astype(np.float32) for _ in range(2))
+    out = np.zeros(n_blocks * d, dtype=np.float32)
+    compiled(_fastfood)(scan, signs, permutation, gaussian, scale, np.zeros((2, d), np.float32), out)
+    x = np.zeros(d)
+    x[: len(scan)] = scan
+    for block in range(n_blocks):
+        first = hadamard @ (signs[block] * x)
+        expected = scale[block] * (hadamard @ (gaussian[block] * first[permutation[block]]))
+        np.testing.assert_allclose(out[block * d : (block + 1) * d], expected, rtol=1e-4, atol=1e-3)
