@@ -2,8 +2,8 @@
 Early stopping for HDC-IL (issue "fast by default"): ``HDCImitation(patience=P)`` for each ``P`` against running every
 epoch (``none``), at the library's default encoder, on the LiDAR tasks with the imitation benchmark's demonstrations:
 test accuracy, negative-aware accuracy, closed-loop score (5 episodes) and fit CPU seconds, each with its verdict
-against ``none`` by the interval rule (:func:`sb3_hdc.evaluation.verdict` over seeds). Tuning seeds only: seeds from
-``benchmarks.seeds.FIRST_SEED`` on are sealed for the final report.
+against ``none`` by the interval rule (:func:`sb3_hdc.evaluation.verdict` over seeds; for fit seconds, "ahead" means
+faster). Tuning seeds only: seeds from ``benchmarks.seeds.FIRST_SEED`` on are sealed for the final report.
 
     python -m benchmarks.il_early_stopping [--patience none,5,10] [--seeds 0,1,2,3,4] [--epochs 30]
         [--tasks LidarAvoid-v0,...] [--workers 2]
@@ -89,7 +89,10 @@ def main(argv: list[str] | None = None) -> None:
             shown = []
             for metric in METRICS:
                 text = format_interval(cell[metric]["per_seed"], 3)
-                if setting != "none":
+                if setting != "none" and metric == "fit_cpu_s":  # lower is better: the saving, as a share
+                    saving = 1 - cell[metric]["mean"] / reference[metric]["mean"]
+                    text += f" ({verdict(reference[metric]['per_seed'], cell[metric]['per_seed'])}: {saving:.0%} less)"
+                elif setting != "none":
                     text += f" ({verdict(cell[metric]['per_seed'], reference[metric]['per_seed'])})"
                 shown.append(text)
             shown.append(f"{np.mean(cell['epochs_run']['per_seed']):.1f}")

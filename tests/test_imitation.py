@@ -338,7 +338,7 @@ def test_hdc_imitation_learns_on_its_threads_and_restores_the_callers(avoid_demo
 
 
 def test_patience_stops_once_validation_stops_improving_and_keeps_the_best_epoch(avoid_demos):
-    full = _small_il().learn(avoid_demos, epochs=15)
+    full = _small_il(patience=None).learn(avoid_demos, epochs=15)  # every epoch
     scores = [record["val_accuracy"] for record in full.epoch_log]
     best_epoch = int(np.argmax(scores)) + 1  # the first epoch with the best score
     patient = _small_il(patience=2).learn(avoid_demos, epochs=15)

@@ -166,10 +166,11 @@ class HDCImitation(PolicyLearner):
         and lowers the closed-loop score (docs/algorithms.md, "Averaged retraining"); a bool
     :param batch_size: samples classified before their corrections are applied (an integer >= 1)
     :param patience: stop :meth:`learn` early after this many epochs without a better validation accuracy
-        (an integer >= 1; default None: run every epoch asked for). The epoch kept is the best one seen. On
-        tuning seeds 0-2 (20 epochs) patience 5 cut AVO's fit from 6.2 to 5.7 CPU s and TRA's from 5.6 to 4.1
-        and changed no test accuracy but TRA's on one seed (0.583 to 0.535); patience 3 dropped AVO's from 0.543
-        to 0.390
+        (an integer >= 1, default 10; None: run every epoch asked for). The epoch kept is the best one seen, so
+        stopping changes only how long the search runs. Chosen by ``python -m benchmarks.il_early_stopping`` on
+        tuning seeds 0-4 (30 epochs, the default encoder): patience 10 and 5 are both level with every epoch on
+        the four LiDAR tasks' test, negative-aware and closed-loop scores; 10 keeps each mean accuracy within
+        2 points (5 drops AVO's by 4) and cuts the fit by 17% (AVO) to 44% (NAV2)
     :param validation_fraction: fraction of the episodes held out for validation, in [0, 1)
     :param policy_kwargs: encoder settings as for HDCQ (``encoder``, ``dim``, ``kappa``, ``history``, ``encoder_kwargs``)
     :param n_threads: torch intra-op threads while the model learns and predicts (default 1, as
@@ -193,7 +194,7 @@ class HDCImitation(PolicyLearner):
         similarity_weighted: bool = False,
         averaged: bool = False,
         batch_size: int = 32,
-        patience: int | None = None,
+        patience: int | None = 10,
         validation_fraction: float = 0.1,
         policy_kwargs: dict[str, Any] | None = None,
         n_threads: int | None = 1,
