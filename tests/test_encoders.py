@@ -184,7 +184,7 @@ def test_encode_sequence_encodes_each_scan_once_and_equals_forward():
     assert sum(calls[:-1]) <= 30 + 2 * 4  # one frame per step, plus the first stack of each episode
 
 
-@pytest.mark.parametrize("history", [1, 2, 5])
+@pytest.mark.parametrize("history", [1, 2, 5, 130])  # 130: past int8, the bundle is summed in float32
 def test_encode_sequence_bundles_exactly_as_temporal_sum(history):
     # frames are looked up by the scan's index (its first beam), so that any difference is the bundling's own
     encoder = CircularEncoder(16, 256, kappa=4, history=history, max_range=1e4)

@@ -211,20 +211,23 @@ class HDEncoder(nn.Module):
         lag_of_row = np.where(shifted[obs_of_row], 0, history - 1 - (rows - first[obs_of_row]))
         newest_row = th.as_tensor(first[run_start] + history - 1 + (np.arange(n) - run_start), device=device)
         distinct = frames[th.as_tensor(obs_of_row), th.as_tensor(lag_of_row)]
-        frame_hvs = th.cat(
-            [self.encode_frames(distinct[i : i + batch_size].to(device)) for i in range(0, len(distinct), batch_size)]
-        )
+        # the frame hypervectors are bipolar, and a bundle of L <= 127 of them fits int8: a quarter of float32's
+        # memory traffic for the gathers below, and exact
+        counts = th.int8 if history <= th.iinfo(th.int8).max else th.float32
+        frame_hvs = th.empty(len(distinct), self.dim, dtype=counts, device=device)
+        for i in range(0, len(distinct), batch_size):
+            frame_hvs[i : i + batch_size] = self.encode_frames(distinct[i : i + batch_size].to(device))
         # temporal_sum's bundle, sum_l rho^l(H_l) in the same order, one lag at a time over a few hundred
         # observations (so that the work stays in cache): integer sums, so the same bits as temporal_sum
-        sums = frame_hvs.new_empty(n, self.dim)
+        sums = th.empty(n, self.dim, dtype=th.float32, device=device)
         for chunk in range(0, n, BUNDLE_CHUNK):
             newest = newest_row[chunk : chunk + BUNDLE_CHUNK]
-            total = sums[chunk : chunk + BUNDLE_CHUNK]
-            th.index_select(frame_hvs, 0, newest, out=total)
+            total = frame_hvs.index_select(0, newest)
             for lag in range(1, history):
                 lagged = frame_hvs.index_select(0, newest - lag)
                 total[:, lag:] += lagged[:, :-lag]  # rho^lag: component d takes component d - lag
                 total[:, :lag] += lagged[:, -lag:]
+            sums[chunk : chunk + BUNDLE_CHUNK] = total
         return sums.mul_(self.scale)
 
     @property
