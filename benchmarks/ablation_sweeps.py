@@ -296,7 +296,7 @@ def interval(values: Sequence[float], digits: int = 1) -> str:
 
 def paired(ours: Sequence[float], theirs: Sequence[float]) -> str:
     """The mean per-seed difference in points with the bootstrap interval of the per-seed differences."""
-    mean, low, high = protocol.bootstrap_interval(100 * (np.asarray(ours) - np.asarray(theirs)))
+    mean, low, high = protocol.mean_interval(100 * (np.asarray(ours) - np.asarray(theirs)))
     return f"{mean:+.1f} [{low:+.1f}, {high:+.1f}]"
 
 
@@ -643,7 +643,7 @@ def similarity_table(result: dict[str, Any]) -> str:
 
 def _band(axis: Any, xs: Sequence[float], per_x: list[list[float]], label: str, style: str = "-", color: Any = None) -> Any:
     """Mean over seeds with its 95% bootstrap band, in percent."""
-    stats = np.array([protocol.bootstrap_interval([100 * v for v in vs if np.isfinite(v)]) for vs in per_x])
+    stats = np.array([protocol.mean_interval([100 * v for v in vs if np.isfinite(v)]) for vs in per_x])
     (line,) = axis.plot(xs, stats[:, 0], style, marker="o", ms=3, label=label, color=color)
     axis.fill_between(xs, stats[:, 1], stats[:, 2], alpha=0.15, color=line.get_color())
     return line.get_color()

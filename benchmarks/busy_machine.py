@@ -18,6 +18,7 @@ from benchmarks.common import save_result
 from sb3_hdc import (
     HDCQ,
 )
+from sb3_hdc.evaluation import target_verdict
 
 
 def spin(stop: "mp.synchronize.Event") -> None:
@@ -64,7 +65,7 @@ def main() -> None:
         ("torch_default", f"torch's {result['torch_default_threads']} threads"),
     ):
         row = result[label]
-        verdict = "met" if row["busy_over_idle"] >= 0.75 else "MISSED"
+        verdict = target_verdict([row["busy_over_idle"]], 0.75)
         print(
             f"  {name:24s} idle {row['idle_steps_per_s']:6.0f} steps/s, busy {row['busy_steps_per_s']:6.0f} steps/s "
             f"({row['busy_over_idle']:.0%} of idle; target >= 75%: {verdict})"

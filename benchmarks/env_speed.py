@@ -17,6 +17,7 @@ import torch as th
 
 from benchmarks.common import save_result
 from sb3_hdc.envs.lidar import Lidar
+from sb3_hdc.evaluation import target_verdict
 
 TARGET = 2000
 
@@ -79,7 +80,7 @@ def main() -> None:
         "target_steps_per_s": TARGET,
     }
     print(f"{args.env}, 720 beams, history 7, render off, one core, random actions, {resets} resets in {args.steps} steps")
-    verdict = "met" if default_rate >= TARGET else "MISSED"
+    verdict = target_verdict([default_rate], TARGET)
     cast = f"compiled cast, compiled once in {compiling:.1f} s" if compiling else "numba missing: the numpy cast"
     print(f"  default ({cast}):")
     print(f"                             {default_rate:7.0f} steps/s counting resets (target >= {TARGET}: {verdict})")

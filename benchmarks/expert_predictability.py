@@ -602,9 +602,8 @@ def _interval(values: list[float], digits: int = 1) -> str:
 
 
 def _target(values: list[float], threshold: float) -> str:
-    """'met' when the whole 95% interval of the per-seed values is at or above the threshold, 'missed' when below."""
-    _, low, high = protocol.bootstrap_interval(values)
-    return "met" if low >= threshold else "MISSED" if high < threshold else "undecided"
+    """:func:`sb3_hdc.evaluation.target_verdict` of the per-seed values."""
+    return protocol.target_verdict(values, threshold)
 
 
 def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:

@@ -12,6 +12,7 @@ import numpy as np
 
 from benchmarks.common import save_result
 from sb3_hdc.envs import demonstrations
+from sb3_hdc.evaluation import target_verdict
 
 TASKS = ["LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0", "GridNav-v0"]
 
@@ -38,7 +39,7 @@ def main() -> None:
         }
         ratio = "" if stop_ratio is None else f", stop / most frequent move = {stop_ratio:.2f}x"
         print(
-            f"  {env_id:14} success {success:6.1%} (target >= 90%: {'met' if success >= 0.9 else 'MISSED'}), "
+            f"  {env_id:14} success {success:6.1%} (target >= 90%: {target_verdict([success], 0.9)}), "
             f"mean length {lengths.mean():6.1f}{ratio}"
         )
     print(f"  written to {save_result('experts', results)}")

@@ -10,7 +10,7 @@ epoch, early stopping) on a validation split of them; every reported accuracy is
 episodes recorded from other seeds, and the closed-loop episodes use seeds of their own. Reference
 rows, scored on the same test episodes and closed-loop seeds: 'majority class' (the training
 labels' most frequent action everywhere), 'always stop' (LiDAR tasks) and 'random'. Values are the
-mean over seeds with a 95% bootstrap interval; "ahead"/"behind" only where intervals separate.
+mean over seeds with a 95% Student-t interval; "ahead"/"behind" only where intervals separate.
 "HDC-IL stop margin" is HDC-IL acting by ``stop_when_unsure`` (stop unless the best action wins by a
 margin), one margin for every task. "HDC-IL nearest return" is HDC-IL on the LiDAR tasks with the
 nearest-return encoder instead of the paper's circular one (:data:`NEAREST_RETURN_POLICY`, one setting for
@@ -296,10 +296,11 @@ def values(results: dict, task: str, method: str, key: str, scale: float = 100.0
     return [scale * r[key] for r in results[task][method]]
 
 
-def interval_verdict(low: float, high: float, target: float, shown: str) -> str:
-    """'met' where the whole interval ``[low, high]`` is at or above ``target``, 'MISSED' where all of it is below,
-    otherwise undecided (``shown`` names the target in that text)."""
-    return "met" if low >= target else "MISSED" if high < target else f"undecided: the interval spans {shown}"
+def target_text(values: Any, target: float, shown: str) -> str:
+    """:func:`sb3_hdc.evaluation.target_verdict` of per-seed ``values``, saying where an undecided interval lies
+    (``shown`` names the target in that text)."""
+    said = protocol.target_verdict(values, target)
+    return f"undecided: the interval spans {shown}" if said == "undecided" else said
 
 
 def do_nothing_targets(results: dict, task: str, methods: list[str]) -> list[str]:
@@ -320,10 +321,10 @@ def do_nothing_targets(results: dict, task: str, methods: list[str]) -> list[str
             (gain, 5.0, "plain accuracy - majority class", "{:+.1f}"),
             (ratio, 1.3, "closed loop / always stop", "{:.2f}x"),
         ):
-            mean, low, high = protocol.bootstrap_interval(figure)
+            mean, low, high = protocol.mean_interval(figure)
             lines.append(
                 f"{task}: {method} {text} = {unit.format(mean)} [{unit.format(low)}, {unit.format(high)}] over seeds "
-                f"(target >= {unit.format(target)} for the whole interval: {interval_verdict(low, high, target, 'it')})"
+                f"(target >= {unit.format(target)} for the whole interval: {target_text(figure, target, 'it')})"
             )
     return lines
 
@@ -363,35 +364,40 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
         for hdc in [m for m in HDC_CONFIGURATIONS if m in results[task] and "BC (3x512)" in results[task]]:
             for key, name in (("negative_aware_accuracy", "negative-aware accuracy"), ("accuracy", "plain accuracy")):
                 gaps = np.subtract(values(results, task, hdc, key), values(results, task, "BC (3x512)", key))
-                gap, low, high = protocol.bootstrap_interval(gaps)
-                target = interval_verdict(low, high, -2, "-2")
+                gap, low, high = protocol.mean_interval(gaps)
+                target = target_text(gaps, -2, "-2")
                 lines.append(
                     f"{task}: {hdc} - BC {name} = {gap:+.1f} points [{low:+.1f}, {high:+.1f}] over seeds "
                     f"(target >= -2 for the whole interval: {target})"
                 )
-            ours, bc = (np.mean(values(results, task, m, "closed_loop_score", 1.0)) for m in (hdc, "BC (3x512)"))
+            closed_gaps = np.subtract(*(values(results, task, m, "closed_loop_score", 1.0) for m in (hdc, "BC (3x512)")))
+            gap, low, high = protocol.mean_interval(closed_gaps)
             lines.append(
-                f"{task}: {hdc} closed-loop score {ours:.2f} against BC's {bc:.2f}, mean over seeds "
-                f"(target >= BC's: {'met' if ours >= bc else 'MISSED'})"
+                f"{task}: {hdc} - BC closed-loop score = {gap:+.2f} [{low:+.2f}, {high:+.2f}] over seeds "
+                f"(target >= BC's, 0 for the whole interval: {target_text(closed_gaps, 0.0, '0')})"
             )
     if lidar and all(m in results[t] for t in lidar for m in ("HDC-IL", "single-pass HDC", "HDC-IL no circular")):
 
-        def mean_gap(method: str) -> float:
-            return float(
-                np.mean(
-                    [
-                        np.mean(values(results, t, "HDC-IL", "negative_aware_accuracy"))
-                        - np.mean(values(results, t, method, "negative_aware_accuracy"))
-                        for t in lidar
-                    ]
-                )
+        def seed_gaps(method: str) -> np.ndarray:
+            """Per seed, the LiDAR tasks' mean gap of HDC-IL's negative-aware accuracy over ``method``'s."""
+            return np.mean(
+                [
+                    np.subtract(
+                        values(results, t, "HDC-IL", "negative_aware_accuracy"),
+                        values(results, t, method, "negative_aware_accuracy"),
+                    )
+                    for t in lidar
+                ],
+                axis=0,
             )
 
+        single = seed_gaps("single-pass HDC")
         lines.append(
-            f"HDC-IL - single-pass HDC negative-aware accuracy, LiDAR mean = {mean_gap('single-pass HDC'):+.1f} points "
-            "(target >= +20; paper +24.3)"
+            f"HDC-IL - single-pass HDC negative-aware accuracy, LiDAR mean = {protocol.format_interval(single)} points "
+            f"over seeds (target >= +20 for the whole interval: {target_text(single, 20.0, '+20')}; paper +24.3)"
         )
-        lines.append(f"HDC-IL - no circular encoding, LiDAR mean = {mean_gap('HDC-IL no circular'):+.1f} points (paper +12.5)")
+        circular = protocol.format_interval(seed_gaps("HDC-IL no circular"))
+        lines.append(f"HDC-IL - no circular encoding, LiDAR mean = {circular} points over seeds (paper +12.5)")
     if all(m in results.get("LidarTrack-v0", {}) for m in ("HDC-IL", "HDC-IL no mining")):
         mining = np.mean(values(results, "LidarTrack-v0", "HDC-IL", "negative_aware_accuracy")) - np.mean(
             values(results, "LidarTrack-v0", "HDC-IL no mining", "negative_aware_accuracy")
@@ -409,7 +415,7 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
 
 def plot(runs: dict, tasks: list[str], seeds: int, path, methods: list[str] | None = None) -> None:
     """Bars of negative-aware and plain accuracy on the test episodes per task and method, with the reference rows;
-    error bars: 95% bootstrap intervals over seeds."""
+    error bars: 95% Student-t intervals over seeds."""
     methods = (methods or METHODS) + [r for r in REFERENCES if any(r in runs[t] for t in tasks)]
     figure, axes = plt.subplots(1, 2, figsize=(16, 4.8))
     width = 0.8 / len(methods)
@@ -420,7 +426,7 @@ def plot(runs: dict, tasks: list[str], seeds: int, path, methods: list[str] | No
             x = np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * width
             intervals = np.array(
                 [
-                    protocol.bootstrap_interval(values(runs, t, method, metric)) if method in runs[t] else (np.nan,) * 3
+                    protocol.mean_interval(values(runs, t, method, metric)) if method in runs[t] else (np.nan,) * 3
                     for t in tasks
                 ]
             )

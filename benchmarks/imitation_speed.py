@@ -20,7 +20,7 @@ from benchmarks.common import save_result
 from benchmarks.imitation_quality import LIDAR, TASKS, seeds_for
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc.envs import demonstrations
-from sb3_hdc.evaluation import task_facts
+from sb3_hdc.evaluation import target_verdict, task_facts
 
 SEED = 0  # a tuning seed: the report's seeds, from benchmarks.seeds.FIRST_SEED on, are sealed
 
@@ -91,7 +91,7 @@ def main() -> None:
             f"{r['bc_to_final_s']:.1f} s -> {r['to_final_ratio']:.1f}x"
         )
     for label, key in (("whole learn()", "learn_ratio_mean"), ("CPU seconds of learn()", "learn_cpu_ratio_mean")):
-        verdict = "met" if result[key] >= 14.2 else "MISSED"
+        verdict = target_verdict([result[key]], 14.2)
         print(f"  mean BC / HDC-IL, {label}: {result[key]:.1f}x (target >= 14.2x: {verdict})")
     print(f"  mean BC / HDC-IL, to final validation accuracy: {result['to_final_ratio_mean']:.1f}x")
     print(f"  written to {save_result('imitation_speed', result)}")

@@ -29,6 +29,7 @@ from benchmarks.common import lidar_env, save_result  # noqa: E402
 from sb3_hdc import HDCQ  # noqa: E402
 from sb3_hdc.deploy import NumpyStreamingActor  # noqa: E402
 from sb3_hdc.encoders.registry import numpy_encoder  # noqa: E402
+from sb3_hdc.evaluation import target_verdict  # noqa: E402
 from sb3_hdc.hdcq.policies import StreamingActor  # noqa: E402
 
 
@@ -139,7 +140,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=500)
     args = parser.parse_args()
     r = measure(args.repeats)
-    verdict = "met" if r["ratio"] >= 14.2 else "MISSED"
+    verdict = target_verdict([r["ratio"]], 14.2)
     print(
         f"decision for one new 720-beam scan, 1 thread, D={r['dim']}, L={r['history']}, pivots {r['pivot_structure']}, "
         f"compiled kernel {'on' if r['compiled'] else 'off (numba not installed)'} (best of alternating rounds)"

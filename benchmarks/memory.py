@@ -14,6 +14,7 @@ from tqdm import tqdm
 
 from benchmarks.common import DIM, HISTORY, N_BEAMS, lidar_env, save_result
 from sb3_hdc import HDCQ, PrioritizedHDCReplayBuffer
+from sb3_hdc.evaluation import target_verdict
 
 
 def main() -> None:
@@ -56,7 +57,7 @@ def main() -> None:
     }
     shape = f"D={DIM}, L={HISTORY}, {N_BEAMS} beams"
     print(f"PrioritizedHDCReplayBuffer, {shape}, {args.transitions} transitions ({episodes} episodes)")
-    print(f"  bytes per transition: {hdc_bytes:,.0f}  (target <= 4,096: {'met' if result['target_met'] else 'MISSED'})")
+    print(f"  bytes per transition: {hdc_bytes:,.0f}  (target <= 4,096: {target_verdict([hdc_bytes], 4096, at_most=True)})")
     print(
         f"  SB3 ReplayBuffer (raw float32 stacks): {sb3_bytes:,.0f} bytes per transition ({sb3_bytes / hdc_bytes:.1f}x more)"
     )

@@ -18,6 +18,7 @@ from tqdm import tqdm
 
 from benchmarks.common import DIM, lidar_env, save_result, time_per_call
 from sb3_hdc import HDCReplayBuffer, PrioritizedHDCReplayBuffer, make_encoder
+from sb3_hdc.evaluation import target_verdict
 
 N_ENVS = 8
 
@@ -90,7 +91,7 @@ def main() -> None:
     print(f"  HDCReplayBuffer.sample (uniform, rebuilds E):      {hdc_uniform * 1e6:8.0f} us")
     print(f"  PrioritizedHDCReplayBuffer sample + update:        {per_total * 1e6:8.0f} us")
     print(f"    of which sum-tree sampling, weights and update:  {per_only * 1e6:8.0f} us")
-    verdict = "met" if per_total <= 2 * sb3_sample else "MISSED"
+    verdict = target_verdict([per_total], 2 * sb3_sample, at_most=True)
     print(
         f"  PER / SB3 uniform = {per_total / sb3_sample:.2f}x (target <= 2x: {verdict}); "
         f"PER / HDC uniform = {per_total / hdc_uniform:.2f}x"

@@ -32,12 +32,12 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 
-from benchmarks.imitation_quality import interval_verdict
+from benchmarks.imitation_quality import target_text
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc.deploy.lidar_adapters import FILLS, from_laserscan
 from sb3_hdc.encoders import make_encoder
 from sb3_hdc.envs.kinematics import N_ACTIONS
-from sb3_hdc.evaluation import bootstrap_interval, format_interval
+from sb3_hdc.evaluation import format_interval, mean_interval
 from sb3_hdc.imitation import BehaviorCloning, HDCImitation, SinglePassHDC, accuracy, actions_from_velocities, from_carmen
 
 #: BreezySLAM's robot (its examples' mines.py): wheel radius (m), half axle (m), ticks per wheel turn
@@ -200,13 +200,12 @@ def checks(results: dict[str, Any]) -> list[str]:
             bars.append(("HDC-IL >= 0.85", 100 * hdc, 85.0))
         else:
             bars.append(("HDC-IL >= majority + 5", 100 * (hdc - r["majority"]), 5.0))
-            if bootstrap_interval(100 * (bc - r["majority"]))[1] >= 10:
+            if mean_interval(100 * (bc - r["majority"]))[1] >= 10:
                 bars.append(("HDC-IL >= majority + 10 (BC clears it by 10)", 100 * (hdc - r["majority"]), 10.0))
         fits = r["fit_cpu_seconds"]
         bars.append(("fit >= 5x faster than BC's", np.asarray(fits["BC (3x512)"]) / np.asarray(fits["HDC-IL"]), 5.0))
         for text, values, target in bars:
-            _, low, high = bootstrap_interval(values)
-            said = interval_verdict(low, high, target, f"{target:g}")
+            said = target_text(values, target, f"{target:g}")
             lines.append(f"- {name}: {text}: **{said}** ({format_interval(values, 2)})")
     return lines
 

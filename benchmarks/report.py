@@ -28,7 +28,7 @@ some, and the sections of the others stay as they stand),
 not in the short budget).
 Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
-``FIRST_SEED`` (never used for tuning), 95% bootstrap intervals over seeds. Each part's raw
+``FIRST_SEED`` (never used for tuning), 95% Student-t intervals over seeds. Each part's raw
 results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them; git keeps them, checkpoints
 aside, so a clone can re-render and resume from the parts saved since they were kept); the section of
 a part neither redone nor saved there (parts made before that) stays in RESULTS.md as it stands, with
@@ -581,10 +581,10 @@ def nav2_long_checks(grouped: dict, references: dict, shorter: int = 20_000) -> 
         for name in [n for n in ("HDCQ", CORRIDORS) if n in variants]:
             runs = variants[name]
             early, final = [score_at(run, shorter) for run in runs], finals(runs)
-            mean = float(np.mean(final))
             lines.append(
-                f"{task}: {name}'s final return against the target of {NAV2_TARGET:g} (mean): {mean:.2f}: "
-                f"**{'reached' if mean >= NAV2_TARGET else 'not reached'}** (DQN not run at this budget)"
+                f"{task}: {name}'s final return against the target of {NAV2_TARGET:g} (the whole interval): "
+                f"{evaluation.format_interval(final, 2)}: **{evaluation.target_verdict(final, NAV2_TARGET)}** "
+                "(DQN not run at this budget)"
             )
             lines.append(
                 f"{task}: {name} at the final evaluation vs at {shorter:,} steps (the nav2 part's budget): "
@@ -602,15 +602,21 @@ def nav2_long_checks(grouped: dict, references: dict, shorter: int = 20_000) -> 
 
 
 def nav2_checks(grouped: dict, references: dict) -> list[str]:
-    """:func:`rl_checks`, and the NAV2 target: HDCQ's final return >= NAV2_TARGET and >= DQN's (means over seeds)."""
+    """
+    :func:`rl_checks`, and the NAV2 target by the interval rule: HDCQ's final return >= NAV2_TARGET for the whole
+    interval (:func:`~sb3_hdc.evaluation.target_verdict`) and not behind DQN's (:func:`~sb3_hdc.evaluation.verdict`):
+    met where both hold, MISSED where the interval lies below the target or HDCQ is behind, else undecided.
+    """
     lines = rl_checks(grouped, references)
     for task, variants in grouped.items():
         if {"HDCQ", "DQN"} <= set(variants):
-            hdcq, dqn = float(np.mean(finals(variants["HDCQ"]))), float(np.mean(finals(variants["DQN"])))
-            met = hdcq >= NAV2_TARGET and hdcq >= dqn
+            hdcq, dqn = finals(variants["HDCQ"]), finals(variants["DQN"])
+            bar, against = evaluation.target_verdict(hdcq, NAV2_TARGET), evaluation.verdict(hdcq, dqn)
+            said = "MISSED" if bar == "MISSED" or against == "behind" else "met" if bar == "met" else "undecided"
             lines.append(
-                f"{task}: target HDCQ final return >= {NAV2_TARGET:g} and >= DQN's (means): HDCQ {hdcq:.2f}, "
-                f"DQN {dqn:.2f}: **{'met' if met else 'missed'}**"
+                f"{task}: target HDCQ final return >= {NAV2_TARGET:g} (the whole interval: {bar}) and not behind DQN "
+                f"({against}): HDCQ {evaluation.format_interval(hdcq, 2)}, DQN {evaluation.format_interval(dqn, 2)}: "
+                f"**{said}**"
             )
         if {"HDCQ", NO_CURRICULUM} <= set(variants):
             with_it, without = finals(variants["HDCQ"]), finals(variants[NO_CURRICULUM])
@@ -753,8 +759,8 @@ def part_efficiency(budget: dict, out: Path, il: dict | None) -> dict:
     }
     with_resets, without_resets, resets = env_speed_bench.steps_per_second("LidarNav2-v0", budget["env_speed_steps"], "numpy")
     result["env_speed"] = {"steps_per_s": with_resets, "steps_per_s_without_resets": without_resets, "resets": resets}
-    if il is not None:
-        lidar = [task for task in il["mean"] if task in il_bench.LIDAR]
+    lidar = [] if il is None else [task for task in il["mean"] if task in il_bench.LIDAR]
+    if lidar:  # a budget whose il part ran no LiDAR task has no ratio to give
         for name, key in (("il_time_ratio", "seconds_to_final_validation_accuracy"), ("il_learn_ratio", "train_seconds")):
             ratios = {task: il["mean"][task]["BC (3x512)"][key] / il["mean"][task]["HDC-IL"][key] for task in lidar}
             result[name] = {"per_task": ratios, "mean": float(np.mean(list(ratios.values())))}
@@ -987,7 +993,7 @@ def il_fresh_section(fresh: dict, il: dict | None) -> list[str]:
         "each from a finer grid on tuning seeds 0-2, not from the test seeds), so those five seeds no longer test the "
         "settings cleanly. The fresh seeds' lines are the test of the settings as they stand, and a target is said to "
         "be met on their reading; the pooled lines after them add the first five seeds for precision. Values: mean over "
-        "seeds [95% bootstrap interval].",
+        "seeds [95% Student-t interval].",
         "",
         fresh["table"],
         f"On the fresh seeds {fresh_seeds}:",
@@ -1133,15 +1139,21 @@ def per_checks(grouped: dict, references: dict) -> list[str]:
         steps = variants["HDCQ"][0]["steps"]
         curves = {name: np.mean([r["scores"] for r in variants[name]], axis=0) for name in ("HDCQ", "HDCQ-uniform")}
         level = PER_REACHED * max(float(curve.max()) for curve in curves.values())
-        reached = {name: evaluation.first_step_at(steps, curve, level) for name, curve in curves.items()}
-        per, uniform = reached["HDCQ"], reached["HDCQ-uniform"]
-        met = per is not None and (uniform is None or per <= PER_CLEARLY_FASTER * uniform)
-        at = {name: f"{value:,} steps" if value is not None else "never" for name, value in reached.items()}
+        # per seed, the steps each run takes to the level ("never": twice the budget, a bound in uniform's favour)
+        never = 2 * steps[-1]
+        reached = {
+            name: [evaluation.first_step_at(steps, r["scores"], level) or never for r in variants[name]]
+            for name in ("HDCQ", "HDCQ-uniform")
+        }
+        at = {name: f"{np.mean(value):,.0f} steps" for name, value in reached.items()}
+        # uniform's steps over PER's, seed by seed (the same seeds): the target is 1.5x for the whole interval
+        ratios = np.divide(reached["HDCQ-uniform"], reached["HDCQ"])
+        target = evaluation.target_verdict(ratios, 1 / PER_CLEARLY_FASTER)
         said = evaluation.verdict(finals(variants["HDCQ"]), finals(variants["HDCQ-uniform"]))
         lines.append(
-            f"{task}: mean curve first at {level:.2f} ({PER_REACHED:.0%} of the best mean-curve value): "
-            f"PER {at['HDCQ']}, uniform {at['HDCQ-uniform']} (target: PER gets there, uniform fails or needs 1.5x the "
-            f"steps: {'met' if met else 'MISSED'}); final score PER vs uniform: **{said}** "
+            f"{task}: runs first at {level:.2f} ({PER_REACHED:.0%} of the best mean-curve value), mean over seeds "
+            f"(never: {never:,}): PER {at['HDCQ']}, uniform {at['HDCQ-uniform']} (target: uniform needs 1.5x PER's "
+            f"steps, for the whole interval: {target}); final score PER vs uniform: **{said}** "
             f"({evaluation.format_interval(finals(variants['HDCQ']))} vs "
             f"{evaluation.format_interval(finals(variants['HDCQ-uniform']))})"
         )
@@ -1335,7 +1347,7 @@ def write_report(parts: dict, out: Path) -> Path:
         f"{FIRST_SEED} on, never used to choose a hyperparameter. Every table and plot has a do-nothing row ('always stop': "
         "the robot's stop action held for ever; 'do nothing': the no-op action of classic control, where it has one) and a "
         "random policy, scored on the same evaluation episodes; a method is said to have learned only when its interval "
-        "lies above the do-nothing row's. Intervals are 95% percentile bootstraps of the mean over seeds; 'ahead' and "
+        "lies above the do-nothing row's. Intervals are 95% Student-t intervals of the mean over seeds; 'ahead' and "
         "'behind' are said only when two intervals do not overlap, otherwise 'level'. One metric per claim, fixed before "
         "the runs: the final score (the last evaluation, 10 deterministic episodes) for every RL comparison, and the first "
         "evaluation at a fixed threshold (`THRESHOLDS` in `benchmarks/report.py`) for steps-to-score. No evaluation is taken "
@@ -1370,7 +1382,7 @@ def write_report(parts: dict, out: Path) -> Path:
             + nearest_return_text(protocol)
             + "Negative-aware accuracy counts 'stop' as correct for any label, so "
             "always-stop scores 100% on it: read it next to plain accuracy and the closed-loop score. Values: mean over "
-            "seeds [95% bootstrap interval].",
+            "seeds [95% Student-t interval].",
             "",
             "![Fig. 5a](figures/fig5a_imitation.png)",
             "",
@@ -1474,7 +1486,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
             "`sb3_hdc.envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
             "both learners) and are scored on the task's own reward. `LidarNav2Fixed-v0` drives one map every episode, as "
-            "the paper's robot did. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies."
+            "the paper's robot did. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies."
             + left_out(budget),
             rl_checks,
         )
@@ -1652,7 +1664,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "task's objects that grows with the steps taken, the task's own maps from 10,000 steps; evaluations are on "
             "the task's own maps; the row '"
             + NO_CURRICULUM
-            + "' is HDCQ on drawn maps without it. Lines: mean over seeds; bands: 95% bootstrap interval; "
+            + "' is HDCQ on drawn maps without it. Lines: mean over seeds; bands: 95% Student-t interval; "
             "dashed: the reference policies.",
             nav2_checks,
         )
@@ -1703,7 +1715,7 @@ def write_report(parts: dict, out: Path) -> Path:
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_long_steps"].items())
             + f" ({budget['nav2_long_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} "
             "deterministic episodes of the task's own reward). DQN is not run here: at this budget its runs take about "
-            "40 minutes each on one core. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference "
+            "40 minutes each on one core. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference "
             "policies.",
             nav2_long_checks,
         )
@@ -1722,7 +1734,7 @@ def write_report(parts: dict, out: Path) -> Path:
                 for task, steps in budget["per_steps"].items()
             )
             + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's own "
-            "reward. Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
+            "reward. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies.",
             per_checks,
         )
     if "per_sparse" in parts:
@@ -1738,7 +1750,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "transitions that reach a checkpoint are rare and surprising, the textbook case for prioritized replay. "
             + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
             + f"; each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's reward. "
-            "Lines: mean over seeds; bands: 95% bootstrap interval; dashed: the reference policies.",
+            "Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies.",
             per_checks,
         )
     if "maps" in parts:

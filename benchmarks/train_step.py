@@ -13,6 +13,7 @@ from stable_baselines3 import DQN
 
 from benchmarks.common import DIM, lidar_env, save_result, time_per_call
 from sb3_hdc import HDCQ
+from sb3_hdc.evaluation import target_verdict
 
 FILL = 5000
 
@@ -63,7 +64,7 @@ def main() -> None:
     print(f"  HDCQ (D={DIM}, PER):          {hdcq * 1e3:7.2f} ms")
     print(
         f"  DQN, paper's 3x512 MLP:       {dqn_paper * 1e3:7.2f} ms   -> HDCQ {dqn_paper / hdcq:.1f}x faster "
-        f"(target >= 5.3x: {'met' if dqn_paper / hdcq >= 5.3 else 'MISSED'}; aim 20x)"
+        f"(target >= 5.3x: {target_verdict([dqn_paper / hdcq], 5.3)}; aim 20x: {target_verdict([dqn_paper / hdcq], 20)})"
     )
     print(f"  DQN, default MlpPolicy 64x64: {dqn_default * 1e3:7.2f} ms   -> HDCQ {dqn_default / hdcq:.1f}x faster")
     print(f"  written to {save_result('train_step', result)}")

@@ -15,6 +15,7 @@ import torch as th
 from benchmarks.common import save_result
 from benchmarks.seeds import check_tuning_seeds
 from sb3_hdc.configs import make_model
+from sb3_hdc.evaluation import target_verdict
 
 TASKS = ("LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0")
 TARGET = 8.0
@@ -58,7 +59,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"  {'task':<16} {'HDCQ s (CPU)':>14} {'DQN s (CPU)':>14} {'wall ratio':>11} {'CPU ratio':>10}")
     for env_id, row in result["tasks"].items():
         hdcq, dqn = row["HDCQ"], row["DQN"]
-        verdict = "met" if row["wall_ratio"] >= TARGET else "MISSED"
+        verdict = target_verdict([row["wall_ratio"]], TARGET)
         print(
             f"  {env_id:<16} {hdcq['wall_s']:6.1f} ({hdcq['cpu_s']:5.1f}) {dqn['wall_s']:6.1f} ({dqn['cpu_s']:5.1f}) "
             f"{row['wall_ratio']:10.1f}x {row['cpu_ratio']:9.1f}x  (target >= {TARGET:g}x: {verdict})"

@@ -1,16 +1,18 @@
 """
 The evaluation protocol every comparison of sb3-hdc is judged by (RL curves, imitation tables, the
-report): do-nothing reference policies, a bootstrap interval over seeds, one verdict rule, and the
+report): do-nothing reference policies, a Student-t interval over seeds, one verdict rule, and the
 first step at which a learning curve reaches a fixed threshold.
 
 - A claim that a method learned is made against **doing nothing**: :func:`reference_policies`
   gives an env's do-nothing policy (its 'stop' / no-op action held for ever, where it has one) and
   a uniformly random policy, each with SB3's ``predict``.
-- "Ahead" or "behind" is said only when the 95% bootstrap intervals of the two sides' means over
-  seeds do not overlap (:func:`verdict`); otherwise the two are "level".
+- "Ahead" or "behind" is said only when the 95% Student-t intervals of the two sides' means over
+  seeds do not overlap (:func:`verdict`); otherwise the two are "level". A target is "met" only where the
+  whole interval clears it (:func:`target_verdict`). Both draw on :func:`mean_interval`.
 """
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -195,14 +197,82 @@ def run_episodes(policy: Any, env: gym.Env, n_episodes: int, seed: int, determin
     return {"returns": np.asarray(returns), "lengths": np.asarray(lengths), "successes": np.asarray(successes)}
 
 
+def t_quantile(confidence: float, df: int) -> float:
+    """
+    The two-sided critical value of Student's t: ``t`` with ``P(|T| <= t) = confidence`` for ``df`` degrees of
+    freedom (``t_quantile(0.95, 4) = 2.776``), by bisection on the closed-form distribution function of integer
+    ``df`` (Abramowitz & Stegun 26.7.3-4), to about 1e-12.
+
+    :param confidence: in (0, 1)
+    :param df: degrees of freedom, an integer >= 1
+    """
+    check_real("confidence", confidence, 0, 1, low_open=True, high_open=True)
+    df = check_int("df", df, 1)
+    low, high = 0.0, 1.0
+    while _t_two_sided(high, df) < confidence:
+        high *= 2
+    for _ in range(100):
+        middle = (low + high) / 2
+        low, high = (middle, high) if _t_two_sided(middle, df) < confidence else (low, middle)
+    return (low + high) / 2
+
+
+def _t_two_sided(t: float, df: int) -> float:
+    """
+    ``P(|T| <= t)`` for Student's t with integer ``df``: a finite series in ``cos(theta)``, ``theta = atan(t / sqrt(df))``.
+    """
+    theta = math.atan(t / math.sqrt(df))
+    cos_sq, term = math.cos(theta) ** 2, 1.0
+    if df % 2:  # odd: (2 / pi) (theta + sin(theta) (cos + 2/3 cos^3 + ... + (2.4...(df-3))/(1.3...(df-2)) cos^(df-2)))
+        if df == 1:
+            return 2 * theta / math.pi
+        term = total = math.cos(theta)
+        for k in range(3, df - 1, 2):
+            term *= cos_sq * (k - 1) / k
+            total += term
+        return 2 / math.pi * (theta + math.sin(theta) * total)
+    total = 1.0  # even: sin(theta) (1 + 1/2 cos^2 + 1.3/(2.4) cos^4 + ... + (1.3...(df-3))/(2.4...(df-2)) cos^(df-2))
+    for k in range(2, df - 1, 2):
+        term *= cos_sq * (k - 1) / k
+        total += term
+    return math.sin(theta) * total
+
+
+def mean_interval(values: Any, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
+    """
+    The mean of per-seed values and its Student-t confidence interval, ``mean +- t * s / sqrt(n)``: the interval
+    every verdict of sb3-hdc is drawn from. Its coverage is the nominal one for normal per-seed values at any
+    number of seeds (``tests/test_evaluation.py`` checks 95% by simulation at 3, 5 and 10 seeds), where the
+    percentile bootstrap of :func:`bootstrap_interval` covers about 84% at 5 seeds and so calls differences
+    that are noise.
+
+    :param values: one value per seed
+    :param confidence: coverage of the interval (finite, in (0, 1); default 0.95)
+    :return: ``(mean, low, high)``; a single value, or values all equal, give ``(v, v, v)``
+    """
+    values = np.asarray(values, dtype=np.float64).reshape(-1)
+    if values.size == 0:
+        raise ValueError("mean_interval needs at least one value")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"mean_interval needs finite values, got {values.tolist()}")
+    check_real("confidence", confidence, 0, 1, low_open=True, high_open=True)
+    mean = float(values.mean())
+    if values.size == 1:
+        return mean, mean, mean
+    half_width = t_quantile(confidence, values.size - 1) * float(values.std(ddof=1)) / math.sqrt(values.size)
+    return mean, mean - half_width, mean + half_width
+
+
 def bootstrap_interval(
     values: Any, confidence: float = CONFIDENCE, n_resamples: int = BOOTSTRAP_RESAMPLES, seed: int = 0
 ) -> tuple[float, float, float]:
     """
-    The mean of per-seed values and its percentile bootstrap interval (resampling seeds with replacement).
+    The mean of per-seed values and its percentile bootstrap interval (resampling seeds with replacement). Kept to
+    compare against, not for verdicts: at a handful of seeds it is narrower than its label (about 84% coverage at
+    5 seeds for a nominal 95%); verdicts use :func:`mean_interval`.
 
     :param values: one value per seed
-    :param confidence: coverage of the interval (finite, in (0, 1); default 0.95)
+    :param confidence: nominal coverage of the interval (finite, in (0, 1); default 0.95)
     :param n_resamples: bootstrap resamples (default 10000)
     :param seed: seed of the resampling (the same values always give the same interval)
     :return: ``(mean, low, high)``; a single value gives ``(v, v, v)``
@@ -220,16 +290,16 @@ def bootstrap_interval(
     return float(values.mean()), float(low), float(high)
 
 
-def verdict(ours: Any, theirs: Any, **interval_kwargs: Any) -> str:
+def verdict(ours: Any, theirs: Any, confidence: float = CONFIDENCE) -> str:
     """
-    ``"ahead"`` when the interval of ``ours`` lies wholly above that of ``theirs``, ``"behind"`` when
-    wholly below, ``"level"`` when they overlap (:func:`bootstrap_interval` of each side's per-seed values),
-    and ``"level"`` when either side has fewer than :data:`MIN_SEEDS` values: one seed resolves nothing.
+    The comparison rule: ``"ahead"`` when the interval of ``ours`` lies wholly above that of ``theirs``,
+    ``"behind"`` when wholly below, ``"level"`` when they overlap (:func:`mean_interval` of each side's per-seed
+    values), and ``"level"`` when either side has fewer than :data:`MIN_SEEDS` values: one seed resolves nothing.
     """
     if min(len(np.atleast_1d(ours)), len(np.atleast_1d(theirs))) < MIN_SEEDS:
         return "level"
-    _, low_ours, high_ours = bootstrap_interval(ours, **interval_kwargs)
-    _, low_theirs, high_theirs = bootstrap_interval(theirs, **interval_kwargs)
+    _, low_ours, high_ours = mean_interval(ours, confidence)
+    _, low_theirs, high_theirs = mean_interval(theirs, confidence)
     if low_ours > high_theirs:
         return "ahead"
     if high_ours < low_theirs:
@@ -237,9 +307,22 @@ def verdict(ours: Any, theirs: Any, **interval_kwargs: Any) -> str:
     return "level"
 
 
+def target_verdict(values: Any, target: float, confidence: float = CONFIDENCE, at_most: bool = False) -> str:
+    """
+    The target rule: ``"met"`` where the whole interval of the mean (:func:`mean_interval`) is at or above
+    ``target`` (``at_most``: at or below it), ``"MISSED"`` where all of it is on the wrong side, ``"undecided"``
+    where it spans the target. A single measurement (a timing, a ratio from one run) is its own interval: met or
+    MISSED.
+    """
+    _, low, high = mean_interval(values, confidence)
+    if at_most:
+        return "met" if high <= target else "MISSED" if low > target else "undecided"
+    return "met" if low >= target else "MISSED" if high < target else "undecided"
+
+
 def format_interval(values: Any, digits: int = 1) -> str:
-    """``mean [low, high]`` of :func:`bootstrap_interval`, for tables."""
-    mean, low, high = bootstrap_interval(values)
+    """``mean [low, high]`` of :func:`mean_interval`, for tables."""
+    mean, low, high = mean_interval(values)
     return f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 

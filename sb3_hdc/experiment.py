@@ -201,7 +201,7 @@ def plot_learning_curves(
     references: dict[str, list[dict[str, Any]]] | None = None,
 ) -> None:
     """
-    Mean over seeds of each variant's score, with its 95% bootstrap interval over seeds as a band,
+    Mean over seeds of each variant's score, with its 95% Student-t interval over seeds as a band,
     against steps and wall-clock; the reference policies (:func:`reference_runs`) as dashed lines.
     """
     import matplotlib
@@ -218,13 +218,13 @@ def plot_learning_curves(
         scores = np.array([r["scores"][:n] for r in seeds])
         steps = np.asarray(seeds[0]["steps"][:n])
         seconds = np.mean([r["train_seconds"][:n] for r in seeds], axis=0)
-        intervals = np.array([evaluation.bootstrap_interval(scores[:, i]) for i in range(n)])
+        intervals = np.array([evaluation.mean_interval(scores[:, i]) for i in range(n)])
         for axis, x in ((by_steps, steps), (by_time, seconds)):
             (line,) = axis.plot(x, intervals[:, 0], marker="o", markersize=3, label=f"{variant} ({len(seeds)} seeds)")
             if len(seeds) > 1:
                 axis.fill_between(x, intervals[:, 1], intervals[:, 2], color=line.get_color(), alpha=0.2)
     for (name, seeds), color in zip((references or {}).items(), ("tab:red", "0.4", "tab:brown")):
-        mean, low, high = evaluation.bootstrap_interval([r["final_score"] for r in seeds])
+        mean, low, high = evaluation.mean_interval([r["final_score"] for r in seeds])
         for axis in (by_steps, by_time):
             axis.axhline(mean, color=color, ls="--", lw=1, label=f"{name} ({len(seeds)} seeds)")
             axis.axhspan(low, high, color=color, alpha=0.08)
@@ -233,7 +233,7 @@ def plot_learning_curves(
         axis.set_ylabel(f"mean {score_name(env_id)}")
         axis.grid(alpha=0.3)
         axis.legend(fontsize=7)
-    by_steps.set_title(f"{env_id} (bands: 95% bootstrap interval over seeds)", fontsize=9)
+    by_steps.set_title(f"{env_id} (bands: 95% Student-t interval over seeds)", fontsize=9)
     if own_figure:
         figure.tight_layout()
         figure.savefig(path, dpi=110)
@@ -247,7 +247,7 @@ def summary_table(
     threshold: float | None = None,
 ) -> str:
     """
-    A markdown table: the final score (mean over seeds and its 95% bootstrap interval), the verdict
+    A markdown table: the final score (mean over seeds and its 95% Student-t interval), the verdict
     against doing nothing (:func:`sb3_hdc.evaluation.verdict` against the first reference policy),
     the first step at ``threshold`` (median over the seeds that reach it, and how many do), gradient
     steps per env step, and training wall-clock; then the reference policies' rows.

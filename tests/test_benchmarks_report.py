@@ -30,7 +30,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
     assert "95% CI" in text and "not shown to have learned" in text
-    assert "LidarNav2-v0: target HDCQ final return >= 1 and >= DQN's (means)" in text
+    assert "LidarNav2-v0: target HDCQ final return >= 1 (the whole interval: " in text
     assert "LidarNav2-v0: HDCQ with the map curriculum vs without, final return" in text and "| HDCQ, no curriculum |" in text
     assert "Acrobot-v1: the read-out of DQN's Q on HDCQ's hypervectors against DQN: **" in text
     # the fresh-seed part runs the per-task row and BC again, with the reference rows, and nothing else
@@ -66,10 +66,17 @@ def test_per_check_needs_uniform_to_fail_or_be_clearly_slower():
         assert lines[0] == "Nav: HDCQ: no reference policy" and len(lines) == 3
         return lines[-1].split("; final score")[0]
 
-    assert verdict([0, 5, 5, 5], [0, 0, 0, 1]).endswith("met)") and "uniform never" in verdict([0, 5, 5, 5], [0, 0, 0, 1])
+    assert verdict([0, 5, 5, 5], [0, 0, 0, 1]).endswith("met)") and "uniform 8,000 steps" in verdict(
+        [0, 5, 5, 5], [0, 0, 0, 1]
+    )
     assert verdict([0, 4, 5, 5], [0, 0, 0, 4]).endswith("met)")  # 2,000 against 4,000 steps
     assert verdict([0, 0, 5, 5], [0, 0, 0, 4.5]).endswith("MISSED)")  # 3,000 against 4,000: not clearly faster
     assert verdict([0, 0, 1, 1], [5, 5, 5, 5]).endswith("MISSED)")
+    # several seeds: the whole interval of uniform's steps over PER's must clear 1.5x
+    lines = report.per_checks(
+        {"Nav": {"HDCQ": runs([0, 5, 5, 5]) * 2 + runs([0, 0, 0, 5]), "HDCQ-uniform": runs([0, 0, 0, 5]) * 3}}, {}
+    )
+    assert "for the whole interval: undecided" in lines[-1]  # 2x, 2x and 1x: the interval spans 1.5x
 
 
 def test_nav2_target_needs_hdcq_at_one_and_at_least_dqn():
@@ -80,9 +87,10 @@ def test_nav2_target_needs_hdcq_at_one_and_at_least_dqn():
         lines = report.nav2_checks({"Nav": {"HDCQ": [run(x) for x in hdcq], "DQN": [run(x) for x in dqn]}}, {})
         return lines[-1]
 
-    assert target([1.0, 1.5], [0.5, 1.0]).endswith("HDCQ 1.25, DQN 0.75: **met**")
-    assert target([0.5, 1.0], [0.0, 0.0]).endswith("**missed**")  # ahead of DQN, under 1.0
-    assert target([2.0, 2.0], [2.5, 2.5]).endswith("**missed**")  # over 1.0, behind DQN
+    assert target([1.4, 1.5, 1.6], [0.5, 1.0, 0.7]).endswith("**met**")  # the whole interval over 1.0, ahead of DQN
+    assert target([1.0, 1.5], [0.5, 1.0]).endswith("**undecided**")  # mean 1.25, but two seeds: the interval spans 1.0
+    assert target([0.5, 0.6, 0.55], [0.0, 0.0, 0.0]).endswith("**MISSED**")  # ahead of DQN, under 1.0
+    assert target([2.0, 2.1, 2.05], [2.5, 2.6, 2.55]).endswith("**MISSED**")  # over 1.0, behind DQN
 
 
 def test_nav2_long_checks_the_target_and_the_gain_over_the_shorter_budget():
@@ -90,12 +98,13 @@ def test_nav2_long_checks_the_target_and_the_gain_over_the_shorter_budget():
         return dict(steps=[10_000, 20_000, 30_000], scores=[0.0, at_20k, final], final_score=final)
 
     lines = report.nav2_long_checks({"Nav": {"HDCQ": [run(0.1, 1.2), run(0.2, 1.4), run(0.1, 1.3)]}}, {})
-    assert (
-        lines[-2] == "Nav: HDCQ's final return against the target of 1 (mean): 1.30: **reached** (DQN not run at this budget)"
+    assert lines[-2] == (
+        "Nav: HDCQ's final return against the target of 1 (the whole interval): 1.30 [1.05, 1.55]: **met** "
+        "(DQN not run at this budget)"
     )
     assert lines[-1].startswith("Nav: HDCQ at the final evaluation vs at 20,000 steps (the nav2 part's budget): **ahead**")
     lines = report.nav2_long_checks({"Nav": {"HDCQ": [run(0.3, 0.2), run(0.2, 0.3), run(0.2, 0.2)]}}, {})
-    assert "**not reached**" in lines[-2] and "**level**" in lines[-1]
+    assert "**MISSED**" in lines[-2] and "**level**" in lines[-1]
     assert report.score_at(run(0.5, 0.7), 15_000) == 0.5 and report.score_at(run(0.5, 0.7), 40_000) == 0.7
 
 
@@ -103,7 +112,7 @@ def test_nav2_ceiling_checks_put_the_scan_only_rule_against_always_stop_and_the_
     rows = {"reactive, scan only": {"returns": [1.5, 1.7, 1.6]}, "always stop": {"returns": [0.1, 0.0, 0.1]}}
     (line,) = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})
     assert "against always stop: **ahead**" in line and "its mean 1.60 against the learners' target of 1: **above**" in line
-    rows["HDC-IL on the scan-only rule"] = {"returns": [-0.3, -0.2, -0.4]}
+    rows["HDC-IL on the scan-only rule"] = {"returns": [-0.6, -0.5, -0.7]}
     imitated = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[1]
     assert "against the rule: **behind**" in imitated and imitated.endswith("against always stop: **behind**")
     rows["BC on the scan-only rule"] = {"returns": [0.2, 0.1, 0.3], "accuracy": [0.5, 0.6, 0.7]}

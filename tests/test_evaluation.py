@@ -30,6 +30,43 @@ def test_reference_policies_do_nothing_or_act_at_random():
         evaluation.ConstantPolicy(gym.spaces.Box(0, 1, (2,)), gym.spaces.Discrete(3), 5)
 
 
+def test_t_quantile_matches_the_table_of_student_s_t():
+    for df, expected in [(1, 12.7062), (2, 4.3027), (4, 2.7764), (9, 2.2622), (29, 2.0452), (1000, 1.9623)]:
+        assert evaluation.t_quantile(0.95, df) == pytest.approx(expected, abs=1e-4)
+    assert evaluation.t_quantile(0.99, 4) == pytest.approx(4.6041, abs=1e-4)
+    assert evaluation.t_quantile(0.5, 3) == pytest.approx(0.7649, abs=1e-4)
+    with pytest.raises(ValueError, match="df"):
+        evaluation.t_quantile(0.95, 0)
+
+
+def test_mean_interval_is_student_s_t_and_covers_95_percent_where_the_bootstrap_does_not():
+    mean, low, high = evaluation.mean_interval([1.0, 2.0, 3.0, 4.0, 5.0])
+    assert mean == 3.0 and high - mean == pytest.approx(2.7764 * np.std([1, 2, 3, 4, 5], ddof=1) / np.sqrt(5), abs=1e-3)
+    assert evaluation.mean_interval([7.0]) == (7.0, 7.0, 7.0) and evaluation.mean_interval([3, 3, 3]) == (3.0, 3.0, 3.0)
+    with pytest.raises(ValueError, match="finite"):
+        evaluation.mean_interval([1.0, float("inf")])
+    with pytest.raises(ValueError, match="at least one"):
+        evaluation.mean_interval([])
+    # coverage by simulation: normal per-seed values around a known mean
+    rng = np.random.default_rng(0)
+    for n_seeds in (3, 5, 10):
+        samples = rng.normal(10.0, 3.0, (4000, n_seeds))
+        covered = [low <= 10.0 <= high for _, low, high in map(evaluation.mean_interval, samples)]
+        assert 0.935 <= np.mean(covered) <= 0.965, (n_seeds, np.mean(covered))
+    bootstrap = [
+        low <= 10.0 <= high for _, low, high in (evaluation.bootstrap_interval(s, n_resamples=400) for s in samples[:1000, :5])
+    ]
+    assert np.mean(bootstrap) < 0.90  # the percentile bootstrap is narrower than its label at 5 seeds
+
+
+def test_target_verdict_needs_the_whole_interval_past_the_target():
+    assert evaluation.target_verdict([10, 11, 12, 11, 10], 5) == "met"
+    assert evaluation.target_verdict([1, 2, 3, 2, 1], 5) == "MISSED"
+    assert evaluation.target_verdict([3, 7, 4, 6, 5], 5) == "undecided"  # the mean sits on it
+    assert evaluation.target_verdict([6.0, 5.5], 5) == "undecided"  # two seeds: t(1) makes the interval wide
+    assert evaluation.target_verdict([14.9], 14.2) == "met" and evaluation.target_verdict([7.6], 14.2) == "MISSED"
+
+
 def test_bootstrap_interval_and_verdict():
     mean, low, high = evaluation.bootstrap_interval([1.0, 2.0, 3.0, 4.0, 5.0])
     assert mean == 3.0 and 1.0 <= low < 3.0 < high <= 5.0
