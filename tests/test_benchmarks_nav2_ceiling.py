@@ -78,17 +78,19 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
         "random",
     }
     assert set(rows) == names and result["imitation"]["sizes"] == [1, 2]
-    for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION, *more):  # and on its own training episodes
-        assert len(rows[learner]["train_accuracy"]) == 1 and 0.0 <= rows[learner]["train_accuracy"][0] <= 1.0
+    # each imitator learns the rule: on its own training episodes and on the held-out ones it matches the rule's
+    # actions far more often than the majority action does (0.45 of them; the learners 0.93-0.99 when written)
+    majority = result["imitation"]["majority"]["LidarNav2Fixed-v0"][0]
+    assert 0.0 < majority < 0.7
+    for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION, *more):
+        assert len(rows[learner]["train_accuracy"]) == 1 and rows[learner]["train_accuracy"][0] > majority + 0.25
+        assert len(rows[learner]["accuracy"]) == 1 and rows[learner]["accuracy"][0] > majority + 0.25
     for sizes in ((12, 0), (12, 12), ()):
         with pytest.raises(ValueError, match="il_episodes must be an integer >= 1"):
             nav2_ceiling.measure(("LidarNav2Fixed-v0",), il_episodes=sizes)
     assert rows["path expert"]["successes"] == [1.0] and rows["path expert"]["returns"][0] >= 1.5
     assert rows["always stop"]["returns"] == [0.0] and rows["always stop"]["successes"] == [0.0]
-    for learner in (nav2_ceiling.IMITATION, nav2_ceiling.BC_IMITATION):  # scored against the rule's held-out actions
-        assert len(rows[learner]["accuracy"]) == 1 and 0.0 <= rows[learner]["accuracy"][0] <= 1.0
     assert "accuracy" not in rows["path expert"]
-    assert 0.0 < result["imitation"]["majority"]["LidarNav2Fixed-v0"][0] <= 1.0
     text = "\n".join(nav2_ceiling.table(result))
     assert "| path expert | " in text and "| goal reached % | rule's held-out actions matched % (majority" in text
     assert "| on its training episodes % |" in text and f"| {more[0]} | " in text

@@ -163,7 +163,10 @@ def test_corrections_from_the_expert_raise_accuracy_and_are_saved(tmp_path):
     before = run(test, correct=False)
     run(corrections, correct=True)
     after = run(test, correct=False)
-    assert after > before + 0.2
+    # 'stop' matches 3% of the test labels and the most frequent action 27%: beating the majority class by 30
+    # points means the corrections taught actions that depend on the scan, not one frequent action
+    majority = np.bincount(np.asarray(test["actions"]).reshape(-1)).max() / len(test["actions"])
+    assert after > max(before, majority) + 0.3
     saved = HDCController.load(controller.save(tmp_path / "corrected.hdc"))
     assert np.array_equal(saved.action_hypervectors, controller.action_hypervectors)
 

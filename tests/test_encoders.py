@@ -42,9 +42,10 @@ def test_base_hypervectors_interpolate_between_pivots_and_wrap_around():
 def test_similar_scans_give_similar_encodings():
     th.manual_seed(0)
     encoder = CircularEncoder(720, 10_000, kappa=10, max_range=12.0, bandwidth=1.0)
-    scan = th.rand(1, 720) * 12
-    nearby = scan + 0.01 * th.randn(1, 720)
-    other = th.rand(1, 720) * 12
+    scans = th.Generator().manual_seed(1)  # the scans drawn from a seed of their own: the test repeats exactly
+    scan = th.rand(1, 720, generator=scans) * 12
+    nearby = (scan + 0.01 * th.randn(1, 720, generator=scans)).clamp(0, 12)
+    other = th.rand(1, 720, generator=scans) * 12
     h, h_near, h_other = (encoder.encode_frames(s) for s in (scan, nearby, other))
     assert set(h.unique().tolist()) == {-1.0, 1.0}
     assert cosine_similarity(h, h_near) > 0.9
@@ -52,8 +53,9 @@ def test_similar_scans_give_similar_encodings():
 
 
 def test_bandwidth_sets_how_fast_similarity_falls():
-    scan = th.rand(1, 720) * 12
-    moved = scan + 0.3 * th.randn(1, 720)
+    scans = th.Generator().manual_seed(2)
+    scan = th.rand(1, 720, generator=scans) * 12
+    moved = (scan + 0.3 * th.randn(1, 720, generator=scans)).clamp(0, 12)
     similarities = []
     for bandwidth in (0.05, 0.2, 1.0, 4.0):
         th.manual_seed(0)

@@ -8,6 +8,7 @@ from gymnasium import spaces
 
 from sb3_hdc import HDCQ, BehaviorCloning, HDCImitation, MultiDiscreteEncoder, SinglePassHDC, make_encoder
 from sb3_hdc.envs import demonstrations
+from sb3_hdc.evaluation import reference_policies, run_episodes
 
 SPACE = spaces.MultiDiscrete([2, 2, 2, 2, 19, 19, 5])
 
@@ -43,12 +44,19 @@ def test_starts_and_bad_values_are_handled_by_feature():
         make_encoder(SPACE, dim=64, kappa=3)
 
 
-def test_hdcq_learns_on_the_multidiscrete_gridnav_and_saves_safely(tmp_path):
+def test_hdcq_learns_to_stop_crashing_on_the_multidiscrete_gridnav_and_saves_safely(tmp_path):
+    def crash_share(policy) -> float:  # a return below 0 is a move into an obstacle or off the grid
+        episodes = run_episodes(policy, gym.make("GridNav-v0", observation="multidiscrete"), 40, seed=1000)
+        return float(np.mean(episodes["returns"] < 0))
+
     env = gym.make("GridNav-v0", observation="multidiscrete")
     assert env.observation_space == SPACE
     model = HDCQ("HDCPolicy", env, policy_kwargs=dict(dim=512), learning_starts=50, seed=0)
-    model.learn(300)
-    assert isinstance(model.policy.encoder, MultiDiscreteEncoder) and model._n_updates > 0
+    untrained = crash_share(model)  # every action's score 0: the tie rule drives one way until it hits something
+    model.learn(500)
+    assert isinstance(model.policy.encoder, MultiDiscreteEncoder)
+    random = crash_share(reference_policies("GridNav-v0")["random"])
+    assert min(untrained, random) > 0.8 and crash_share(model) < 0.1  # 0.95, 0.925 and 0.0 when written
     obs = np.stack([gym.make("GridNav-v0", observation="multidiscrete").reset(seed=s)[0] for s in range(4)])
     actions = model.predict(obs, deterministic=True)[0]
     assert all(model.action_space.contains(int(a)) for a in actions)

@@ -472,10 +472,16 @@ def test_integer_actions_of_every_form_give_the_same_trajectory(env_id):
 def test_sb3_actions_pass_through_a_dummy_vec_env():
     from stable_baselines3.common.env_util import make_vec_env
 
-    venv = make_vec_env("GridNav-v0", n_envs=2, seed=0)
-    venv.reset()
     for actions in (np.array([1, 2]), np.array([[1], [2]])):  # DQN's actions, and a (n_envs, 1) batch
-        venv.step(actions)
+        venv = make_vec_env("GridNav-v0", n_envs=2, seed=0)  # env i reset from seed i
+        venv.reset()
+        observations, _, dones, infos = venv.step(actions)
+        for i, action in enumerate((1, 2)):
+            env = gym.make("GridNav-v0")
+            env.reset(seed=i)
+            expected = env.step(action)[0]
+            got = infos[i]["terminal_observation"] if dones[i] else observations[i]  # a done env is reset at once
+            assert np.array_equal(got, expected)
 
 
 def test_wrong_types_are_value_errors_too():
