@@ -12,12 +12,13 @@ under which they appear (few demonstrations, other kappa or bandwidth, unseen be
 the encoding-similarity panel, show what the encoding does to an obstacle moved across beams.
 
 Protocol (as :mod:`benchmarks.imitation_quality`, but with TRA as registered, three people walking, where that
-benchmark runs one: the paper's task, for the paper's ablations): seeds from ``benchmarks.seeds.FIRST_SEED`` on,
-each giving disjoint training and test seeds (:func:`~benchmarks.imitation_quality.seeds_for`);
-model selection sees only the validation episodes split from the training demonstrations; every
-accuracy is on test episodes recorded from other seeds. Values: mean over seeds with a 95% bootstrap
+benchmark runs one: the paper's task, for the paper's ablations): seeds from :func:`benchmarks.seeds.run_seeds`
+(sealed in the final report), each giving disjoint training and test seeds
+(:func:`~benchmarks.imitation_quality.seeds_for`); model selection sees only the validation episodes split from the
+training demonstrations; every accuracy is on test episodes recorded from other seeds. Values: mean over seeds with
+a 95% Student-t
 interval; "ahead"/"behind" only where intervals separate (:func:`sb3_hdc.evaluation.verdict`), and
-the paired difference of two settings on the same data and seeds with the bootstrap interval of its
+the paired difference of two settings on the same data and seeds with the Student-t interval of its
 per-seed values. Metrics: plain accuracy, the paper's negative-aware accuracy (negative action = the
 env's stop action), and "move accuracy" (plain accuracy on the samples the expert labelled with a
 move, where the stop majority cannot hide a difference); 'majority class' (the training labels'
@@ -61,7 +62,7 @@ import torch as th
 
 from benchmarks.common import RESULTS, ROOT, save_result
 from benchmarks.imitation_quality import TASKS, TEST_EPISODES, seeds_for
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import run_seeds
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.encoders import CircularEncoder
@@ -171,8 +172,8 @@ CONTRASTS: dict[str, list[tuple[str, str]]] = {
 
 
 def protocol_seeds(n: int) -> list[int]:
-    """The report's seeds: ``FIRST_SEED``, ``FIRST_SEED + 1``, ... (never used for tuning)."""
-    return [FIRST_SEED + i for i in range(n)]
+    """``n`` seeds: the sealed ones under ``benchmarks.report --final``, tuning seeds 0, 1, ... otherwise."""
+    return run_seeds(n)
 
 
 # --- data ------------------------------------------------------------------------------------------
@@ -295,7 +296,7 @@ def interval(values: Sequence[float], digits: int = 1) -> str:
 
 
 def paired(ours: Sequence[float], theirs: Sequence[float]) -> str:
-    """The mean per-seed difference in points with the bootstrap interval of the per-seed differences."""
+    """The mean per-seed difference in points with the Student-t interval of the per-seed differences."""
     mean, low, high = protocol.mean_interval(100 * (np.asarray(ours) - np.asarray(theirs)))
     return f"{mean:+.1f} [{low:+.1f}, {high:+.1f}]"
 
@@ -425,7 +426,7 @@ def sweep_table(result: dict[str, Any], sweep_defs: dict[str, Sweep] | None = No
             ]
         if pairs:
             lines += [
-                "\nPaired differences over seeds (points, mean [95% bootstrap interval]; verdict from the two means):\n",
+                "\nPaired differences over seeds (points, mean [95% Student-t interval]; verdict from the two means):\n",
                 f"| difference | {sweep.x} | accuracy | negative-aware acc | move accuracy | verdict (accuracy) |",
                 "|---" * 6 + "|",
             ]
@@ -554,7 +555,7 @@ def held_out_table(result: dict[str, Any]) -> str:
     circular, independent = "HDC-IL kappa=10", "HDC-IL kappa=1 (no circular)"
     if circular in methods and independent in methods:
         lines += [
-            "\nPaired over seeds (points, mean [95% bootstrap interval]), on the held-out near samples:\n",
+            "\nPaired over seeds (points, mean [95% Student-t interval]), on the held-out near samples:\n",
             "| sector width | kappa=10 minus kappa=1, sectors | kappa=10 minus kappa=1, all bearings | "
             "cost of holding out, kappa=10 | cost of holding out, kappa=1 | verdict kappa=10 vs kappa=1 (sectors) |",
             "|---|---|---|---|---|---|",
@@ -642,7 +643,7 @@ def similarity_table(result: dict[str, Any]) -> str:
 
 
 def _band(axis: Any, xs: Sequence[float], per_x: list[list[float]], label: str, style: str = "-", color: Any = None) -> Any:
-    """Mean over seeds with its 95% bootstrap band, in percent."""
+    """Mean over seeds with its 95% Student-t band, in percent."""
     stats = np.array([protocol.mean_interval([100 * v for v in vs if np.isfinite(v)]) for vs in per_x])
     (line,) = axis.plot(xs, stats[:, 0], style, marker="o", ms=3, label=label, color=color)
     axis.fill_between(xs, stats[:, 1], stats[:, 2], alpha=0.15, color=line.get_color())
@@ -657,7 +658,7 @@ def plot(
     sweep_defs: dict[str, Sweep] | None = None,
 ) -> None:
     """One panel per sweep and metric (rows: plain, negative-aware accuracy), then the held-out-bearing test and the
-    encoding similarity; mean over seeds with 95% bootstrap bands; dotted: the majority class."""
+    encoding similarity; mean over seeds with 95% Student-t bands; dotted: the majority class."""
     sweep_defs = sweep_defs or SWEEPS
     figure, axes = plt.subplots(3, 4, figsize=(21, 13.5))
     if sweeps is not None:
@@ -737,7 +738,7 @@ def plot(
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=3, help="runs, with seeds FIRST_SEED, FIRST_SEED + 1, ...")
+    parser.add_argument("--seeds", type=int, default=3, help="runs, with tuning seeds 0, 1, ...")
     parser.add_argument("--epochs", type=int, default=20)
     parser.add_argument("--dim", type=int, default=10_000, help="hypervector dimension D")
     parser.add_argument("--parts", default=",".join(PARTS), help=f"parts to run, of {','.join(PARTS)}")

@@ -31,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
+from benchmarks.seeds import check_tuning_seeds
 from sb3_hdc import evaluation
 from sb3_hdc.configs import make_model
 from sb3_hdc.experiment import EVAL_SEED_OFFSET, episode_scores
@@ -145,12 +146,18 @@ def table(result: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].strip())
-    parser.add_argument("--seed", type=int, default=1, help="a tuning seed (the report's are 100-104)")
+    parser.add_argument(
+        "--seed", type=int, default=1, help="a tuning seed, below 100 (the sealed ones are the final report's)"
+    )
     parser.add_argument("--dqn-steps", type=int, default=100_000, help="DQN's training steps (rl-zoo's budget)")
     parser.add_argument("--episodes", type=int, default=40, help="labelled episodes (a fifth held out)")
     parser.add_argument("--eval-episodes", type=int, default=20)
     parser.add_argument("--label-eps", type=float, default=0.1, help="share of random actions while labelling")
     args = parser.parse_args(argv)
+    try:
+        check_tuning_seeds([args.seed])
+    except ValueError as error:
+        parser.error(str(error))
     th.set_num_threads(1)
     result = run(args.seed, args.dqn_steps, args.episodes, args.eval_episodes, args.label_eps)
     print(table(result))

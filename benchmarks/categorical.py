@@ -8,7 +8,7 @@ every method sees the same demonstrations, split and seeds.
 Data that chose nothing: each learner trains and selects its model on the training episodes; the
 accuracy is on test episodes from other seeds, the closed-loop return on closed-loop seeds of their
 own. Reference rows on the same data: the training labels' majority class, and a random policy.
-Values: mean over seeds with a 95% bootstrap interval; "ahead"/"behind" only where intervals separate.
+Values: mean over seeds with a 95% Student-t interval; "ahead"/"behind" only where intervals separate.
 
     python -m benchmarks.categorical [--seeds 5] [--episodes 60] [--test-episodes 40] [--epochs 20]
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import seeds_for
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import run_seeds
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.envs import demonstrations
@@ -63,8 +63,8 @@ def run_seed(seed: int, episodes: int, test_episodes: int, epochs: int, closed_l
 
 
 def protocol_seed(index: int) -> int:
-    """The report's seeds: FIRST_SEED on (never used for tuning)."""
-    return FIRST_SEED + index
+    """The ``index``-th seed of a run: sealed under ``benchmarks.report --final``, a tuning seed otherwise."""
+    return run_seeds(1, index)[0]
 
 
 def main() -> None:

@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from benchmarks import report  # noqa: E402
 from benchmarks.common import map_jobs, save_result, time_per_call  # noqa: E402
 from benchmarks.imitation_quality import LIDAR  # noqa: E402
-from benchmarks.seeds import FIRST_SEED  # noqa: E402
+from benchmarks.seeds import FIRST_SEED, check_tuning_seeds  # noqa: E402
 
 SETTINGS = ("dense-10000", "permuted-10000", "permuted-8192", "permuted-4096", "permuted-2048")
 
@@ -132,9 +132,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rl", action="store_true", help="also HDCQ on the fixed-map LiDAR tasks (about 40 min)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    seeds = [int(s) for s in args.seeds.split(",") if s]
-    if not seeds or any(seed >= FIRST_SEED for seed in seeds):
-        parser.error(f"seeds from {FIRST_SEED} on are sealed for the report; tune on seeds below {FIRST_SEED}")
+    try:
+        seeds = check_tuning_seeds([int(s) for s in args.seeds.split(",") if s])
+    except ValueError as error:
+        parser.error(str(error))
     settings = [s for s in args.settings.split(",") if s]
     try:
         for setting in settings:

@@ -6,7 +6,7 @@ test episodes; this script says whether the demonstrations allow that, and what 
 
 What it measures, per task and seed, on the imitation benchmark's protocol (:mod:`benchmarks.imitation_quality`:
 the same training / test / closed-loop seeds from :func:`~benchmarks.imitation_quality.seeds_for`, the
-same episode counts, the report's seeds from ``FIRST_SEED`` on):
+same episode counts, seeds from :func:`benchmarks.seeds.run_seeds`, sealed in the final report):
 
 - **The labels.** The share of 'stop' (the majority class), and how far each label is from the
   noise-free expert: the episodes are recorded exactly as :func:`sb3_hdc.envs.demonstrations.record` does (same
@@ -42,7 +42,7 @@ change this script's evidence led to), ``60 episodes`` (three times the demonstr
 ``TRA 2.5 m range (one person)`` (the LiDAR limited to 2.5 m) and ``TRA 12 m hall and 2.5 m range (one
 person)`` (in most scans the person is the only return). Names hold no comma: ``--variants`` splits on
 commas. Values: mean over
-seeds [95% bootstrap interval]; "met" / "MISSED" only where the whole interval is on one side of the target.
+seeds [95% Student-t interval]; "met" / "MISSED" only where the whole interval is on one side of the target.
 
     python -m benchmarks.expert_predictability [--seeds 3] [--tasks LidarAvoid-v0,LidarTrack-v0]
         [--variants "as demonstrated,reactive experts"] [--epochs 20] [--closed-loop 10] [--workers 1]
@@ -72,7 +72,7 @@ from benchmarks.imitation_quality import (
     TEST_EPISODES,
     seeds_for,
 )
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import run_seeds
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.envs.avoid import LidarAvoidEnv
@@ -667,7 +667,7 @@ def summarize(runs: dict[str, dict[str, list[dict]]]) -> tuple[str, list[str]]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=3, help="runs, with seeds FIRST_SEED, FIRST_SEED + 1, ... (the report's)")
+    parser.add_argument("--seeds", type=int, default=3, help="runs, with tuning seeds 0, 1, ...")
     parser.add_argument("--tasks", default=",".join(DEFAULT_TASKS))
     parser.add_argument("--variants", default="as demonstrated", help=f"comma-separated, of: {', '.join(VARIANTS)}")
     parser.add_argument("--epochs", type=int, default=20, help="HDC-IL epochs (the imitation benchmark's)")
@@ -686,7 +686,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"unknown variants {unknown}; accepted: {', '.join(VARIANTS)}")
     result = run(
         tasks,
-        [FIRST_SEED + i for i in range(args.seeds)],
+        run_seeds(args.seeds),
         variants,
         args.epochs,
         args.closed_loop,

@@ -19,6 +19,8 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
+from benchmarks.seeds import check_tuning_seeds
+
 INSTRUCTION_SETS = ("", "SSE4_2", "AVX2", "AVX512")  # "": MKL picks for this CPU, as a user runs
 PINS = {"MKL_CBWR": "COMPATIBLE", "ATEN_CPU_CAPABILITY": "default"}
 
@@ -45,9 +47,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--env", default="Acrobot-v1")
     parser.add_argument("--variant", default="HDCQ")
     parser.add_argument("--steps", type=int, default=10_000)
-    parser.add_argument("--seed", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0, help="a tuning seed, below 100")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
+    try:
+        check_tuning_seeds([args.seed])
+    except ValueError as error:
+        parser.error(str(error))
     job = dict(
         variant=args.variant, env_id=args.env, timesteps=args.steps, seed=args.seed, eval_freq=args.steps, eval_episodes=10
     )

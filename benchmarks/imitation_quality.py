@@ -37,7 +37,7 @@ import numpy as np
 import torch as th
 
 from benchmarks.common import RESULTS, map_jobs, save_result
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import run_seeds
 from sb3_hdc import BehaviorCloning, HDCImitation, SinglePassHDC
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.envs import demonstrations
@@ -444,13 +444,13 @@ def plot(runs: dict, tasks: list[str], seeds: int, path, methods: list[str] | No
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=5, help="runs, with seeds 100, 101, ... (as the report's)")
+    parser.add_argument("--seeds", type=int, default=5, help="runs, with tuning seeds 0, 1, ...")
     parser.add_argument("--tasks", default=",".join(TASKS))
     parser.add_argument("--epochs", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2, help="processes at a time (one thread each)")
     args = parser.parse_args()
     tasks = args.tasks.split(",")
-    result = run(tasks, [FIRST_SEED + i for i in range(args.seeds)], args.epochs, workers=args.workers)
+    result = run(tasks, run_seeds(args.seeds), args.epochs, workers=args.workers)
     table = result["table"] + "\n" + "\n".join(f"- {c}" for c in result["checks"]) + "\n"
     print("\n" + table)
     RESULTS.mkdir(parents=True, exist_ok=True)

@@ -42,7 +42,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import run_seeds
 from sb3_hdc import (
     evaluation,
 )
@@ -165,7 +165,7 @@ def measure(
     sizes = (il_episodes,) if isinstance(il_episodes, int) else tuple(il_episodes)
     if not sizes or len(set(sizes)) < len(sizes) or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in sizes):
         raise ValueError(f"il_episodes must be an integer >= 1 or a non-empty tuple of different ones, got {il_episodes!r}")
-    result: dict = {"seeds": list(range(FIRST_SEED, FIRST_SEED + seeds)), "episodes": episodes, "tasks": {}}
+    result: dict = {"seeds": run_seeds(seeds), "episodes": episodes, "tasks": {}}
     result["imitation"] = {
         "tasks": list(imitate),
         "episodes": sizes[0],
@@ -212,7 +212,7 @@ def measure(
 
 
 def table(result: dict) -> list[str]:
-    """Markdown: one table per task, mean over seeds [95% bootstrap interval]."""
+    """Markdown: one table per task, mean over seeds [95% Student-t interval]."""
     lines = []
     for env_id, per_policy in result["tasks"].items():
         majority = result.get("imitation", {}).get("majority", {}).get(env_id)
@@ -237,7 +237,9 @@ def table(result: dict) -> list[str]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
     parser.add_argument("--tasks", default=",".join(TASKS), help="comma-separated NAV2 env ids")
-    parser.add_argument("--seeds", type=int, default=5, help="seeds from the report's FIRST_SEED (100) on")
+    parser.add_argument(
+        "--seeds", type=int, default=5, help="runs, with tuning seeds 0, 1, ... (the sealed ones are the final report's)"
+    )
     parser.add_argument("--episodes", type=int, default=10, help="episodes per seed")
     parser.add_argument(
         "--il-episodes", default="12", help="comma-separated: the rule's demonstration episodes the imitators learn from"

@@ -63,7 +63,7 @@ from benchmarks.imitation_quality import (
     record_train_and_test,
     seeds_for,
 )
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import check_tuning_seeds
 from sb3_hdc import BehaviorCloning, HDCImitation
 from sb3_hdc import evaluation as protocol
 from sb3_hdc.imitation import majority_action, scores_on_test_episodes
@@ -256,8 +256,7 @@ def run_on_tasks(
 ) -> tuple[dict[str, dict[str, dict]], list[dict]]:
     """``function`` on every task and tuning seed (``settings`` passed to each job): task -> seed -> its outcome,
     and the outcomes in job order."""
-    if any(seed >= FIRST_SEED for seed in seeds):
-        raise ValueError(f"Tuning seeds must be below {FIRST_SEED} (the report's seeds start there), got {seeds}")
+    check_tuning_seeds(seeds)
     jobs = [
         dict(
             task=task,

@@ -16,6 +16,7 @@ import torch as th
 
 from benchmarks.common import save_result
 from benchmarks.imitation_quality import LIDAR, TASKS, TEST_EPISODES, seeds_for
+from benchmarks.seeds import check_tuning_seeds
 from sb3_hdc import HDCImitation
 from sb3_hdc.envs import demonstrations
 from sb3_hdc.evaluation import format_interval, verdict
@@ -44,10 +45,14 @@ def run(seeds: list[int], closed_loop_episodes: int = 3) -> dict:
     return results
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102])
-    args = parser.parse_args()
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="tuning seeds, below 100")
+    args = parser.parse_args(argv)
+    try:
+        check_tuning_seeds(args.seeds)
+    except ValueError as error:
+        parser.error(str(error))
     results = run(args.seeds)
     print(f"\nHDC-IL test accuracy (%), mean [95% CI] over seeds {args.seeds}")
     for task in LIDAR:

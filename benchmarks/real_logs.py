@@ -33,7 +33,7 @@ import torch as th
 from gymnasium import spaces
 
 from benchmarks.imitation_quality import target_text
-from benchmarks.seeds import FIRST_SEED
+from benchmarks.seeds import FIRST_SEED, check_tuning_seeds
 from sb3_hdc.deploy.lidar_adapters import FILLS, from_laserscan
 from sb3_hdc.encoders import make_encoder
 from sb3_hdc.envs.kinematics import N_ACTIONS
@@ -240,9 +240,10 @@ def main() -> None:
     parser.add_argument("--fill", choices=FILLS, default="neighbours", help="for dropped readings")
     parser.add_argument("--seeds", default="0,1,2", help=f"comma-separated, below {FIRST_SEED}")
     args = parser.parse_args()
-    seeds = tuple(int(s) for s in args.seeds.split(","))
-    if any(seed >= FIRST_SEED for seed in seeds):
-        parser.error(f"seeds from {FIRST_SEED} on are sealed for the report; tune on seeds below {FIRST_SEED}")
+    try:
+        seeds = tuple(check_tuning_seeds([int(s) for s in args.seeds.split(",") if s]))
+    except ValueError as error:
+        parser.error(str(error))
     warnings.filterwarnings("ignore", category=UserWarning)
     th.set_num_threads(1)
     logs = {Path(p).name: from_carmen(p, fill=args.fill) for p in args.carmen}

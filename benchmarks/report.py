@@ -2,9 +2,9 @@
 The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
 figures, every number from runs made by this script.
 
-    python -m benchmarks.report                       # the "short" budget (about 6 h), 2 worker processes
-    python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run (the tests use it)
-    python -m benchmarks.report --parts per,maps --resume   # redo some parts, reuse the others' results
+    python -m benchmarks.report --final               # the "short" budget (about 6 h) on sealed seeds, clean tree
+    python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run on tuning seeds (the tests use it)
+    python -m benchmarks.report --final --parts per,maps --resume   # redo some parts, reuse the others' results
 
 Parts: ``il`` (Fig. 5a imitation, 6a ablations), ``il_fresh`` (the il part's per-task HDC-IL and BC on AVO and
 TRA again, on ten seeds after the report's: the targets on those seeds and on all fifteen), ``experts`` (how
@@ -27,8 +27,9 @@ some, and the sections of the others stay as they stand),
 ``acrobot_readout`` (can HDCQ's hypervectors hold DQN's Acrobot policy: ``benchmarks/acrobot_readout.py``;
 not in the short budget).
 Every part follows the
-protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), seeds from
-``FIRST_SEED`` (never used for tuning), 95% Student-t intervals over seeds. Each part's raw
+protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), sealed seeds from
+``FIRST_SEED`` under ``--final`` alone (on a clean tree; ``benchmarks/sealed_seeds.json`` keeps which seeds each part
+spent on which code), tuning seeds from 0 otherwise, 95% Student-t intervals over seeds. Each part's raw
 results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them; git keeps them, checkpoints
 aside, so a clone can re-render and resume from the parts saved since they were kept); the section of
 a part neither redone nor saved there (parts made before that) stays in RESULTS.md as it stands, with
@@ -42,6 +43,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+import contextlib
 import functools
 import json
 import platform
@@ -72,6 +74,7 @@ from benchmarks import imitation_speed as il_speed_bench
 from benchmarks import latency as latency_bench
 from benchmarks import nav2_ceiling as nav2_ceiling_bench
 from benchmarks import real_logs as real_logs_bench
+from benchmarks import seeds as seed_rules
 from benchmarks import train_step as train_step_bench
 from benchmarks.common import ROOT
 from benchmarks.seeds import FIRST_SEED
@@ -132,7 +135,8 @@ BUDGETS = {
         il_closed_loop=1,
         il_fresh=dict(
             tasks=["LidarAvoid-v0"],
-            seeds=[FIRST_SEED + 1],
+            seeds=1,
+            seed_offset=1,
             episodes={"LidarAvoid-v0": 2},
             test_episodes={"LidarAvoid-v0": 1},
             epochs=2,
@@ -191,7 +195,8 @@ BUDGETS = {
         # the per-task settings on AVO and TRA again, on ten seeds after the report's five (about 20 min)
         il_fresh=dict(
             tasks=list(il_bench.PER_TASK_SETTINGS),
-            seeds=[FIRST_SEED + 5 + i for i in range(10)],
+            seeds=10,
+            seed_offset=5,
             episodes=None,
             test_episodes=None,
             epochs=20,
@@ -320,7 +325,7 @@ def left_out(budget: dict) -> str:
 
 
 #: parts whose budget entry sets its own seed count (the others run the budget's ``seeds``)
-OWN_SEEDS = ("experts", "ablations", "real_logs")
+OWN_SEEDS = ("il_fresh", "experts", "ablations", "real_logs")
 #: the real_logs part's files, looked for in --real-logs DIR (not in the repository: docs/reproducing-the-paper.md,
 #: "Real robots' logs", says where each comes from): name -> (reader of benchmarks/real_logs.py, file name)
 REAL_LOG_FILES = {
@@ -333,8 +338,11 @@ REAL_LOG_FILES = {
 
 
 def seeds_of(budget: dict) -> list[int]:
-    """The report's seeds for a budget: ``FIRST_SEED``, ``FIRST_SEED + 1``, ..."""
-    return [FIRST_SEED + i for i in range(budget["seeds"])]
+    """
+    A budget's seeds: ``budget["seeds"]`` of them from :func:`benchmarks.seeds.first_seed` ``+ budget["seed_offset"]``
+    (default 0): the sealed seeds under ``--final``, tuning seeds from 0 otherwise.
+    """
+    return seed_rules.run_seeds(budget["seeds"], budget.get("seed_offset", 0))
 
 
 # --- running ----------------------------------------------------------------------------------
@@ -374,11 +382,11 @@ FRESH_METHODS = [il_bench.PER_TASK, "BC (3x512)"]
 def part_il_fresh(budget: dict, workers: int) -> dict:
     """The IL part's per-task HDC-IL and BC on AVO and TRA again, on seeds the report's other parts do not use."""
     b = budget["il_fresh"]
-    if set(b["seeds"]) & set(seeds_of(budget)):
-        raise ValueError(f"il_fresh's seeds {b['seeds']} must not overlap the report's seeds {seeds_of(budget)}")
+    if set(seeds_of(b)) & set(seeds_of(budget)):
+        raise ValueError(f"il_fresh's seeds {seeds_of(b)} must not overlap the report's seeds {seeds_of(budget)}")
     result = il_bench.run(
         b["tasks"],
-        b["seeds"],
+        seeds_of(b),
         b["epochs"],
         b["episodes"],
         b["closed_loop"],
@@ -522,9 +530,8 @@ def nav2_ceiling_checks(result: dict) -> list[str]:
         rule, stop = rows["reactive, scan only"]["returns"], rows["always stop"]["returns"]
         lines.append(
             f"{task}: the scan-only rule against always stop: **{evaluation.verdict(rule, stop)}** "
-            f"({evaluation.format_interval(rule, 2)} vs {evaluation.format_interval(stop, 2)}); its mean "
-            f"{float(np.mean(rule)):.2f} against the learners' target of {NAV2_TARGET:g}: "
-            f"**{'above' if np.mean(rule) >= NAV2_TARGET else 'below'}**"
+            f"({evaluation.format_interval(rule, 2)} vs {evaluation.format_interval(stop, 2)}); against the learners' "
+            f"target of {NAV2_TARGET:g} (the whole interval): **{evaluation.target_verdict(rule, NAV2_TARGET)}**"
         )
         majority = result.get("imitation", {}).get("majority", {}).get(task)
         imitation = result.get("imitation", {})
@@ -700,7 +707,9 @@ def made_by_of(saved: dict, variants: list[str]) -> dict:
 
 def part_acrobot_readout(budget: dict) -> dict:
     b = budget["acrobot_readout"]
-    return acrobot_readout_bench.run(FIRST_SEED, b["dqn_steps"], b["episodes"], b["eval_episodes"], b["label_eps"])
+    return acrobot_readout_bench.run(
+        seed_rules.run_seeds(1)[0], b["dqn_steps"], b["episodes"], b["eval_episodes"], b["label_eps"]
+    )
 
 
 def acrobot_readout_checks(result: dict) -> list[str]:
@@ -1273,6 +1282,66 @@ def git_commit(out: Path) -> str:
     return (commit.strip() or "unknown") + ("+changes" if dirty.stdout.strip() else "")
 
 
+#: what a configuration is, for the sealed-seed ledger: the code and settings a part's numbers depend on
+CONFIGURATION_PATHS = ("sb3_hdc", "envs", "benchmarks", "zoo_configs")
+#: the ledger of sealed seeds: which seeds each part has spent, on which configuration (kept in git)
+LEDGER = ROOT / "benchmarks" / "sealed_seeds.json"
+
+
+def tree_changes(out: Path) -> list[str]:
+    """The checkout's changes, untracked files included, other than the report's own outputs under ``out``
+    (``git status --porcelain`` lines; ``["git unavailable"]`` where git cannot say)."""
+    root = ROOT.resolve()
+    outputs = [out / "RESULTS.md", out / "figures", out / "results" / "report", LEDGER]
+    excluded = [f":(exclude){p.resolve().relative_to(root)}" for p in outputs if p.resolve().is_relative_to(root)]
+    try:
+        status = subprocess.run(
+            ["git", "status", "--porcelain", "--", ".", *excluded], cwd=ROOT, capture_output=True, text=True, check=True
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return ["git unavailable"]
+    return [line for line in status.stdout.splitlines() if line.strip()]
+
+
+def configuration() -> dict[str, str]:
+    """The git tree hash of each of :data:`CONFIGURATION_PATHS` at ``HEAD``: what a sealed part ran on (on a clean
+    tree, the files themselves)."""
+    hashes = {}
+    for path in CONFIGURATION_PATHS:
+        run = subprocess.run(["git", "rev-parse", f"HEAD:{path}"], cwd=ROOT, capture_output=True, text=True)
+        hashes[path] = run.stdout.strip() or "unknown"
+    return hashes
+
+
+def read_ledger(path: Path | None = None) -> dict:
+    """The sealed-seed ledger (default :data:`LEDGER`): ``{"spent": [{"part", "first_seed", "seeds", "configuration",
+    "date"}, ...]}``, empty if absent."""
+    path = LEDGER if path is None else path
+    if not path.is_file():
+        return {"spent": []}
+    try:
+        ledger = json.loads(path.read_text())
+        assert isinstance(ledger.get("spent"), list)
+    except (ValueError, AssertionError) as error:
+        raise SystemExit(f"{path} is not a sealed-seed ledger ({error}); restore it from git") from error
+    return ledger
+
+
+def sealed_first_seed(ledger: dict, parts: list[str], config: dict[str, str]) -> int:
+    """
+    Where a final run's seeds start: where this configuration's parts last ran, if every part asked for was scored
+    on exactly this configuration from one first seed (a rerun repeats them); otherwise after every sealed seed
+    spent so far, so that a changed configuration is scored on seeds nothing has seen.
+    """
+    spent = ledger["spent"]
+    starts = {entry["first_seed"] for entry in spent if entry["part"] in parts and entry["configuration"] == config}
+    scored = {entry["part"] for entry in spent if entry["configuration"] == config}
+    if len(starts) == 1 and set(parts) <= scored:
+        return starts.pop()
+    used = [seed for entry in spent for seed in entry["seeds"]]
+    return max(used, default=FIRST_SEED - 1) + 1
+
+
 def machine() -> str:
     import gymnasium
     import pymunk
@@ -1314,7 +1383,21 @@ def provenance(part: dict) -> str:
         f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, seeds {made.get('seeds', '?')}, "
         f"{made.get('workers', '?')} worker processes, sb3-hdc commit {made.get('commit', '?')}) on {made.get('date', '?')} "
         f"in {minutes:.0f} min; machine as above, "
-        f"{'CPU ' + made['cpu'] if 'cpu' in made else 'its CPU not recorded (parts made before 2e14330)'}.*"
+        f"{'CPU ' + made['cpu'] if 'cpu' in made else 'its CPU not recorded (parts made before 2e14330)'}"
+        f"{'; ' + made['machine'] if 'machine' in made else ''}. {seed_status(made)}*"
+    )
+
+
+def seed_status(made: dict) -> str:
+    """How a part's seeds stand under the seal: final on sealed seeds, a probe on tuning seeds, or made before it."""
+    if made.get("sealed"):
+        code = ", ".join(f"{path} {tree[:10]}" for path, tree in made.get("configuration", {}).items())
+        return f"Final report on sealed seeds, clean tree ({code})."
+    if "sealed" in made:
+        return "A probe on tuning seeds (not the final report)."
+    return (
+        "Made before the seeds were sealed (2026-12-22): earlier tuning had seen some of these seeds "
+        "(issue 38's audit), so read its verdicts as on tuning seeds."
     )
 
 
@@ -1336,15 +1419,22 @@ def write_report(parts: dict, out: Path) -> Path:
     text = [
         "# ReactHD on our simulator: the paper's evaluation, reproduced",
         "",
-        f"Machine: {machine()}. Each section was made on a machine of this kind (a fresh one per work session); "
-        "its CPU is named under it where it was recorded, since a seed repeats a run exactly only on one CPU "
+        "Machines: 2-CPU Linux VMs, no GPU used, Python 3.11 and torch 2.13 (CPU). Each section was made on a machine "
+        "of this kind (a fresh one per work session); its CPU is named under it where it was recorded, and its platform "
+        "and library versions for parts made from 2026-12-22 (the text is rendered from the saved results alone, so it "
+        "reads the same on any machine), since a seed repeats a run exactly only on one CPU "
         "(docs/reproducing-the-paper.md, Reproducibility). Training runs go several at a time in separate "
         "processes of one thread each, so "
         "wall-clock figures compare runs on one core each. Every number below comes from the runs named under each "
         "section; where HDC loses, the text says so.",
         "",
-        "**Protocol.** Seeds from "
-        f"{FIRST_SEED} on, never used to choose a hyperparameter. Every table and plot has a do-nothing row ('always stop': "
+        f"**Protocol.** Seeds from {FIRST_SEED} on are sealed: only `python -m benchmarks.report --final`, on a clean "
+        "tree, runs them, and `benchmarks/sealed_seeds.json` records which seeds each part spent on which code; a "
+        "configuration changed after its sealed run is scored on seeds after every one spent. Tuning and probe runs "
+        "(every script on its own, the report without `--final`) take seeds below it, and the line under each section "
+        "says which kind made it. Parts made before the seal (2026-12-22) ran seeds 100-114 that earlier tuning had "
+        "partly seen: their verdicts stand as tuning-seed results until rerun. Every table and plot has a do-nothing "
+        "row ('always stop': "
         "the robot's stop action held for ever; 'do nothing': the no-op action of classic control, where it has one) and a "
         "random policy, scored on the same evaluation episodes; a method is said to have learned only when its interval "
         "lies above the do-nothing row's. Intervals are 95% Student-t intervals of the mean over seeds; 'ahead' and "
@@ -1855,6 +1945,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default=str(ROOT / "benchmarks"), help="where RESULTS.md and figures/ go")
     parser.add_argument("--resume", action="store_true", help="reuse the saved results of parts not asked for again")
     parser.add_argument(
+        "--final",
+        action="store_true",
+        help=f"the final report: on a clean tree, on sealed seeds (from {FIRST_SEED}; a changed configuration gets "
+        "new ones), recorded in benchmarks/sealed_seeds.json; without it the parts run on tuning seeds from 0 and "
+        "need an --out of their own",
+    )
+    parser.add_argument(
         "--classic-tasks", default=None, help=f"comma-separated, of {', '.join(ZOO_BUDGETS)}: the classic part on these only"
     )
     parser.add_argument(
@@ -1886,6 +1983,20 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         raise SystemExit(f"Unknown parts {sorted(unknown)}; choose from {', '.join(PARTS)}")
     command = "python -m benchmarks.report " + " ".join(argv if argv is not None else sys.argv[1:])
+    if args.final:
+        changes = tree_changes(out)
+        if changes:
+            raise SystemExit(
+                "report --final runs on a clean tree only (commit or stash these first): " + "; ".join(changes[:10])
+            )
+    elif wanted and out.resolve() == (ROOT / "benchmarks").resolve():
+        raise SystemExit(
+            "Without --final the report runs tuning seeds (from 0): give it an --out of its own so that it does not "
+            "overwrite the final report's results in benchmarks/ (the final report: python -m benchmarks.report --final)"
+        )
+    ledger = read_ledger() if args.final else None
+    config = configuration() if args.final else {}
+    first = sealed_first_seed(ledger, wanted, config) if args.final else 0
     commit = git_commit(out)
     parts: dict = {}
     for name in PARTS:
@@ -1900,59 +2011,75 @@ def main(argv: list[str] | None = None) -> None:
                         f"redo it (--parts {name}) or delete it"
                     )
             continue
-        print(f"== {name} ({args.budget})", flush=True)
+        print(f"== {name} ({args.budget}{f', sealed seeds from {first}' if args.final else ''})", flush=True)
         start = time.perf_counter()
-        if name == "il":
-            parts[name] = part_il(budget, out, args.workers)
-        elif name == "il_fresh":
-            parts[name] = part_il_fresh(budget, args.workers)
-        elif name == "rl":
-            parts[name] = part_rl(budget, out, args.workers)
-        elif name == "efficiency":
-            parts[name] = part_efficiency(budget, out, parts.get("il"))
-        elif name == "experts":
-            parts[name] = part_experts(budget, args.workers)
-        elif name == "ablations":
-            parts[name] = part_ablations(budget)
-        elif name == "robot":
-            parts[name] = part_robot(budget)
-        elif name == "categorical":
-            parts[name] = part_categorical(budget)
-        elif name == "maps":
-            if "per" not in parts:
-                raise SystemExit("The maps part needs the per part's checkpoints: add per to --parts, or --resume")
-            parts[name] = part_maps(budget, out, parts["per"])
-        elif name == "per":
-            parts[name] = part_per(budget, out, args.workers)
-        elif name == "nav2":
-            parts[name] = part_nav2(budget, args.workers)
-        elif name == "per_sparse":
-            parts[name] = part_per_sparse(budget, args.workers)
-        elif name == "nav2_long":
-            parts[name] = part_nav2_long(budget, args.workers)
-        elif name == "nav2_ceiling":
-            parts[name] = part_nav2_ceiling(budget)
-        elif name == "acrobot_readout":
-            parts[name] = part_acrobot_readout(budget)
-        elif name == "real_logs":
-            parts[name] = part_real_logs(budget, args.real_logs)
-        else:
-            earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
-            parts[name] = part_classic(budget, out, args.workers, variants, earlier)
+        with seed_rules.sealed(first) if args.final else contextlib.nullcontext():
+            parts[name] = run_part(name, budget, out, args, parts, variants, saved)
+            seeds = seeds_of(budget[name] if name in OWN_SEEDS else budget)
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,
-            "seeds": budget[name]["seeds"] if name == "il_fresh" else seeds_of(budget[name] if name in OWN_SEEDS else budget),
+            "seeds": seeds,
             "workers": args.workers,
             "commit": commit,
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "minutes": (time.perf_counter() - start) / 60,
             "protocol": PROTOCOL,
             "cpu": cpu(),
+            "machine": machine(),
+            "sealed": args.final,
+            **({"configuration": config} if args.final else {}),
         }
         saved.write_text(json.dumps(parts[name], default=float))
+        if args.final:
+            date = parts[name]["made_by"]["date"]
+            ledger["spent"].append({"part": name, "first_seed": first, "seeds": seeds, "configuration": config, "date": date})
+            LEDGER.write_text(json.dumps(ledger, indent=1) + "\n")
     path = write_report(parts, out)
     print(f"report: {path}")
+
+
+def run_part(
+    name: str, budget: dict, out: Path, args: argparse.Namespace, parts: dict, variants: list[str], saved: Path
+) -> dict:
+    """One part's runs, on the seeds :func:`seeds_of` gives where it is called."""
+    if name == "il":
+        return part_il(budget, out, args.workers)
+    elif name == "il_fresh":
+        return part_il_fresh(budget, args.workers)
+    elif name == "rl":
+        return part_rl(budget, out, args.workers)
+    elif name == "efficiency":
+        return part_efficiency(budget, out, parts.get("il"))
+    elif name == "experts":
+        return part_experts(budget, args.workers)
+    elif name == "ablations":
+        return part_ablations(budget)
+    elif name == "robot":
+        return part_robot(budget)
+    elif name == "categorical":
+        return part_categorical(budget)
+    elif name == "maps":
+        if "per" not in parts:
+            raise SystemExit("The maps part needs the per part's checkpoints: add per to --parts, or --resume")
+        return part_maps(budget, out, parts["per"])
+    elif name == "per":
+        return part_per(budget, out, args.workers)
+    elif name == "nav2":
+        return part_nav2(budget, args.workers)
+    elif name == "per_sparse":
+        return part_per_sparse(budget, args.workers)
+    elif name == "nav2_long":
+        return part_nav2_long(budget, args.workers)
+    elif name == "nav2_ceiling":
+        return part_nav2_ceiling(budget)
+    elif name == "acrobot_readout":
+        return part_acrobot_readout(budget)
+    elif name == "real_logs":
+        return part_real_logs(budget, args.real_logs)
+    else:
+        earlier = json.loads(saved.read_text()) if args.resume and saved.exists() else None
+        return part_classic(budget, out, args.workers, variants, earlier)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ import numpy as np
 
 from benchmarks.common import save_result
 from benchmarks.report import run_pool
+from benchmarks.seeds import check_tuning_seeds
 from sb3_hdc.configs import VARIANTS, load_hyperparameters
 
 
@@ -79,7 +80,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--env", required=True)
     parser.add_argument("--variant", default="HDCQ", choices=sorted(VARIANTS))
     parser.add_argument("--steps", type=int, required=True)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="tuning seeds, below 100")
     parser.add_argument("--eval-episodes", type=int, default=3)
     parser.add_argument("--evaluations", type=int, default=4, help="points per learning curve")
     parser.add_argument("--workers", type=int, default=2)
@@ -88,6 +89,10 @@ def main(argv: list[str] | None = None) -> None:
         "--setting", action="append", default=[], help='one whole setting, "key=v key2=v2" ("" is the config); repeatable'
     )
     args = parser.parse_args(argv)
+    try:
+        check_tuning_seeds(args.seeds)
+    except ValueError as error:
+        parser.error(str(error))
 
     if args.grid and args.setting:
         raise SystemExit("give either --grid (every combination) or --setting (each one named), not both")

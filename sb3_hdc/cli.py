@@ -554,7 +554,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("env", nargs="?", default="LidarEnv")
     comp.add_argument("--timesteps", type=_positive_int, default=20_000)
     comp.add_argument(
-        "--seeds", type=_seeds, default=(100,), help="comma-separated, e.g. 100,101,102 (0 and 1 were tuning seeds)"
+        "--seeds", type=_seeds, default=(0,), help="comma-separated, e.g. 0,1,2 (from 100 on: the final report's, sealed)"
     )
     comp.add_argument("--variants", default="HDCQ,DQN", help="comma-separated, of sb3_hdc.configs.VARIANTS (HDCQ, DQN, ...)")
     comp.add_argument("--eval-freq", type=_positive_int, default=4000, help="steps between evaluations")

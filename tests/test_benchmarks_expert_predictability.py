@@ -65,7 +65,7 @@ def test_smoke_run_writes_tables_and_json(tmp_path, capsys):
     rows = result["runs"]["as demonstrated"]["LidarAvoid-v0"][0]["rows"]
     assert set(bench.LABEL_PREDICTORS) | set(bench.CLOSED_LOOP) <= set(rows)
     assert rows["noise-free expert, delayed (ceiling)"]["accuracy"] > rows["majority class"]["accuracy"]
-    assert result["protocol"]["seeds"] == [100]
+    assert result["protocol"]["seeds"] == [0]  # run on its own: a tuning seed; the sealed ones are the final report's
 
 
 def test_closest_return_reads_the_nearest_beam_of_each_of_the_two_newest_scans():

@@ -1,9 +1,12 @@
 """The report generator (``python -m benchmarks.report``) on its tiny budget, and the policy maps it draws."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from benchmarks import report, sweep
+from benchmarks import report, seeds, sweep
 from sb3_hdc.policy_maps import policy_map
 
 
@@ -26,7 +29,9 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     headings = ("Fig. 5a", "Fig. 5b", "Fig. 5c", "Fig. 6a", "Fig. 6b-e", "uniform replay on NAV2", "Classic control")
     for heading in (*headings, "the exported controller file", "Categorical features", *report.PART_HEADINGS.values()):
         assert heading in text
-    assert "torch 2.13" in text and "seeds [100]" in text and "budget `tiny`" in text and "--budget tiny" in text
+    assert "torch 2.13" in text and "seeds [0]" in text and "budget `tiny`" in text and "--budget tiny" in text
+    # without --final: tuning seeds from 0, said under every section, and no sealed seed spent
+    assert "seeds [100]" not in text and text.count("A probe on tuning seeds (not the final report).") >= len(report.PARTS) - 1
     # the protocol: reference rows in every RL and IL table, intervals, no tuning seed among the report's
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
     assert "95% CI" in text and "not shown to have learned" in text
@@ -36,7 +41,7 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     # the fresh-seed part runs the per-task row and BC again, with the reference rows, and nothing else
     fresh = text[text.index("## Imitation on fresh seeds") :].split("\n## ")[0]
     assert "| LidarAvoid-v0 | HDC-IL one setting per task |" in fresh and "| LidarAvoid-v0 | always stop |" in fresh
-    assert "| LidarAvoid-v0 | HDC-IL |" not in fresh and "On the fresh seeds [101]:" in fresh
+    assert "| LidarAvoid-v0 | HDC-IL |" not in fresh and "On the fresh seeds [1]:" in fresh
     for figure in (
         "fig5a_imitation",
         "fig5b_rl",
@@ -51,6 +56,9 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
         "ablation_sweeps",
     ):
         assert (tmp_path / "figures" / f"{figure}.png").stat().st_size > 10_000
+    # the text is rendered from the saved results alone: re-rendering them gives RESULTS.md byte for byte
+    report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "", "--resume"])
+    assert (tmp_path / "RESULTS.md").read_text() == text
     # --resume redoes one part from the others' saved results (the maps from the saved per checkpoints)
     (tmp_path / "figures" / "fig6be_policy_maps.png").unlink()
     report.main(["--budget", "tiny", "--out", str(tmp_path), "--parts", "maps", "--resume"])
@@ -111,7 +119,12 @@ def test_nav2_long_checks_the_target_and_the_gain_over_the_shorter_budget():
 def test_nav2_ceiling_checks_put_the_scan_only_rule_against_always_stop_and_the_target():
     rows = {"reactive, scan only": {"returns": [1.5, 1.7, 1.6]}, "always stop": {"returns": [0.1, 0.0, 0.1]}}
     (line,) = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})
-    assert "against always stop: **ahead**" in line and "its mean 1.60 against the learners' target of 1: **above**" in line
+    assert "against always stop: **ahead**" in line
+    assert "against the learners' target of 1 (the whole interval): **met**" in line
+    rows["reactive, scan only"]["returns"] = [0.5, 1.5, 1.2]  # mean 1.07 above 1, but the interval spans it
+    (line,) = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})
+    assert line.endswith("(the whole interval): **undecided**")
+    rows["reactive, scan only"]["returns"] = [1.5, 1.7, 1.6]
     rows["HDC-IL on the scan-only rule"] = {"returns": [-0.6, -0.5, -0.7]}
     imitated = report.nav2_ceiling_checks({"tasks": {"Nav": rows}})[1]
     assert "against the rule: **behind**" in imitated and imitated.endswith("against always stop: **behind**")
@@ -363,7 +376,7 @@ def test_the_fresh_seeds_are_pooled_with_the_il_parts_only_under_the_same_protoc
 
 
 def test_the_fresh_part_refuses_the_reports_own_seeds_and_the_benchmark_unknown_rows():
-    budget = {**report.BUDGETS["tiny"], "il_fresh": {**report.BUDGETS["tiny"]["il_fresh"], "seeds": [report.FIRST_SEED]}}
+    budget = {**report.BUDGETS["tiny"], "il_fresh": {**report.BUDGETS["tiny"]["il_fresh"], "seed_offset": 0}}
     with pytest.raises(ValueError, match="must not overlap the report's seeds"):
         report.part_il_fresh(budget, 1)
     with pytest.raises(ValueError, match="methods must be a non-empty list of"):
@@ -384,14 +397,16 @@ def test_python_m_benchmarks_lists_the_scripts(capsys):
 
 
 def test_the_seeds_module_imports_nothing():
-    """The report and the scripts it runs all take FIRST_SEED from benchmarks.seeds: no import cycle through the report."""
+    """The report and the scripts it runs all take their seeds from benchmarks.seeds: it imports nothing of the project."""
     import ast
     from pathlib import Path
 
     from benchmarks import seeds
 
     tree = ast.parse(Path(seeds.__file__).read_text())
-    assert not [node for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))]
+    imported = {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names}
+    imported |= {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)}
+    assert imported and not {name.split(".")[0] for name in imported} & {"benchmarks", "sb3_hdc", "envs"}
     assert report.FIRST_SEED == seeds.FIRST_SEED == 100
 
 
@@ -414,3 +429,70 @@ def test_the_real_logs_part_scores_the_logs_it_finds_and_says_which_it_did_not(t
     nothing = report.part_real_logs(report.BUDGETS["tiny"], str(tmp_path / "nowhere"))
     text = report.write_report({"real_logs": nothing}, tmp_path).read_text()
     assert "Not run: none of the files was found" in text
+
+
+def test_final_runs_only_on_a_clean_tree_and_others_only_outside_the_final_results(tmp_path, monkeypatch):
+    monkeypatch.setattr(report, "tree_changes", lambda out: [" M sb3_hdc/hdcq/hdcq.py"])
+    with pytest.raises(SystemExit, match="clean tree only.*sb3_hdc/hdcq/hdcq.py"):
+        report.main(["--budget", "tiny", "--final", "--parts", "categorical", "--out", str(tmp_path)])
+    with pytest.raises(SystemExit, match="an --out of its own"):
+        report.main(["--budget", "tiny", "--parts", "categorical"])  # tuning seeds into benchmarks/: refused
+    assert report.tree_changes(Path(report.ROOT) / "benchmarks") != ["git unavailable"]
+
+
+def test_a_changed_configuration_is_scored_on_seeds_nothing_has_seen():
+    one, other = {"sb3_hdc": "a"}, {"sb3_hdc": "b"}
+    assert report.sealed_first_seed({"spent": []}, ["il"], one) == report.FIRST_SEED
+    spent = {"spent": [{"part": "il", "first_seed": 100, "seeds": [100, 101], "configuration": one}]}
+    assert report.sealed_first_seed(spent, ["il"], one) == 100  # a rerun of the same configuration repeats its seeds
+    assert report.sealed_first_seed(spent, ["il"], other) == 102  # changed: after every seed spent
+    assert report.sealed_first_seed(spent, ["il", "rl"], one) == 102  # rl was never scored on this configuration
+    committed = report.read_ledger()  # the parts made before the seal spent 100-114
+    assert max(seed for entry in committed["spent"] for seed in entry["seeds"]) >= 114
+    assert report.sealed_first_seed(committed, ["il"], report.configuration()) > 114
+
+
+def test_a_final_part_runs_on_sealed_seeds_and_records_them(tmp_path, monkeypatch):
+    ledger = tmp_path / "sealed_seeds.json"
+    ledger.write_text(json.dumps({"spent": [{"part": "x", "first_seed": 100, "seeds": [100, 101], "configuration": {}}]}))
+    monkeypatch.setattr(report, "tree_changes", lambda out: [])
+    monkeypatch.setattr(report, "LEDGER", ledger)
+    monkeypatch.setattr(report, "configuration", lambda: {"sb3_hdc": "tree-a"})
+    report.main(["--budget", "tiny", "--final", "--parts", "categorical", "--out", str(tmp_path)])
+    made = json.loads((tmp_path / "results" / "report" / "categorical.json").read_text())["made_by"]
+    assert made["seeds"] == [102] and made["sealed"] and made["configuration"] == {"sb3_hdc": "tree-a"}
+    assert "Final report on sealed seeds, clean tree (sb3_hdc tree-a)." in (tmp_path / "RESULTS.md").read_text()
+    assert json.loads(ledger.read_text())["spent"][-1]["seeds"] == [102]
+    assert seeds.first_seed() == 0  # unsealed again after the run
+    with pytest.raises(ValueError, match="sealed for the final report"):
+        seeds.run_seeds(1, 100)  # outside a final run, no script reaches a sealed seed
+
+
+@pytest.mark.parametrize(
+    "module, argv",
+    [
+        ("sweep", ["--env", "CartPole-v1", "--steps", "10", "--seeds", "0", "100"]),
+        ("acrobot_readout", ["--seed", "100"]),
+        ("float_paths", ["--seed", "101"]),
+        ("dim_sweep", ["--seeds", "1,100"]),
+        ("il_early_stopping", ["--seeds", "100"]),
+        ("pivot_structure", ["--seeds", "100"]),
+    ],
+)
+def test_tuning_and_probe_scripts_refuse_sealed_seeds(module, argv, capsys):
+    import importlib
+
+    with pytest.raises(SystemExit):
+        importlib.import_module(f"benchmarks.{module}").main(argv)
+    assert "sealed for the final report" in capsys.readouterr().err
+
+
+def test_the_committed_results_re_render_byte_for_byte(tmp_path):
+    """benchmarks/RESULTS.md is what the committed result files render to (on any machine): no number typed in."""
+    import shutil
+
+    committed = Path(report.ROOT) / "benchmarks"
+    shutil.copy(committed / "RESULTS.md", tmp_path / "RESULTS.md")  # the sections without saved results are kept
+    shutil.copytree(committed / "results" / "report", tmp_path / "results" / "report")
+    report.main(["--parts", "", "--resume", "--out", str(tmp_path)])
+    assert (tmp_path / "RESULTS.md").read_text() == (committed / "RESULTS.md").read_text()

@@ -200,12 +200,17 @@ def test_the_imitation_benchmark_holds_each_hdc_configuration_to_bcs_targets():
     checks = "\n".join(bench.checks({"LidarTrack-v0": task}, ["LidarTrack-v0"]))
     assert f"{bench.NEAREST_RETURN} - BC plain accuracy = +20.0 points" in checks
     assert (
-        f"{bench.NEAREST_RETURN} closed-loop score 200.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
+        f"{bench.NEAREST_RETURN} - BC closed-loop score = +100.00 [+100.00, +100.00] over seeds "
+        "(target >= BC's, 0 for the whole interval: met)" in checks
     )
     assert f"{bench.NEAREST_RETURN} plain accuracy vs majority class: **ahead**" in checks
     assert f"{bench.NEAREST_RETURN_MARGIN} - BC negative-aware accuracy = +0.0 points" in checks
     assert f"{bench.NEAREST_RETURN_MARGIN} plain accuracy vs majority class: **behind**" in checks
-    assert "HDC-IL closed-loop score 100.00 against BC's 100.00, mean over seeds (target >= BC's: met)" in checks
+    assert (
+        "HDC-IL - BC closed-loop score = +0.00 [+0.00, +0.00] over seeds (target >= BC's, 0 for the whole interval: met)"
+        in checks
+    )
+    assert "HDC-IL one setting per task closed loop / always stop = 1.11x [1.11x, 1.11x] over seeds" in checks
 
 
 def test_the_nearest_return_stop_margin_row_trains_the_nearest_encoder_acting_by_its_margin():
@@ -215,14 +220,20 @@ def test_the_nearest_return_stop_margin_row_trains_the_nearest_encoder_acting_by
     plain, _, _ = bench.train_method(bench.NEAREST_RETURN, "LidarTrack-v0", data, seed=0, epochs=1)
     margin, _, _ = bench.train_method(bench.NEAREST_RETURN_MARGIN, "LidarTrack-v0", data, seed=0, epochs=1)
     assert isinstance(margin.policy.encoder, NearestReturnEncoder) and margin.policy.encoder.history == 3
-    assert plain.stop_margin == 0.0 and margin.stop_margin == bench.NEAREST_STOP_MARGIN > 0
+    # the margin changes how the model acts, not what it learned: the same hypervectors, and where the two
+    # disagree on unseen scans the margin row stops
+    assert th.equal(plain.policy.action_hypervectors, margin.policy.action_hypervectors)
+    test = demonstrations.record("LidarTrack-v0", 1, seed=5)["observations"]
+    plain_actions, margin_actions = (m.predict(test, deterministic=True)[0] for m in (plain, margin))
+    differ = plain_actions != margin_actions
+    assert differ.any() and set(margin_actions[differ].tolist()) == {margin.negative_action}
     assert bench.train_method("HDC-IL stop margin 0.3", "LidarTrack-v0", data, seed=0, epochs=1)[0].stop_margin == 0.3
 
 
 def test_the_tuning_script_scores_its_grid_on_tuning_seeds_only():
     from benchmarks import nearest_return_tuning as tuning
 
-    with pytest.raises(ValueError, match="below 100"):
+    with pytest.raises(ValueError, match="sealed for the final report"):
         tuning.run(["LidarTrack-v0"], [100], [1], [3.0])
     result = tuning.run(["LidarTrack-v0"], [0], [1, 2], [3.0], epochs=1, closed_loop=1, episodes=1, test_episodes=1)
     names = {tuning.CIRCULAR, "L=1, bandwidth=3", "L=2, bandwidth=3"}
@@ -235,7 +246,7 @@ def test_the_tuning_script_scores_its_grid_on_tuning_seeds_only():
 def test_the_stop_margin_choice_is_the_smallest_margin_meeting_bcs_targets_as_the_benchmark_judges(monkeypatch):
     from benchmarks import nearest_return_tuning as tuning
 
-    with pytest.raises(ValueError, match="below 100"):
+    with pytest.raises(ValueError, match="sealed for the final report"):
         tuning.run_margins(["LidarTrack-v0"], [100], [0.1])
     with pytest.raises(ValueError, match="finite numbers >= 0"):
         tuning.run_margins(["LidarTrack-v0"], [0], [-0.1])
@@ -276,7 +287,7 @@ def test_the_stop_margin_stage_scores_bc_and_each_margin_on_the_benchmarks_episo
     assert set(rows) == {tuning.BC, *tuning.DO_NOTHING, "stop margin 0", "stop margin 0.5"}
     assert rows["always stop"]["negative_aware_accuracy"] == 1.0
     # stopping more can only keep or raise negative-aware accuracy on the same model's scores
-    assert rows["stop margin 0.5"]["negative_aware_accuracy"] >= rows["stop margin 0"]["negative_aware_accuracy"] - 0.05
+    assert rows["stop margin 0.5"]["negative_aware_accuracy"] >= rows["stop margin 0"]["negative_aware_accuracy"]
     assert set(result["slacks"]["stop margin 0"]["LidarTrack-v0"]) == set(tuning.SLACKS)
     tuning.plot_margins(result["runs"], [0.0, 0.5], result["best"], tmp_path / "margins.png")
     assert (tmp_path / "margins.png").stat().st_size > 10_000

@@ -1,7 +1,9 @@
 # rl-zoo3 hyperparameters for HDCQ, one entry per env id.
 #   python -m sb3_hdc.zoo train --algo hdcq --env ENV          (this file is the default -conf)
 #   sb3-hdc train hdcq ENV / sb3-hdc compare ENV               (read the same entries)
-# How they were set (the report's seeds, 100-104, were never used to set any of them):
+# How they were set: on tuning seeds; but some entries were changed after a run on the report's seeds
+# 100-104 had been seen (issue 38's audit: Acrobot three times, the NAV2 sweep started because HDCQ trailed there).
+# From 2026-12-22 seeds from 100 are sealed (docs/reproducing-the-paper.md, Seeds): a change is scored on new ones.
 # - LiDAR tasks (all five, navigation included): the paper's D = 10000 and L = 7 (the env's
 #   history), kappa = 10, HDCQ's default step learning_rate = 0.2 and its default batch-mean
 #   update; the schedule (buffer, batch, one gradient step per 4 env steps, target interval,
@@ -26,7 +28,7 @@
 #   written by `python -m sb3_hdc.zoo best`. Best trial 36: -87.0 at 30k steps; the runners-up
 #   (-95.0, -101.7, -102.2) share its shape: dim 4096, batch 32-64, 16 gradient steps per 16 env
 #   steps, lr 0.06-0.08, per-action averaging, bandwidth 0.2-0.7. The previous entry (hand-tuned
-#   bandwidth 1, lr 0.2, rl-zoo DQN's schedule) got -95.7 at 100k steps on seed 100.
+#   bandwidth 1, lr 0.2, rl-zoo DQN's schedule) got -95.7 at 100k steps on seed 100 (a report seed, before the seal).
 #   Every trial (parameters, value, state, worker): benchmarks/sweeps/hdcq-acrobot-30k.csv.
 #   At rl-zoo's 100k steps, seeds 100-104: -107.2 [-118.5, -95.7] in a first run and -123.9
 #   [-157.3, -106.1] in a rerun (RESULTS.md, Classic control; DQN -75.4 [-77.7, -73.4]: behind),
@@ -215,7 +217,7 @@ LidarNav2Fixed-v0: &nav2
 
 # NAV2 on a new map each episode: the fixed map's Q-function, and a curriculum of map difficulty
 # (envs/curriculum.py: the first maps sparser, the task's own from 10k steps), as in dqn.yml.
-# Seeds 100-104 (RESULTS.md): 0.23 at 20k steps, 0.42 at 100k; a reactive rule on the scan alone
+# Seeds 100-104 (RESULTS.md, run before the seal): 0.23 at 20k steps, 0.50 at 100k; a reactive rule on the scan alone
 # scores 1.13 (benchmarks/nav2_ceiling.py), so the gap is the learning's. Goal-progress shaping
 # (ProgressShaping towards: goal) gave 0.33 at 20k on tuning seeds 1-2: not taken.
 # The exploration schedule (2026-12-17, `python -m benchmarks.sweep --env LidarNav2-v0 --steps 20000 --seeds 1 2
