@@ -346,8 +346,9 @@ def checks(results: dict, tasks: list[str]) -> list[str]:
                 values(results, task, method, "accuracy"), values(results, task, "majority class", "accuracy")
             )
             ours_closed = values(results, task, method, "closed_loop_score", 1.0)
-            said = {r: protocol.verdict(ours_closed, values(results, task, r, "closed_loop_score", 1.0)) for r in drivers}
-            claim = "learned" if all(v == "ahead" for v in said.values()) else "not shown to have learned"
+            claim, said = protocol.learned_verdict(
+                ours_closed, {r: values(results, task, r, "closed_loop_score", 1.0) for r in drivers}
+            )
             against = "; ".join(
                 f"{said[r]} of {r} {protocol.format_interval(values(results, task, r, 'closed_loop_score', 1.0), 2)}"
                 for r in drivers

@@ -320,6 +320,16 @@ def target_verdict(values: Any, target: float, confidence: float = CONFIDENCE, a
     return "met" if low >= target else "MISSED" if high < target else "undecided"
 
 
+def learned_verdict(ours: Any, references: dict[str, Any], confidence: float = CONFIDENCE) -> tuple[str, dict[str, str]]:
+    """
+    The learning rule: ``"learned"`` only when ``ours`` is ahead (:func:`verdict`) of every reference policy's per-seed
+    values (always stop, random, ...), else ``"not shown to have learned"``; with the verdict against each reference.
+    """
+    said = {name: verdict(ours, theirs, confidence) for name, theirs in references.items()}
+    learned = bool(said) and all(v == "ahead" for v in said.values())
+    return ("learned" if learned else "not shown to have learned"), said
+
+
 def format_interval(values: Any, digits: int = 1) -> str:
     """``mean [low, high]`` of :func:`mean_interval`, for tables."""
     mean, low, high = mean_interval(values)

@@ -67,6 +67,18 @@ def test_target_verdict_needs_the_whole_interval_past_the_target():
     assert evaluation.target_verdict([14.9], 14.2) == "met" and evaluation.target_verdict([7.6], 14.2) == "MISSED"
 
 
+def test_learned_only_when_ahead_of_every_reference():
+    always_stop, random = [100, 102, 98, 101, 99], [60, 80, 70, 75, 65]
+    assert evaluation.learned_verdict([150, 155, 148, 152, 151], {"always stop": always_stop, "random": random}) == (
+        "learned",
+        {"always stop": "ahead", "random": "ahead"},
+    )
+    claim, said = evaluation.learned_verdict([100, 140, 90, 130, 95], {"always stop": always_stop, "random": random})
+    assert claim == "not shown to have learned" and said == {"always stop": "level", "random": "ahead"}
+    assert evaluation.learned_verdict([150.0], {"always stop": [100.0]})[0] == "not shown to have learned"  # one seed
+    assert evaluation.learned_verdict([150, 151, 152], {}) == ("not shown to have learned", {})
+
+
 def test_bootstrap_interval_and_verdict():
     mean, low, high = evaluation.bootstrap_interval([1.0, 2.0, 3.0, 4.0, 5.0])
     assert mean == 3.0 and 1.0 <= low < 3.0 < high <= 5.0
