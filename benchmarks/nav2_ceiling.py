@@ -151,6 +151,7 @@ def measure(
     il_episodes: int | tuple[int, ...] = 12,
     il_epochs: int = 20,
     il_test_episodes: int = 4,
+    bc_kwargs: dict[str, Any] | None = None,
 ) -> dict:
     """
     Per task and policy, per seed: mean return and goal-reached share over ``episodes`` evaluation
@@ -161,6 +162,7 @@ def measure(
     :param imitate: tasks where HDC-IL (``il_epochs`` epochs) and BC also learn from ``il_episodes``
         of the scan-only rule's episodes (seeds from ``DEMO_SEED_BASE + 1000 * seed``); several sizes
         give a pair of rows each (:func:`imitation_rows`; the smaller sets are the first episodes of the larger)
+    :param bc_kwargs: further :class:`~sb3_hdc.BehaviorCloning` arguments (the smoke runs cap its epochs)
     """
     sizes = (il_episodes,) if isinstance(il_episodes, int) else tuple(il_episodes)
     if not sizes or len(set(sizes)) < len(sizes) or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in sizes):
@@ -188,7 +190,8 @@ def measure(
                 for n, (hdc_name, bc_name) in imitation_rows(sizes).items():
                     data = rule_demonstrations(env_id, n, demo_seed)
                     learned[hdc_name] = HDCImitation(env_id, seed=seed, negative_action=negative).learn(data, epochs=il_epochs)
-                    learned[bc_name] = BehaviorCloning(env_id, seed=seed, negative_action=negative).learn(data)
+                    bc = BehaviorCloning(env_id, seed=seed, negative_action=negative, **(bc_kwargs or {}))
+                    learned[bc_name] = bc.learn(data)
                     for name in (hdc_name, bc_name):
                         model = learned[name]
                         held_out = model.predict(test["observations"], deterministic=True)[0] == test["actions"]

@@ -2,7 +2,7 @@
 The paper's evaluation (section V, Figures 5 and 6) on our simulator: writes RESULTS.md and its PNG
 figures, every number from runs made by this script.
 
-    python -m benchmarks.report --final               # the "short" budget (about 6 h) on sealed seeds, clean tree
+    python -m benchmarks.report --final               # the "short" budget (under 2 h) on sealed seeds, clean tree
     python -m benchmarks.report --budget tiny --out /tmp/report   # a smoke run on tuning seeds (the tests use it)
     python -m benchmarks.report --final --parts per,maps --resume   # redo some parts, reuse the others' results
 
@@ -150,7 +150,15 @@ BUDGETS = {
         nav2_evaluations=1,
         nav2_long_steps={"LidarNav2-v0": 600},
         nav2_long_evaluations=1,
-        nav2_ceiling=dict(tasks=["LidarNav2-v0"], seeds=1, episodes=1, il_episodes=(1, 2), il_epochs=1, il_test_episodes=1),
+        nav2_ceiling=dict(
+            tasks=["LidarNav2-v0"],
+            seeds=1,
+            episodes=1,
+            il_episodes=(1, 2),
+            il_epochs=1,
+            il_test_episodes=1,
+            bc_kwargs={"max_epochs": 2},
+        ),
         map_budgets=[600, 1_200],
         map_resolution=1.0,
         per_steps={"LidarNav1-v0": 1_200},
@@ -184,9 +192,11 @@ BUDGETS = {
     ),
     "short": dict(
         seeds=5,
-        # classic control only in --budget full: at 5 seeds its rl-zoo budgets take about 50 minutes more (the
-        # Acrobot read-out, which trains one DQN at rl-zoo's budget, 20 minutes)
-        parts=[part for part in PARTS if part not in ("classic", "acrobot_readout")],
+        # under 2 hours on 2 cores by each part's recorded minutes (its section's line in RESULTS.md): il 34, il_fresh
+        # 7, rl 66, efficiency and robot 3, categorical and real_logs about 1 each: 112. The rest only in --budget
+        # full (SHORT_LEAVES_OUT): ablations 71, nav2 with per, per_sparse and maps about 100, classic 80,
+        # nav2_long 32, acrobot_readout 32, experts 23, nav2_ceiling 18 minutes
+        parts=["il", "il_fresh", "rl", "efficiency", "robot", "categorical", "real_logs"],
         il_tasks=list(il_bench.TASKS),
         il_episodes=None,
         il_test_episodes=None,
@@ -273,6 +283,8 @@ BUDGETS["full"] = {
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
     "map_budgets": [25_000, 50_000, 100_000],
 }
+#: the parts only ``--budget full`` runs (the short budget keeps under 2 hours on 2 cores)
+SHORT_LEAVES_OUT = tuple(part for part in PARTS if part not in BUDGETS["short"]["parts"])
 CLASSIC_VARIANTS = ("HDCQ", "DQN")  # the classic part's learners (--classic-variants picks some)
 #: The RESULTS.md section each part writes (a part neither redone nor saved keeps its section as it stands)
 PART_HEADINGS = {
@@ -520,6 +532,7 @@ def part_nav2_ceiling(budget: dict) -> dict:
         il_episodes=b["il_episodes"],
         il_epochs=b["il_epochs"],
         il_test_episodes=b["il_test_episodes"],
+        bc_kwargs=b.get("bc_kwargs"),
     )
 
 
@@ -1061,8 +1074,7 @@ def against_do_nothing(name: str, runs: list[dict], references: dict[str, list[d
     """The claim against the reference policies: ``learned`` only when ahead of every one of them (final scores)."""
     if not references:
         return f"{name}: no reference policy"
-    said = {reference: evaluation.verdict(finals(runs), finals(ref_runs)) for reference, ref_runs in references.items()}
-    claim = "learned" if all(v == "ahead" for v in said.values()) else "not shown to have learned"
+    claim, said = evaluation.learned_verdict(finals(runs), {ref: finals(ref_runs) for ref, ref_runs in references.items()})
     detail = "; ".join(
         f"{said[reference]} of {reference} ({evaluation.format_interval(finals(runs))} vs "
         f"{evaluation.format_interval(finals(ref_runs))})"

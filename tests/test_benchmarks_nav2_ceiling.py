@@ -64,6 +64,7 @@ def test_the_path_expert_reaches_the_goal_and_always_stop_scores_nothing():
         il_episodes=(1, 2),
         il_epochs=1,
         il_test_episodes=1,
+        bc_kwargs={"max_epochs": 15},
     )
     rows = result["tasks"]["LidarNav2Fixed-v0"]
     more = (f"{nav2_ceiling.IMITATION}, 2 episodes", f"{nav2_ceiling.BC_IMITATION}, 2 episodes")
