@@ -1907,7 +1907,7 @@ def write_report(parts: dict, out: Path) -> Path:
             "",
         ]
     path = out / "RESULTS.md"
-    path.write_text(with_kept_sections("\n".join(text), parts, path))
+    path.write_text(with_summary(with_kept_sections("\n".join(text), parts, path), parts))
     return path
 
 
@@ -1929,6 +1929,70 @@ def headings_of(name: str, sections: dict[str, str]) -> list[str]:
     return [classic_heading(task) for task in ZOO_BUDGETS if classic_heading(task) in sections]
 
 
+#: The one-screen summary at the top of RESULTS.md: per part, the check lines of its section that carry its headline
+#: claims (the first line matching each pattern), each with its figure, 95% interval and verdict as the section says it
+SUMMARY_CLAIMS: dict[str, tuple[str, ...]] = {
+    "il_fresh": tuple(
+        rf"^- {task}: HDC-IL one setting per task {claim}"
+        for task in ("LidarAvoid-v0", "LidarTrack-v0")
+        for claim in ("- BC plain accuracy", "- BC closed-loop score", "plain accuracy - majority class")
+    ),
+    "rl": tuple(rf"^- {task}: HDCQ vs DQN" for task in LIDAR_RL_TASKS),
+    "nav2": tuple(rf"^- {task}: target HDCQ final return" for task in ("LidarNav2Fixed-v0", "LidarNav2-v0")),
+    "nav2_ceiling": (r"^- LidarNav2-v0: the scan-only rule against always stop",),
+    "nav2_long": (r"^- LidarNav2-v0: HDCQ's final return against the target",),
+    "per": (r"^- \S+: runs first at",),
+    "classic": tuple(rf"^- {task}: HDCQ vs DQN, final return" for task in ZOO_BUDGETS),
+    "acrobot_readout": (r"^- Acrobot-v1: the read-out",),
+}
+
+
+def anchor(heading: str) -> str:
+    """The link a markdown renderer (GitHub's) gives a ``## heading``."""
+    return "#" + re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
+
+
+def summary_of(parts: dict, sections: dict[str, str]) -> str:
+    """
+    The summary that opens RESULTS.md: the headline check lines (:data:`SUMMARY_CLAIMS`) of the sections rendered
+    from saved results (``parts``), each linked to its section; the kept sections are named, not summarized.
+    """
+    rows = []
+    for name, patterns in SUMMARY_CLAIMS.items():
+        if name not in parts:
+            continue
+        lines = [line for heading in headings_of(name, sections) for line in sections[heading].splitlines()]
+        headings = headings_of(name, sections)
+        for pattern in patterns:
+            found = [(i, line) for i, line in enumerate(lines) if re.match(pattern, line)]
+            if found:
+                line = found[0][1]
+                heading = next(h for h in headings if line in sections[h])
+                rows.append(f"| [{heading}]({anchor(heading)}) | {line[2:].replace('|', '/')} |")
+    kept = [PART_HEADINGS[name] for name in PARTS if name not in parts and headings_of(name, sections)]
+    return (
+        "\n".join(
+            [
+                "## At a glance",
+                "",
+                "The headline claims, each as its section states it (claim, figure, 95% Student-t interval over seeds, "
+                "verdict by `sb3_hdc.evaluation`), from the sections rendered from saved results. "
+                + (
+                    f"Not summarized, kept from older commits with their older intervals until rerun: {'; '.join(kept)}."
+                    if kept
+                    else ""
+                ),
+                "",
+                "| section | claim, figure [interval]: verdict |",
+                "|---|---|",
+                *rows,
+                "",
+            ]
+        )
+        + "\n"
+    )
+
+
 def with_kept_sections(text: str, parts: dict, path: Path) -> str:
     """
     The report ``text`` of the ``parts`` at hand, with the sections of the other parts kept as they stand in
@@ -1947,6 +2011,12 @@ def with_kept_sections(text: str, parts: dict, path: Path) -> str:
         for heading in headings_of(name, sections):
             body.append(sections[heading].rstrip("\n") + "\n")
     return head + "\n".join(body)
+
+
+def with_summary(text: str, parts: dict) -> str:
+    """The report ``text`` with :func:`summary_of` its sections between its head and its first section."""
+    head, sections = sections_of(text)
+    return head + summary_of(parts, sections) + "\n" + text[len(head) :]
 
 
 def main(argv: list[str] | None = None) -> None:

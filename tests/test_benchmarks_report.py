@@ -36,6 +36,10 @@ def test_report_runs_on_a_tiny_budget(tmp_path):
     assert text.count("| always stop |") >= 2 and "| majority class |" in text and "| random |" in text
     assert "95% CI" in text and "not shown to have learned" in text
     assert "LidarNav2-v0: target HDCQ final return >= 1 (the whole interval: " in text
+    # the summary opens the report: the headline lines of every section rendered here, linked, none kept
+    glance = text[text.index("## At a glance") : text.index("\n## ", text.index("## At a glance") + 1)]
+    assert "Not summarized" not in glance and "| [Classic control: CartPole-v1](#classic-control-cartpole-v1) |" in glance
+    assert "(#drawn-map-nav2-at-five-times-the-budget) | LidarNav2-v0: HDCQ's final return against the target" in glance
     assert "LidarNav2-v0: HDCQ with the map curriculum vs without, final return" in text and "| HDCQ, no curriculum |" in text
     assert "Acrobot-v1: the read-out of DQN's Q on HDCQ's hypervectors against DQN: **" in text
     # the fresh-seed part runs the per-task row and BC again, with the reference rows, and nothing else
