@@ -57,3 +57,23 @@ def test_the_fastfood_kernel_is_the_dense_fastfood_product():
         first = hadamard @ (signs[block] * x)
         expected = scale[block] * (hadamard @ (gaussian[block] * first[permutation[block]]))
         np.testing.assert_allclose(out[block * d : (block + 1) * d], expected, rtol=1e-4, atol=1e-3)
+
+
+def test_equal_compute_gives_each_learner_the_same_cpu_budget_and_judges_by_the_rule():
+    from benchmarks import equal_compute
+
+    budget = 0.5
+    result = equal_compute.measure(("CartPole-v1",), n_seeds=2, cpu_seconds=budget, eval_episodes=1)
+    task = result["tasks"]["CartPole-v1"]
+    assert result["seeds"] == [0, 1] and set(task["runs"]) == {"HDCQ", "DQN"} and set(task["references"]) == {"random"}
+    for runs in task["runs"].values():
+        # stopped at the first step past the budget: a step costs milliseconds, not seconds
+        assert all(budget <= run["cpu_s"] < budget + 0.5 and run["steps"] > 0 for run in runs)
+    hdcq_steps = {run["steps"] for run in task["runs"]["HDCQ"]}
+    lines = equal_compute.checks(result)
+    assert lines[0].startswith("CartPole-v1: HDCQ vs DQN after 0.5 CPU-s each: **level**")  # two seeds of 1 episode
+    assert len(lines) == 3 and all("learned" in line for line in lines[1:]) and min(hdcq_steps) > 0
+    with pytest.raises(ValueError, match="cpu_seconds must be a finite number > 0"):
+        equal_compute.measure(("CartPole-v1",), cpu_seconds=0.0)
+    with pytest.raises(ValueError, match="sealed for the final report"):
+        equal_compute.measure(("CartPole-v1",), n_seeds=101, cpu_seconds=1.0)

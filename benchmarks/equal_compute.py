@@ -1,0 +1,121 @@
+"""
+HDCQ against SB3 DQN at equal compute: the policy each learner has after the same process CPU-seconds of
+``learn()``, both on one thread (torch's intra-op threads set to 1; HDCQ's default ``n_threads=1``), env steps
+included. That is the comparison a user with one small computer makes, beside the report's equal-steps one.
+
+Each learner trains with its zoo entry (DQN's: the paper's 3x512 MLP on the LiDAR tasks, rl-zoo's on classic
+control) until its CPU budget is spent (:class:`CPUBudget` stops ``learn`` at the first step past it), then plays
+``--eval-episodes`` deterministic episodes, the same ones for both and for the do-nothing and random policies
+(:func:`sb3_hdc.experiment.episode_scores`, episode ``i`` from ``seed + EVAL_SEED_OFFSET + i``). Per task: the final
+score of each over seeds with its 95% Student-t interval, ``verdict`` HDCQ vs DQN, and ``learned_verdict`` of each
+against the reference policies. Runs go one after another in this process, so CPU time is the learner's alone.
+Tuning seeds only (0, 1, ...): the sealed ones are the final report's.
+
+    python -m benchmarks.equal_compute [--cpu-seconds 120] [--seeds 3] [--tasks LidarAvoid-v0 CartPole-v1 ...]
+"""
+
+import argparse
+import time
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from benchmarks.common import save_result
+from benchmarks.seeds import run_seeds
+from sb3_hdc import evaluation
+from sb3_hdc.configs import make_model
+from sb3_hdc.experiment import EVAL_SEED_OFFSET, episode_scores
+
+TASKS = ("LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0", "CartPole-v1", "Acrobot-v1")
+LEARNERS = ("HDCQ", "DQN")
+MAX_STEPS = 10_000_000  # learn()'s total: the CPU budget ends every run long before
+
+
+class CPUBudget(BaseCallback):
+    """Stops ``learn`` at the first env step after ``seconds`` of this process's CPU time since training began."""
+
+    def __init__(self, seconds: float):
+        super().__init__()
+        self.seconds = seconds
+        self.start = 0.0
+
+    def _on_training_start(self) -> None:
+        self.start = time.process_time()
+
+    def _on_step(self) -> bool:
+        return time.process_time() - self.start < self.seconds
+
+
+def train_for(variant: str, env_id: str, seed: int, cpu_seconds: float) -> tuple[Any, dict[str, float]]:
+    """A learner of ``variant`` trained for ``cpu_seconds`` of CPU time (the model is built before the clock starts)."""
+    model = make_model(variant, env_id, seed=seed)
+    budget = CPUBudget(cpu_seconds)
+    wall = time.perf_counter()
+    model.learn(MAX_STEPS, callback=budget)
+    spent = {"cpu_s": time.process_time() - budget.start, "wall_s": time.perf_counter() - wall}
+    return model, {**spent, "steps": int(model.num_timesteps), "updates": int(getattr(model, "_n_updates", 0))}
+
+
+def measure(
+    tasks: tuple[str, ...] = TASKS, n_seeds: int = 3, cpu_seconds: float = 120.0, eval_episodes: int = 10
+) -> dict[str, Any]:
+    if not (np.isfinite(cpu_seconds) and cpu_seconds > 0):
+        raise ValueError(f"cpu_seconds must be a finite number > 0, got {cpu_seconds!r}")
+    seeds = run_seeds(n_seeds)
+    th.set_num_threads(1)
+    result: dict[str, Any] = {"cpu_seconds": cpu_seconds, "seeds": seeds, "eval_episodes": eval_episodes, "tasks": {}}
+    for env_id in tasks:
+        runs: dict[str, list[dict[str, Any]]] = {name: [] for name in LEARNERS}
+        references: dict[str, list[float]] = {}
+        for seed in seeds:
+            eval_seed = seed + EVAL_SEED_OFFSET
+            for variant in LEARNERS:
+                model, spent = train_for(variant, env_id, seed, cpu_seconds)
+                score = float(np.mean(episode_scores(model, env_id, eval_episodes, eval_seed)))
+                runs[variant].append({"seed": seed, "score": score, **spent})
+            for name, policy in evaluation.reference_policies(env_id, seed=seed).items():
+                reference = float(np.mean(episode_scores(policy, env_id, eval_episodes, eval_seed)))
+                references.setdefault(name, []).append(reference)
+        result["tasks"][env_id] = {"runs": runs, "references": references}
+    return result
+
+
+def checks(result: dict[str, Any]) -> list[str]:
+    """Per task: HDCQ vs DQN on the final score at equal CPU time, and whether each learned (against doing nothing)."""
+    lines = []
+    for env_id, task in result["tasks"].items():
+        scores = {name: [run["score"] for run in runs] for name, runs in task["runs"].items()}
+        steps = {name: np.mean([run["steps"] for run in runs]) for name, runs in task["runs"].items()}
+        lines.append(
+            f"{env_id}: HDCQ vs DQN after {result['cpu_seconds']:g} CPU-s each: "
+            f"**{evaluation.verdict(scores['HDCQ'], scores['DQN'])}** ({evaluation.format_interval(scores['HDCQ'])} vs "
+            f"{evaluation.format_interval(scores['DQN'])}; {steps['HDCQ']:,.0f} vs {steps['DQN']:,.0f} env steps)"
+        )
+        for name in LEARNERS:
+            claim, said = evaluation.learned_verdict(scores[name], task["references"])
+            against = "; ".join(f"{v} of {ref}" for ref, v in said.items())
+            lines.append(f"{env_id}: {name} {claim} ({against})")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--cpu-seconds", type=float, default=120.0, help="each learner's CPU budget per run")
+    parser.add_argument("--seeds", type=int, default=3, help="runs per learner and task, tuning seeds 0, 1, ...")
+    parser.add_argument("--tasks", nargs="+", default=list(TASKS))
+    parser.add_argument("--eval-episodes", type=int, default=10)
+    args = parser.parse_args(argv)
+    try:
+        result = measure(tuple(args.tasks), args.seeds, args.cpu_seconds, args.eval_episodes)
+    except ValueError as error:
+        parser.error(str(error))
+    print(f"HDCQ vs DQN at {args.cpu_seconds:g} CPU-seconds of learn() each, one thread, seeds {result['seeds']}")
+    print("\n".join(f"- {line}" for line in checks(result)))
+    print(f"written to {save_result('equal_compute', result)}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
