@@ -34,7 +34,11 @@ MAX_STEPS = 10_000_000  # learn()'s total: the CPU budget ends every run long be
 
 
 class CPUBudget(BaseCallback):
-    """Stops ``learn`` at the first env step after ``seconds`` of this process's CPU time since training began."""
+    """
+    Stops ``learn`` at the first env step after ``seconds`` of this process's CPU time since training began. The
+    check runs at env steps, so a round of gradient steps under way when the budget passes finishes first: the
+    overshoot is at most one ``train()`` round (recorded as each run's ``cpu_s``).
+    """
 
     def __init__(self, seconds: float):
         super().__init__()

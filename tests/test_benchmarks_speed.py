@@ -1,9 +1,14 @@
 """The issue-37 speed scripts: what they refuse, and that what they time computes what it says."""
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from benchmarks import il_early_stopping, seeds, train_wallclock
+from benchmarks.common import ROOT
 
 
 def test_tuning_seeds_are_refused_from_the_first_sealed_seed_on():
@@ -63,12 +68,19 @@ def test_equal_compute_gives_each_learner_the_same_cpu_budget_and_judges_by_the_
     from benchmarks import equal_compute
 
     budget = 0.5
-    result = equal_compute.measure(("CartPole-v1",), n_seeds=2, cpu_seconds=budget, eval_episodes=1)
+    # in a process of its own, as the script runs: CPU time is the process's, and earlier tests' threads add to it
+    code = (
+        "import json; from benchmarks import equal_compute; "
+        f"print(json.dumps(equal_compute.measure(('CartPole-v1',), n_seeds=2, cpu_seconds={budget}, eval_episodes=1)))"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    result = json.loads(run.stdout.strip().splitlines()[-1])
     task = result["tasks"]["CartPole-v1"]
     assert result["seeds"] == [0, 1] and set(task["runs"]) == {"HDCQ", "DQN"} and set(task["references"]) == {"random"}
     for runs in task["runs"].values():
-        # stopped at the first step past the budget: a step costs milliseconds, not seconds
-        assert all(budget <= run["cpu_s"] < budget + 0.5 and run["steps"] > 0 for run in runs)
+        # stopped at the first step past the budget; a round of gradient steps under way when it passes finishes
+        # first (rl-zoo's CartPole DQN: 128 of them every 256 steps), so the overshoot is at most about one round
+        assert all(budget <= run["cpu_s"] < budget + 3.0 and run["steps"] > 0 for run in runs)
     hdcq_steps = {run["steps"] for run in task["runs"]["HDCQ"]}
     lines = equal_compute.checks(result)
     assert lines[0].startswith("CartPole-v1: HDCQ vs DQN after 0.5 CPU-s each: **level**")  # two seeds of 1 episode
