@@ -457,19 +457,22 @@ def test_a_changed_configuration_is_scored_on_seeds_nothing_has_seen():
 
 
 def test_a_final_part_runs_on_sealed_seeds_and_records_them(tmp_path, monkeypatch):
+    # the seal moved down to seed 10 for this test: it exercises the sealed path without running a sealed seed
+    monkeypatch.setattr(seeds, "FIRST_SEED", 10)
+    monkeypatch.setattr(report, "FIRST_SEED", 10)
     ledger = tmp_path / "sealed_seeds.json"
-    ledger.write_text(json.dumps({"spent": [{"part": "x", "first_seed": 100, "seeds": [100, 101], "configuration": {}}]}))
+    ledger.write_text(json.dumps({"spent": [{"part": "x", "first_seed": 10, "seeds": [10, 11], "configuration": {}}]}))
     monkeypatch.setattr(report, "tree_changes", lambda out: [])
     monkeypatch.setattr(report, "LEDGER", ledger)
     monkeypatch.setattr(report, "configuration", lambda: {"sb3_hdc": "tree-a"})
     report.main(["--budget", "tiny", "--final", "--parts", "categorical", "--out", str(tmp_path)])
     made = json.loads((tmp_path / "results" / "report" / "categorical.json").read_text())["made_by"]
-    assert made["seeds"] == [102] and made["sealed"] and made["configuration"] == {"sb3_hdc": "tree-a"}
+    assert made["seeds"] == [12] and made["sealed"] and made["configuration"] == {"sb3_hdc": "tree-a"}
     assert "Final report on sealed seeds, clean tree (sb3_hdc tree-a)." in (tmp_path / "RESULTS.md").read_text()
-    assert json.loads(ledger.read_text())["spent"][-1]["seeds"] == [102]
+    assert json.loads(ledger.read_text())["spent"][-1]["seeds"] == [12]
     assert seeds.first_seed() == 0  # unsealed again after the run
     with pytest.raises(ValueError, match="sealed for the final report"):
-        seeds.run_seeds(1, 100)  # outside a final run, no script reaches a sealed seed
+        seeds.run_seeds(1, 10)  # outside a final run, no script reaches a sealed seed
 
 
 @pytest.mark.parametrize(
