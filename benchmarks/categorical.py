@@ -37,8 +37,10 @@ METHODS = {  # name -> (observation form, learner)
 }
 
 
-def run_seed(seed: int, episodes: int, test_episodes: int, epochs: int, closed_loop: int) -> dict[str, dict[str, float]]:
-    seeds = seeds_for(protocol_seed(seed))
+def run_seed(index: int, episodes: int, test_episodes: int, epochs: int, closed_loop: int) -> dict[str, dict[str, float]]:
+    """The ``index``-th seed's rows; its data and its models take the same protocol seed (sealed under --final)."""
+    seed = protocol_seed(index)
+    seeds = seeds_for(seed)
     data, test = {}, {}
     for form, kwargs in FORMS.items():
         data[form] = demonstrations.record(TASK, episodes, seed=seeds["train"], env_kwargs=kwargs)
