@@ -274,10 +274,16 @@ BUDGETS = {
         ablations=dict(seeds=3, epochs=20, dim=10_000),
     ),
 }
+#: the headline rows' budget: every part, and 10 seeds where the short budget takes 5 (about twice its minutes)
 BUDGETS["full"] = {
     **BUDGETS["short"],
+    "seeds": 10,
+    "il_fresh": {**BUDGETS["short"]["il_fresh"], "seed_offset": 10},
+    "nav2_ceiling": {**BUDGETS["short"]["nav2_ceiling"], "seeds": 10},
+    "categorical": {**BUDGETS["short"]["categorical"], "seeds": 10},
+    "real_logs": {**BUDGETS["short"]["real_logs"], "seeds": 10},
     "parts": list(PARTS),
-    "rl_variants": RL_VARIANTS,
+    "rl_variants": [*RL_VARIANTS[:-1], "HDCQ-dense", RL_VARIANTS[-1]],
     "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
     "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
     "per_steps": {"LidarNav2Fixed-v0": 100_000},
@@ -330,14 +336,14 @@ def left_out(budget: dict) -> str:
     return (
         f" **Left out of this budget** (in `--budget full`): {', '.join(missing_tasks + missing_variants) or 'nothing'} here"
         + (", and the classic-control part" if "classic" not in budget["parts"] else "")
-        + ". Under the old protocol (3 seeds, seeds 0-2) HDCQ was behind DQN on drawn-map NAV2 (0.11 vs 0.28, both near "
-        "zero) and on Acrobot-v1 (-97.8 vs -79.6), level on CartPole-v1, ahead on MountainCar-v0; those figures are "
-        "withdrawn until rerun under this protocol."
+        + " (drawn-map NAV2 and classic control have sections of their own below)."
     )
 
 
 #: parts whose budget entry sets its own seed count (the others run the budget's ``seeds``)
-OWN_SEEDS = ("il_fresh", "experts", "ablations", "real_logs")
+OWN_SEEDS = ("il_fresh", "experts", "ablations", "real_logs", "categorical", "nav2_ceiling")
+#: parts that train nothing on the report's seeds (timings of seed-0 models): they spend no sealed seed
+SEEDLESS = ("efficiency", "robot")
 #: the real_logs part's files, looked for in --real-logs DIR (not in the repository: docs/reproducing-the-paper.md,
 #: "Real robots' logs", says where each comes from): name -> (reader of benchmarks/real_logs.py, file name)
 REAL_LOG_FILES = {
@@ -424,6 +430,11 @@ def il_protocol_of(part: dict) -> dict:
     return protocol
 
 
+def is_sealed(part: dict) -> bool:
+    """Whether a saved part is the final report's, on sealed seeds (``report --final``, clean tree)."""
+    return bool(part.get("made_by", {}).get("sealed"))
+
+
 def pooled_il_runs(il: dict, fresh: dict) -> tuple[dict, str]:
     """
     The il_fresh part's runs with the IL part's runs of the same tasks and rows, seeds side by side, and ''; or
@@ -445,6 +456,8 @@ def pooled_il_runs(il: dict, fresh: dict) -> tuple[dict, str]:
     shared = set(mine.get("seeds", [])) & set(theirs.get("seeds", []))
     if shared:
         return {}, f"both parts ran seeds {sorted(shared)}"
+    if is_sealed(il) != is_sealed(fresh):
+        return {}, "one part ran on sealed seeds and the other before the seal"
     pooled = {
         task: {
             method: il["runs"][task][method] + runs
@@ -992,30 +1005,49 @@ def il_fresh_section(fresh: dict, il: dict | None) -> list[str]:
     seeds pooled with the IL part's (where the two can be pooled: :func:`pooled_il_runs`)."""
     fresh_seeds = fresh.get("made_by", {}).get("seeds") or fresh.get("protocol", {}).get("seeds", [])
     pooled, why_not = pooled_il_runs(il, fresh) if il else ({}, "the IL part's saved runs are not at hand")
+    sealed = is_sealed(fresh)
+    il_seeds = il_protocol_of(il).get("seeds", []) if il else []
     if pooled:
-        pooled_seeds = sorted([*il_protocol_of(il).get("seeds", []), *fresh_seeds])
+        pooled_seeds = sorted([*il_seeds, *fresh_seeds])
         commits = il.get("made_by", {}).get("commit", "?"), fresh.get("made_by", {}).get("commit", "?")
+        made = (
+            f"the first section's and these (both made at commit {commits[0]})"
+            if commits[0] == commits[1]
+            else f"the first section's (made at commit {commits[0]}) and these (at {commits[1]})"
+        )
+        history = (
+            f"; both sets of seeds are sealed, so the pooled lines are the same test with {len(pooled_seeds)} seeds"
+            if sealed
+            else f"; its first {len(il_seeds)} seeds are the ones both margins were refined after"
+        )
         tail = [
-            f"On all {len(pooled_seeds)} seeds ({seeds_text(pooled_seeds)}), the first section's (made at commit "
-            f"{commits[0]}) and these (at {commits[1]}), for precision; its first five seeds are the ones both margins "
-            "were refined after:",
+            f"On all {len(pooled_seeds)} seeds ({seeds_text(pooled_seeds)}), {made}, for precision{history}:",
             "",
             *[f"- {c}" for c in il_bench.summarize(pooled)["checks"]],
         ]
         same = ", with the first section's demonstrations' recipe, split, epochs, env arguments and per-task settings"
     else:
         tail, same = [f"Not pooled with the first section's seeds: {why_not}."], ""
+    if sealed:
+        why = (
+            "Why: a headline target needs an interval that clears it, and these seeds add to the first section's "
+            f"{len(il_seeds) or 'own'} for that. Both are sealed seeds of the final report, which no tuning saw. "
+        )
+    else:
+        why = (
+            f"Why: with the first section's {len(il_seeds)} seeds the intervals of some of the issue's targets span the "
+            "target (undecided), and both per-task margins were refined after that section's first test run (TRA's 0.2 "
+            "to 0.17, AVO's 0.25 to 0.24, each from a finer grid on tuning seeds 0-2, not from the test seeds), so those "
+            "seeds no longer test the settings cleanly. "
+        )
     return [
         *section_head(PART_HEADINGS["il_fresh"], fresh),
         f"The first section's '{il_bench.PER_TASK}' and BC (3x512) rows, with its reference rows, on AVO and TRA again"
         f"{same}, on seeds {fresh_seeds} (their own training, test and closed-loop episodes: "
-        "`imitation_quality.seeds_for`), which no other part of this report and no tuning used. Why: with the first "
-        "section's five seeds the intervals of some of the issue's targets span the target (undecided), and both "
-        "per-task margins were refined after that section's first test run (TRA's 0.2 to 0.17, AVO's 0.25 to 0.24, "
-        "each from a finer grid on tuning seeds 0-2, not from the test seeds), so those five seeds no longer test the "
-        "settings cleanly. The fresh seeds' lines are the test of the settings as they stand, and a target is said to "
-        "be met on their reading; the pooled lines after them add the first five seeds for precision. Values: mean over "
-        "seeds [95% Student-t interval].",
+        f"`imitation_quality.seeds_for`), which no other part of this report and no tuning used. {why}"
+        "The fresh seeds' lines are the test of the settings as they stand, and a target is said to "
+        "be met on their reading; the pooled lines after them add the first section's seeds for precision. Values: "
+        "mean over seeds [95% Student-t interval].",
         "",
         fresh["table"],
         f"On the fresh seeds {fresh_seeds}:",
@@ -1392,7 +1424,8 @@ def provenance(part: dict) -> str:
     made = part.get("made_by", {})
     minutes = made.get("minutes", float("nan"))
     return (
-        f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, seeds {made.get('seeds', '?')}, "
+        f"*Made by `{made.get('command', '?')}` (budget `{made.get('budget', '?')}`, "
+        f"{'no seeds: timings of seed-0 models' if made.get('seeds') == [] else 'seeds ' + str(made.get('seeds', '?'))}, "
         f"{made.get('workers', '?')} worker processes, sb3-hdc commit {made.get('commit', '?')}) on {made.get('date', '?')} "
         f"in {minutes:.0f} min; machine as above, "
         f"{'CPU ' + made['cpu'] if 'cpu' in made else 'its CPU not recorded (parts made before 2e14330)'}"
@@ -1577,7 +1610,8 @@ def write_report(parts: dict, out: Path) -> Path:
             PART_HEADINGS["rl"],
             "fig5b_rl.png",
             "Fig. 5b",
-            f"{', '.join(budget['rl_variants'])} (HDCQ: prioritized replay by surprise; HDCQ-uniform: uniform replay; "
+            f"{', '.join(budget['rl_variants'])} (HDCQ: its defaults, permuted pivots and prioritized replay by "
+            "surprise; HDCQ-uniform: uniform replay; "
             "HDCQ-dense: HDCQ with the encoder option `pivot_structure='dense'`, the paper's pivots; DQN: "
             "SB3's with the paper's 3x512 MLP), hyperparameters from `zoo_configs/`, "
             + ", ".join(
@@ -1613,8 +1647,10 @@ def write_report(parts: dict, out: Path) -> Path:
                 f"| IL, time to the final validation accuracy (same runs) | | | {speed['to_final_ratio_mean']:.1f}x | 14.2x |",
             ]
         if "il_learn_ratio" in efficiency:
+            workers = parts.get("il", {}).get("made_by", {}).get("workers", "?")
             text.append(
-                f"| IL, whole `learn()`, from the imitation part's runs (two at a time; mean over the LiDAR tasks) | | | "
+                f"| IL, whole `learn()`, from the imitation part's runs ({workers} at a time; mean over the LiDAR tasks) | | "
+                "| "
                 f"{efficiency['il_learn_ratio']['mean']:.1f}x | 14.2x |"
             )
         text += [
@@ -1634,7 +1670,7 @@ def write_report(parts: dict, out: Path) -> Path:
                 f"{latency['mlp_3x512_numpy_us']:.0f} us | {latency['ratio_numpy_mlp']:.1f}x | |",
                 f"| decision: torch streaming actor vs q_net in torch | {latency['hdc_torch_streaming_us']:.0f} us | "
                 f"{latency['mlp_3x512_forward_us']:.0f} us | {latency['ratio_torch_hdc']:.1f}x | |",
-                f"| decision: numpy runtime, encoder option `pivot_structure='permuted'` | "
+                f"| decision: numpy runtime, `pivot_structure='permuted'` (then an option, now the default) | "
                 f"{latency['hdc_permuted_pivots_us']:.0f} us | {latency['mlp_3x512_forward_us']:.0f} us | "
                 f"{latency['ratio_permuted_pivots']:.1f}x | |",
             ]
@@ -1952,6 +1988,12 @@ def anchor(heading: str) -> str:
     return "#" + re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
 
 
+def seeds_note(part: dict) -> str:
+    """How many seeds a summary row stands on, and whether they are the final report's sealed seeds."""
+    seeds = part.get("made_by", {}).get("seeds") or []
+    return f"{len(seeds)} sealed" if is_sealed(part) else f"{len(seeds)}, before the seal"
+
+
 def summary_of(parts: dict, sections: dict[str, str]) -> str:
     """
     The summary that opens RESULTS.md: the headline check lines (:data:`SUMMARY_CLAIMS`) of the sections rendered
@@ -1968,7 +2010,7 @@ def summary_of(parts: dict, sections: dict[str, str]) -> str:
             if found:
                 line = found[0][1]
                 heading = next(h for h in headings if line in sections[h])
-                rows.append(f"| [{heading}]({anchor(heading)}) | {line[2:].replace('|', '/')} |")
+                rows.append(f"| [{heading}]({anchor(heading)}) | {line[2:].replace('|', '/')} | {seeds_note(parts[name])} |")
     kept = [PART_HEADINGS[name] for name in PARTS if name not in parts and headings_of(name, sections)]
     return (
         "\n".join(
@@ -1978,13 +2020,14 @@ def summary_of(parts: dict, sections: dict[str, str]) -> str:
                 "The headline claims, each as its section states it (claim, figure, 95% Student-t interval over seeds, "
                 "verdict by `sb3_hdc.evaluation`), from the sections rendered from saved results. "
                 + (
-                    f"Not summarized, kept from older commits with their older intervals until rerun: {'; '.join(kept)}."
+                    f"Not summarized, kept as older commits wrote them (their own interval method, seeds that tuning had "
+                    f"partly seen) until rerun: {'; '.join(kept)}."
                     if kept
                     else ""
                 ),
                 "",
-                "| section | claim, figure [interval]: verdict |",
-                "|---|---|",
+                "| section | claim, figure [interval]: verdict | seeds |",
+                "|---|---|---|",
                 *rows,
                 "",
             ]
@@ -2097,7 +2140,7 @@ def main(argv: list[str] | None = None) -> None:
         start = time.perf_counter()
         with seed_rules.sealed(first) if args.final else contextlib.nullcontext():
             parts[name] = run_part(name, budget, out, args, parts, variants, saved)
-            seeds = seeds_of(budget[name] if name in OWN_SEEDS else budget)
+            seeds = [] if name in SEEDLESS else seeds_of(budget[name] if name in OWN_SEEDS else budget)
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,

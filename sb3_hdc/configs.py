@@ -47,7 +47,7 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {**OUR_ALGORITHMS, "dqn": DQN}
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "HDCQ": ("hdcq", {}),
     "HDCQ-uniform": ("hdcq", {"replay_buffer_class": HDCReplayBuffer}),  # no prioritized replay (paper Fig. 6)
-    # the circular encoder's pivots drawn as one shared block with signed permutations (encoder option)
+    # the circular encoder's pivots each drawn on their own (the paper's; the default is one permuted block)
     "HDCQ-dense": ("hdcq", {"encoder_kwargs": {"pivot_structure": "dense"}}),
     "DQN": ("dqn", {}),
 }

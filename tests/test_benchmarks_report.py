@@ -377,6 +377,16 @@ def test_the_fresh_seeds_are_pooled_with_the_il_parts_only_under_the_same_protoc
     refused = "\n".join(report.il_fresh_section({**fresh, "table": "", "made_by": {}}, None))
     assert "Not pooled" in refused and "the first section's demonstrations' recipe" not in refused
     assert report.seeds_text([100, 101, 102]) == "100-102" and report.seeds_text([100, 105]) == "[100, 105]"
+    # before the seal the text tells the margins' history; on sealed seeds it does not, and the two are never pooled
+    assert "refined after that section's first test run" in section and "first 5 seeds are the ones" in section
+    made = {"sealed": True, "commit": "abc1234"}
+    sealed_il = {**il, "made_by": {**made, "seeds": il["protocol"]["seeds"]}}
+    sealed_fresh = {**fresh, "table": "", "made_by": {**made, "seeds": [105, 106]}}
+    assert "sealed seeds and the other before the seal" in report.pooled_il_runs(il, sealed_fresh)[1]
+    sealed_section = "\n".join(report.il_fresh_section(sealed_fresh, sealed_il))
+    assert "refined" not in sealed_section and "both sets of seeds are sealed" in sealed_section
+    assert "both made at commit abc1234" in sealed_section
+    assert report.seeds_note(sealed_il) == "5 sealed" and report.seeds_note(il) == "0, before the seal"
 
 
 def test_the_fresh_part_refuses_the_reports_own_seeds_and_the_benchmark_unknown_rows():
