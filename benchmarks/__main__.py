@@ -1,8 +1,8 @@
 """
 ``python -m benchmarks``: the benchmark scripts of this checkout, each with the first line of its
 docstring. A script is a module of the package run as ``python -m benchmarks.NAME`` (it has a
-``__main__`` block); the shared modules (``common``, ``seeds``) are none. Nothing is imported: the
-scripts are read, not run.
+``__main__`` block, or is a package with a ``__main__`` module: ``report``); the shared modules (``common``,
+``seeds``) are none. Nothing is imported: the scripts are read, not run.
 """
 
 import ast
@@ -28,7 +28,10 @@ def scripts() -> dict[str, str]:
         tree = ast.parse(path.read_text(), str(path))
         if path.stem != "__main__" and _runs_as_main(tree):
             found[path.stem] = (ast.get_docstring(tree) or "").strip().split("\n", 1)[0]
-    return found
+    for package in sorted(path.parent for path in FOLDER.glob("*/__main__.py")):  # a script that is a package (report)
+        tree = ast.parse((package / "__init__.py").read_text(), str(package))
+        found[package.name] = (ast.get_docstring(tree) or "").strip().split("\n", 1)[0]
+    return dict(sorted(found.items()))
 
 
 def main() -> None:

@@ -3,7 +3,7 @@ How the hypervector dimension D and the pivot structure were chosen (issue "fast
 ``STRUCTURE-D`` (e.g. ``permuted-4096``), the one-thread decision time of the default actor
 (``policy.streaming_actor()``), HDC-IL's test accuracy, negative-aware accuracy, closed-loop score and fit CPU time
 on the LiDAR tasks (the imitation benchmark's demonstrations, 20 epochs), and with ``--rl`` HDCQ's final score and
-training time at the report's short-budget steps (``report.BUDGETS["short"]``); on tuning seeds only (below 100:
+training time at the report's short-budget steps (``report_budgets.BUDGETS["short"]``); on tuning seeds only (below 100:
 seeds from 100 on are the report's, sealed). Values are means over seeds with the per-seed values beside them.
 
     python -m benchmarks.dim_sweep [--settings dense-10000,permuted-10000,permuted-4096,permuted-2048]
@@ -22,9 +22,9 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from benchmarks import report  # noqa: E402
 from benchmarks.common import map_jobs, save_result, time_per_call  # noqa: E402
 from benchmarks.imitation_quality import LIDAR  # noqa: E402
+from benchmarks.report import budgets as report_budgets  # noqa: E402
 from benchmarks.seeds import FIRST_SEED, check_tuning_seeds  # noqa: E402
 
 SETTINGS = ("dense-10000", "permuted-10000", "permuted-8192", "permuted-4096", "permuted-2048")
@@ -99,7 +99,7 @@ def rl_job(job: dict[str, Any]) -> dict[str, Any]:
     from sb3_hdc.experiment import train_and_evaluate
 
     th.set_num_threads(1)
-    task, budget = job["task"], report.BUDGETS["short"]
+    task, budget = job["task"], report_budgets.BUDGETS["short"]
     _, _, hyperparameters = load_hyperparameters("hdcq", task)
     kwargs = policy_kwargs(job["setting"], hyperparameters.get("policy_kwargs"))
     steps, evaluations = budget["rl_steps"][task], budget["rl_evaluations"][task]
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> None:
     il_rows = [row for rows in map_jobs(il_job, il_jobs, args.workers) for row in rows]
     result["il"] = summarize(il_rows, ("accuracy", "negative_aware_accuracy", "closed_loop_score", "fit_cpu_s"))
     if args.rl:
-        rl_tasks = report.BUDGETS["short"]["rl_steps"]
+        rl_tasks = report_budgets.BUDGETS["short"]["rl_steps"]
         rl_jobs = [dict(task=t, seed=s, setting=v) for t in rl_tasks for s in seeds for v in settings]
         rl_rows = map_jobs(rl_job, rl_jobs, args.workers)
         result["rl"] = summarize(rl_rows, ("final_score", "train_seconds"))

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.common import save_result
-from benchmarks.report import run_pool
+from benchmarks.report.common import run_pool
 from benchmarks.seeds import check_tuning_seeds
 from sb3_hdc.configs import VARIANTS, load_hyperparameters
 

@@ -1,0 +1,37 @@
+"""The per part's runs without reward shaping."""
+
+from pathlib import Path
+
+from benchmarks.report.budgets import PART_HEADINGS, budget_of, seeds_of
+from benchmarks.report.common import Context, curves_section, references_of, run_pool
+from benchmarks.report.parts import per
+from benchmarks.report.parts.per import per_jobs
+
+
+def run(budget: dict, context: Context) -> dict:
+    """The per part's runs (same tasks, budgets, seeds) trained on the task's own reward: no reward shaping."""
+    workers = context.workers
+    jobs = [{**job, "reward_wrappers": False} for job in per_jobs(budget)]
+    references = references_of(list(budget["per_steps"]), seeds_of(budget), budget["rl_eval_episodes"])
+    return {"runs": run_pool(jobs, workers), "references": references}
+
+
+def section(parts: dict, figures: Path) -> list[str]:
+    """The part's section of RESULTS.md, from its saved results in ``parts`` (figures into ``figures``)."""
+    text: list[str] = []
+    budget = budget_of(parts["per_sparse"])
+    text += curves_section(
+        parts["per_sparse"],
+        figures,
+        PART_HEADINGS["per_sparse"],
+        "fig6_per_sparse.png",
+        "PER without shaping",
+        "The previous section's runs (the same tasks, budgets, seeds and `zoo_configs/hdcq.yml` entries) trained on "
+        "the task's own reward, without the entry's `sb3_hdc.envs.shaping.ProgressShaping`: a sparser reward, where the "
+        "transitions that reach a checkpoint are rare and surprising, the textbook case for prioritized replay. "
+        + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
+        + f"; each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's reward. "
+        "Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies.",
+        per.checks,
+    )
+    return text

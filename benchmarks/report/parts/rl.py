@@ -1,0 +1,135 @@
+"""Fig. 5b: HDCQ and DQN with the paper's 3x512 MLP on the LiDAR tasks."""
+
+from pathlib import Path
+
+from benchmarks.report.budgets import (
+    DEFAULT_EVALUATIONS,
+    LIDAR_RL_TASKS,
+    PART_HEADINGS,
+    RL_VARIANTS,
+    THRESHOLDS,
+    budget_of,
+    seeds_of,
+)
+from benchmarks.report.common import (
+    Context,
+    against_do_nothing,
+    curves_section,
+    finals,
+    mean_of,
+    references_of,
+    run_pool,
+    steps_to_threshold,
+    training_jobs,
+    updates_per_step,
+)
+from sb3_hdc import evaluation
+
+
+def left_out(budget: dict) -> str:
+    """What a budget leaves out of the rl part that ``--budget full`` runs, said where it is left out."""
+    missing_tasks = [task for task in LIDAR_RL_TASKS if task not in budget["rl_steps"]]
+    missing_variants = [variant for variant in RL_VARIANTS if variant not in budget["rl_variants"]]
+    if not (missing_tasks or missing_variants or "classic" not in budget["parts"]):
+        return ""
+    return (
+        f" **Left out of this budget** (in `--budget full`): {', '.join(missing_tasks + missing_variants) or 'nothing'} here"
+        + (", and the classic-control part" if "classic" not in budget["parts"] else "")
+        + " (drawn-map NAV2 and classic control have sections of their own below)."
+    )
+
+
+def run(budget: dict, context: Context) -> dict:
+    workers = context.workers
+    seeds = seeds_of(budget)
+    jobs = training_jobs(
+        budget["rl_steps"], budget["rl_variants"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
+    )
+    # task by task, DQN's (slow) runs first: a task's HDCQ runs share the other core with its DQN runs,
+    # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
+    tasks = list(budget["rl_steps"])
+    jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
+    return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+
+
+def checks(grouped: dict, references: dict) -> list[str]:
+    """Per task: each method against doing nothing; HDCQ against DQN on final score (intervals), steps to the fixed
+    threshold, updates per env step and wall-clock; PER against uniform where both ran. The metric of each claim is the
+    final score, stated before the runs."""
+    lines = []
+    for task, variants in grouped.items():
+        refs = references.get(task, {})
+        for name, runs in variants.items():
+            lines.append(f"{task}: {against_do_nothing(name, runs, refs)}")
+        if "HDCQ" in variants and "DQN" in variants:
+            hdcq, dqn = variants["HDCQ"], variants["DQN"]
+            said = evaluation.verdict(finals(hdcq), finals(dqn))
+            clock = mean_of(dqn, "train_seconds_total") / mean_of(hdcq, "train_seconds_total")
+            threshold = THRESHOLDS.get(task)
+            reach = (
+                f"; first evaluation at >= {threshold:g}: HDCQ {steps_to_threshold(hdcq, threshold)}, "
+                f"DQN {steps_to_threshold(dqn, threshold)}"
+                if threshold is not None
+                else ""
+            )
+            lines.append(
+                f"{task}: HDCQ vs DQN, final score: **{said}** ({evaluation.format_interval(finals(hdcq))} vs "
+                f"{evaluation.format_interval(finals(dqn))}){reach}; gradient steps per env step HDCQ "
+                f"{updates_per_step(hdcq):.2f}, DQN {updates_per_step(dqn):.2f}; training wall-clock DQN / HDCQ = {clock:.2f}x"
+            )
+        if "HDCQ" in variants and "HDCQ-dense" in variants:
+            # a part made before the default changed holds HDCQ-permuted runs: then HDCQ's are the dense ones
+            permuted, hdcq = variants["HDCQ"], variants["HDCQ-dense"]
+        elif "HDCQ" in variants and "HDCQ-permuted" in variants:
+            permuted, hdcq = variants["HDCQ-permuted"], variants["HDCQ"]
+        else:
+            permuted = hdcq = None
+        if permuted is not None and hdcq is not None:
+            said = evaluation.verdict(finals(permuted), finals(hdcq))
+            clock = mean_of(hdcq, "train_seconds_total") / mean_of(permuted, "train_seconds_total")
+            against_dqn = ""
+            if "DQN" in variants:
+                ratio = mean_of(variants["DQN"], "train_seconds_total") / mean_of(permuted, "train_seconds_total")
+                against_dqn = f", DQN / permuted = {ratio:.2f}x"
+            lines.append(
+                f"{task}: permuted vs dense pivots, final score: **{said}** ({evaluation.format_interval(finals(permuted))} "
+                f"vs {evaluation.format_interval(finals(hdcq))}); training wall-clock dense / permuted = {clock:.2f}x"
+                + against_dqn
+            )
+        if "HDCQ" in variants and "HDCQ-uniform" in variants:
+            said = evaluation.verdict(finals(variants["HDCQ"]), finals(variants["HDCQ-uniform"]))
+            lines.append(
+                f"{task}: prioritized vs uniform replay, final score: **{said}** "
+                f"({evaluation.format_interval(finals(variants['HDCQ']))} vs "
+                f"{evaluation.format_interval(finals(variants['HDCQ-uniform']))})"
+            )
+    return lines
+
+
+def section(parts: dict, figures: Path) -> list[str]:
+    """The part's section of RESULTS.md, from its saved results in ``parts`` (figures into ``figures``)."""
+    text: list[str] = []
+    budget = budget_of(parts["rl"])
+    text += curves_section(
+        parts["rl"],
+        figures,
+        PART_HEADINGS["rl"],
+        "fig5b_rl.png",
+        "Fig. 5b",
+        f"{', '.join(budget['rl_variants'])} (HDCQ: its defaults, permuted pivots and prioritized replay by "
+        "surprise; HDCQ-uniform: uniform replay; "
+        "HDCQ-dense: HDCQ with the encoder option `pivot_structure='dense'`, the paper's pivots; DQN: "
+        "SB3's with the paper's 3x512 MLP), hyperparameters from `zoo_configs/`, "
+        + ", ".join(
+            f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
+            for task, steps in budget["rl_steps"].items()
+        )
+        + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes "
+        "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
+        "`sb3_hdc.envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
+        "both learners) and are scored on the task's own reward. `LidarNav2Fixed-v0` drives one map every episode, as "
+        "the paper's robot did. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies."
+        + left_out(budget),
+        checks,
+    )
+    return text
