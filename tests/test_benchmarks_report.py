@@ -413,11 +413,10 @@ def test_the_report_is_a_package_of_parts_each_with_its_run_and_section():
         assert module.__name__ == f"benchmarks.report.parts.{name}"
     with_checks = {name for name, module in PART_MODULES.items() if hasattr(module, "checks")}
     assert {"rl", "per", "nav2", "nav2_long", "nav2_ceiling", "classic", "acrobot_readout"} <= with_checks
-    assert common.template("head", first_seed=7)[0].startswith("# ReactHD") and "Seeds from 7 on" in "".join(
-        common.template("head", first_seed=7)
-    )
+    head = common.prose("head", first_seed=7)
+    assert head.startswith("# ReactHD") and "Seeds from 7 on are sealed" in head and "$" not in head
     with pytest.raises(KeyError):  # a place without a value is refused, not left in the text
-        common.template("head")
+        common.prose("head")
 
 
 def test_python_m_benchmarks_lists_the_scripts(capsys):

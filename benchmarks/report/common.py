@@ -16,16 +16,16 @@ from benchmarks.report.budgets import CLASSIC_VARIANTS, DEFAULT_EVALUATIONS, THR
 from sb3_hdc import evaluation
 from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_job, summary_table
 
-#: the report's prose, one markdown file per passage, with ``$name`` where a value goes (:func:`template`)
+#: the report's prose, one markdown file per passage, with ``$name`` where a value goes (:func:`prose`)
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 
-def template(name: str, **values: Any) -> list[str]:
+def prose(name: str, **values: Any) -> str:
     """
-    The lines of ``templates/NAME.md`` with ``values`` in its ``$name`` places (:class:`string.Template`; every
-    place must get a value, and ``$$`` is a dollar sign).
+    The text of ``templates/NAME.md`` (less its last newline) with ``values`` in its ``$name`` places
+    (:class:`string.Template`: every place must get a value, and ``$$`` is a dollar sign).
     """
-    return string.Template((TEMPLATES / f"{name}.md").read_text()).substitute(values).split("\n")
+    return string.Template((TEMPLATES / f"{name}.md").read_text().removesuffix("\n")).substitute(values)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ import re
 from pathlib import Path
 
 from benchmarks.report.budgets import LIDAR_RL_TASKS, PART_HEADINGS, PARTS, ZOO_BUDGETS
-from benchmarks.report.common import is_sealed, template
+from benchmarks.report.common import is_sealed, prose
 from benchmarks.report.parts import PART_MODULES
 from benchmarks.report.parts.classic import classic_heading
 from benchmarks.seeds import FIRST_SEED
@@ -15,7 +15,7 @@ def write_report(parts: dict, out: Path) -> Path:
     (:data:`benchmarks.report.parts.PART_MODULES`), the sections of the parts not at hand as they stand, the summary."""
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
-    text = template("head", first_seed=FIRST_SEED)
+    text = [prose("head", first_seed=FIRST_SEED), ""]
     for name, module in PART_MODULES.items():
         if name in parts:
             text += module.section(parts, figures)

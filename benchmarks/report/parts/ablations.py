@@ -4,7 +4,7 @@ from pathlib import Path
 
 from benchmarks import ablation_sweeps as ablation_bench
 from benchmarks.report.budgets import PART_HEADINGS, budget_of, seeds_of
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 
 
 def ablation_sweep_defs(b: dict) -> dict:
@@ -42,14 +42,7 @@ def section(parts: dict, figures: Path) -> list[str]:
     )
     text += [
         *section_head(PART_HEADINGS["ablations"], ablations),
-        "`benchmarks/ablation_sweeps.py` (see its docstring): HDC-IL's test accuracy against the circular "
-        "encoding's `kappa` (`kappa=1`: an independent base hypervector per beam, the 'no circular encoding' "
-        "ablation), the bandwidth, the number of demonstration episodes and hard-negative mining on TRA, each with "
-        "and without early stopping; and the paper's generalisation argument for circular encoding tested directly: "
-        "on AVO the training samples show the obstacle only in some sectors of bearing, the test samples only in the "
-        "others. 'move accuracy' is plain accuracy on the samples the expert labelled with a move, where the stop "
-        "majority cannot hide a difference. The last panel is what the encoding does: the similarity of the "
-        "encodings of one obstacle moved across beams.",
+        prose("ablations"),
         "",
         "![Ablation sweeps](figures/ablation_sweeps.png)",
         "",

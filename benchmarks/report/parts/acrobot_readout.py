@@ -5,7 +5,7 @@ from pathlib import Path
 from benchmarks import acrobot_readout as acrobot_readout_bench
 from benchmarks import seeds as seed_rules
 from benchmarks.report.budgets import PART_HEADINGS, budget_of
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 from sb3_hdc import evaluation
 
 
@@ -38,15 +38,7 @@ def section(parts: dict, figures: Path) -> list[str]:
     readout = parts["acrobot_readout"]
     text += [
         *section_head(PART_HEADINGS["acrobot_readout"], readout),
-        "`benchmarks/acrobot_readout.py`: HDCQ's Q-function is linear in its hypervectors, and on Acrobot-v1 it was "
-        "behind DQN with the paper's squared-error step (the history is in the entry's comment in "
-        "`zoo_configs/hdcq.yml`; the previous section has today's entry). Could any action hypervectors over "
-        "HDCQ's own encoder (its entry's dimension, bandwidth and input scaling) act as well as DQN? DQN is "
-        "trained with its entry at the budget below; the states it visits with "
-        f"{100 * budget_of(readout)['acrobot_readout']['label_eps']:.0f}% random actions are "
-        "labelled with its Q-values; action hypervectors are fitted to them by ridge regression (the ridge that best "
-        "keeps DQN's greedy action on held-out labelled episodes), and both policies are scored on the same "
-        "deterministic evaluation episodes. Return: mean over episodes [95% CI].",
+        prose("acrobot_readout", random_percent=f"{100 * budget_of(readout)['acrobot_readout']['label_eps']:.0f}"),
         "",
         *acrobot_readout_bench.table(readout).splitlines(),
         "",

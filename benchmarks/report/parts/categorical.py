@@ -4,7 +4,7 @@ from pathlib import Path
 
 from benchmarks import categorical as categorical_bench
 from benchmarks.report.budgets import PART_HEADINGS
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 from sb3_hdc import evaluation
 
 
@@ -25,11 +25,13 @@ def section(parts: dict, figures: Path) -> list[str]:
     md, rff, bc = "HDC-IL, MultiDiscrete encoding", "HDC-IL, RFF on the Box form", "BC (3x512), Box form"
     text += [
         *section_head(PART_HEADINGS["categorical"], cat),
-        "`benchmarks/categorical.py`: HDC-IL with the `MultiDiscreteEncoder` on "
-        '`GridNav-v0(observation="multidiscrete")` '
-        "(the seven features as categories) against HDC-IL with random Fourier features and BC (3x512) on the Box form "
-        f"of the same episodes; {len(runs)} seeds, {cat['episodes']} training and {cat['test_episodes']} test episodes, "
-        f"{cat['closed_loop']} closed-loop episodes per seed; mean [95% CI] over seeds.",
+        prose(
+            "categorical",
+            seeds=len(runs),
+            episodes=cat["episodes"],
+            test_episodes=cat["test_episodes"],
+            closed_loop=cat["closed_loop"],
+        ),
         "",
         "| | test accuracy % | closed-loop return |",
         "|---|---|---|",

@@ -11,6 +11,7 @@ from benchmarks.report.common import (
     earlier_runs,
     finals,
     mean_of,
+    prose,
     references_of,
     run_pool,
     steps_to_threshold,
@@ -137,10 +138,13 @@ def section(parts: dict, figures: Path) -> list[str]:
             classic_heading(task),
             f"classic_{task}.png",
             f"classic control, {task}",
-            "HDCQ and DQN (rl-zoo's tuned hyperparameters, `zoo_configs/dqn.yml`; HDCQ takes as many gradient steps per "
-            f"env step as DQN's entry) at rl-zoo's step budget, scored every tenth of it by the mean return of "
-            f"{budget['classic_eval_episodes']} deterministic episodes. rl-zoo's DQN benchmark: {task} "
-            f"{RL_ZOO_DQN[task]}." + earlier_runs(of_task),
+            prose(
+                "classic",
+                eval_episodes=budget["classic_eval_episodes"],
+                task=task,
+                rl_zoo_dqn=RL_ZOO_DQN[task],
+                earlier_runs=earlier_runs(of_task),
+            ),
             functools.partial(checks, earlier=of_task.get("earlier")),
         )
     return text

@@ -7,7 +7,7 @@ import numpy as np
 from benchmarks import expert_predictability as predictability_bench
 from benchmarks import imitation_quality as il_bench
 from benchmarks.report.budgets import PART_HEADINGS, seeds_of
-from benchmarks.report.common import Context, keyword_text, section_head
+from benchmarks.report.common import Context, keyword_text, prose, section_head
 
 
 def run(budget: dict, context: Context) -> dict:
@@ -30,42 +30,27 @@ def nearest_return_text(protocol: dict) -> str:
     if policy is None:
         return ""
     margin = protocol.get("nearest_return_stop_margin")
-    margin_text = (
-        ""
-        if margin is None
-        else f"'{il_bench.NEAREST_RETURN} stop margin {margin}' is HDC-IL with the same encoder acting by "
-        f"`stop_when_unsure` (stop unless the best action beats stop by {margin} of its similarity; one margin "
-        "for every task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning --stop-margins ...`). "
-    )
+    margin_text = "" if margin is None else prose("il_stop_margin", nearest_return_row=il_bench.NEAREST_RETURN, margin=margin)
     per_task = protocol.get("per_task_settings")
     per_task_text = (
         ""
         if not per_task
-        else f"'{il_bench.PER_TASK}' is the issue's one configuration per task: "
-        + "; ".join(
-            f"{task} `policy_kwargs={setting['policy_kwargs']}` acting by `stop_when_unsure` with margin "
-            f"{setting['stop_margin']}"
-            for task, setting in per_task.items()
+        else prose(
+            "il_per_task",
+            per_task_row=il_bench.PER_TASK,
+            settings="; ".join(
+                f"{task} `policy_kwargs={setting['policy_kwargs']}` acting by `stop_when_unsure` with margin "
+                f"{setting['stop_margin']}"
+                for task, setting in per_task.items()
+            ),
         )
-        + " ('nearest+circular' is `NearestAndCircularEncoder`: the nearest-return and the circular encodings side by "
-        "side, so the read-out adds a term of the closest return to a term of the walls). Each chosen on tuning seeds "
-        "0-2 by `python -m benchmarks.nearest_return_tuning --stop-margins 0,0.1,0.15,0.2,0.25,0.3,0.35,0.5 --policies "
-        "nearest,nearest+circular`: per task the smallest margin meeting BC's targets, and of the two settings the one "
-        "further ahead of the majority class; what each margin trades there, BC's negative-aware target against the "
-        "majority class + 5 points, is plotted in [il_per_task_front.png](figures/il_per_task_front.png) (the table: "
-        "`benchmarks/sweeps/il-per-task-margins.csv`). TRA's margin was then set on a finer grid where that front "
-        "crosses BC's target (`--tasks LidarTrack-v0 --stop-margins 0,0.1,0.15,0.16,0.17,0.18,0.19,0.2,0.25 --policies "
-        "nearest`: [il_tra_fine_margins_front.png](figures/il_tra_fine_margins_front.png)), and AVO's the same way "
-        "(`--tasks LidarAvoid-v0 --stop-margins 0.2,0.21,0.22,0.23,0.24,0.25 --policies nearest+circular`, the table "
-        "`benchmarks/sweeps/il-avo-fine-margins.csv`); a narrower kernel "
-        "(bandwidth 8), level at margin 0 and higher on negative-aware accuracy there, met BC's targets only at margin "
-        "0.5 and lost ([il_tra_bandwidth_front.png](figures/il_tra_bandwidth_front.png)). "
     )
-    return (
-        f"'{il_bench.NEAREST_RETURN}' (LiDAR tasks) is HDC-IL with the nearest-return encoder (ours, not the paper's: "
-        f"each scan by the range and bearing of its closest return; `policy_kwargs={policy}`, one setting for every "
-        "task, chosen on tuning seeds 0-2 by `python -m benchmarks.nearest_return_tuning`) instead of the circular "
-        "encoding; the other HDC-IL rows use the circular encoding. " + margin_text + per_task_text
+    return prose(
+        "il_nearest_return",
+        nearest_return_row=il_bench.NEAREST_RETURN,
+        policy=policy,
+        margin_text=margin_text,
+        per_task_text=per_task_text,
     )
 
 
@@ -93,12 +78,7 @@ def tra_change_text(env_kwargs: dict | None) -> str:
         return ""
     variant = experts_variant_of("LidarTrack-v0", env_kwargs)
     arguments = keyword_text(env_kwargs)
-    return (
-        "**And for TRA:** as demonstrated (three people walking), BC stops almost everywhere, so its negative-aware "
-        "accuracy is always-stop's and above the noise-free expert's on the current state, and 'HDC-IL >= BC - 2 points' "
-        f"asks HDC-IL to do nothing too; the first section runs TRA with `{arguments}` (`imitation_quality.TASK_KWARGS`)"
-        + (f", this part's '{variant}'. " if variant else ". ")
-    )
+    return prose("il_tra_change", arguments=arguments, variant=f", this part's '{variant}'. " if variant else ". ")
 
 
 def negative_aware_scale(experts: dict, env_kwargs: dict[str, dict] | None = None) -> list[str]:
@@ -154,25 +134,18 @@ def section(parts: dict, figures: Path) -> list[str]:
     protocol = il.get("protocol", {})
     text += [
         *section_head(PART_HEADINGS["il"], il),
-        "Scripted experts' demonstrations (`sb3_hdc.envs.experts`): the same training episodes, "
-        "validation split (10% of them) "
-        "and seeds for every method, and separate test episodes from other seeds ("
-        + ", ".join(
-            f"{task} {n} training / {protocol.get('test_episodes', {}).get(task, '?')} test"
-            for task, n in protocol.get("episodes", {}).items()
-        )
-        + " episodes"
-        + "".join(
-            f"; {task} with `{keyword_text(kwargs)}`" for task, kwargs in protocol.get("env_kwargs", {}).items() if kwargs
-        )
-        + f"). Accuracies on the test episodes; closed-loop score: the learned policy driving its env for "
-        f"{protocol.get('closed_loop_episodes', '?')} episodes (steps survived on AVO/TRA, return on the others). "
-        "'majority class' predicts the training demonstrations' most frequent action everywhere, 'always stop' the "
-        "stop action, 'random' a uniform draw. "
-        + nearest_return_text(protocol)
-        + "Negative-aware accuracy counts 'stop' as correct for any label, so "
-        "always-stop scores 100% on it: read it next to plain accuracy and the closed-loop score. Values: mean over "
-        "seeds [95% Student-t interval].",
+        prose(
+            "il",
+            episodes=", ".join(
+                f"{task} {n} training / {protocol.get('test_episodes', {}).get(task, '?')} test"
+                for task, n in protocol.get("episodes", {}).items()
+            ),
+            env_arguments="".join(
+                f"; {task} with `{keyword_text(kwargs)}`" for task, kwargs in protocol.get("env_kwargs", {}).items() if kwargs
+            ),
+            closed_loop_episodes=protocol.get("closed_loop_episodes", "?"),
+            nearest_return=nearest_return_text(protocol),
+        ),
         "",
         "![Fig. 5a](figures/fig5a_imitation.png)",
         "",

@@ -6,7 +6,7 @@ from typing import Any
 
 from benchmarks import imitation_quality as il_bench
 from benchmarks.report.budgets import BUDGETS, PART_HEADINGS, seeds_of
-from benchmarks.report.common import Context, is_sealed, section_head, seeds_text
+from benchmarks.report.common import Context, is_sealed, prose, section_head, seeds_text
 
 #: the rows the il_fresh part runs again (with the reference rows): the issue's per-task HDC-IL and BC
 FRESH_METHODS = [il_bench.PER_TASK, "BC (3x512)"]
@@ -108,26 +108,11 @@ def il_fresh_section(fresh: dict, il: dict | None) -> list[str]:
         same = ", with the first section's demonstrations' recipe, split, epochs, env arguments and per-task settings"
     else:
         tail, same = [f"Not pooled with the first section's seeds: {why_not}."], ""
-    if sealed:
-        why = (
-            "Why: a headline target needs an interval that clears it, and these seeds add to the first section's "
-            f"{len(il_seeds) or 'own'} for that. Both are sealed seeds of the final report, which no tuning saw. "
-        )
-    else:
-        why = (
-            f"Why: with the first section's {len(il_seeds)} seeds the intervals of some of the issue's targets span the "
-            "target (undecided), and both per-task margins were refined after that section's first test run (TRA's 0.2 "
-            "to 0.17, AVO's 0.25 to 0.24, each from a finer grid on tuning seeds 0-2, not from the test seeds), so those "
-            "seeds no longer test the settings cleanly. "
-        )
+    # why these seeds: on sealed seeds, precision; before the seal, a cleaner test than the first section's seeds
+    why = prose("il_fresh_why_sealed" if sealed else "il_fresh_why_before_seal", il_seeds=len(il_seeds) or "own")
     return [
         *section_head(PART_HEADINGS["il_fresh"], fresh),
-        f"The first section's '{il_bench.PER_TASK}' and BC (3x512) rows, with its reference rows, on AVO and TRA again"
-        f"{same}, on seeds {fresh_seeds} (their own training, test and closed-loop episodes: "
-        f"`imitation_quality.seeds_for`), which no other part of this report and no tuning used. {why}"
-        "The fresh seeds' lines are the test of the settings as they stand, and a target is said to "
-        "be met on their reading; the pooled lines after them add the first section's seeds for precision. Values: "
-        "mean over seeds [95% Student-t interval].",
+        prose("il_fresh", per_task_row=il_bench.PER_TASK, same=same, fresh_seeds=fresh_seeds, why=why),
         "",
         fresh["table"],
         f"On the fresh seeds {fresh_seeds}:",

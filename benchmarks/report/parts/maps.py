@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from benchmarks.report.budgets import PART_HEADINGS, budget_of
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 from benchmarks.seeds import FIRST_SEED
 from sb3_hdc import HDCQ, evaluation
 from sb3_hdc.policy_maps import plot_policy_map, policy_map
@@ -55,10 +55,11 @@ def section(parts: dict, figures: Path) -> list[str]:
     fig_maps(parts["maps"]["maps"], budget, figures)
     text += [
         *section_head(PART_HEADINGS["maps"], parts["maps"]),
-        "The greedy action at each point of a grid over the map (seed-0 layout), for HDCQ with and without prioritized "
-        f"replay (the per part's first seed, {FIRST_SEED}) after {', '.join(f'{b:,}' for b in budget['map_budgets'])} "
-        "steps. The robot is placed at each point with `reset(options={'robot_pose': ...})` and acts on what its LiDAR "
-        "sees there.",
+        prose(
+            "maps",
+            first_seed=FIRST_SEED,
+            budgets=", ".join(f"{b:,}" for b in budget["map_budgets"]),
+        ),
         "",
         "![Fig. 6b-e](figures/fig6be_policy_maps.png)",
         "",

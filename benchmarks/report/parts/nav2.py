@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from benchmarks.report.budgets import NAV2_TARGET, NO_CURRICULUM, PART_HEADINGS, budget_of, seeds_of
-from benchmarks.report.common import Context, curves_section, finals, references_of, run_pool, training_jobs
+from benchmarks.report.common import Context, curves_section, finals, prose, references_of, run_pool, training_jobs
 from benchmarks.report.parts import rl
 from sb3_hdc import evaluation
 
@@ -62,21 +62,13 @@ def section(parts: dict, figures: Path) -> list[str]:
         PART_HEADINGS["nav2"],
         "nav2.png",
         "NAV2",
-        "HDCQ and DQN (3x512 MLP) on "
-        + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_steps"].items())
-        + f" ({budget['nav2_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} deterministic "
-        "episodes of the task's own reward), hyperparameters from `zoo_configs/`. Both train through "
-        "`sb3_hdc.envs.shaping.ProgressShaping`. HDCQ's NAV2 entries take the Q-function of "
-        "the q-function sweep on the fixed "
-        "map (study 'hdcq-nav2fixed-20k', tuning seeds 1 and 2; the schedule stays DQN's; see `zoo_configs/hdcq.yml`; "
-        "an rl section made before commit f37c2bb has HDCQ's earlier fixed-map entry). "
-        "On drawn maps both also train through `sb3_hdc.envs.curriculum.MapCurriculum`: "
-        "the first maps hold a share of the "
-        "task's objects that grows with the steps taken, the task's own maps from 10,000 steps; evaluations are on "
-        "the task's own maps; the row '"
-        + NO_CURRICULUM
-        + "' is HDCQ on drawn maps without it. Lines: mean over seeds; bands: 95% Student-t interval; "
-        "dashed: the reference policies.",
+        prose(
+            "nav2",
+            budgets=", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_steps"].items()),
+            evaluations=budget["nav2_evaluations"],
+            eval_episodes=budget["rl_eval_episodes"],
+            no_curriculum=NO_CURRICULUM,
+        ),
         checks,
     )
     return text

@@ -6,7 +6,7 @@ import numpy as np
 
 from benchmarks import nav2_ceiling as nav2_ceiling_bench
 from benchmarks.report.budgets import NAV2_TARGET, PART_HEADINGS
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 from sb3_hdc import evaluation
 
 
@@ -69,28 +69,19 @@ def section(parts: dict, figures: Path) -> list[str]:
     ceiling_sizes = ceiling.get("imitation", {}).get("sizes") or [ceiling.get("imitation", {}).get("episodes", "?")]
     text += [
         *section_head(PART_HEADINGS["nav2_ceiling"], ceiling),
-        "`benchmarks/nav2_ceiling.py`: is drawn-map NAV2 out of the learners' reach because of what their LiDAR "
-        "observation holds? Hand-written policies on the learners' evaluation episodes (seeds "
-        f"{ceiling['seeds'][0]}-{ceiling['seeds'][-1]}, {ceiling['episodes']} episodes each, the task's own reward): "
-        "the shortest-path expert without its human noise (it reads the path from the env: the ceiling); a "
-        "reactive rule that sees obstacles only through the newest scan and takes, of the moves whose corridor is "
-        "free for 0.35 m, the one closest to its aim, once aiming at the goal's true bearing (a fact no observation "
-        "holds) and once at 45 degrees throughout ('scan only': the goal's direction from the start in every map, "
-        "the robot's heading staying 0), which uses nothing a learner does not see; and, on drawn maps, HDC-IL "
-        "(the imitation part's settings) and BC (the paper's 3 x 512 MLP) trained on "
-        + " and on ".join(str(n) for n in ceiling_sizes)
-        + " episodes of the scan-only rule's demonstrations (other seeds"
-        + ("; the smaller set the first episodes of the larger" if len(ceiling_sizes) > 1 else "")
-        + "): can a policy on the learners' observation represent what the rule does? Their share of the rule's "
-        f"actions on {ceiling.get('imitation', {}).get('test_episodes', 'a few')} held-out rule episodes tells not "
-        "fitting the rule apart from fitting it but drifting off its states when driving"
-        + (
-            "; their share on their own training episodes (less the validation split), and more demonstrations, tell "
-            "a rule the encoding cannot hold from one the data does not pin down"
+        prose(
+            "nav2_ceiling",
+            first_seed=ceiling["seeds"][0],
+            last_seed=ceiling["seeds"][-1],
+            episodes=ceiling["episodes"],
+            sizes=" and on ".join(str(n) for n in ceiling_sizes),
+            smaller_set="; the smaller set the first episodes of the larger" if len(ceiling_sizes) > 1 else "",
+            test_episodes=ceiling.get("imitation", {}).get("test_episodes", "a few"),
+            training_share="; their share on their own training episodes (less the validation split), and more "
+            "demonstrations, tell a rule the encoding cannot hold from one the data does not pin down"
             if len(ceiling_sizes) > 1
-            else ""
-        )
-        + ". Mean over seeds [95% CI]; goal reached: share of episodes.",
+            else "",
+        ),
         "",
         *nav2_ceiling_bench.table(ceiling),
         *[f"- {line}" for line in checks(ceiling)],

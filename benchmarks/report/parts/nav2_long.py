@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from benchmarks.report.budgets import CORRIDOR_POLICY, CORRIDORS, NAV2_TARGET, PART_HEADINGS, budget_of, seeds_of
-from benchmarks.report.common import Context, curves_section, finals, references_of, run_pool, training_jobs
+from benchmarks.report.common import Context, curves_section, finals, prose, references_of, run_pool, training_jobs
 from benchmarks.report.parts import rl
 from sb3_hdc import evaluation
 
@@ -65,15 +65,14 @@ def section(parts: dict, figures: Path) -> list[str]:
         PART_HEADINGS["nav2_long"],
         "nav2_long.png",
         "NAV2, longer budget",
-        "The budget lever on drawn maps: HDCQ with its `zoo_configs/hdcq.yml` entry (progress shaping and the map "
-        f"curriculum, as in the previous section), and '{CORRIDORS}': the same entry with `policy_kwargs="
-        f"{CORRIDOR_POLICY}` (`CorridorEncoder`, ours, not the paper's: each scan by the free corridor length in "
-        "each of the 8 move directions, what the scan-only rule of the section above reads; where present), on "
-        + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_long_steps"].items())
-        + f" ({budget['nav2_long_evaluations']} evaluations, each the mean over {budget['rl_eval_episodes']} "
-        "deterministic episodes of the task's own reward). DQN is not run here: at this budget its runs take about "
-        "40 minutes each on one core. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference "
-        "policies.",
+        prose(
+            "nav2_long",
+            corridors=CORRIDORS,
+            corridor_policy=CORRIDOR_POLICY,
+            budgets=", ".join(f"{task} {steps:,} steps" for task, steps in budget["nav2_long_steps"].items()),
+            evaluations=budget["nav2_long_evaluations"],
+            eval_episodes=budget["rl_eval_episodes"],
+        ),
         checks,
     )
     return text

@@ -10,6 +10,7 @@ from benchmarks.report.common import (
     against_do_nothing,
     curves_section,
     finals,
+    prose,
     references_of,
     run_pool,
     training_jobs,
@@ -86,14 +87,14 @@ def section(parts: dict, figures: Path) -> list[str]:
         PART_HEADINGS["per"],
         "fig6_per.png",
         "Fig. 6",
-        "HDCQ with the paper's prioritized replay by surprise and with uniform replay (otherwise the same "
-        "`zoo_configs/hdcq.yml` entry), "
-        + ", ".join(
-            f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
-            for task, steps in budget["per_steps"].items()
-        )
-        + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's own "
-        "reward. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies.",
+        prose(
+            "per",
+            budgets=", ".join(
+                f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
+                for task, steps in budget["per_steps"].items()
+            ),
+            eval_episodes=budget["rl_eval_episodes"],
+        ),
         checks,
     )
     return text

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from benchmarks.report.budgets import PART_HEADINGS, budget_of, seeds_of
-from benchmarks.report.common import Context, curves_section, references_of, run_pool
+from benchmarks.report.common import Context, curves_section, prose, references_of, run_pool
 from benchmarks.report.parts import per
 from benchmarks.report.parts.per import per_jobs
 
@@ -26,12 +26,11 @@ def section(parts: dict, figures: Path) -> list[str]:
         PART_HEADINGS["per_sparse"],
         "fig6_per_sparse.png",
         "PER without shaping",
-        "The previous section's runs (the same tasks, budgets, seeds and `zoo_configs/hdcq.yml` entries) trained on "
-        "the task's own reward, without the entry's `sb3_hdc.envs.shaping.ProgressShaping`: a sparser reward, where the "
-        "transitions that reach a checkpoint are rare and surprising, the textbook case for prioritized replay. "
-        + ", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items())
-        + f"; each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes of the task's reward. "
-        "Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies.",
+        prose(
+            "per_sparse",
+            budgets=", ".join(f"{task} {steps:,} steps" for task, steps in budget["per_steps"].items()),
+            eval_episodes=budget["rl_eval_episodes"],
+        ),
         per.checks,
     )
     return text

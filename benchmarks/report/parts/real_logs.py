@@ -4,7 +4,7 @@ from pathlib import Path
 
 from benchmarks import real_logs as real_logs_bench
 from benchmarks.report.budgets import PART_HEADINGS, seeds_of
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 from sb3_hdc.imitation import from_carmen
 
 #: the real_logs part's files, looked for in --real-logs DIR (not in the repository: docs/reproducing-the-paper.md,
@@ -48,11 +48,7 @@ def section(parts: dict, figures: Path) -> list[str]:
         ]
     else:
         text += [
-            "`benchmarks/real_logs.py`: each learner with its defaults, trained on the first 80% of each log (RORB: "
-            "its first 800 rows) and scored on the rest, which no choice of a default saw (the defaults were chosen "
-            "on the tuning parts, each log's first half). Labels from the robot's motion to the next scan "
-            "(differential table); RORB's are a person's moves. Accuracy mean [95% interval] over seeds; fit CPU "
-            "seconds, one thread, means.",
+            prose("real_logs"),
             "",
             *real_logs_bench.table(real["results"]),
             "",

@@ -17,6 +17,7 @@ from benchmarks.report.common import (
     curves_section,
     finals,
     mean_of,
+    prose,
     references_of,
     run_pool,
     steps_to_threshold,
@@ -116,20 +117,16 @@ def section(parts: dict, figures: Path) -> list[str]:
         PART_HEADINGS["rl"],
         "fig5b_rl.png",
         "Fig. 5b",
-        f"{', '.join(budget['rl_variants'])} (HDCQ: its defaults, permuted pivots and prioritized replay by "
-        "surprise; HDCQ-uniform: uniform replay; "
-        "HDCQ-dense: HDCQ with the encoder option `pivot_structure='dense'`, the paper's pivots; DQN: "
-        "SB3's with the paper's 3x512 MLP), hyperparameters from `zoo_configs/`, "
-        + ", ".join(
-            f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
-            for task, steps in budget["rl_steps"].items()
-        )
-        + f", each evaluation the mean over {budget['rl_eval_episodes']} deterministic episodes "
-        "(steps survived on AVO/TRA, the task's return on NAV1/NAV2). The navigation tasks train through "
-        "`sb3_hdc.envs.shaping.ProgressShaping` (a reward for progress towards the next checkpoint, the same for "
-        "both learners) and are scored on the task's own reward. `LidarNav2Fixed-v0` drives one map every episode, as "
-        "the paper's robot did. Lines: mean over seeds; bands: 95% Student-t interval; dashed: the reference policies."
-        + left_out(budget),
+        prose(
+            "rl",
+            variants=", ".join(budget["rl_variants"]),
+            budgets=", ".join(
+                f"{task} {steps:,} steps ({budget.get('rl_evaluations', {}).get(task, DEFAULT_EVALUATIONS)} evaluations)"
+                for task, steps in budget["rl_steps"].items()
+            ),
+            eval_episodes=budget["rl_eval_episodes"],
+            left_out=left_out(budget),
+        ),
         checks,
     )
     return text

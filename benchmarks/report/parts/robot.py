@@ -4,7 +4,7 @@ from pathlib import Path
 
 from benchmarks import controller_speed as controller_bench
 from benchmarks.report.budgets import PART_HEADINGS
-from benchmarks.report.common import Context, section_head
+from benchmarks.report.common import Context, prose, section_head
 
 
 def run(budget: dict, context: Context) -> dict:
@@ -18,11 +18,7 @@ def section(parts: dict, figures: Path) -> list[str]:
     us = robot["us"]
     text += [
         *section_head(PART_HEADINGS["robot"], robot),
-        f"`benchmarks/controller_speed.py`: default HDCQ on `LidarEnv` (D = {robot['dim']}, L = 7, F = 720) exported with "
-        "`sb3_hdc.deploy.export` and loaded by `HDCController.load`; one decision per new scan on one thread, "
-        "against SB3's 3x512 `q_net` in torch and the same MLP in numpy (alternating rounds, best round each). "
-        "Memory: the arrays a loaded controller holds (tracemalloc), and the resident memory of a fresh "
-        "numpy-only process that imports `sb3_hdc.deploy`, loads the file and decides once.",
+        prose("robot_intro", dim=robot["dim"]),
         "",
         "| controller | decision | vs MLP torch | vs MLP numpy | file | load | arrays held | resident (numpy alone) |",
         "|---|---|---|---|---|---|---|---|",
@@ -38,11 +34,12 @@ def section(parts: dict, figures: Path) -> list[str]:
         )
     text += [
         "",
-        f"The MLP: {us['mlp_torch']:.0f} us in torch, {us['mlp_numpy']:.0f} us in numpy. The RPLidar A1 delivers a "
-        f"scan every 118 ms (paper V-A): the slowest controller's decision is "
-        f"{max(v for k, v in us.items() if k.startswith('controller_')) / 118e3:.2%} of that period on this machine. "
-        "The nearest-return controller encodes a scan with F comparisons and 3 x D multiply-adds, where the circular "
-        "one needs C x D (C = 72 pivots).",
+        prose(
+            "robot",
+            mlp_torch_us=f"{us['mlp_torch']:.0f}",
+            mlp_numpy_us=f"{us['mlp_numpy']:.0f}",
+            slowest_share=f"{max(v for k, v in us.items() if k.startswith('controller_')) / 118e3:.2%}",
+        ),
         "",
     ]
     return text
