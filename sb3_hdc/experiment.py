@@ -2,7 +2,7 @@
 Experiments: HDCQ and DQN trained from the rl-zoo configs (:mod:`sb3_hdc.configs`), scored as they
 learn (:class:`LearningCurve`), compared side by side (tensorboard, a PNG of the learning curves, a
 markdown table), and :func:`run_job`, one training run for a process pool. The ``sb3-hdc`` command
-and ``benchmarks/report.py`` are built on it; policy maps are in :mod:`sb3_hdc.policy_maps`.
+and ``benchmarks/report/`` are built on it; policy maps are in :mod:`sb3_hdc.policy_maps`.
 
 The score of an episode is what its env declares (:func:`sb3_hdc.evaluation.task_facts`): steps
 survived on obstacle avoidance and tracking, as in the paper, the return elsewhere.

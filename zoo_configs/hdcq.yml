@@ -230,7 +230,7 @@ LidarNav2Fixed-v0: &nav2
 # LidarNav2-v0 --steps 20000 --seeds 1 2 --eval-episodes 10 --evaluations 4 --setting "" --setting
 # "policy_kwargs={'encoder':'corridors','dim':4096,'history':1,'encoder_kwargs':{'bandwidth':1.0}}" ...`, AMD EPYC):
 # history 1, bandwidth 1 0.68 (0.70, 0.65); bandwidth 2 0.47; history 3 0.32; this entry -0.10 (0.10, -0.30). The
-# report's nav2_long part runs it beside this entry at 100k steps (benchmarks/report.py: CORRIDOR_POLICY): on seeds
+# report's nav2_long part runs it beside this entry at 100k steps (benchmarks/report/budgets.py: CORRIDOR_POLICY): on seeds
 # 100-104 0.52 [0.4, 0.6] against this entry's 0.50 [0.3, 0.8], level (RESULTS.md, 2026-12-18, commit 4298a4f), so
 # the tuning seeds' lead did not carry and this entry keeps the circular encoding.
 LidarNav2-v0:
