@@ -486,6 +486,26 @@ def test_a_changed_configuration_is_scored_on_seeds_nothing_has_seen():
     assert seal.sealed_first_seed(committed, ["il"], seal.configuration()) > 114
 
 
+def test_the_configuration_is_the_code_not_the_reports_outputs(tmp_path, monkeypatch):
+    import subprocess
+
+    def commit(path: str, text: str) -> dict[str, str]:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text(text)
+        for command in (["add", "-A"], ["-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", path]):
+            subprocess.run(["git", *command], cwd=tmp_path, check=True)
+        return seal.configuration()
+
+    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
+    monkeypatch.setattr(seal, "ROOT", tmp_path)
+    first = commit("benchmarks/part.py", "x = 1\n")
+    # a final run's results committed: the same configuration, so a rerun repeats its seeds
+    assert commit("benchmarks/results/report/il.json", "{}") == first
+    assert commit("benchmarks/RESULTS.md", "# results") == commit("benchmarks/sealed_seeds.json", "{}") == first
+    changed = commit("benchmarks/part.py", "x = 2\n")  # the code changed: another configuration
+    assert changed["benchmarks"] != first["benchmarks"] and changed["sb3_hdc"] == first["sb3_hdc"] == "unknown"
+
+
 def test_a_final_part_runs_on_sealed_seeds_and_records_them(tmp_path, monkeypatch):
     # the seal moved down to seed 10 for this test: it exercises the sealed path without running a sealed seed
     monkeypatch.setattr(seeds, "FIRST_SEED", 10)

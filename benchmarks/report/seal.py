@@ -1,5 +1,6 @@
 """The seal on seeds from FIRST_SEED: a clean tree, the configuration a part ran on, the ledger of spent seeds."""
 
+import hashlib
 import json
 import os
 import platform
@@ -37,6 +38,8 @@ def git_commit(out: Path) -> str:
 
 #: what a configuration is, for the sealed-seed ledger: the code and settings a part's numbers depend on
 CONFIGURATION_PATHS = ("sb3_hdc", "envs", "benchmarks", "zoo_configs")
+#: the report's outputs under benchmarks/ (a final run writes them): not part of any configuration
+REPORT_OUTPUTS = ("benchmarks/RESULTS.md", "benchmarks/figures/", "benchmarks/results/", "benchmarks/sealed_seeds.json")
 
 
 #: the ledger of sealed seeds: which seeds each part has spent, on which configuration (kept in git)
@@ -59,12 +62,16 @@ def tree_changes(out: Path) -> list[str]:
 
 
 def configuration() -> dict[str, str]:
-    """The git tree hash of each of :data:`CONFIGURATION_PATHS` at ``HEAD``: what a sealed part ran on (on a clean
-    tree, the files themselves)."""
+    """
+    What a sealed part ran on: per path of :data:`CONFIGURATION_PATHS`, a hash of its files at ``HEAD`` (their git
+    blob hashes, a sha1 over the listing) without the report's own outputs (:data:`REPORT_OUTPUTS`), so that
+    committing a final run's results leaves its configuration as it was. On a clean tree, the files themselves.
+    """
     hashes = {}
     for path in CONFIGURATION_PATHS:
-        run = subprocess.run(["git", "rev-parse", f"HEAD:{path}"], cwd=ROOT, capture_output=True, text=True)
-        hashes[path] = run.stdout.strip() or "unknown"
+        run = subprocess.run(["git", "ls-tree", "-r", "HEAD", "--", path], cwd=ROOT, capture_output=True, text=True)
+        files = [line for line in run.stdout.splitlines() if not line.split("\t", 1)[-1].startswith(REPORT_OUTPUTS)]
+        hashes[path] = hashlib.sha1("\n".join(files).encode()).hexdigest() if files else "unknown"
     return hashes
 
 
