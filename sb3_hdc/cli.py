@@ -440,6 +440,7 @@ def _compare(args: argparse.Namespace) -> None:
         log_dir=args.log_dir,
         out_dir=args.out,
         progress_bar=not args.no_progress_bar,
+        n_jobs=args.n_jobs,
     )
     print((Path(args.out) / f"compare_{args.env}.md").read_text())
     print(f"plot: {Path(args.out) / f'compare_{args.env}.png'}")
@@ -561,6 +562,9 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--eval-episodes", type=_positive_int, default=10, help="deterministic episodes per evaluation")
     comp.add_argument("--log-dir", default="runs/compare", help="tensorboard folder (runs go to LOG_DIR/ENV)")
     comp.add_argument("--out", default="runs/compare", help="where compare_ENV.png and .md go")
+    comp.add_argument(
+        "--n-jobs", type=_positive_int, default=1, help="runs trained at a time, one thread each (e.g. 2 on 2 cores)"
+    )
     comp.add_argument("--no-progress-bar", action="store_true")
 
     exp = commands.add_parser("export", help="write a trained HDCQ or HDCImitation as a controller file (numpy only)")

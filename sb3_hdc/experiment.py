@@ -8,6 +8,9 @@ The score of an episode is what its env declares (:func:`sb3_hdc.evaluation.task
 survived on obstacle avoidance and tracking, as in the paper, the return elsewhere.
 """
 
+import os
+import signal
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -289,6 +292,7 @@ def compare(
     log_dir: str | Path = "runs/compare",
     out_dir: str | Path = "runs/compare",
     progress_bar: bool = True,
+    n_jobs: int = 1,
 ) -> dict[str, list[dict[str, Any]]]:
     """
     Train each variant on the same env, step budget and seeds; log them into one tensorboard folder
@@ -297,27 +301,33 @@ def compare(
     ``out_dir/compare_ENV.png`` (learning curves) and ``out_dir/compare_ENV.md`` (the table), both
     with the do-nothing and random policies scored on the same evaluation episodes.
 
+    Every run trains on one thread, so that the table's wall-clock columns compare one core with one
+    core whatever ``n_jobs`` is, and a seed gives the same run either way.
+
+    :param n_jobs: runs trained at a time, each in a process of its own (default 1: one after another
+        in this process); more than the machine's cores only makes each slower
     :return: the runs of each variant (without the models)
     """
+    check_int("n_jobs", n_jobs, 1, accepted="a positive integer")
     log_path, out_path = Path(log_dir) / env_id, Path(out_dir)
     out_path.mkdir(parents=True, exist_ok=True)
-    runs: dict[str, list[dict[str, Any]]] = {}
-    for variant in variants:
-        for seed in seeds:
-            name = variant if len(seeds) == 1 else f"{variant}_seed{seed}"
-            run = train_and_evaluate(
-                variant,
-                env_id,
-                timesteps,
-                seed,
-                eval_freq,
-                eval_episodes,
-                log_path,
-                progress_bar=progress_bar,
-                tb_log_name=name,
-            )
-            run.pop("model")
-            runs.setdefault(variant, []).append(run)
+    jobs = [
+        dict(
+            variant=variant,
+            env_id=env_id,
+            timesteps=timesteps,
+            seed=seed,
+            eval_freq=eval_freq,
+            eval_episodes=eval_episodes,
+            log_dir=log_path,
+            tb_log_name=variant if len(seeds) == 1 else f"{variant}_seed{seed}",
+        )
+        for variant in variants
+        for seed in seeds
+    ]
+    runs: dict[str, list[dict[str, Any]]] = {variant: [] for variant in variants}
+    for run in _run_jobs(jobs, n_jobs, progress_bar):
+        runs[run["variant"]].append(run)
     references = reference_runs(env_id, seeds, eval_episodes)
     plot_learning_curves(runs, env_id, out_path / f"compare_{env_id}.png", references=references)
     threshold = None if evaluation.task_facts(env_id).score == "steps survived" else gym.spec(env_id).reward_threshold
@@ -327,6 +337,54 @@ def compare(
     )
     (out_path / f"compare_{env_id}.md").write_text(header + summary_table(runs, env_id, references, threshold))
     return runs
+
+
+def _run_jobs(jobs: list[dict[str, Any]], n_jobs: int, progress_bar: bool) -> list[dict[str, Any]]:
+    """:func:`run_job` for each job, in order: here one after another, or ``n_jobs`` at a time in spawned processes."""
+    if n_jobs == 1:
+        import torch as th
+
+        threads = th.get_num_threads()
+        try:
+            return [run_job({**job, "progress_bar": progress_bar}) for job in jobs]
+        finally:
+            th.set_num_threads(threads)
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    from tqdm import tqdm
+
+    progress = tqdm(total=len(jobs), desc="training runs", unit="run", disable=not progress_bar)
+    context = get_context("spawn")
+    with ProcessPoolExecutor(
+        max_workers=min(n_jobs, len(jobs)), mp_context=context, initializer=end_with_parent, initargs=(os.getpid(),)
+    ) as pool:
+        futures = [pool.submit(run_job, job) for job in jobs]
+        results = []
+        for job, future in zip(jobs, futures):
+            results.append(future.result())
+            progress.set_postfix_str(f"{job['variant']} seed {job['seed']}")
+            progress.update()
+    progress.close()
+    return results
+
+
+def end_with_parent(parent: int) -> None:
+    """
+    A worker process's initializer: on Linux the worker is sent SIGTERM when the process that started it dies, so
+    that a killed ``compare`` or report leaves no training runs behind to share the cores with the next one. Elsewhere
+    it does nothing.
+
+    :param parent: the starting process's pid (``initargs=(os.getpid(),)``), to catch a parent gone before the request
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:  # the parent died before the request was made
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def run_job(job: dict[str, Any]) -> dict[str, Any]:

@@ -1,5 +1,10 @@
 """The command line: rl-zoo3 wrapper (train, enjoy, optimize), and the sb3-hdc subcommands."""
 
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -7,6 +12,7 @@ from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import HDCQ
 from sb3_hdc.cli import load_model, main
+from sb3_hdc.experiment import compare
 
 pytest.importorskip("rl_zoo3")
 
@@ -190,6 +196,52 @@ def test_compare_writes_both_tensorboard_runs_a_png_and_a_table(tmp_path, capsys
     assert "| HDCQ |" in table and "| DQN |" in table
     assert "| random |" in table and "[95% CI]" in table  # CartPole has no do-nothing action: random is the reference
     assert "compare_CartPole-v1.png" in capsys.readouterr().out
+
+
+def test_compare_in_parallel_gives_the_runs_of_one_after_another(tmp_path):
+    # each run on one thread either way: a seed's run must not depend on how many train at a time
+    common = dict(timesteps=1500, seeds=(0, 1), variants=("HDCQ",), eval_freq=750, eval_episodes=1, progress_bar=False)
+    alone = compare("CartPole-v1", **common, log_dir=tmp_path / "a", out_dir=tmp_path / "a", n_jobs=1)
+    together = compare("CartPole-v1", **common, log_dir=tmp_path / "b", out_dir=tmp_path / "b", n_jobs=2)
+    assert [r["seed"] for r in together["HDCQ"]] == [0, 1]
+    assert [r["scores"] for r in together["HDCQ"]] == [r["scores"] for r in alone["HDCQ"]]
+    assert [r["updates_total"] for r in together["HDCQ"]] == [r["updates_total"] for r in alone["HDCQ"]] != [0, 0]
+    assert sorted(p.name for p in (tmp_path / "b" / "CartPole-v1").iterdir()) == ["HDCQ_seed0_1", "HDCQ_seed1_1"]
+    with pytest.raises(ValueError, match="n_jobs"):
+        compare("CartPole-v1", **common, log_dir=tmp_path / "c", out_dir=tmp_path / "c", n_jobs=0)
+
+
+WORKER_OF_A_KILLED_PARENT = """
+import os, time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from sb3_hdc.experiment import end_with_parent
+
+pool = ProcessPoolExecutor(1, mp_context=get_context("spawn"), initializer=end_with_parent, initargs=(os.getpid(),))
+print(pool.submit(os.getpid).result(), flush=True)
+pool.submit(time.sleep, 120)
+time.sleep(120)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the parent-death signal is Linux's")
+def test_the_workers_of_a_killed_parent_end_with_it():
+    parent = subprocess.Popen([sys.executable, "-c", WORKER_OF_A_KILLED_PARENT], stdout=subprocess.PIPE, text=True)
+    worker = int(parent.stdout.readline())
+    parent.kill()
+    parent.wait()
+
+    def running(pid: int) -> bool:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (FileNotFoundError, ProcessLookupError):
+            return False
+        return state != "Z"  # a zombie has ended (nobody may reap it in a container)
+
+    deadline = time.monotonic() + 20
+    while running(worker) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not running(worker)
 
 
 def test_train_then_evaluate_with_a_gif(tmp_path, capsys):
