@@ -270,10 +270,11 @@ def test_a_classic_run_of_some_tasks_keeps_the_saved_part_s_other_tasks(tmp_path
     assert "sb3-hdc commit 0000000" in sections[classic.classic_heading("Acrobot-v1")]
     assert "sb3-hdc commit 0000000" not in sections[classic.classic_heading("CartPole-v1")]
     # keeping the other variants' runs of tasks trained by different runs of the part: no one provenance
+    store.write_text(json.dumps({**part, "made_by": {"x": 1}}))
     with pytest.raises(SystemExit, match="come from different runs of the part"):
         classic.run(
             {**budgets.BUDGETS["tiny"], "classic": part["budgets"]},
-            common.Context(tmp_path, 1, classic_variants=("HDCQ",), earlier={**part, "made_by": {"x": 1}}),
+            common.Context(tmp_path, 1, classic_variants=("HDCQ",), resume=True),
         )
 
 
@@ -523,6 +524,53 @@ def test_a_final_part_runs_on_sealed_seeds_and_records_them(tmp_path, monkeypatc
     assert seeds.first_seed() == 0  # unsealed again after the run
     with pytest.raises(ValueError, match="sealed for the final report"):
         seeds.run_seeds(1, 10)  # outside a final run, no script reaches a sealed seed
+
+
+def test_a_final_part_cut_off_resumes_on_its_seeds_and_its_finished_runs(tmp_path, monkeypatch):
+    monkeypatch.setattr(seeds, "FIRST_SEED", 10)  # as above: the sealed path, without a sealed seed
+    monkeypatch.setattr(seal, "FIRST_SEED", 10)
+    ledger = tmp_path / "sealed_seeds.json"
+    ledger.write_text(json.dumps({"spent": []}))
+    monkeypatch.setattr(seal, "tree_changes", lambda out: [])
+    monkeypatch.setattr(seal, "LEDGER", ledger)
+    monkeypatch.setattr(seal, "configuration", lambda: {"sb3_hdc": "tree-a"})
+    real_run_job, trained = common.run_job, []
+
+    def cut_off_after_one(job):
+        if trained:
+            raise RuntimeError("cut off")
+        trained.append(job)
+        return real_run_job(job)
+
+    monkeypatch.setattr(common, "run_job", cut_off_after_one)
+    argv = ["--budget", "tiny", "--final", "--parts", "rl", "--workers", "1", "--out", str(tmp_path)]
+    with pytest.raises(RuntimeError, match="cut off"):
+        driver.main(argv)
+    # the seeds are spent from the start, and the finished run is kept
+    (entry,) = json.loads(ledger.read_text())["spent"]
+    assert (entry["part"], entry["seeds"], entry["finished"]) == ("rl", [10], False)
+    cache = tmp_path / "results" / "report" / "unfinished" / "rl"
+    assert len(list(cache.glob("*.json"))) == 1
+    resumed: list[dict] = []
+    monkeypatch.setattr(common, "run_job", lambda job: resumed.append(job) or real_run_job(job))
+    driver.main(argv)
+    part = json.loads((tmp_path / "results" / "report" / "rl.json").read_text())
+    assert len(part["runs"]) == len(resumed) + 1 == len(budgets.BUDGETS["tiny"]["rl_variants"])
+    assert trained[0] not in resumed and {run["seed"] for run in part["runs"]} == {10}
+    (entry,) = json.loads(ledger.read_text())["spent"]  # the same entry, now finished
+    assert (entry["seeds"], entry["finished"]) == ([10], True)
+    assert not cache.exists()  # its runs are in the saved part
+
+
+def test_a_run_cache_gives_back_a_run_only_for_its_own_job(tmp_path):
+    job = {"variant": "HDCQ", "env_id": "CartPole-v1", "seed": 3, "log_dir": tmp_path}
+    run = {"final_score": np.float64(9.5), "scores": [1.0, 9.5]}
+    assert common.cached_run(tmp_path, job) is None
+    common.keep_run(tmp_path, job, run)
+    assert common.cached_run(tmp_path, job) == {"final_score": 9.5, "scores": [1.0, 9.5]}
+    assert common.cached_run(tmp_path, {**job, "seed": 4}) is None
+    assert common.cached_run(None, job) is None
+    assert not list(tmp_path.glob("*.partial"))
 
 
 @pytest.mark.parametrize(

@@ -11,8 +11,8 @@ TRA again, on ten seeds after the report's: the targets on those seeds and on al
 predictable the AVO and TRA experts' labels are, and what bounds imitation there: ``benchmarks/expert_predictability.py``),
 ``ablations`` (HDC-IL against kappa, bandwidth, episodes and mining, and on held-out bearings:
 ``benchmarks/ablation_sweeps.py``), ``rl`` (Fig. 5b: HDCQ and DQN with the paper's
-3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` adds HDCQ with uniform
-replay and NAV2 on a new map each episode), ``nav2`` (HDCQ and DQN on both NAV2s at the rl part's
+3x512 MLP on AVO, TRA, NAV1 and NAV2 on a fixed map; ``--budget full`` runs it on 10 seeds at the same
+steps), ``nav2`` (HDCQ and DQN on both NAV2s at the rl part's
 budget, drawn maps through the map curriculum of ``envs/curriculum.py``), ``nav2_ceiling``
 (what hand-written policies score on NAV2: ``benchmarks/nav2_ceiling.py``), ``nav2_long`` (HDCQ on drawn
 maps at five times that budget), ``efficiency`` (Fig. 5c: IL training time, RL
@@ -29,7 +29,9 @@ not in the short budget).
 Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), sealed seeds from
 ``FIRST_SEED`` under ``--final`` alone (on a clean tree; ``benchmarks/sealed_seeds.json`` keeps which seeds each part
-spent on which code), tuning seeds from 0 otherwise, 95% Student-t intervals over seeds. Each part's raw
+spent on which code, from the moment the part starts), tuning seeds from 0 otherwise, 95% Student-t intervals over
+seeds. A final part keeps each finished training run in ``OUT/results/report/unfinished/PART/`` until the part is saved:
+cut off (a session's end, a kill), it resumes on the same seeds, with the same command, where it stopped. Each part's raw
 results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them; git keeps them, checkpoints
 aside, so a clone can re-render and resume from the parts saved since they were kept); the section of
 a part neither redone nor saved there (parts made before that) stays in RESULTS.md as it stands, with

@@ -207,7 +207,8 @@ BUDGETS = {
 }
 
 
-#: the headline rows' budget: every part, and 10 seeds where the short budget takes 5 (about twice its minutes)
+#: the headline rows' budget: every part, and 10 seeds where the short budget takes 5, at the short budget's steps
+#: (at 50,000 steps a DQN run on a navigation task takes about 10 min here: the rl part alone would take a day)
 BUDGETS["full"] = {
     **BUDGETS["short"],
     "seeds": 10,
@@ -216,11 +217,6 @@ BUDGETS["full"] = {
     "categorical": {**BUDGETS["short"]["categorical"], "seeds": 10},
     "real_logs": {**BUDGETS["short"]["real_logs"], "seeds": 10},
     "parts": list(PARTS),
-    "rl_variants": [*RL_VARIANTS[:-1], "HDCQ-dense", RL_VARIANTS[-1]],
-    "rl_steps": {task: 50_000 for task in LIDAR_RL_TASKS},
-    "rl_evaluations": {task: 10 for task in LIDAR_RL_TASKS},
-    "per_steps": {"LidarNav2Fixed-v0": 100_000},
-    "map_budgets": [25_000, 50_000, 100_000],
 }
 
 

@@ -1,5 +1,8 @@
 """What the parts share: training jobs in worker processes, reference rows, verdict lines and a section's head."""
 
+import hashlib
+import json
+import os
 import string
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -14,7 +17,7 @@ from tqdm import tqdm
 
 from benchmarks.report.budgets import CLASSIC_VARIANTS, DEFAULT_EVALUATIONS, THRESHOLDS
 from sb3_hdc import evaluation
-from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_job, summary_table
+from sb3_hdc.experiment import end_with_parent, plot_learning_curves, reference_runs, run_job, summary_table
 
 #: the report's prose, one markdown file per passage, with ``$name`` where a value goes (:func:`prose`)
 TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -38,35 +41,80 @@ class Context:
     :param parts: the parts run or loaded before it (efficiency reads the il part's runs, maps the per part's
         checkpoints)
     :param classic_variants: the classic part's learners to train (default both, HDCQ and DQN)
-    :param earlier: the classic part's saved results under ``--resume`` (their other variants' runs are kept)
+    :param resume: ``--resume``: the classic part keeps its saved results' other variants' runs
+        (``out/results/report/classic.json``)
     :param real_logs: the folder of the real_logs part's files (default None: none found, the part says so)
+    :param cache: where the part keeps each finished training run until the part is saved (default None: nowhere),
+        so that a final part cut off resumes where it stopped (:func:`run_pool`)
     """
 
     out: Path = Path(".")
     workers: int = 2
     parts: dict = field(default_factory=dict)
     classic_variants: tuple[str, ...] = CLASSIC_VARIANTS
-    earlier: dict | None = None
+    resume: bool = False
     real_logs: str | None = None
+    cache: Path | None = None
 
 
-def run_pool(jobs: list[dict], workers: int) -> list[dict]:
-    """Run training jobs (``experiment.run_job``), in ``workers`` processes of one thread each."""
-    progress = tqdm(total=len(jobs), desc="training runs", unit="run")
-    results = []
+def run_pool(jobs: list[dict], workers: int, cache: Path | None = None) -> list[dict]:
+    """
+    Run training jobs (``experiment.run_job``), in ``workers`` processes of one thread each, their results in the
+    jobs' order. With a ``cache`` folder each finished run is kept there under a hash of its job, and a job found
+    there is not trained again: a part that was cut off (a session's end, a killed process) resumes where it stopped.
+    The cache is only as good as the code it ran on: the report keeps one per final part, under one configuration.
+    """
+    results: list[dict | None] = [cached_run(cache, job) for job in jobs]
+    todo = [i for i, result in enumerate(results) if result is None]
+    progress = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="training runs", unit="run")
+
+    def finished(i: int, result: dict) -> None:
+        results[i] = result
+        if cache is not None:
+            keep_run(cache, jobs[i], result)
+        progress.set_postfix_str(f"{jobs[i]['variant']} {jobs[i]['env_id']} seed {jobs[i]['seed']}")
+        progress.update()
+
     if workers <= 1:
-        for job in jobs:
-            results.append(run_job(job))
-            progress.set_postfix_str(f"{job['variant']} {job['env_id']} seed {job['seed']}")
-            progress.update()
+        for i in todo:
+            finished(i, run_job(jobs[i]))
     else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-            for job, future in zip(jobs, [pool.submit(run_job, job) for job in jobs]):
-                results.append(future.result())
-                progress.set_postfix_str(f"{job['variant']} {job['env_id']} seed {job['seed']}")
-                progress.update()
+        context = get_context("spawn")
+        with ProcessPoolExecutor(
+            max_workers=workers, mp_context=context, initializer=end_with_parent, initargs=(os.getpid(),)
+        ) as pool:
+            for i, future in [(i, pool.submit(run_job, jobs[i])) for i in todo]:
+                finished(i, future.result())
     progress.close()
-    return results
+    return results  # type: ignore[return-value]
+
+
+def _plain(value: Any) -> Any:
+    """JSON for what a job or a run holds beside JSON's own types: paths as text, numpy numbers as floats."""
+    return str(value) if isinstance(value, Path) else float(value)
+
+
+def job_key(job: dict) -> str:
+    """A training job's name in a run cache: a hash of its arguments."""
+    return hashlib.sha1(json.dumps(job, sort_keys=True, default=_plain).encode()).hexdigest()[:16]
+
+
+def cached_run(cache: Path | None, job: dict) -> dict | None:
+    """The run of ``job`` kept in ``cache`` (:func:`run_pool`), or None."""
+    path = None if cache is None else cache / f"{job_key(job)}.json"
+    if path is None or not path.is_file():
+        return None
+    kept = json.loads(path.read_text())
+    return kept["result"] if kept.get("job") == json.loads(json.dumps(job, default=_plain)) else None
+
+
+def keep_run(cache: Path, job: dict, result: dict) -> None:
+    """Write one finished run into ``cache`` (whole or not at all: a run cut off while written is trained again)."""
+    cache.mkdir(parents=True, exist_ok=True)
+    path = cache / f"{job_key(job)}.json"
+    partial = path.with_suffix(".partial")
+    partial.write_text(json.dumps({"job": job, "result": result}, default=_plain))
+    partial.replace(path)
 
 
 def group(runs: list[dict]) -> dict[str, dict[str, list[dict]]]:

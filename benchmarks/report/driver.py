@@ -4,6 +4,7 @@ import argparse
 import contextlib
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -101,11 +102,15 @@ def main(argv: list[str] | None = None) -> None:
             continue
         print(f"== {name} ({args.budget}{f', sealed seeds from {first}' if args.final else ''})", flush=True)
         start = time.perf_counter()
+        cache = store / "unfinished" / name if args.final else None
         with seed_rules.sealed(first) if args.final else contextlib.nullcontext():
-            earlier = json.loads(saved.read_text()) if name == "classic" and args.resume and saved.exists() else None
-            context = Context(out, args.workers, parts, tuple(variants), earlier, args.real_logs)
-            parts[name] = PART_MODULES[name].run(budget, context)
             seeds = [] if name in SEEDLESS else seeds_of(budget[name] if name in OWN_SEEDS else budget)
+            if args.final:
+                # spent from the start: a part cut off has shown rows of these seeds, and resumes on them
+                entry = seal.reserve(ledger, name, first, seeds, config)
+                seal.LEDGER.write_text(json.dumps(ledger, indent=1) + "\n")
+            context = Context(out, args.workers, parts, tuple(variants), args.resume, args.real_logs, cache)
+            parts[name] = PART_MODULES[name].run(budget, context)
         parts[name]["made_by"] = {
             "command": command.strip(),
             "budget": args.budget,
@@ -122,8 +127,8 @@ def main(argv: list[str] | None = None) -> None:
         }
         saved.write_text(json.dumps(parts[name], default=float))
         if args.final:
-            date = parts[name]["made_by"]["date"]
-            ledger["spent"].append({"part": name, "first_seed": first, "seeds": seeds, "configuration": config, "date": date})
+            entry.update(date=parts[name]["made_by"]["date"], finished=True)
             seal.LEDGER.write_text(json.dumps(ledger, indent=1) + "\n")
+            shutil.rmtree(cache, ignore_errors=True)  # its runs are in the saved part now
     path = write_report(parts, out)
     print(f"report: {path}")

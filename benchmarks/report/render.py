@@ -60,10 +60,20 @@ def anchor(heading: str) -> str:
     return "#" + re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
 
 
-def seeds_note(part: dict) -> str:
-    """How many seeds a summary row stands on, and whether they are the final report's sealed seeds."""
-    seeds = part.get("made_by", {}).get("seeds") or []
-    return f"{len(seeds)} sealed" if is_sealed(part) else f"{len(seeds)}, before the seal"
+def latest_configuration(parts: dict) -> dict | None:
+    """The configuration of the newest final part among ``parts`` (by its date), or None where none is final."""
+    final = [part["made_by"] for part in parts.values() if is_sealed(part)]
+    return max(final, key=lambda made: made.get("date", ""))["configuration"] if final else None
+
+
+def seeds_note(part: dict, latest: dict | None = None) -> str:
+    """How many seeds a summary row stands on, whether they are the final report's sealed seeds, and whether its code
+    is the ``latest`` final part's configuration (:func:`latest_configuration`)."""
+    made = part.get("made_by", {})
+    seeds = made.get("seeds") or []
+    if not is_sealed(part):
+        return f"{len(seeds)}, before the seal"
+    return f"{len(seeds)} sealed" + ("" if made.get("configuration") == latest else ", earlier code")
 
 
 def summary_of(parts: dict, sections: dict[str, str]) -> str:
@@ -71,7 +81,7 @@ def summary_of(parts: dict, sections: dict[str, str]) -> str:
     The summary that opens RESULTS.md: the headline check lines (:data:`SUMMARY_CLAIMS`) of the sections rendered
     from saved results (``parts``), each linked to its section; the kept sections are named, not summarized.
     """
-    rows = []
+    rows, latest = [], latest_configuration(parts)
     for name, patterns in SUMMARY_CLAIMS.items():
         if name not in parts:
             continue
@@ -82,7 +92,9 @@ def summary_of(parts: dict, sections: dict[str, str]) -> str:
             if found:
                 line = found[0][1]
                 heading = next(h for h in headings if line in sections[h])
-                rows.append(f"| [{heading}]({anchor(heading)}) | {line[2:].replace('|', '/')} | {seeds_note(parts[name])} |")
+                rows.append(
+                    f"| [{heading}]({anchor(heading)}) | {line[2:].replace('|', '/')} | {seeds_note(parts[name], latest)} |"
+                )
     kept = [PART_HEADINGS[name] for name in PARTS if name not in parts and headings_of(name, sections)]
     return (
         "\n".join(
@@ -91,6 +103,13 @@ def summary_of(parts: dict, sections: dict[str, str]) -> str:
                 "",
                 "The headline claims, each as its section states it (claim, figure, 95% Student-t interval over seeds, "
                 "verdict by `sb3_hdc.evaluation`), from the sections rendered from saved results. "
+                + (
+                    "'Earlier code': a final part whose configuration (on its section's line) a later final part's "
+                    "differs from; its verdicts hold for the code it ran on, and the changed code is scored on new "
+                    "sealed seeds when its part is rerun. "
+                    if any(note.endswith("earlier code |") for note in rows)
+                    else ""
+                )
                 + (
                     f"Not summarized, kept as older commits wrote them (their own interval method, seeds that tuning had "
                     f"partly seen) until rerun: {'; '.join(kept)}."

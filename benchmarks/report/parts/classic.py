@@ -1,6 +1,7 @@
 """CartPole-v1, Acrobot-v1 and MountainCar-v0 at rl-zoo's step budgets, a section per task."""
 
 import functools
+import json
 from pathlib import Path
 
 from benchmarks.report.budgets import CLASSIC_VARIANTS, PART_HEADINGS, RL_ZOO_DQN, THRESHOLDS, ZOO_BUDGETS, budget_of, seeds_of
@@ -23,12 +24,15 @@ from sb3_hdc import evaluation
 
 def run(budget: dict, context: Context) -> dict:
     """
-    HDCQ and DQN at rl-zoo's budgets. Only ``variants`` are trained; the runs of the others come from the ``saved``
-    part (``--resume``), which must hold them for the same tasks, budgets and seeds (e.g. DQN's, when only HDCQ's
-    entry changed), and its provenance is kept as ``earlier``. Without a saved part, the part has ``variants`` only.
-    The saved part's tasks that are not run are kept whole, each with its provenance (``kept_tasks``).
+    HDCQ and DQN at rl-zoo's budgets. Only ``variants`` are trained; the runs of the others come from the saved
+    part (``context.resume``: ``out/results/report/classic.json``), which must hold them for the same tasks, budgets
+    and seeds (e.g. DQN's, when only HDCQ's entry changed), and its provenance is kept as ``earlier``. Without a saved
+    part, the part has ``variants`` only. The saved part's tasks that are not run are kept whole, each with its
+    provenance (``kept_tasks``).
     """
-    workers, variants, saved = context.workers, list(context.classic_variants), context.earlier
+    workers, variants = context.workers, list(context.classic_variants)
+    path = context.out / "results" / "report" / "classic.json"
+    saved = json.loads(path.read_text()) if context.resume and path.is_file() else None
     seeds = seeds_of(budget)
     others = [v for v in CLASSIC_VARIANTS if v not in variants]
     kept: list[dict] = []
@@ -54,7 +58,7 @@ def run(budget: dict, context: Context) -> dict:
     references = references_of(list(budget["classic"]), seeds, budget["classic_eval_episodes"])
     saved = saved or {"runs": [], "budgets": {}, "references": {}}
     part: dict = {
-        "runs": [run for run in saved["runs"] if run["env_id"] in kept_tasks] + kept + run_pool(jobs, workers),
+        "runs": [run for run in saved["runs"] if run["env_id"] in kept_tasks] + kept + run_pool(jobs, workers, context.cache),
         "budgets": {**{task: saved["budgets"][task] for task in kept_tasks}, **budget["classic"]},
         "references": {**{task: saved["references"][task] for task in kept_tasks}, **references},
     }

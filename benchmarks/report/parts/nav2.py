@@ -19,7 +19,7 @@ def run(budget: dict, context: Context) -> dict:
         drawn = {"LidarNav2-v0": budget["nav2_steps"]["LidarNav2-v0"]}
         ablation = training_jobs(drawn, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
         jobs += [{**job, "without_wrappers": ("MapCurriculum",)} for job in ablation]
-    runs = run_pool(jobs, workers)
+    runs = run_pool(jobs, workers, context.cache)
     for run in runs:
         if run.get("without_wrappers"):
             run["variant"] = NO_CURRICULUM

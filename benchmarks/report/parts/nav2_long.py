@@ -16,7 +16,7 @@ def run(budget: dict, context: Context) -> dict:
     evaluations = dict.fromkeys(steps, budget["nav2_long_evaluations"])
     entry = training_jobs(steps, ["HDCQ"], seeds, budget["rl_eval_episodes"], evaluations)
     jobs = entry + [{**job, "policy_kwargs": CORRIDOR_POLICY} for job in entry]
-    runs = run_pool(jobs, workers)
+    runs = run_pool(jobs, workers, context.cache)
     for run, job in zip(runs, jobs, strict=True):
         if "policy_kwargs" in job:
             run["variant"] = CORRIDORS

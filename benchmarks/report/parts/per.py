@@ -40,7 +40,7 @@ def run(budget: dict, context: Context) -> dict:
             job["checkpoints"] = tuple(budget["map_budgets"])
             job["checkpoint_dir"] = checkpoint_root / f"{job['env_id']}_{job['variant']}"
     references = references_of(list(budget["per_steps"]), seeds, budget["rl_eval_episodes"])
-    return {"runs": run_pool(jobs, workers), "checkpoints": str(checkpoint_root), "references": references}
+    return {"runs": run_pool(jobs, workers, context.cache), "checkpoints": str(checkpoint_root), "references": references}
 
 
 def checks(grouped: dict, references: dict) -> list[str]:

@@ -13,7 +13,7 @@ def run(budget: dict, context: Context) -> dict:
     workers = context.workers
     jobs = [{**job, "reward_wrappers": False} for job in per_jobs(budget)]
     references = references_of(list(budget["per_steps"]), seeds_of(budget), budget["rl_eval_episodes"])
-    return {"runs": run_pool(jobs, workers), "references": references}
+    return {"runs": run_pool(jobs, workers, context.cache), "references": references}
 
 
 def section(parts: dict, figures: Path) -> list[str]:

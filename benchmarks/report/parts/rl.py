@@ -3,10 +3,9 @@
 from pathlib import Path
 
 from benchmarks.report.budgets import (
+    BUDGETS,
     DEFAULT_EVALUATIONS,
-    LIDAR_RL_TASKS,
     PART_HEADINGS,
-    RL_VARIANTS,
     THRESHOLDS,
     budget_of,
     seeds_of,
@@ -29,15 +28,14 @@ from sb3_hdc import evaluation
 
 def left_out(budget: dict) -> str:
     """What a budget leaves out of the rl part that ``--budget full`` runs, said where it is left out."""
-    missing_tasks = [task for task in LIDAR_RL_TASKS if task not in budget["rl_steps"]]
-    missing_variants = [variant for variant in RL_VARIANTS if variant not in budget["rl_variants"]]
-    if not (missing_tasks or missing_variants or "classic" not in budget["parts"]):
+    full = BUDGETS["full"]
+    missing = [task for task in full["rl_steps"] if task not in budget["rl_steps"]]
+    missing += [variant for variant in full["rl_variants"] if variant not in budget["rl_variants"]]
+    pieces = [f"{', '.join(missing)} here"] if missing else []
+    pieces += ["the classic-control part (its section is below)"] if "classic" not in budget["parts"] else []
+    if not pieces:
         return ""
-    return (
-        f" **Left out of this budget** (in `--budget full`): {', '.join(missing_tasks + missing_variants) or 'nothing'} here"
-        + (", and the classic-control part" if "classic" not in budget["parts"] else "")
-        + " (drawn-map NAV2 and classic control have sections of their own below)."
-    )
+    return f" **Left out of this budget** (in `--budget full`): {' and '.join(pieces)}."
 
 
 def run(budget: dict, context: Context) -> dict:
@@ -50,7 +48,8 @@ def run(budget: dict, context: Context) -> dict:
     # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
     tasks = list(budget["rl_steps"])
     jobs.sort(key=lambda job: (tasks.index(job["env_id"]), job["variant"] != "DQN"))
-    return {"runs": run_pool(jobs, workers), "references": references_of(tasks, seeds, budget["rl_eval_episodes"])}
+    references = references_of(tasks, seeds, budget["rl_eval_episodes"])
+    return {"runs": run_pool(jobs, workers, context.cache), "references": references}
 
 
 def checks(grouped: dict, references: dict) -> list[str]:
