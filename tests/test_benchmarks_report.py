@@ -543,12 +543,12 @@ def test_a_final_part_cut_off_resumes_on_its_seeds_and_its_finished_runs(tmp_pat
         return real_run_job(job)
 
     monkeypatch.setattr(common, "run_job", cut_off_after_one)
-    argv = ["--budget", "tiny", "--final", "--parts", "rl", "--workers", "1", "--out", str(tmp_path)]
+    argv = ["--budget", "tiny", "--final", "--parts", "rl,categorical", "--workers", "1", "--out", str(tmp_path)]
     with pytest.raises(RuntimeError, match="cut off"):
         driver.main(argv)
-    # the seeds are spent from the start, and the finished run is kept
-    (entry,) = json.loads(ledger.read_text())["spent"]
-    assert (entry["part"], entry["seeds"], entry["finished"]) == ("rl", [10], False)
+    # the seeds of every part asked for are spent from the start, and the finished run is kept
+    spent = json.loads(ledger.read_text())["spent"]
+    assert [(e["part"], e["seeds"], e["finished"]) for e in spent] == [("rl", [10], False), ("categorical", [10], False)]
     cache = tmp_path / "results" / "report" / "unfinished" / "rl"
     assert len(list(cache.glob("*.json"))) == 1
     resumed: list[dict] = []
@@ -557,8 +557,8 @@ def test_a_final_part_cut_off_resumes_on_its_seeds_and_its_finished_runs(tmp_pat
     part = json.loads((tmp_path / "results" / "report" / "rl.json").read_text())
     assert len(part["runs"]) == len(resumed) + 1 == len(budgets.BUDGETS["tiny"]["rl_variants"])
     assert trained[0] not in resumed and {run["seed"] for run in part["runs"]} == {10}
-    (entry,) = json.loads(ledger.read_text())["spent"]  # the same entry, now finished
-    assert (entry["seeds"], entry["finished"]) == ([10], True)
+    spent = json.loads(ledger.read_text())["spent"]  # the same entries, now finished
+    assert [(e["part"], e["seeds"], e["finished"]) for e in spent] == [("rl", [10], True), ("categorical", [10], True)]
     assert not cache.exists()  # its runs are in the saved part
 
 

@@ -29,7 +29,7 @@ not in the short budget).
 Every part follows the
 protocol of :mod:`sb3_hdc.evaluation`: reference rows (always stop, random), sealed seeds from
 ``FIRST_SEED`` under ``--final`` alone (on a clean tree; ``benchmarks/sealed_seeds.json`` keeps which seeds each part
-spent on which code, from the moment the part starts), tuning seeds from 0 otherwise, 95% Student-t intervals over
+spent on which code, from the moment the command starts), tuning seeds from 0 otherwise, 95% Student-t intervals over
 seeds. A final part keeps each finished training run in ``OUT/results/report/unfinished/PART/`` until the part is saved:
 cut off (a session's end, a kill), it resumes on the same seeds, with the same command, where it stopped. Each part's raw
 results go to ``OUT/results/report/PART.json`` (``--resume`` reuses them; git keeps them, checkpoints

@@ -88,6 +88,15 @@ def main(argv: list[str] | None = None) -> None:
     first = sealed_first_seed(ledger, wanted, config) if args.final else 0
     commit = git_commit(out)
     parts: dict = {}
+    entries: dict[str, dict] = {}
+    if args.final:
+        # every part asked for is entered in the ledger before the first runs: from here its seeds count as seen (a
+        # part cut off has shown rows of them), and the same command on the same code resumes on them
+        with seed_rules.sealed(first):
+            for name in (name for name in PARTS if name in wanted):
+                seeds = [] if name in SEEDLESS else seeds_of(budget[name] if name in OWN_SEEDS else budget)
+                entries[name] = seal.reserve(ledger, name, first, seeds, config)
+        seal.LEDGER.write_text(json.dumps(ledger, indent=1) + "\n")
     for name in PARTS:
         saved = store / f"{name}.json"
         if name not in wanted:
@@ -105,10 +114,6 @@ def main(argv: list[str] | None = None) -> None:
         cache = store / "unfinished" / name if args.final else None
         with seed_rules.sealed(first) if args.final else contextlib.nullcontext():
             seeds = [] if name in SEEDLESS else seeds_of(budget[name] if name in OWN_SEEDS else budget)
-            if args.final:
-                # spent from the start: a part cut off has shown rows of these seeds, and resumes on them
-                entry = seal.reserve(ledger, name, first, seeds, config)
-                seal.LEDGER.write_text(json.dumps(ledger, indent=1) + "\n")
             context = Context(out, args.workers, parts, tuple(variants), args.resume, args.real_logs, cache)
             parts[name] = PART_MODULES[name].run(budget, context)
         parts[name]["made_by"] = {
@@ -127,7 +132,7 @@ def main(argv: list[str] | None = None) -> None:
         }
         saved.write_text(json.dumps(parts[name], default=float))
         if args.final:
-            entry.update(date=parts[name]["made_by"]["date"], finished=True)
+            entries[name].update(date=parts[name]["made_by"]["date"], finished=True)
             seal.LEDGER.write_text(json.dumps(ledger, indent=1) + "\n")
             shutil.rmtree(cache, ignore_errors=True)  # its runs are in the saved part now
     path = write_report(parts, out)
