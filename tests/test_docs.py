@@ -194,3 +194,23 @@ def test_python_blocks_run(page, tmp_path):
         timeout=600,
     )
     assert result.returncode == 0, f"{page_id(page)}: a block failed\n{result.stdout[-4000:]}\n{result.stderr[-8000:]}"
+
+
+def test_the_readme_main_job_is_a_command_sb3_hdc_takes():
+    """The README's first command ends in an ``sb3-hdc compare`` call: its arguments must parse as written (the
+    job itself takes minutes; tests/test_cli.py runs compare, in parallel too, on a small budget)."""
+    import shlex
+
+    from sb3_hdc.cli import build_parser
+
+    text = (ROOT / "README.md").read_text()
+    line = next(line for line in text.splitlines() if "sb3-hdc compare" in line and line.startswith("python3 -m venv"))
+    argv = shlex.split(line.split(".venv/bin/sb3-hdc", 1)[1])
+    args = build_parser().parse_args(argv)
+    assert (args.command, args.env, args.timesteps, args.seeds, args.n_jobs) == (
+        "compare",
+        "LidarNav2Fixed-v0",
+        12_000,
+        (0, 1, 2),
+        2,
+    )
