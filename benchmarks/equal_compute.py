@@ -8,14 +8,16 @@ control) until its CPU budget is spent (:class:`CPUBudget` stops ``learn`` at th
 ``--eval-episodes`` deterministic episodes, the same ones for both and for the do-nothing and random policies
 (:func:`sb3_hdc.experiment.episode_scores`, episode ``i`` from ``seed + EVAL_SEED_OFFSET + i``). Per task: the final
 score of each over seeds with its 95% Student-t interval, ``verdict`` HDCQ vs DQN, and ``learned_verdict`` of each
-against the reference policies. Runs go one after another in this process, so CPU time is the learner's alone.
+against the reference policies. Runs go one after another in this process, or ``--workers`` at a time in processes
+of their own: CPU time is each process's own, so it is the learner's alone either way.
 Tuning seeds only (0, 1, ...): the sealed ones are the final report's.
 
-    python -m benchmarks.equal_compute [--cpu-seconds 120] [--seeds 3] [--tasks LidarAvoid-v0 CartPole-v1 ...]
+    python -m benchmarks.equal_compute [--cpu-seconds 120] [--seeds 3] [--workers 1] [--tasks LidarAvoid-v0 CartPole-v1 ...]
 """
 
 import argparse
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -62,26 +64,68 @@ def train_for(variant: str, env_id: str, seed: int, cpu_seconds: float) -> tuple
     return model, {**spent, "steps": int(model.num_timesteps), "updates": int(getattr(model, "_n_updates", 0))}
 
 
+def equal_compute_job(job: dict[str, Any]) -> dict[str, Any]:
+    """
+    One job of :func:`measure`, for ``sb3_hdc.experiment.run_jobs``' worker processes: a learner (``job["variant"]``
+    in :data:`LEARNERS`) trained for ``job["cpu_seconds"]`` on one thread, then scored; or, for ``variant
+    "references"``, the task's reference policies on the same evaluation episodes.
+    """
+    env_id, seed, episodes = job["env_id"], job["seed"], job["eval_episodes"]
+    eval_seed = seed + EVAL_SEED_OFFSET
+    if job["variant"] == "references":
+        policies = evaluation.reference_policies(env_id, seed=seed)
+        scores = {
+            name: float(np.mean(episode_scores(policy, env_id, episodes, eval_seed))) for name, policy in policies.items()
+        }
+        return {**job, "scores": scores}
+    th.set_num_threads(1)
+    model, spent = train_for(job["variant"], env_id, seed, job["cpu_seconds"])
+    return {**job, "score": float(np.mean(episode_scores(model, env_id, episodes, eval_seed))), **spent}
+
+
 def measure(
-    tasks: tuple[str, ...] = TASKS, n_seeds: int = 3, cpu_seconds: float = 120.0, eval_episodes: int = 10
+    tasks: tuple[str, ...] = TASKS,
+    n_seeds: int = 3,
+    cpu_seconds: float = 120.0,
+    eval_episodes: int = 10,
+    seed_offset: int = 0,
+    workers: int = 1,
+    cache: Path | None = None,
 ) -> dict[str, Any]:
+    """
+    Every learner of :data:`LEARNERS` on every task for ``n_seeds`` seeds (:func:`benchmarks.seeds.run_seeds`: tuning
+    seeds here, the sealed ones inside the final report), ``workers`` runs at a time, each in a process of one thread
+    (CPU time is a process's own, so runs side by side still get equal compute), and a run ``cache`` as the report's
+    parts keep (:func:`benchmarks.report.common.run_pool`).
+    """
+    from benchmarks.report.common import run_pool
+
     if not (np.isfinite(cpu_seconds) and cpu_seconds > 0):
         raise ValueError(f"cpu_seconds must be a finite number > 0, got {cpu_seconds!r}")
-    seeds = run_seeds(n_seeds)
-    th.set_num_threads(1)
+    seeds = run_seeds(n_seeds, seed_offset)
+    shared = dict(cpu_seconds=cpu_seconds, eval_episodes=eval_episodes)
+    jobs = [
+        dict(variant=variant, env_id=env_id, seed=seed, **shared)
+        for env_id in tasks
+        for variant in (*LEARNERS, "references")
+        for seed in seeds
+    ]
+    done = run_pool(jobs, workers, cache, work=equal_compute_job)
     result: dict[str, Any] = {"cpu_seconds": cpu_seconds, "seeds": seeds, "eval_episodes": eval_episodes, "tasks": {}}
     for env_id in tasks:
-        runs: dict[str, list[dict[str, Any]]] = {name: [] for name in LEARNERS}
+        mine = [run for run in done if run["env_id"] == env_id]
+        runs = {
+            name: [
+                {k: run[k] for k in ("seed", "score", "cpu_s", "wall_s", "steps", "updates")}
+                for run in mine
+                if run["variant"] == name
+            ]
+            for name in LEARNERS
+        }
         references: dict[str, list[float]] = {}
-        for seed in seeds:
-            eval_seed = seed + EVAL_SEED_OFFSET
-            for variant in LEARNERS:
-                model, spent = train_for(variant, env_id, seed, cpu_seconds)
-                score = float(np.mean(episode_scores(model, env_id, eval_episodes, eval_seed)))
-                runs[variant].append({"seed": seed, "score": score, **spent})
-            for name, policy in evaluation.reference_policies(env_id, seed=seed).items():
-                reference = float(np.mean(episode_scores(policy, env_id, eval_episodes, eval_seed)))
-                references.setdefault(name, []).append(reference)
+        for run in [run for run in mine if run["variant"] == "references"]:
+            for name, score in run["scores"].items():
+                references.setdefault(name, []).append(score)
         result["tasks"][env_id] = {"runs": runs, "references": references}
     return result
 
@@ -110,9 +154,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--seeds", type=int, default=3, help="runs per learner and task, tuning seeds 0, 1, ...")
     parser.add_argument("--tasks", nargs="+", default=list(TASKS))
     parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=1, help="runs at a time, each in a process of one thread")
     args = parser.parse_args(argv)
     try:
-        result = measure(tuple(args.tasks), args.seeds, args.cpu_seconds, args.eval_episodes)
+        result = measure(tuple(args.tasks), args.seeds, args.cpu_seconds, args.eval_episodes, workers=args.workers)
     except ValueError as error:
         parser.error(str(error))
     print(f"HDCQ vs DQN at {args.cpu_seconds:g} CPU-seconds of learn() each, one thread, seeds {result['seeds']}")

@@ -222,6 +222,27 @@ def make_eval_env(algo: str, env_id: str) -> gym.Env:
     return add_observation_wrappers(algo, env_id, Monitor(gym.make(env_id)))
 
 
+def is_redundant(variant: str, env_id: str) -> bool:
+    """
+    Whether a variant of :data:`VARIANTS` that changes settings of the env's zoo entry changes none: every one is the
+    entry's already (``"HDCQ-dense"`` where the entry sets ``pivot_structure='dense'`` itself). Such a variant is the
+    entry's learner again, so comparing the two compares a learner with itself. The plain variants (``"HDCQ"``,
+    ``"DQN"``) change nothing and are never redundant.
+    """
+    if variant not in VARIANTS:
+        raise ValueError(f"Unknown variant {variant!r}; choose from {sorted(VARIANTS)}")
+    algo, extra = VARIANTS[variant]
+    if not extra:
+        return False
+    _, _, hyperparameters = load_hyperparameters(algo, env_id)
+    extra = dict(extra)
+    encoder_kwargs = extra.pop("encoder_kwargs", {})
+    entry_encoder = (hyperparameters.get("policy_kwargs") or {}).get("encoder_kwargs", {})
+    return all(hyperparameters.get(key) == value for key, value in extra.items()) and all(
+        entry_encoder.get(key) == value for key, value in encoder_kwargs.items()
+    )
+
+
 def make_model(
     variant: str,
     env: gym.Env | str,

@@ -12,6 +12,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -326,7 +327,9 @@ def compare(
         for seed in seeds
     ]
     runs: dict[str, list[dict[str, Any]]] = {variant: [] for variant in variants}
-    for run in _run_jobs(jobs, n_jobs, progress_bar):
+    if n_jobs == 1:  # SB3's own bar in each run, where runs go one after another
+        jobs = [{**job, "progress_bar": progress_bar} for job in jobs]
+    for run in run_jobs(jobs, n_jobs, progress_bar=progress_bar and n_jobs > 1):
         runs[run["variant"]].append(run)
     references = reference_runs(env_id, seeds, eval_episodes)
     plot_learning_curves(runs, env_id, out_path / f"compare_{env_id}.png", references=references)
@@ -339,34 +342,61 @@ def compare(
     return runs
 
 
-def _run_jobs(jobs: list[dict[str, Any]], n_jobs: int, progress_bar: bool) -> list[dict[str, Any]]:
-    """:func:`run_job` for each job, in order: here one after another, or ``n_jobs`` at a time in spawned processes."""
-    if n_jobs == 1:
-        import torch as th
+def run_jobs(
+    jobs: list[dict[str, Any]],
+    n_jobs: int = 1,
+    progress_bar: bool = True,
+    work: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+    on_finished: Callable[[int, dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """
+    ``work`` for each job, the results in the jobs' order: one after another in this process, or ``n_jobs`` at a time
+    in spawned processes (each ended with this one: :func:`end_with_parent`). Either way torch runs on one thread
+    (:func:`run_job` sets it), and this process gets its thread count back afterwards.
 
-        threads = th.get_num_threads()
-        try:
-            return [run_job({**job, "progress_bar": progress_bar}) for job in jobs]
-        finally:
-            th.set_num_threads(threads)
-    from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
-
+    :param work: a function of one job, importable by name for the worker processes (default :func:`run_job`)
+    :param progress_bar: a tqdm bar over the jobs
+    :param on_finished: called with each job's index and result as soon as it finishes, in the order they finish
+        (the report keeps each run the moment it is done)
+    """
+    import torch as th
     from tqdm import tqdm
 
+    work = run_job if work is None else work
+    results: list[dict[str, Any] | None] = [None] * len(jobs)
     progress = tqdm(total=len(jobs), desc="training runs", unit="run", disable=not progress_bar)
-    context = get_context("spawn")
-    with ProcessPoolExecutor(
-        max_workers=min(n_jobs, len(jobs)), mp_context=context, initializer=end_with_parent, initargs=(os.getpid(),)
-    ) as pool:
-        futures = [pool.submit(run_job, job) for job in jobs]
-        results = []
-        for job, future in zip(jobs, futures):
-            results.append(future.result())
-            progress.set_postfix_str(f"{job['variant']} seed {job['seed']}")
-            progress.update()
+
+    def finished(i: int, result: dict[str, Any]) -> None:
+        results[i] = result
+        if on_finished is not None:
+            on_finished(i, result)
+        progress.set_postfix_str(
+            " ".join(str(jobs[i].get(key, "")) for key in ("variant", "env_id")) + f" seed {jobs[i].get('seed')}"
+        )
+        progress.update()
+
+    if n_jobs <= 1 or len(jobs) <= 1:
+        threads = th.get_num_threads()
+        try:
+            for i, job in enumerate(jobs):
+                finished(i, work(job))
+        finally:
+            th.set_num_threads(threads)
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from multiprocessing import get_context
+
+        with ProcessPoolExecutor(
+            max_workers=min(n_jobs, len(jobs)),
+            mp_context=get_context("spawn"),
+            initializer=end_with_parent,
+            initargs=(os.getpid(),),
+        ) as pool:
+            futures = {pool.submit(work, job): i for i, job in enumerate(jobs)}
+            for future in as_completed(futures):
+                finished(futures[future], future.result())
     progress.close()
-    return results
+    return results  # type: ignore[return-value]
 
 
 def end_with_parent(parent: int) -> None:

@@ -8,7 +8,8 @@ import pytest
 
 from benchmarks import seeds, sweep
 from benchmarks.report import budgets, common, driver, render, seal
-from benchmarks.report.parts import classic, il, il_fresh, nav2, nav2_ceiling, nav2_long, per, real_logs
+from benchmarks.report.parts import classic, il, il_fresh, nav2, nav2_ceiling, nav2_long, per, real_logs, rl
+from sb3_hdc import experiment
 from sb3_hdc.policy_maps import policy_map
 
 
@@ -392,6 +393,9 @@ def test_the_fresh_seeds_are_pooled_with_the_il_parts_only_under_the_same_protoc
     sealed_section = "\n".join(il_fresh.il_fresh_section(sealed_fresh, sealed_il))
     assert "refined" not in sealed_section and "both sets of seeds are sealed" in sealed_section
     assert "both made at commit abc1234" in sealed_section
+    # sealed parts on different code are not pooled, however alike their protocols
+    other_code = {**sealed_fresh, "made_by": {**sealed_fresh["made_by"], "configuration": {"sb3_hdc": "1234"}}}
+    assert "ran on different code" in il_fresh.pooled_il_runs(sealed_il, other_code)[1]
     assert render.seeds_note(sealed_il) == "5 sealed" and render.seeds_note(il) == "0, before the seal"
 
 
@@ -534,7 +538,7 @@ def test_a_final_part_cut_off_resumes_on_its_seeds_and_its_finished_runs(tmp_pat
     monkeypatch.setattr(seal, "tree_changes", lambda out: [])
     monkeypatch.setattr(seal, "LEDGER", ledger)
     monkeypatch.setattr(seal, "configuration", lambda: {"sb3_hdc": "tree-a"})
-    real_run_job, trained = common.run_job, []
+    real_run_job, trained = experiment.run_job, []
 
     def cut_off_after_one(job):
         if trained:
@@ -542,7 +546,7 @@ def test_a_final_part_cut_off_resumes_on_its_seeds_and_its_finished_runs(tmp_pat
         trained.append(job)
         return real_run_job(job)
 
-    monkeypatch.setattr(common, "run_job", cut_off_after_one)
+    monkeypatch.setattr(experiment, "run_job", cut_off_after_one)
     argv = ["--budget", "tiny", "--final", "--parts", "rl,categorical", "--workers", "1", "--out", str(tmp_path)]
     with pytest.raises(RuntimeError, match="cut off"):
         driver.main(argv)
@@ -552,7 +556,7 @@ def test_a_final_part_cut_off_resumes_on_its_seeds_and_its_finished_runs(tmp_pat
     cache = tmp_path / "results" / "report" / "unfinished" / "rl"
     assert len(list(cache.glob("*.json"))) == 1
     resumed: list[dict] = []
-    monkeypatch.setattr(common, "run_job", lambda job: resumed.append(job) or real_run_job(job))
+    monkeypatch.setattr(experiment, "run_job", lambda job: resumed.append(job) or real_run_job(job))
     driver.main(argv)
     part = json.loads((tmp_path / "results" / "report" / "rl.json").read_text())
     assert len(part["runs"]) == len(resumed) + 1 == len(budgets.BUDGETS["tiny"]["rl_variants"])
@@ -601,3 +605,31 @@ def test_the_committed_results_re_render_byte_for_byte(tmp_path):
     shutil.copytree(committed / "results" / "report", tmp_path / "results" / "report")
     driver.main(["--parts", "", "--resume", "--out", str(tmp_path)])
     assert (tmp_path / "RESULTS.md").read_text() == (committed / "RESULTS.md").read_text()
+
+
+def test_a_variant_that_leaves_the_entry_as_it_is_is_not_compared_with_it(monkeypatch):
+    from sb3_hdc.configs import is_redundant
+
+    # the NAV2 entries set the paper's dense pivots themselves: HDCQ-dense is HDCQ there, and nowhere else
+    assert is_redundant("HDCQ-dense", "LidarNav2Fixed-v0") and not is_redundant("HDCQ-dense", "LidarAvoid-v0")
+    assert not is_redundant("HDCQ-uniform", "LidarNav2Fixed-v0")
+    assert not any(is_redundant(plain, "LidarNav2Fixed-v0") for plain in ("HDCQ", "DQN"))  # they change nothing
+    with pytest.raises(ValueError, match="Unknown variant 'HDCQ-sparse'"):
+        is_redundant("HDCQ-sparse", "LidarAvoid-v0")
+    jobs: list[dict] = []
+    monkeypatch.setattr(rl, "run_pool", lambda todo, workers, cache: jobs.extend(todo) or [])
+    monkeypatch.setattr(rl, "references_of", lambda tasks, seeds, episodes: {})
+    budget = {**budgets.BUDGETS["short"], "seeds": 1, "rl_steps": {"LidarAvoid-v0": 100, "LidarNav2Fixed-v0": 100}}
+    rl.run(budget, common.Context())
+    ran = {(job["env_id"], job["variant"]) for job in jobs}
+    assert ("LidarAvoid-v0", "HDCQ-dense") in ran and ("LidarNav2Fixed-v0", "HDCQ-dense") not in ran
+    assert ("LidarNav2Fixed-v0", "HDCQ") in ran and ("LidarNav2Fixed-v0", "DQN") in ran
+
+    def runs(score: float) -> list[dict]:
+        return [dict(final_score=score + seed, train_seconds_total=10.0) for seed in range(3)]
+
+    grouped = {task: {"HDCQ": runs(1.0), "HDCQ-dense": runs(1.0)} for task in ("LidarAvoid-v0", "LidarNav2Fixed-v0")}
+    lines = rl.checks(grouped, {})
+    assert any(line.startswith("LidarAvoid-v0: permuted vs dense pivots, final score: **level**") for line in lines)
+    assert "LidarNav2Fixed-v0: permuted vs dense pivots: not compared" in "\n".join(lines)
+    assert not any(line.startswith("LidarNav2Fixed-v0: permuted vs dense pivots, final score") for line in lines)

@@ -1,5 +1,6 @@
 """The command line: rl-zoo3 wrapper (train, enjoy, optimize), and the sb3-hdc subcommands."""
 
+import os
 import subprocess
 import sys
 import time
@@ -8,11 +9,12 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch as th
 from stable_baselines3.common.monitor import Monitor
 
 from sb3_hdc import HDCQ
 from sb3_hdc.cli import load_model, main
-from sb3_hdc.experiment import compare
+from sb3_hdc.experiment import compare, run_jobs
 
 pytest.importorskip("rl_zoo3")
 
@@ -209,6 +211,31 @@ def test_compare_in_parallel_gives_the_runs_of_one_after_another(tmp_path):
     assert sorted(p.name for p in (tmp_path / "b" / "CartPole-v1").iterdir()) == ["HDCQ_seed0_1", "HDCQ_seed1_1"]
     with pytest.raises(ValueError, match="n_jobs"):
         compare("CartPole-v1", **common, log_dir=tmp_path / "c", out_dir=tmp_path / "c", n_jobs=0)
+
+
+def sleep_then_echo(job: dict) -> dict:
+    """A job for run_jobs' workers: sleeps ``job["seconds"]`` on one thread, as run_job trains (module level, so a
+    spawned worker can import it)."""
+    th.set_num_threads(1)
+    time.sleep(job["seconds"])
+    return {"seconds": job["seconds"], "pid": os.getpid()}
+
+
+def test_run_jobs_hands_each_run_over_as_it_finishes_and_returns_them_in_order():
+    # the report keeps each run the moment it is done: one finished behind a slower earlier job must not wait for it
+    jobs = [{"seconds": 5.0}, {"seconds": 0.1}, {"seconds": 0.1}]
+    finished: list[int] = []
+    runs = run_jobs(jobs, 2, progress_bar=False, work=sleep_then_echo, on_finished=lambda i, run: finished.append(i))
+    assert [run["seconds"] for run in runs] == [5.0, 0.1, 0.1] and finished[-1] == 0 and sorted(finished) == [0, 1, 2]
+    assert os.getpid() not in {run["pid"] for run in runs}
+    threads = th.get_num_threads()
+    mine = 3 if threads != 3 else 2
+    th.set_num_threads(mine)
+    try:
+        alone = run_jobs([{"seconds": 0.0}], 1, progress_bar=False, work=sleep_then_echo)
+        assert alone[0]["pid"] == os.getpid() and th.get_num_threads() == mine  # this process's threads given back
+    finally:
+        th.set_num_threads(threads)
 
 
 WORKER_OF_A_KILLED_PARENT = """

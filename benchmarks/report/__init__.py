@@ -23,7 +23,9 @@ the fixed-map NAV2 at a longer budget), ``per_sparse`` (the same runs without re
 ``maps`` (Fig. 6b-e: fixed-map NAV2 policy maps of HDCQ
 with and without PER after several budgets; needs ``per``), ``classic`` (CartPole-v1, Acrobot-v1,
 MountainCar-v0 at rl-zoo's step budgets, a section per task; not in the short budget; ``--classic-tasks`` picks
-some, and the sections of the others stay as they stand),
+some, and the sections of the others stay as they stand), ``equal_compute`` (HDCQ against DQN after the
+same CPU-seconds on one thread each, on the rl part's four LiDAR tasks, CartPole and Acrobot:
+``benchmarks/equal_compute.py``; not in the short budget),
 ``acrobot_readout`` (can HDCQ's hypervectors hold DQN's Acrobot policy: ``benchmarks/acrobot_readout.py``;
 not in the short budget).
 Every part follows the

@@ -50,6 +50,7 @@ PARTS = (
     "per_sparse",
     "maps",
     "classic",
+    "equal_compute",
     "acrobot_readout",
     "real_logs",
 )
@@ -95,6 +96,7 @@ BUDGETS = {
         per_steps={"LidarNav1-v0": 1_200},
         classic={"CartPole-v1": 1_200},
         classic_eval_episodes=1,
+        equal_compute=dict(tasks=["CartPole-v1"], cpu_seconds=1.0, eval_episodes=1),
         acrobot_readout=dict(dqn_steps=200, episodes=2, eval_episodes=1, label_eps=0.1),
         latency_repeats=50,
         train_step=dict(fill=500, steps=2, rounds=1),
@@ -125,7 +127,7 @@ BUDGETS = {
         seeds=5,
         # under 2 hours on 2 cores by each part's recorded minutes (its section's line in RESULTS.md): il 34, il_fresh
         # 7, rl 66, efficiency and robot 3, categorical and real_logs about 1 each: 112. The rest only in --budget
-        # full (SHORT_LEAVES_OUT): ablations 71, nav2 with per, per_sparse and maps about 100, classic 80,
+        # full (SHORT_LEAVES_OUT): ablations 71, nav2 with per, per_sparse and maps about 100, classic 80, equal_compute 70,
         # nav2_long 32, acrobot_readout 32, experts 23, nav2_ceiling 18 minutes
         parts=["il", "il_fresh", "rl", "efficiency", "robot", "categorical", "real_logs"],
         il_tasks=list(il_bench.TASKS),
@@ -173,6 +175,10 @@ BUDGETS = {
         per_steps={"LidarNav2Fixed-v0": 50_000},
         classic=ZOO_BUDGETS,
         classic_eval_episodes=10,
+        # HDCQ and DQN after the same CPU-minute of learn() each, on one thread (benchmarks/equal_compute.py): the rl
+        # part's four LiDAR tasks and the classic tasks the issue names; 6 tasks x 2 learners x 10 seeds is about 70 min
+        # on 2 cores, so only in --budget full
+        equal_compute=dict(tasks=[*LIDAR_RL_TASKS[:4], "CartPole-v1", "Acrobot-v1"], cpu_seconds=60.0, eval_episodes=10),
         # benchmarks/acrobot_readout.py at its defaults, on the report's first seed (about 20 min)
         acrobot_readout=dict(dqn_steps=100_000, episodes=40, eval_episodes=20, label_eps=0.1),
         latency_repeats=500,
@@ -244,6 +250,7 @@ PART_HEADINGS = {
     "per_sparse": "Prioritized against uniform replay without reward shaping",
     "maps": "Policy maps on fixed-map NAV2 (Fig. 6b-e)",
     "classic": "Classic control",
+    "equal_compute": "HDCQ against DQN at equal compute: the same CPU-seconds on one thread",
     "acrobot_readout": "What holds HDCQ back on Acrobot: its hypervectors or its learning",
     "real_logs": "Real robots' logs and RORB's human demonstrations: the scoring parts",
 }

@@ -2,22 +2,18 @@
 
 import hashlib
 import json
-import os
 import string
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from tqdm import tqdm
 
 from benchmarks.report.budgets import CLASSIC_VARIANTS, DEFAULT_EVALUATIONS, THRESHOLDS
 from sb3_hdc import evaluation
-from sb3_hdc.experiment import end_with_parent, plot_learning_curves, reference_runs, run_job, summary_table
+from sb3_hdc.experiment import plot_learning_curves, reference_runs, run_jobs, summary_table
 
 #: the report's prose, one markdown file per passage, with ``$name`` where a value goes (:func:`prose`)
 TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -57,35 +53,27 @@ class Context:
     cache: Path | None = None
 
 
-def run_pool(jobs: list[dict], workers: int, cache: Path | None = None) -> list[dict]:
+def run_pool(
+    jobs: list[dict], workers: int, cache: Path | None = None, work: Callable[[dict], dict] | None = None
+) -> list[dict]:
     """
-    Run training jobs (``experiment.run_job``), in ``workers`` processes of one thread each, their results in the
-    jobs' order. With a ``cache`` folder each finished run is kept there under a hash of its job, and a job found
-    there is not trained again: a part that was cut off (a session's end, a killed process) resumes where it stopped.
-    The cache is only as good as the code it ran on: the report keeps one per final part, under one configuration.
+    Run training jobs (``work``, default ``experiment.run_job``) through :func:`sb3_hdc.experiment.run_jobs`, in
+    ``workers`` processes of one thread each, their results in the jobs' order. With a ``cache`` folder each run is
+    kept there under a hash of its job the moment it finishes, and a job found there is not trained again: a part that
+    was cut off (a session's end, a killed process) resumes where it stopped. The cache is only as good as the code it
+    ran on: the report keeps one per final part, under one configuration.
     """
     results: list[dict | None] = [cached_run(cache, job) for job in jobs]
     todo = [i for i, result in enumerate(results) if result is None]
-    progress = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="training runs", unit="run")
+    if len(todo) < len(jobs):
+        print(f"{len(jobs) - len(todo)} of {len(jobs)} runs kept from {cache}")
 
-    def finished(i: int, result: dict) -> None:
-        results[i] = result
+    def finished(k: int, result: dict) -> None:
+        results[todo[k]] = result
         if cache is not None:
-            keep_run(cache, jobs[i], result)
-        progress.set_postfix_str(f"{jobs[i]['variant']} {jobs[i]['env_id']} seed {jobs[i]['seed']}")
-        progress.update()
+            keep_run(cache, jobs[todo[k]], result)
 
-    if workers <= 1:
-        for i in todo:
-            finished(i, run_job(jobs[i]))
-    else:
-        context = get_context("spawn")
-        with ProcessPoolExecutor(
-            max_workers=workers, mp_context=context, initializer=end_with_parent, initargs=(os.getpid(),)
-        ) as pool:
-            for i, future in [(i, pool.submit(run_job, jobs[i])) for i in todo]:
-                finished(i, future.result())
-    progress.close()
+    run_jobs([jobs[i] for i in todo], workers, work=work, on_finished=finished)
     return results  # type: ignore[return-value]
 
 

@@ -3,7 +3,7 @@
 import re
 from pathlib import Path
 
-from benchmarks.report.budgets import LIDAR_RL_TASKS, PART_HEADINGS, PARTS, ZOO_BUDGETS
+from benchmarks.report.budgets import BUDGETS, LIDAR_RL_TASKS, PART_HEADINGS, PARTS, ZOO_BUDGETS
 from benchmarks.report.common import is_sealed, prose
 from benchmarks.report.parts import PART_MODULES
 from benchmarks.report.parts.classic import classic_heading
@@ -51,6 +51,7 @@ SUMMARY_CLAIMS: dict[str, tuple[str, ...]] = {
     "nav2_long": (r"^- LidarNav2-v0: HDCQ's final return against the target",),
     "per": (r"^- \S+: runs first at",),
     "classic": tuple(rf"^- {task}: HDCQ vs DQN, final return" for task in ZOO_BUDGETS),
+    "equal_compute": tuple(rf"^- {task}: HDCQ vs DQN after" for task in BUDGETS["full"]["equal_compute"]["tasks"]),
     "acrobot_readout": (r"^- Acrobot-v1: the read-out",),
 }
 

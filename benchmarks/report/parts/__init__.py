@@ -12,6 +12,7 @@ from benchmarks.report.parts import (
     categorical,
     classic,
     efficiency,
+    equal_compute,
     experts,
     il,
     il_fresh,
@@ -44,6 +45,7 @@ PART_MODULES: dict[str, ModuleType] = {
     "per_sparse": per_sparse,
     "maps": maps,
     "classic": classic,
+    "equal_compute": equal_compute,
     "acrobot_readout": acrobot_readout,
     "real_logs": real_logs,
 }

@@ -49,7 +49,8 @@ def il_protocol_of(part: dict) -> dict:
 def pooled_il_runs(il: dict, fresh: dict) -> tuple[dict, str]:
     """
     The il_fresh part's runs with the IL part's runs of the same tasks and rows, seeds side by side, and ''; or
-    ``{}`` and the reason they cannot be pooled (a protocol setting differs, a seed is in both, a task is missing).
+    ``{}`` and the reason they cannot be pooled (a protocol setting differs, a seed is in both, a task is missing, the
+    two ran on different code).
     """
     tasks = list(fresh["runs"])
     missing = [t for t in tasks if t not in il.get("runs", {})]
@@ -69,6 +70,8 @@ def pooled_il_runs(il: dict, fresh: dict) -> tuple[dict, str]:
         return {}, f"both parts ran seeds {sorted(shared)}"
     if is_sealed(il) != is_sealed(fresh):
         return {}, "one part ran on sealed seeds and the other before the seal"
+    if il.get("made_by", {}).get("configuration") != fresh.get("made_by", {}).get("configuration"):
+        return {}, "the two parts ran on different code (their configurations, on their sections' lines, differ)"
     pooled = {
         task: {
             method: il["runs"][task][method] + runs

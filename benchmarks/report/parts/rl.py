@@ -24,6 +24,7 @@ from benchmarks.report.common import (
     updates_per_step,
 )
 from sb3_hdc import evaluation
+from sb3_hdc.configs import is_redundant
 
 
 def left_out(budget: dict) -> str:
@@ -44,6 +45,8 @@ def run(budget: dict, context: Context) -> dict:
     jobs = training_jobs(
         budget["rl_steps"], budget["rl_variants"], seeds, budget["rl_eval_episodes"], budget.get("rl_evaluations", {})
     )
+    # a variant that leaves a task's entry as it is (HDCQ-dense where the entry sets dense pivots) would be HDCQ again
+    jobs = [job for job in jobs if not is_redundant(job["variant"], job["env_id"])]
     # task by task, DQN's (slow) runs first: a task's HDCQ runs share the other core with its DQN runs,
     # so that the machine's drift over the part's hour affects both sides of each clock ratio alike
     tasks = list(budget["rl_steps"])
@@ -77,23 +80,22 @@ def checks(grouped: dict, references: dict) -> list[str]:
                 f"{evaluation.format_interval(finals(dqn))}){reach}; gradient steps per env step HDCQ "
                 f"{updates_per_step(hdcq):.2f}, DQN {updates_per_step(dqn):.2f}; training wall-clock DQN / HDCQ = {clock:.2f}x"
             )
-        if "HDCQ" in variants and "HDCQ-dense" in variants:
-            # a part made before the default changed holds HDCQ-permuted runs: then HDCQ's are the dense ones
-            permuted, hdcq = variants["HDCQ"], variants["HDCQ-dense"]
-        elif "HDCQ" in variants and "HDCQ-permuted" in variants:
-            permuted, hdcq = variants["HDCQ-permuted"], variants["HDCQ"]
-        else:
-            permuted = hdcq = None
-        if permuted is not None and hdcq is not None:
-            said = evaluation.verdict(finals(permuted), finals(hdcq))
-            clock = mean_of(hdcq, "train_seconds_total") / mean_of(permuted, "train_seconds_total")
+        if "HDCQ" in variants and "HDCQ-dense" in variants and is_redundant("HDCQ-dense", task):
+            lines.append(
+                f"{task}: permuted vs dense pivots: not compared, HDCQ's entry for this task sets "
+                "`pivot_structure='dense'` itself, so HDCQ and HDCQ-dense are the same runs here"
+            )
+        elif "HDCQ" in variants and "HDCQ-dense" in variants:
+            permuted, dense = variants["HDCQ"], variants["HDCQ-dense"]
+            said = evaluation.verdict(finals(permuted), finals(dense))
+            clock = mean_of(dense, "train_seconds_total") / mean_of(permuted, "train_seconds_total")
             against_dqn = ""
             if "DQN" in variants:
                 ratio = mean_of(variants["DQN"], "train_seconds_total") / mean_of(permuted, "train_seconds_total")
                 against_dqn = f", DQN / permuted = {ratio:.2f}x"
             lines.append(
                 f"{task}: permuted vs dense pivots, final score: **{said}** ({evaluation.format_interval(finals(permuted))} "
-                f"vs {evaluation.format_interval(finals(hdcq))}); training wall-clock dense / permuted = {clock:.2f}x"
+                f"vs {evaluation.format_interval(finals(dense))}); training wall-clock dense / permuted = {clock:.2f}x"
                 + against_dqn
             )
         if "HDCQ" in variants and "HDCQ-uniform" in variants:
