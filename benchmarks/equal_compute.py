@@ -130,16 +130,28 @@ def measure(
     return result
 
 
+def schedules_stretched(result: dict[str, Any]) -> bool:
+    """
+    Whether the runs gave ``learn()`` the :data:`MAX_STEPS` total: SB3 runs epsilon's decay (and any ``lin_`` learning
+    rate) over ``learn()``'s total, so a run stopped by its CPU budget after some ten thousand of ten million steps
+    still acted at epsilon near its start. Every run of this script does (a run that set its own total records
+    ``total_timesteps``); the report's section says so.
+    """
+    runs = [run for task in result["tasks"].values() for variant in task["runs"].values() for run in variant]
+    return not any("total_timesteps" in run for run in runs)
+
+
 def checks(result: dict[str, Any]) -> list[str]:
     """Per task: HDCQ vs DQN on the final score at equal CPU time, and whether each learned (against doing nothing)."""
     lines = []
+    stretched = "; both still exploring: schedules over 10M steps" if schedules_stretched(result) else ""
     for env_id, task in result["tasks"].items():
         scores = {name: [run["score"] for run in runs] for name, runs in task["runs"].items()}
         steps = {name: np.mean([run["steps"] for run in runs]) for name, runs in task["runs"].items()}
         lines.append(
             f"{env_id}: HDCQ vs DQN after {result['cpu_seconds']:g} CPU-s each: "
             f"**{evaluation.verdict(scores['HDCQ'], scores['DQN'])}** ({evaluation.format_interval(scores['HDCQ'])} vs "
-            f"{evaluation.format_interval(scores['DQN'])}; {steps['HDCQ']:,.0f} vs {steps['DQN']:,.0f} env steps)"
+            f"{evaluation.format_interval(scores['DQN'])}; {steps['HDCQ']:,.0f} vs {steps['DQN']:,.0f} env steps{stretched})"
         )
         for name in LEARNERS:
             claim, said = evaluation.learned_verdict(scores[name], task["references"])

@@ -85,6 +85,11 @@ def test_equal_compute_gives_each_learner_the_same_cpu_budget_and_judges_by_the_
     lines = equal_compute.checks(result)
     assert lines[0].startswith("CartPole-v1: HDCQ vs DQN after 0.5 CPU-s each: **level**")  # two seeds of 1 episode
     assert len(lines) == 3 and all("learned" in line for line in lines[1:]) and min(hdcq_steps) > 0
+    # learn() got MAX_STEPS for the budget to cut short, so its epsilon schedule had barely begun: said on the line
+    assert equal_compute.schedules_stretched(result) and "both still exploring" in lines[0]
+    first = result["tasks"]["CartPole-v1"]["runs"]["HDCQ"][0]
+    first["total_timesteps"] = first["steps"]
+    assert not equal_compute.schedules_stretched(result) and "exploring" not in equal_compute.checks(result)[0]
     with pytest.raises(ValueError, match="cpu_seconds must be a finite number > 0"):
         equal_compute.measure(("CartPole-v1",), cpu_seconds=0.0)
     with pytest.raises(ValueError, match="sealed for the final report"):

@@ -78,6 +78,7 @@ def section(parts: dict, figures: Path) -> list[str]:
             tasks=", ".join(settings["tasks"]),
         ),
         "",
+        *([prose("equal_compute_stretched"), ""] if equal_compute_bench.schedules_stretched(result) else []),
         "![equal compute](figures/equal_compute.png)",
         "",
         *table(result),
