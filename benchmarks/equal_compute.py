@@ -4,7 +4,9 @@ HDCQ against SB3 DQN at equal compute: the policy each learner has after the sam
 included. That is the comparison a user with one small computer makes, beside the report's equal-steps one.
 
 Each learner trains with its zoo entry (DQN's: the paper's 3x512 MLP on the LiDAR tasks, rl-zoo's on classic
-control) until its CPU budget is spent (:class:`CPUBudget` stops ``learn`` at the first step past it), then plays
+control) until its CPU budget is spent (:class:`CPUBudget` stops ``learn`` at the first step past it), its
+``learn()`` total the steps it reached in the same budget on tuning seed 0 (:func:`steps_within`, so that its
+epsilon and learning-rate schedules run their course within the budget), then plays
 ``--eval-episodes`` deterministic episodes, the same ones for both and for the do-nothing and random policies
 (:func:`sb3_hdc.experiment.episode_scores`, episode ``i`` from ``seed + EVAL_SEED_OFFSET + i``). Per task: the final
 score of each over seeds with its 95% Student-t interval, ``verdict`` HDCQ vs DQN, and ``learned_verdict`` of each
@@ -25,14 +27,15 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from benchmarks.common import save_result
-from benchmarks.seeds import run_seeds
+from benchmarks.seeds import check_tuning_seeds, run_seeds
 from sb3_hdc import evaluation
 from sb3_hdc.configs import make_model
 from sb3_hdc.experiment import EVAL_SEED_OFFSET, episode_scores
 
 TASKS = ("LidarAvoid-v0", "LidarTrack-v0", "LidarNav1-v0", "LidarNav2-v0", "CartPole-v1", "Acrobot-v1")
 LEARNERS = ("HDCQ", "DQN")
-MAX_STEPS = 10_000_000  # learn()'s total: the CPU budget ends every run long before
+MAX_STEPS = 10_000_000  # the calibration runs' learn() total: the CPU budget ends every run long before
+CALIBRATION_SEED = 0  # a tuning seed: each learner's steps within the budget are measured on it (steps_within)
 
 
 class CPUBudget(BaseCallback):
@@ -54,14 +57,31 @@ class CPUBudget(BaseCallback):
         return time.process_time() - self.start < self.seconds
 
 
-def train_for(variant: str, env_id: str, seed: int, cpu_seconds: float) -> tuple[Any, dict[str, float]]:
-    """A learner of ``variant`` trained for ``cpu_seconds`` of CPU time (the model is built before the clock starts)."""
+def train_for(
+    variant: str, env_id: str, seed: int, cpu_seconds: float, total_timesteps: int = MAX_STEPS
+) -> tuple[Any, dict[str, float]]:
+    """
+    A learner of ``variant`` trained for ``cpu_seconds`` of CPU time (the model is built before the clock starts), its
+    ``learn()`` given ``total_timesteps``: SB3 runs epsilon's decay and any ``lin_`` learning rate over that total, so
+    it should be what the run reaches within its budget (:func:`steps_within`), not the default :data:`MAX_STEPS`.
+    """
     model = make_model(variant, env_id, seed=seed)
     budget = CPUBudget(cpu_seconds)
     wall = time.perf_counter()
-    model.learn(MAX_STEPS, callback=budget)
+    model.learn(total_timesteps, callback=budget)
     spent = {"cpu_s": time.process_time() - budget.start, "wall_s": time.perf_counter() - wall}
     return model, {**spent, "steps": int(model.num_timesteps), "updates": int(getattr(model, "_n_updates", 0))}
+
+
+def steps_within(variant: str, env_id: str, cpu_seconds: float) -> int:
+    """
+    The env steps a learner reaches in ``cpu_seconds`` on tuning seed :data:`CALIBRATION_SEED`, its ``learn()``
+    given :data:`MAX_STEPS`: the total each scored run of it is given, so that its schedules run their course within
+    the budget. The speed is measured, nothing is chosen by a score: acting greedily costs a learner more per step
+    than the random actions of this run, so a scored run ends its budget a little short of this total, near the end
+    of its schedules, rather than past it.
+    """
+    return train_for(variant, env_id, check_tuning_seeds([CALIBRATION_SEED])[0], cpu_seconds)[1]["steps"]
 
 
 def equal_compute_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -79,7 +99,9 @@ def equal_compute_job(job: dict[str, Any]) -> dict[str, Any]:
         }
         return {**job, "scores": scores}
     th.set_num_threads(1)
-    model, spent = train_for(job["variant"], env_id, seed, job["cpu_seconds"])
+    if job.get("calibrate"):
+        return {**job, "steps_within": steps_within(job["variant"], env_id, job["cpu_seconds"])}
+    model, spent = train_for(job["variant"], env_id, seed, job["cpu_seconds"], job["total_timesteps"])
     return {**job, "score": float(np.mean(episode_scores(model, env_id, episodes, eval_seed))), **spent}
 
 
@@ -104,8 +126,18 @@ def measure(
         raise ValueError(f"cpu_seconds must be a finite number > 0, got {cpu_seconds!r}")
     seeds = run_seeds(n_seeds, seed_offset)
     shared = dict(cpu_seconds=cpu_seconds, eval_episodes=eval_episodes)
+    calibration = [
+        dict(variant=variant, env_id=env_id, seed=CALIBRATION_SEED, calibrate=True, **shared)
+        for env_id in tasks
+        for variant in LEARNERS
+    ]
+    totals = {
+        (run["env_id"], run["variant"]): run["steps_within"]
+        for run in run_pool(calibration, workers, cache, work=equal_compute_job)
+    }
     jobs = [
         dict(variant=variant, env_id=env_id, seed=seed, **shared)
+        | ({"total_timesteps": totals[env_id, variant]} if variant in LEARNERS else {})
         for env_id in tasks
         for variant in (*LEARNERS, "references")
         for seed in seeds
@@ -116,7 +148,7 @@ def measure(
         mine = [run for run in done if run["env_id"] == env_id]
         runs = {
             name: [
-                {k: run[k] for k in ("seed", "score", "cpu_s", "wall_s", "steps", "updates")}
+                {k: run[k] for k in ("seed", "score", "cpu_s", "wall_s", "steps", "updates", "total_timesteps")}
                 for run in mine
                 if run["variant"] == name
             ]
@@ -132,10 +164,10 @@ def measure(
 
 def schedules_stretched(result: dict[str, Any]) -> bool:
     """
-    Whether the runs gave ``learn()`` the :data:`MAX_STEPS` total: SB3 runs epsilon's decay (and any ``lin_`` learning
-    rate) over ``learn()``'s total, so a run stopped by its CPU budget after some ten thousand of ten million steps
-    still acted at epsilon near its start. Every run of this script does (a run that set its own total records
-    ``total_timesteps``); the report's section says so.
+    Whether the runs gave ``learn()`` the :data:`MAX_STEPS` total, as this script's runs did before :func:`steps_within`
+    (their results record no ``total_timesteps``): SB3 runs epsilon's decay (and any ``lin_`` learning rate) over
+    ``learn()``'s total, so a run stopped by its CPU budget after some ten thousand of ten million steps still acted at
+    epsilon near its start. The report's section says so of such results.
     """
     runs = [run for task in result["tasks"].values() for variant in task["runs"].values() for run in variant]
     return not any("total_timesteps" in run for run in runs)

@@ -78,18 +78,25 @@ def test_equal_compute_gives_each_learner_the_same_cpu_budget_and_judges_by_the_
     task = result["tasks"]["CartPole-v1"]
     assert result["seeds"] == [0, 1] and set(task["runs"]) == {"HDCQ", "DQN"} and set(task["references"]) == {"random"}
     for runs in task["runs"].values():
-        # stopped at the first step past the budget; a round of gradient steps under way when it passes finishes
-        # first (rl-zoo's CartPole DQN: 128 of them every 256 steps), so the overshoot is at most about one round
-        assert all(budget <= run["cpu_s"] < budget + 3.0 and run["steps"] > 0 for run in runs)
+        # stopped at the first step past the budget (or at its learn() total, reached first); a round of gradient
+        # steps under way when it passes finishes first (rl-zoo's CartPole DQN: 128 of them every 256 steps), so the
+        # overshoot is at most about one round
+        for run in runs:
+            assert (budget <= run["cpu_s"] or run["steps"] >= run["total_timesteps"]) and run["cpu_s"] < budget + 3.0
+            assert run["steps"] > 0
     hdcq_steps = {run["steps"] for run in task["runs"]["HDCQ"]}
     lines = equal_compute.checks(result)
     assert lines[0].startswith("CartPole-v1: HDCQ vs DQN after 0.5 CPU-s each: **level**")  # two seeds of 1 episode
     assert len(lines) == 3 and all("learned" in line for line in lines[1:]) and min(hdcq_steps) > 0
-    # learn() got MAX_STEPS for the budget to cut short, so its epsilon schedule had barely begun: said on the line
-    assert equal_compute.schedules_stretched(result) and "both still exploring" in lines[0]
-    first = result["tasks"]["CartPole-v1"]["runs"]["HDCQ"][0]
-    first["total_timesteps"] = first["steps"]
-    assert not equal_compute.schedules_stretched(result) and "exploring" not in equal_compute.checks(result)[0]
+    # each run's learn() total is the steps its learner reached in the budget on the calibration seed, so its
+    # schedules run their course; results from before (no total: 10M steps, epsilon never decayed) say so
+    assert not equal_compute.schedules_stretched(result) and "exploring" not in lines[0]
+    for runs in task["runs"].values():
+        assert len({run["total_timesteps"] for run in runs}) == 1 and runs[0]["total_timesteps"] > 0
+    for runs in task["runs"].values():
+        for run in runs:
+            del run["total_timesteps"]
+    assert equal_compute.schedules_stretched(result) and "both still exploring" in equal_compute.checks(result)[0]
     with pytest.raises(ValueError, match="cpu_seconds must be a finite number > 0"):
         equal_compute.measure(("CartPole-v1",), cpu_seconds=0.0)
     with pytest.raises(ValueError, match="sealed for the final report"):
